@@ -1,0 +1,133 @@
+//! The control-oriented model of the drive train (paper eq. 5–16).
+//!
+//! The actuator states α̃_P, α̃_M are integrated in closed form per sample by
+//! [`crate::actuator`]; this module gives the remaining states' right-hand
+//! sides — the pressure difference Δp (eq. 11) and the motor speed ω_M
+//! (eq. 15) — together with the disturbances q_U (eq. 12) and τ_U (eq. 15).
+
+use crate::params::DriveParams;
+
+/// Line pressures (p_A, p_B) of a closed circuit whose low-pressure line is
+/// held at the charge pressure p_c: for Δp ≥ 0 line A is the high-pressure
+/// line, p_A = p_c + Δp and p_B = p_c; for Δp < 0 the roles swap.
+#[inline]
+pub fn line_pressures(dp_pa: f64, charge_pressure_pa: f64) -> (f64, f64) {
+    if dp_pa >= 0.0 {
+        (charge_pressure_pa + dp_pa, charge_pressure_pa)
+    } else {
+        (charge_pressure_pa, charge_pressure_pa - dp_pa)
+    }
+}
+
+/// Lumped leakage flow q_U = 2 k_IL Δp + k_ELA p_A − k_ELB p_B (eq. 12), m³/s.
+#[inline]
+pub fn leakage_flow(p: &DriveParams, dp_pa: f64) -> f64 {
+    let (pa, pb) = line_pressures(dp_pa, p.charge_pressure_pa);
+    2.0 * p.internal_leakage_m3_per_s_pa * dp_pa + p.external_leakage_a_m3_per_s_pa * pa
+        - p.external_leakage_b_m3_per_s_pa * pb
+}
+
+/// Lumped disturbance torque at the motor shaft (eq. 15), N·m:
+/// τ_U = τ_Mf tanh(ω_M/ε) + τ_gf tanh(ω_M/(i_g ε)) + τ_L/(i_a i_g).
+#[inline]
+pub fn disturbance_torque(p: &DriveParams, omega_m_rad_s: f64) -> f64 {
+    let eps = p.friction_smoothing_rad_s;
+    p.motor_friction_nm * libm::tanh(omega_m_rad_s / eps)
+        + p.gearbox_friction_nm * libm::tanh(omega_m_rad_s / (p.gearbox_ratio * eps))
+        + p.load_torque_nm
+}
+
+/// Δṗ of eq. 11 for a given lumped leakage q_U, Pa/s:
+/// Δṗ = (2/C_H)(Ṽ_P α̃_P ω_P − Ṽ_M α̃_M ω_M) − q_U/C_H.
+#[inline]
+pub fn dp_rate(
+    p: &DriveParams,
+    alpha_p: f64,
+    alpha_m: f64,
+    pump_speed_rad_s: f64,
+    omega_m_rad_s: f64,
+    q_u_m3_s: f64,
+) -> f64 {
+    (2.0 * (p.pump_displacement_m3_per_rad * alpha_p * pump_speed_rad_s
+        - p.motor_displacement_m3_per_rad * alpha_m * omega_m_rad_s)
+        - q_u_m3_s)
+        / p.capacitance_m3_per_pa
+}
+
+/// ω̇_M of eq. 15 for a given lumped disturbance torque τ_U, rad/s²:
+/// J_V ω̇_M = Ṽ_M Δp α̃_M − d_V ω_M − τ_U.
+#[inline]
+pub fn omega_rate(
+    p: &DriveParams,
+    alpha_m: f64,
+    dp_pa: f64,
+    omega_m_rad_s: f64,
+    tau_u_nm: f64,
+) -> f64 {
+    (p.motor_displacement_m3_per_rad * dp_pa * alpha_m
+        - p.damping_nm_s_per_rad * omega_m_rad_s
+        - tau_u_nm)
+        / p.inertia_kg_m2
+}
+
+/// Disturbances acting on the simulated plant beyond its parameters.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ExtraDisturbance {
+    /// Extra cross-port flow k·Δp from the high- to the low-pressure line
+    /// (e.g. a relief valve that does not close), m³/(s·Pa). Like the internal
+    /// leakage it enters q_U twice: q_U += 2 k Δp.
+    pub cross_leakage_m3_per_s_pa: f64,
+    /// Extra load torque at the motor shaft, N·m (adds to τ_U).
+    pub load_torque_nm: f64,
+}
+
+/// State of the hydraulic-mechanical part that is integrated numerically.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HydroMechState {
+    /// Δp = p_A − p_B, Pa.
+    pub dp_pa: f64,
+    /// ω_M, rad/s.
+    pub omega_m_rad_s: f64,
+    /// Motor shaft angle θ_M (for the encoder), rad.
+    pub theta_m_rad: f64,
+}
+
+impl HydroMechState {
+    /// As an array for the integrators: [Δp, ω_M, θ_M].
+    pub fn to_array(self) -> [f64; 3] {
+        [self.dp_pa, self.omega_m_rad_s, self.theta_m_rad]
+    }
+
+    /// From the integrators' array [Δp, ω_M, θ_M].
+    pub fn from_array(x: [f64; 3]) -> Self {
+        Self {
+            dp_pa: x[0],
+            omega_m_rad_s: x[1],
+            theta_m_rad: x[2],
+        }
+    }
+}
+
+/// The right-hand sides of the hydraulic-mechanical states (eq. 11, 15 and
+/// θ̇_M = ω_M) for given tilt angles and pump speed: the rows 3–4 of eq. 16.
+///
+/// The tilt angles passed in are already within their stops (the limited
+/// integrators of eq. 13–14 keep them there), so sat(·) of eq. 16 is the
+/// identity here.
+#[inline]
+pub fn hydro_mech_rate(
+    p: &DriveParams,
+    extra: &ExtraDisturbance,
+    alpha_p: f64,
+    alpha_m: f64,
+    pump_speed_rad_s: f64,
+    x: &HydroMechState,
+) -> HydroMechState {
+    let q_u = leakage_flow(p, x.dp_pa) + 2.0 * extra.cross_leakage_m3_per_s_pa * x.dp_pa;
+    let tau_u = disturbance_torque(p, x.omega_m_rad_s) + extra.load_torque_nm;
+    HydroMechState {
+        dp_pa: dp_rate(p, alpha_p, alpha_m, pump_speed_rad_s, x.omega_m_rad_s, q_u),
+        omega_m_rad_s: omega_rate(p, alpha_m, x.dp_pa, x.omega_m_rad_s, tau_u),
+        theta_m_rad: x.omega_m_rad_s,
+    }
+}

@@ -1,0 +1,904 @@
+//! The paper's Fig. 5–9 drawn from an hst run, as PNG and SVG.
+//!
+//! [`write_paper_figures`] takes the [`TraceRow`]s of one run and writes one
+//! PNG (1200×800 px) and one SVG per figure into a directory:
+//!
+//! | file stem | paper | panels |
+//! |---|---|---|
+//! | `fig5_references` | Fig. 5 | desired motor speed ω_Md and its first two time derivatives (left column, rad/s, rad/s², rad/s³); desired pressure difference Δp_d (eq. 43) and its first two derivatives (eq. 44–45) (right column, bar, bar/s, bar/s²) |
+//! | `fig6_disturbances` | Fig. 6 | lumped disturbance torque τ_U, true vs observer estimate (N·m, upper); lumped leakage flow q_U, true vs estimate (L/min, lower) |
+//! | `fig7_tracking` | Fig. 7 | Δp with Δp_d (bar); ω_M with ω_Md (rad/s); tracking errors e_Δp = Δp_d − Δp (bar) and e_ω = ω_Md − ω_M (rad/s) |
+//! | `fig8_tilt_angles` | Fig. 8 | normalised tilt angles α̃_P and α̃_M of pump and motor, each with its valve command u_P, u_M drawn thin and light behind it |
+//! | `fig9_extra_leakage` | Fig. 9 | q_U true vs estimate with a dashed marker at the onset of the extra leakage (L/min); e_ω (rad/s); e_Δp (bar) — only when the run had an extra leakage |
+//!
+//! The plant side is the simulated *true* state (`omega_rad_s`, `dp_bar`),
+//! not the noisy measurements. Leakage flows are converted from m³/s to
+//! L/min (1 m³/s = 60 000 L/min) for plotting only; the axis label says so.
+//!
+//! Rendering happens in memory (`BitMapBackend::with_buffer`, encoded with the
+//! `png` crate; `SVGBackend::with_string`), and each file is written with
+//! [`write_atomic`], so a crash never leaves a half-written figure. Text uses
+//! the bundled DejaVu Sans (`assets/DejaVuSans.ttf`, registered once as the
+//! `"sans-serif"` family), so no system fonts are needed.
+//!
+//! Long series are reduced to at most [`MAX_POINTS_PER_SERIES`] points by
+//! keeping the minimum and the maximum of each time bucket, which keeps the
+//! envelope of chattering signals visible. Non-finite samples are skipped.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use hst_sim::trace::TraceRow;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::{register_font, FontStyle};
+
+use crate::atomic::write_atomic;
+
+/// File stems of the paper's figures, in order (Fig. 5 … Fig. 9).
+pub const PAPER_FIGURE_STEMS: [&str; 5] = [
+    "fig5_references",
+    "fig6_disturbances",
+    "fig7_tracking",
+    "fig8_tilt_angles",
+    "fig9_extra_leakage",
+];
+
+/// Size of the PNG figures in pixels (the SVGs use the same user units).
+pub const FIGURE_SIZE_PX: (u32, u32) = (1200, 800);
+
+/// Upper bound on the points drawn per series after min/max decimation.
+pub const MAX_POINTS_PER_SERIES: usize = 2000;
+
+/// Cubic metres per second to litres per minute.
+const M3_S_TO_L_MIN: f64 = 60_000.0;
+
+/// Font family used for all text; registered from the bundled TTF.
+const FONT: &str = "sans-serif";
+
+const TITLE_FONT_PX: u32 = 22;
+const CAPTION_FONT_PX: u32 = 16;
+const AXIS_DESC_FONT_PX: u32 = 14;
+const TICK_FONT_PX: u32 = 12;
+const LEGEND_FONT_PX: u32 = 13;
+
+// A colour-blind-safe pair (blue / vermillion) plus neutrals.
+const TRUE_COLOR: RGBColor = RGBColor(0, 90, 181);
+const ESTIMATE_COLOR: RGBColor = RGBColor(220, 50, 32);
+const REFERENCE_COLOR: RGBColor = RGBColor(230, 159, 0);
+const COMMAND_COLOR: RGBColor = RGBColor(170, 170, 170);
+const MARKER_COLOR: RGBColor = RGBColor(40, 40, 40);
+
+/// What can go wrong while writing figures.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FigureError {
+    /// Creating the output directory or writing a figure file failed.
+    #[error("cannot write {}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// Plotters failed while drawing a figure.
+    #[error("cannot draw figure {figure}: {message}")]
+    Draw {
+        figure: &'static str,
+        message: String,
+    },
+    /// The rendered bitmap could not be encoded as PNG.
+    #[error("cannot encode figure {figure} as PNG: {message}")]
+    PngEncode {
+        figure: &'static str,
+        message: String,
+    },
+    /// The bundled font could not be registered with plotters.
+    #[error("cannot register the bundled font: {message}")]
+    Font { message: String },
+}
+
+/// Writes the paper's Fig. 5–8, and Fig. 9 when `extra_leakage_at_s` is
+/// `Some`, as `{stem}.png` and `{stem}.svg` into `dir` (created if missing).
+///
+/// `extra_leakage_at_s` is the onset of the additional leakage in seconds;
+/// Fig. 9 marks it with a vertical dashed line. Returns the paths written, PNG
+/// then SVG for each figure in order. Empty, constant or partly non-finite
+/// data give valid (if uninformative) figures rather than a panic.
+pub fn write_paper_figures(
+    dir: &Path,
+    rows: &[TraceRow],
+    extra_leakage_at_s: Option<f64>,
+) -> Result<Vec<PathBuf>, FigureError> {
+    ensure_font()?;
+    std::fs::create_dir_all(dir).map_err(|source| FigureError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+
+    let mut figures = vec![fig5(rows), fig6(rows), fig7(rows), fig8(rows)];
+    if let Some(t_s) = extra_leakage_at_s {
+        figures.push(fig9(rows, t_s));
+    }
+    let t_range = time_range(rows);
+
+    let mut written = Vec::with_capacity(2 * figures.len());
+    for figure in &figures {
+        let png = render_png(figure, t_range)?;
+        written.push(write_file(dir, figure.stem, "png", &png)?);
+        let svg = render_svg(figure, t_range)?;
+        written.push(write_file(dir, figure.stem, "svg", svg.as_bytes())?);
+    }
+    Ok(written)
+}
+
+fn write_file(dir: &Path, stem: &str, ext: &str, bytes: &[u8]) -> Result<PathBuf, FigureError> {
+    let path = dir.join(format!("{stem}.{ext}"));
+    write_atomic(&path, bytes).map_err(|source| FigureError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    Ok(path)
+}
+
+/// Registers the bundled DejaVu Sans as `"sans-serif"` once per process.
+fn ensure_font() -> Result<(), FigureError> {
+    static REGISTERED: OnceLock<Result<(), String>> = OnceLock::new();
+    REGISTERED
+        .get_or_init(|| {
+            register_font(
+                FONT,
+                FontStyle::Normal,
+                include_bytes!("../assets/DejaVuSans.ttf"),
+            )
+            .map_err(|_| "assets/DejaVuSans.ttf is not a valid font".to_string())
+        })
+        .clone()
+        .map_err(|message| FigureError::Font { message })
+}
+
+// ---------------------------------------------------------------------------
+// Figure descriptions: plain data, independent of the backend.
+
+/// How a panel chooses its y-range.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum YRange {
+    /// Data min … max, padded by 10 %.
+    Padded,
+    /// Symmetric about zero, ±(1.1 · max |y|): for tracking errors.
+    Symmetric,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct LineStyle {
+    color: RGBColor,
+    width: u32,
+}
+
+impl LineStyle {
+    fn shape(self) -> ShapeStyle {
+        self.color.stroke_width(self.width)
+    }
+}
+
+/// Desired trajectory: wide and light, drawn underneath what tracks it.
+const REFERENCE: LineStyle = LineStyle {
+    color: REFERENCE_COLOR,
+    width: 4,
+};
+/// True (simulated) signal.
+const TRUE: LineStyle = LineStyle {
+    color: TRUE_COLOR,
+    width: 2,
+};
+/// Observer estimate, drawn on top of the true signal.
+const ESTIMATE: LineStyle = LineStyle {
+    color: ESTIMATE_COLOR,
+    width: 1,
+};
+/// Valve command, thin and light behind the tilt angle.
+const COMMAND: LineStyle = LineStyle {
+    color: COMMAND_COLOR,
+    width: 1,
+};
+
+#[derive(Debug)]
+struct Series {
+    label: String,
+    style: LineStyle,
+    points: Vec<(f64, f64)>,
+}
+
+#[derive(Debug)]
+struct Panel {
+    caption: String,
+    y_desc: String,
+    y_range: YRange,
+    /// Drawn in order: the last one is on top.
+    series: Vec<Series>,
+    /// A vertical dashed line at this time, with its legend label.
+    marker: Option<(f64, String)>,
+}
+
+#[derive(Debug)]
+struct Figure {
+    stem: &'static str,
+    title: String,
+    rows: usize,
+    cols: usize,
+    /// Row-major, `rows * cols` of them.
+    panels: Vec<Panel>,
+}
+
+fn series(
+    rows: &[TraceRow],
+    label: &str,
+    style: LineStyle,
+    y: impl Fn(&TraceRow) -> f64,
+) -> Series {
+    let points: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|r| (r.t_s, y(r)))
+        .filter(|(t, v)| t.is_finite() && v.is_finite())
+        .collect();
+    Series {
+        label: label.to_string(),
+        style,
+        points: decimate_min_max(points, MAX_POINTS_PER_SERIES),
+    }
+}
+
+fn panel(caption: &str, y_desc: &str, y_range: YRange, series: Vec<Series>) -> Panel {
+    Panel {
+        caption: caption.to_string(),
+        y_desc: y_desc.to_string(),
+        y_range,
+        series,
+        marker: None,
+    }
+}
+
+fn fig5(rows: &[TraceRow]) -> Figure {
+    let one = |caption: &str, y_desc: &str, label: &str, y: fn(&TraceRow) -> f64| {
+        panel(
+            caption,
+            y_desc,
+            YRange::Padded,
+            vec![series(rows, label, TRUE, y)],
+        )
+    };
+    Figure {
+        stem: PAPER_FIGURE_STEMS[0],
+        title: "Fig. 5 – Desired trajectories and their time derivatives".into(),
+        rows: 3,
+        cols: 2,
+        panels: vec![
+            one(
+                "desired motor speed ω_Md",
+                "ω_Md in rad/s",
+                "ω_Md",
+                |r| r.omega_ref_rad_s,
+            ),
+            one(
+                "desired pressure difference Δp_d",
+                "Δp_d in bar",
+                "Δp_d",
+                |r| r.dp_ref_bar,
+            ),
+            one(
+                "first derivative of ω_Md",
+                "dω_Md/dt in rad/s²",
+                "dω_Md/dt",
+                |r| r.omega_ref_dot_rad_s2,
+            ),
+            one(
+                "first derivative of Δp_d",
+                "dΔp_d/dt in bar/s",
+                "dΔp_d/dt",
+                |r| r.dp_ref_dot_bar_s,
+            ),
+            one(
+                "second derivative of ω_Md",
+                "d²ω_Md/dt² in rad/s³",
+                "d²ω_Md/dt²",
+                |r| r.omega_ref_ddot_rad_s3,
+            ),
+            one(
+                "second derivative of Δp_d",
+                "d²Δp_d/dt² in bar/s²",
+                "d²Δp_d/dt²",
+                |r| r.dp_ref_ddot_bar_s2,
+            ),
+        ],
+    }
+}
+
+fn leakage_panel(rows: &[TraceRow]) -> Panel {
+    panel(
+        "leakage volume flow q_U",
+        "q_U in L/min",
+        YRange::Padded,
+        vec![
+            series(rows, "true q_U", TRUE, |r| r.q_u_true_m3_s * M3_S_TO_L_MIN),
+            series(rows, "estimated q_U", ESTIMATE, |r| {
+                r.q_u_hat_m3_s * M3_S_TO_L_MIN
+            }),
+        ],
+    )
+}
+
+fn fig6(rows: &[TraceRow]) -> Figure {
+    Figure {
+        stem: PAPER_FIGURE_STEMS[1],
+        title: "Fig. 6 – Disturbance estimation".into(),
+        rows: 2,
+        cols: 1,
+        panels: vec![
+            panel(
+                "disturbance torque τ_U",
+                "τ_U in N·m",
+                YRange::Padded,
+                vec![
+                    series(rows, "true τ_U", TRUE, |r| r.tau_u_true_nm),
+                    series(rows, "estimated τ_U", ESTIMATE, |r| r.tau_u_hat_nm),
+                ],
+            ),
+            leakage_panel(rows),
+        ],
+    }
+}
+
+fn speed_error_panel(rows: &[TraceRow]) -> Panel {
+    panel(
+        "speed tracking error e_ω = ω_Md − ω_M",
+        "e_ω in rad/s",
+        YRange::Symmetric,
+        vec![series(rows, "e_ω", TRUE, |r| {
+            r.omega_ref_rad_s - r.omega_rad_s
+        })],
+    )
+}
+
+fn pressure_error_panel(rows: &[TraceRow]) -> Panel {
+    panel(
+        "pressure tracking error e_Δp = Δp_d − Δp",
+        "e_Δp in bar",
+        YRange::Symmetric,
+        vec![series(rows, "e_Δp", TRUE, |r| r.dp_ref_bar - r.dp_bar)],
+    )
+}
+
+fn fig7(rows: &[TraceRow]) -> Figure {
+    Figure {
+        stem: PAPER_FIGURE_STEMS[2],
+        title: "Fig. 7 – Tracking of pressure difference and motor speed".into(),
+        rows: 2,
+        cols: 2,
+        panels: vec![
+            panel(
+                "pressure difference Δp",
+                "Δp in bar",
+                YRange::Padded,
+                vec![
+                    series(rows, "desired Δp_d", REFERENCE, |r| r.dp_ref_bar),
+                    series(rows, "Δp", TRUE, |r| r.dp_bar),
+                ],
+            ),
+            panel(
+                "motor speed ω_M",
+                "ω_M in rad/s",
+                YRange::Padded,
+                vec![
+                    series(rows, "desired ω_Md", REFERENCE, |r| r.omega_ref_rad_s),
+                    series(rows, "ω_M", TRUE, |r| r.omega_rad_s),
+                ],
+            ),
+            pressure_error_panel(rows),
+            speed_error_panel(rows),
+        ],
+    }
+}
+
+fn fig8(rows: &[TraceRow]) -> Figure {
+    Figure {
+        stem: PAPER_FIGURE_STEMS[3],
+        title: "Fig. 8 – Normalised tilt angles of pump and motor".into(),
+        rows: 2,
+        cols: 1,
+        panels: vec![
+            panel(
+                "pump: tilt angle α_P and valve command u_P",
+                "α_P, u_P (normalised) in –",
+                YRange::Padded,
+                vec![
+                    series(rows, "command u_P", COMMAND, |r| r.u_p),
+                    series(rows, "tilt angle α_P", TRUE, |r| r.alpha_p),
+                ],
+            ),
+            panel(
+                "motor: tilt angle α_M and valve command u_M",
+                "α_M, u_M (normalised) in –",
+                YRange::Padded,
+                vec![
+                    series(rows, "command u_M", COMMAND, |r| r.u_m),
+                    series(rows, "tilt angle α_M", TRUE, |r| r.alpha_m),
+                ],
+            ),
+        ],
+    }
+}
+
+fn fig9(rows: &[TraceRow], extra_leakage_at_s: f64) -> Figure {
+    let marker = extra_leakage_at_s.is_finite().then(|| {
+        (
+            extra_leakage_at_s,
+            format!("extra leakage from {extra_leakage_at_s} s"),
+        )
+    });
+    let mut panels = vec![
+        leakage_panel(rows),
+        speed_error_panel(rows),
+        pressure_error_panel(rows),
+    ];
+    for p in &mut panels {
+        p.marker = marker.clone();
+    }
+    Figure {
+        stem: PAPER_FIGURE_STEMS[4],
+        title: match marker {
+            Some(_) => format!(
+                "Fig. 9 – Leakage estimation and tracking errors with an extra leakage from {extra_leakage_at_s} s"
+            ),
+            None => "Fig. 9 – Leakage estimation and tracking errors with an extra leakage".into(),
+        },
+        rows: 3,
+        cols: 1,
+        panels,
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Data reduction and ranges.
+
+/// Keeps at most `max_points` points: the minimum and the maximum of each of
+/// `max_points / 2` equal-count buckets, in time order.
+fn decimate_min_max(points: Vec<(f64, f64)>, max_points: usize) -> Vec<(f64, f64)> {
+    let buckets = max_points / 2;
+    if points.len() <= max_points || buckets == 0 {
+        return points;
+    }
+    let bucket_len = points.len().div_ceil(buckets);
+    let mut out = Vec::with_capacity(2 * buckets);
+    for chunk in points.chunks(bucket_len) {
+        let (mut i_min, mut i_max) = (0, 0);
+        for (i, &(_, y)) in chunk.iter().enumerate() {
+            if y < chunk[i_min].1 {
+                i_min = i;
+            }
+            if y > chunk[i_max].1 {
+                i_max = i;
+            }
+        }
+        let (first, second) = if i_min <= i_max {
+            (i_min, i_max)
+        } else {
+            (i_max, i_min)
+        };
+        out.push(chunk[first]);
+        if second != first {
+            out.push(chunk[second]);
+        }
+    }
+    out
+}
+
+/// Finite min and max of `values`, or `None` if there is none.
+fn finite_bounds(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    values
+        .filter(|v| v.is_finite())
+        .fold(None, |acc, v| match acc {
+            None => Some((v, v)),
+            Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
+        })
+}
+
+/// Time axis of the whole run; `0..1` when there is nothing to show.
+fn time_range(rows: &[TraceRow]) -> (f64, f64) {
+    match finite_bounds(rows.iter().map(|r| r.t_s)) {
+        None => (0.0, 1.0),
+        Some((lo, hi)) if hi > lo => (lo, hi),
+        Some((lo, _)) => (lo, lo + 1.0),
+    }
+}
+
+/// The y-range of a panel: never empty, never non-finite.
+fn y_range(mode: YRange, bounds: Option<(f64, f64)>) -> (f64, f64) {
+    const PAD: f64 = 0.1;
+    let Some((lo, hi)) = bounds else {
+        return (-1.0, 1.0);
+    };
+    let range = match mode {
+        YRange::Symmetric => {
+            let m = lo.abs().max(hi.abs());
+            let m = if m > 0.0 { m * (1.0 + PAD) } else { 1.0 };
+            (-m, m)
+        }
+        YRange::Padded => {
+            let scale = lo.abs().max(hi.abs());
+            let span = hi - lo;
+            // A constant (or numerically constant) signal gets a band around it.
+            let pad = if span > 1e-9 * scale {
+                PAD * span
+            } else if scale > 0.0 {
+                PAD * scale
+            } else {
+                1.0
+            };
+            (lo - pad, hi + pad)
+        }
+    };
+    if range.0.is_finite() && range.1.is_finite() && range.1 > range.0 {
+        range
+    } else if hi > lo {
+        (lo, hi)
+    } else {
+        (-1.0, 1.0)
+    }
+}
+
+fn panel_y_range(panel: &Panel) -> (f64, f64) {
+    let bounds = finite_bounds(
+        panel
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|&(_, y)| y)),
+    );
+    y_range(panel.y_range, bounds)
+}
+
+// ---------------------------------------------------------------------------
+// Rendering.
+
+fn render_png(figure: &Figure, t_range: (f64, f64)) -> Result<Vec<u8>, FigureError> {
+    let (w, h) = FIGURE_SIZE_PX;
+    let mut rgb = vec![0u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        draw_figure(&root, figure, t_range)
+            .and_then(|()| root.present().map_err(|e| e.to_string()))
+            .map_err(|message| FigureError::Draw {
+                figure: figure.stem,
+                message,
+            })?;
+    }
+    encode_png(&rgb, w, h).map_err(|e| FigureError::PngEncode {
+        figure: figure.stem,
+        message: e.to_string(),
+    })
+}
+
+fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>, png::EncodingError> {
+    let mut out = Vec::new();
+    let mut encoder = png::Encoder::new(&mut out, w, h);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header()?;
+    writer.write_image_data(rgb)?;
+    writer.finish()?;
+    Ok(out)
+}
+
+fn render_svg(figure: &Figure, t_range: (f64, f64)) -> Result<String, FigureError> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, FIGURE_SIZE_PX).into_drawing_area();
+        draw_figure(&root, figure, t_range)
+            .and_then(|()| root.present().map_err(|e| e.to_string()))
+            .map_err(|message| FigureError::Draw {
+                figure: figure.stem,
+                message,
+            })?;
+    }
+    Ok(svg)
+}
+
+fn draw_figure<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    figure: &Figure,
+    t_range: (f64, f64),
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let body = root
+        .titled(
+            &figure.title,
+            (FONT, TITLE_FONT_PX).into_font().color(&BLACK),
+        )
+        .map_err(|e| e.to_string())?;
+    let areas = body.split_evenly((figure.rows, figure.cols));
+    for (area, panel) in areas.iter().zip(&figure.panels) {
+        draw_panel(area, panel, t_range)?;
+    }
+    Ok(())
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+    (t0, t1): (f64, f64),
+) -> Result<(), String> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let (y0, y1) = panel_y_range(panel);
+
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.caption, (FONT, CAPTION_FONT_PX))
+        .margin_left(8)
+        .margin_right(16)
+        .margin_top(4)
+        .margin_bottom(4)
+        .x_label_area_size(38)
+        .y_label_area_size(78)
+        .build_cartesian_2d(t0..t1, y0..y1)
+        .map_err(err)?;
+
+    chart
+        .configure_mesh()
+        .x_desc("t in s")
+        .y_desc(panel.y_desc.as_str())
+        .x_labels(11)
+        .y_labels(6)
+        .label_style((FONT, TICK_FONT_PX))
+        .axis_desc_style((FONT, AXIS_DESC_FONT_PX))
+        .bold_line_style(BLACK.mix(0.12))
+        .light_line_style(TRANSPARENT)
+        .draw()
+        .map_err(err)?;
+
+    for s in &panel.series {
+        let style = s.style.shape();
+        chart
+            .draw_series(LineSeries::new(s.points.iter().copied(), style))
+            .map_err(err)?
+            .label(s.label.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+    }
+
+    let mut legend_entries = panel.series.len();
+    if let Some((t_marker, label)) = &panel.marker {
+        let style = MARKER_COLOR.stroke_width(2);
+        let visible = (t0..=t1).contains(t_marker);
+        let line = if visible {
+            vec![(*t_marker, y0), (*t_marker, y1)]
+        } else {
+            Vec::new()
+        };
+        chart
+            .draw_series(DashedLineSeries::new(line, 8, 5, style))
+            .map_err(err)?
+            .label(label.as_str())
+            .legend(move |(x, y)| DashedPathElement::new(vec![(x, y), (x + 24, y)], 6, 4, style));
+        legend_entries += 1;
+    }
+
+    if legend_entries > 1 {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .label_font((FONT, LEGEND_FONT_PX))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK.mix(0.4))
+            .margin(8)
+            .draw()
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashSet;
+    use std::f64::consts::TAU;
+
+    /// 2001 rows over 2 s with smooth signals, a small chattering error and
+    /// switching valve commands.
+    fn synthetic_rows(n: usize) -> Vec<TraceRow> {
+        (0..n)
+            .map(|i| {
+                let t = i as f64 * 1e-3;
+                let w = TAU * 0.5;
+                let chatter = if i % 2 == 0 { 1.0 } else { -1.0 };
+                let omega_ref = 100.0 * (w * t).sin();
+                let dp_ref = 50.0 + 20.0 * (w * t).cos();
+                TraceRow {
+                    t_s: t,
+                    omega_ref_rad_s: omega_ref,
+                    omega_ref_dot_rad_s2: 100.0 * w * (w * t).cos(),
+                    omega_ref_ddot_rad_s3: -100.0 * w * w * (w * t).sin(),
+                    omega_ref_dddot_rad_s4: -100.0 * w * w * w * (w * t).cos(),
+                    omega_rad_s: omega_ref - 0.2 * (3.0 * w * t).sin() - 0.05 * chatter,
+                    omega_meas_rad_s: omega_ref,
+                    dp_ref_bar: dp_ref,
+                    dp_ref_dot_bar_s: -20.0 * w * (w * t).sin(),
+                    dp_ref_ddot_bar_s2: -20.0 * w * w * (w * t).cos(),
+                    dp_bar: dp_ref - 0.01 * (5.0 * w * t).sin() - 0.003 * chatter,
+                    dp_meas_bar: dp_ref,
+                    alpha_p: 0.5 + 0.3 * (w * t).sin(),
+                    alpha_m: 0.8 - 0.1 * (w * t).cos(),
+                    u_p: 0.5 + 0.3 * (w * t).sin() + 0.2 * chatter,
+                    u_m: 0.8 - 0.1 * (w * t).cos() + 0.1 * chatter,
+                    s_p: 0.0,
+                    s_m: 0.0,
+                    q_u_true_m3_s: 1e-5 * (1.0 + 0.5 * (w * t).sin())
+                        + if t >= 1.0 { 5e-6 } else { 0.0 },
+                    q_u_hat_m3_s: 1e-5 * (1.0 + 0.5 * (w * t - 0.1).sin())
+                        + if t >= 1.05 { 5e-6 } else { 0.0 },
+                    tau_u_true_nm: 200.0 + 50.0 * (w * t).cos(),
+                    tau_u_hat_nm: 200.0 + 50.0 * (w * t - 0.05).cos() + chatter,
+                }
+            })
+            .collect()
+    }
+
+    fn file_names(paths: &[PathBuf]) -> Vec<String> {
+        paths
+            .iter()
+            .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+            .collect()
+    }
+
+    /// Decodes a PNG and returns (width, height, number of distinct colours).
+    fn decode_png(path: &Path) -> (u32, u32, usize) {
+        let file = std::fs::File::open(path).unwrap();
+        let decoder = png::Decoder::new(file);
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!(info.color_type, png::ColorType::Rgb);
+        let bytes = &buf[..info.buffer_size()];
+        let colors: HashSet<&[u8]> = bytes.chunks_exact(3).collect();
+        (info.width, info.height, colors.len())
+    }
+
+    fn check_outputs(paths: &[PathBuf]) {
+        for path in paths {
+            assert!(path.is_file(), "{} missing", path.display());
+            match path.extension().and_then(|e| e.to_str()) {
+                Some("png") => {
+                    let (w, h, colors) = decode_png(path);
+                    assert_eq!((w, h), FIGURE_SIZE_PX, "{}", path.display());
+                    assert!(colors > 8, "{} has only {colors} colours", path.display());
+                }
+                Some("svg") => {
+                    let text = std::fs::read_to_string(path).unwrap();
+                    assert!(text.trim_start().starts_with("<svg"), "{}", path.display());
+                    assert!(text.trim_end().ends_with("</svg>"), "{}", path.display());
+                    assert!(text.contains("t in s"), "{} lacks x label", path.display());
+                }
+                other => panic!("unexpected extension {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn writes_png_and_svg_of_fig5_to_fig8_without_extra_leakage() {
+        let dir = tempfile::tempdir().unwrap();
+        let paths = write_paper_figures(dir.path(), &synthetic_rows(2001), None).unwrap();
+        assert_eq!(
+            file_names(&paths),
+            [
+                "fig5_references.png",
+                "fig5_references.svg",
+                "fig6_disturbances.png",
+                "fig6_disturbances.svg",
+                "fig7_tracking.png",
+                "fig7_tracking.svg",
+                "fig8_tilt_angles.png",
+                "fig8_tilt_angles.svg",
+            ]
+        );
+        check_outputs(&paths);
+        // Only the figures, no temporary files left behind.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 8);
+    }
+
+    #[test]
+    fn writes_fig9_with_marker_when_extra_leakage_is_given() {
+        let dir = tempfile::tempdir().unwrap();
+        let paths = write_paper_figures(dir.path(), &synthetic_rows(2001), Some(1.0)).unwrap();
+        assert_eq!(paths.len(), 10);
+        assert_eq!(
+            file_names(&paths[8..]),
+            ["fig9_extra_leakage.png", "fig9_extra_leakage.svg"]
+        );
+        check_outputs(&paths);
+        let svg = std::fs::read_to_string(&paths[9]).unwrap();
+        assert!(svg.contains("extra leakage from 1 s"));
+        assert!(svg.contains("q_U in L/min"));
+    }
+
+    #[test]
+    fn svg_labels_carry_units() {
+        let dir = tempfile::tempdir().unwrap();
+        let paths = write_paper_figures(dir.path(), &synthetic_rows(201), None).unwrap();
+        let fig7 = std::fs::read_to_string(&paths[5]).unwrap();
+        for label in ["Δp in bar", "ω_M in rad/s", "e_Δp in bar", "e_ω in rad/s"] {
+            assert!(fig7.contains(label), "fig7 lacks {label}");
+        }
+    }
+
+    #[test]
+    fn all_zero_data_does_not_panic() {
+        let dir = tempfile::tempdir().unwrap();
+        let rows: Vec<TraceRow> = (0..2001)
+            .map(|i| TraceRow {
+                t_s: i as f64 * 1e-3,
+                ..TraceRow::default()
+            })
+            .collect();
+        let paths = write_paper_figures(dir.path(), &rows, Some(0.5)).unwrap();
+        check_outputs(&paths);
+    }
+
+    #[test]
+    fn empty_single_and_non_finite_data_do_not_panic() {
+        let dir = tempfile::tempdir().unwrap();
+        assert_eq!(write_paper_figures(dir.path(), &[], None).unwrap().len(), 8);
+        let one = [TraceRow::default()];
+        assert_eq!(
+            write_paper_figures(dir.path(), &one, Some(f64::NAN))
+                .unwrap()
+                .len(),
+            10
+        );
+        let mut rows = synthetic_rows(101);
+        rows[10].dp_bar = f64::NAN;
+        rows[20].omega_rad_s = f64::INFINITY;
+        rows[30].t_s = f64::NAN;
+        rows[40].q_u_hat_m3_s = f64::NEG_INFINITY;
+        let paths = write_paper_figures(dir.path(), &rows, Some(50.0)).unwrap();
+        check_outputs(&paths);
+    }
+
+    #[test]
+    fn decimation_keeps_extremes_and_bounds_the_count() {
+        let points: Vec<(f64, f64)> = (0..10_001)
+            .map(|i| (i as f64, if i % 2 == 0 { 1.0 } else { -1.0 } * i as f64))
+            .collect();
+        let reduced = decimate_min_max(points.clone(), MAX_POINTS_PER_SERIES);
+        assert!(reduced.len() <= MAX_POINTS_PER_SERIES);
+        assert!(reduced.windows(2).all(|w| w[0].0 < w[1].0), "time order");
+        let max = reduced.iter().map(|p| p.1).fold(f64::MIN, f64::max);
+        let min = reduced.iter().map(|p| p.1).fold(f64::MAX, f64::min);
+        assert_eq!((min, max), (-9999.0, 10_000.0));
+        let short = points[..50].to_vec();
+        assert_eq!(
+            decimate_min_max(short.clone(), MAX_POINTS_PER_SERIES),
+            short
+        );
+    }
+
+    #[test]
+    fn y_ranges_are_padded_symmetric_and_never_empty() {
+        let close =
+            |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12;
+        assert!(close(
+            y_range(YRange::Padded, Some((0.0, 10.0))),
+            (-1.0, 11.0)
+        ));
+        assert!(close(
+            y_range(YRange::Symmetric, Some((-0.2, 0.1))),
+            (-0.22, 0.22)
+        ));
+        assert!(close(y_range(YRange::Padded, Some((5.0, 5.0))), (4.5, 5.5)));
+        assert!(close(
+            y_range(YRange::Padded, Some((0.0, 0.0))),
+            (-1.0, 1.0)
+        ));
+        assert!(close(
+            y_range(YRange::Symmetric, Some((0.0, 0.0))),
+            (-1.0, 1.0)
+        ));
+        assert!(close(y_range(YRange::Padded, None), (-1.0, 1.0)));
+        let (lo, hi) = y_range(YRange::Padded, Some((-f64::MAX, f64::MAX)));
+        assert!(lo.is_finite() && hi.is_finite() && hi > lo);
+    }
+}

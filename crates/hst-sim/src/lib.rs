@@ -1,0 +1,2 @@
+//! Scenarios, sensors, the closed-loop runner and metrics of hst (std).
+pub mod trace;

@@ -1,0 +1,98 @@
+//! One row per controller sample: what the simulated plant did (true), what the
+//! controller saw (meas) and what it computed. Boundary units (bar, rad/s) in
+//! the field names; `trace.csv` has exactly these columns in this order.
+
+/// A controller sample of a closed-loop or open-loop run.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TraceRow {
+    /// Sample instant.
+    pub t_s: f64,
+    /// Desired motor speed ω_Md and its first three derivatives.
+    pub omega_ref_rad_s: f64,
+    pub omega_ref_dot_rad_s2: f64,
+    pub omega_ref_ddot_rad_s3: f64,
+    pub omega_ref_dddot_rad_s4: f64,
+    /// True motor speed ω_M (simulated plant).
+    pub omega_rad_s: f64,
+    /// Motor speed as the controller estimated it from the encoder.
+    pub omega_meas_rad_s: f64,
+    /// Desired pressure difference Δp_d (eq. 43) and its derivatives (eq. 44–45).
+    pub dp_ref_bar: f64,
+    pub dp_ref_dot_bar_s: f64,
+    pub dp_ref_ddot_bar_s2: f64,
+    /// True pressure difference Δp = p_A − p_B.
+    pub dp_bar: f64,
+    /// Pressure difference from the two noisy line-pressure sensors.
+    pub dp_meas_bar: f64,
+    /// Normalised tilt angles α̃_P, α̃_M of the simulated plant.
+    pub alpha_p: f64,
+    pub alpha_m: f64,
+    /// Valve commands u_P, u_M held over the following sample.
+    pub u_p: f64,
+    pub u_m: f64,
+    /// Sliding variables s_P (bar/s) and s_M (rad/s²), eq. 21–22.
+    pub s_p: f64,
+    pub s_m: f64,
+    /// Lumped leakage flow q_U: the true one (as the nominal model sees it) and the observer's.
+    pub q_u_true_m3_s: f64,
+    pub q_u_hat_m3_s: f64,
+    /// Lumped disturbance torque τ_U: true (as the nominal model sees it) and the observer's.
+    pub tau_u_true_nm: f64,
+    pub tau_u_hat_nm: f64,
+}
+
+/// Column names of [`TraceRow`], in field order, as written to `trace.csv`.
+pub const TRACE_COLUMNS: [&str; 22] = [
+    "t_s",
+    "omega_ref_rad_s",
+    "omega_ref_dot_rad_s2",
+    "omega_ref_ddot_rad_s3",
+    "omega_ref_dddot_rad_s4",
+    "omega_rad_s",
+    "omega_meas_rad_s",
+    "dp_ref_bar",
+    "dp_ref_dot_bar_s",
+    "dp_ref_ddot_bar_s2",
+    "dp_bar",
+    "dp_meas_bar",
+    "alpha_p",
+    "alpha_m",
+    "u_p",
+    "u_m",
+    "s_p",
+    "s_m",
+    "q_u_true_m3_s",
+    "q_u_hat_m3_s",
+    "tau_u_true_nm",
+    "tau_u_hat_nm",
+];
+
+impl TraceRow {
+    /// The row's values in the order of [`TRACE_COLUMNS`].
+    pub fn values(&self) -> [f64; 22] {
+        [
+            self.t_s,
+            self.omega_ref_rad_s,
+            self.omega_ref_dot_rad_s2,
+            self.omega_ref_ddot_rad_s3,
+            self.omega_ref_dddot_rad_s4,
+            self.omega_rad_s,
+            self.omega_meas_rad_s,
+            self.dp_ref_bar,
+            self.dp_ref_dot_bar_s,
+            self.dp_ref_ddot_bar_s2,
+            self.dp_bar,
+            self.dp_meas_bar,
+            self.alpha_p,
+            self.alpha_m,
+            self.u_p,
+            self.u_m,
+            self.s_p,
+            self.s_m,
+            self.q_u_true_m3_s,
+            self.q_u_hat_m3_s,
+            self.tau_u_true_nm,
+            self.tau_u_hat_nm,
+        ]
+    }
+}
