@@ -77,7 +77,10 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
 
-    const PUMP: AngleLimits = AngleLimits { min: -1.0, max: 1.0 };
+    const PUMP: AngleLimits = AngleLimits {
+        min: -1.0,
+        max: 1.0,
+    };
 
     #[test]
     fn free_motion_is_the_first_order_lag() {
@@ -112,7 +115,10 @@ mod tests {
 
     #[test]
     fn motor_lower_stop_is_epsilon() {
-        let motor = AngleLimits { min: 0.25, max: 1.0 };
+        let motor = AngleLimits {
+            min: 0.25,
+            max: 1.0,
+        };
         let path = ActuatorPath::new(0.3, 0.0, 0.1, motor);
         assert_eq!(path.at(1.0), 0.25);
         assert!(path.at(0.001) > 0.25);

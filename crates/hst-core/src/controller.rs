@@ -246,12 +246,17 @@ impl ControllerConfig {
             || self.observer_s_b2_per_s * self.sample_time_s >= 1.0
         {
             // forward Euler of the observer needs s_B T_s < 1
-            return Err(ConfigError::OutOfRange("observer_s_b*_per_s × sample_time_s"));
+            return Err(ConfigError::OutOfRange(
+                "observer_s_b*_per_s × sample_time_s",
+            ));
         }
         if self.encoder_counts_per_rev == 0 {
             return Err(ConfigError::NotPositive("encoder_counts_per_rev"));
         }
-        positive(self.speed_estimator_bandwidth_rad_s, "speed_estimator_bandwidth_rad_s")?;
+        positive(
+            self.speed_estimator_bandwidth_rad_s,
+            "speed_estimator_bandwidth_rad_s",
+        )?;
         if !(self.u_md > 0.0 && self.u_md <= 1.0 && self.u_md >= n.motor_min_displacement) {
             return Err(ConfigError::OutOfRange("u_md"));
         }

@@ -122,7 +122,10 @@ mod tests {
                 samples += 1;
             }
         }
-        (libm::sqrt(sq_est / samples as f64), libm::sqrt(sq_diff / samples as f64))
+        (
+            libm::sqrt(sq_est / samples as f64),
+            libm::sqrt(sq_diff / samples as f64),
+        )
     }
 
     #[test]

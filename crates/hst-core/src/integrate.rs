@@ -188,14 +188,13 @@ impl<const N: usize> Dopri5<N> {
             let k5 = sys.rate(t + C5 * step, &y);
             for i in 0..N {
                 y[i] = x[i]
-                    + step
-                        * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+                    + step * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
             }
             let k6 = sys.rate(t + step, &y);
             let mut x_new = x;
             for i in 0..N {
-                x_new[i] = x[i]
-                    + step * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
+                x_new[i] =
+                    x[i] + step * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
             }
             let k7 = sys.rate(t + step, &x_new);
             stats.evaluations += 6;
@@ -203,8 +202,7 @@ impl<const N: usize> Dopri5<N> {
             let mut finite = true;
             for i in 0..N {
                 let e = step
-                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i]
-                        + E7 * k7[i]);
+                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
                 let sc = self.abs_tol[i]
                     + self.rel_tol * libm::fmax(libm::fabs(x[i]), libm::fabs(x_new[i]));
                 let r = e / sc;
@@ -264,7 +262,10 @@ mod tests {
 
     impl Oscillator {
         fn exact(&self, t: f64) -> [f64; 2] {
-            [libm::cos(self.omega * t), -self.omega * libm::sin(self.omega * t)]
+            [
+                libm::cos(self.omega * t),
+                -self.omega * libm::sin(self.omega * t),
+            ]
         }
     }
 

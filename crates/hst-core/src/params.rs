@@ -58,7 +58,10 @@ pub struct AngleLimits {
 impl DriveParams {
     /// Limits of the normalised pump angle α̃_P.
     pub fn pump_limits(&self) -> AngleLimits {
-        AngleLimits { min: -1.0, max: 1.0 }
+        AngleLimits {
+            min: -1.0,
+            max: 1.0,
+        }
     }
 
     /// Limits of the normalised motor angle α̃_M.

@@ -159,7 +159,8 @@ pub fn pressure_reference(
     dp_max_pa: f64,
 ) -> PressureReference {
     let k = 1.0 / (u_md * motor_displacement_m3_per_rad);
-    let dp = k * (inertia_kg_m2 * r.omega_dot + damping_nm_s_per_rad * r.omega_rad_s + tau_u_hat_nm);
+    let dp =
+        k * (inertia_kg_m2 * r.omega_dot + damping_nm_s_per_rad * r.omega_rad_s + tau_u_hat_nm);
     if libm::fabs(dp) > dp_max_pa {
         return PressureReference {
             dp_pa: crate::math::clamp(dp, -dp_max_pa, dp_max_pa),
@@ -202,17 +203,39 @@ mod tests {
         for t in [0.7, 1.9, 3.0, 4.2, 5.3] {
             let r = traj.at(t);
             let (a, b) = (traj.at(t - h), traj.at(t + h));
-            assert_relative_eq!(r.omega_dot, (b.omega_rad_s - a.omega_rad_s) / (2.0 * h), max_relative = 1e-6);
-            assert_relative_eq!(r.omega_ddot, (b.omega_dot - a.omega_dot) / (2.0 * h), max_relative = 1e-5, epsilon = 1e-6);
-            assert_relative_eq!(r.omega_dddot, (b.omega_ddot - a.omega_ddot) / (2.0 * h), max_relative = 1e-5, epsilon = 1e-6);
+            assert_relative_eq!(
+                r.omega_dot,
+                (b.omega_rad_s - a.omega_rad_s) / (2.0 * h),
+                max_relative = 1e-6
+            );
+            assert_relative_eq!(
+                r.omega_ddot,
+                (b.omega_dot - a.omega_dot) / (2.0 * h),
+                max_relative = 1e-5,
+                epsilon = 1e-6
+            );
+            assert_relative_eq!(
+                r.omega_dddot,
+                (b.omega_ddot - a.omega_ddot) / (2.0 * h),
+                max_relative = 1e-5,
+                epsilon = 1e-6
+            );
         }
     }
 
     #[test]
     fn segments_chain_and_hold() {
         let segs = [
-            Segment { from_s: 0.5, to_s: 5.5, omega_rad_s: 120.0 },
-            Segment { from_s: 6.5, to_s: 9.5, omega_rad_s: 40.0 },
+            Segment {
+                from_s: 0.5,
+                to_s: 5.5,
+                omega_rad_s: 120.0,
+            },
+            Segment {
+                from_s: 6.5,
+                to_s: 9.5,
+                omega_rad_s: 40.0,
+            },
         ];
         let traj = SpeedTrajectory::new(0.0, &segs).unwrap();
         assert_eq!(traj.at(0.2).omega_rad_s, 0.0);
@@ -222,19 +245,35 @@ mod tests {
         assert_relative_eq!(traj.at(8.0).omega_rad_s, 80.0, epsilon = 1e-9);
         assert_eq!(traj.at(10.0).omega_rad_s, 40.0);
         // peak acceleration of the 7th-order move: 35/16 Δω/T
-        assert_relative_eq!(traj.at(3.0).omega_dot, 35.0 / 16.0 * 120.0 / 5.0, epsilon = 1e-9);
+        assert_relative_eq!(
+            traj.at(3.0).omega_dot,
+            35.0 / 16.0 * 120.0 / 5.0,
+            epsilon = 1e-9
+        );
     }
 
     #[test]
     fn bad_segments_are_rejected() {
-        let backwards = [Segment { from_s: 2.0, to_s: 1.0, omega_rad_s: 1.0 }];
+        let backwards = [Segment {
+            from_s: 2.0,
+            to_s: 1.0,
+            omega_rad_s: 1.0,
+        }];
         assert_eq!(
             SpeedTrajectory::new(0.0, &backwards).unwrap_err(),
             TrajectoryError::EndsBeforeStart { index: 0 }
         );
         let overlap = [
-            Segment { from_s: 0.0, to_s: 2.0, omega_rad_s: 1.0 },
-            Segment { from_s: 1.0, to_s: 3.0, omega_rad_s: 2.0 },
+            Segment {
+                from_s: 0.0,
+                to_s: 2.0,
+                omega_rad_s: 1.0,
+            },
+            Segment {
+                from_s: 1.0,
+                to_s: 3.0,
+                omega_rad_s: 2.0,
+            },
         ];
         assert_eq!(
             SpeedTrajectory::new(0.0, &overlap).unwrap_err(),
@@ -244,10 +283,19 @@ mod tests {
 
     #[test]
     fn pressure_reference_is_the_torque_balance_at_u_md() {
-        let r = SpeedReference { omega_rad_s: 100.0, omega_dot: 10.0, omega_ddot: 2.0, omega_dddot: 1.0 };
+        let r = SpeedReference {
+            omega_rad_s: 100.0,
+            omega_dot: 10.0,
+            omega_ddot: 2.0,
+            omega_dddot: 1.0,
+        };
         let (j, d, v, u) = (3.5, 0.8, 1.2732e-5, 0.8);
         let p = pressure_reference(j, d, v, u, 50.0, &r, 4e7);
-        assert_relative_eq!(p.dp_pa * u * v, j * 10.0 + d * 100.0 + 50.0, max_relative = 1e-12);
+        assert_relative_eq!(
+            p.dp_pa * u * v,
+            j * 10.0 + d * 100.0 + 50.0,
+            max_relative = 1e-12
+        );
         assert_relative_eq!(p.dp_dot * u * v, j * 2.0 + d * 10.0, max_relative = 1e-12);
         assert_relative_eq!(p.dp_ddot * u * v, j * 1.0 + d * 2.0, max_relative = 1e-12);
         let limited = pressure_reference(j, d, v, u, 50.0, &r, 1e7);

@@ -25,12 +25,15 @@
 //! keeping the minimum and the maximum of each time bucket, which keeps the
 //! envelope of chattering signals visible. Non-finite samples are skipped.
 
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use hst_sim::trace::TraceRow;
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{register_font, FontStyle};
 
 use crate::atomic::write_atomic;
@@ -183,12 +186,18 @@ impl LineStyle {
 /// Desired trajectory: wide and light, drawn underneath what tracks it.
 const REFERENCE: LineStyle = LineStyle {
     color: REFERENCE_COLOR,
-    width: 4,
+    width: 3,
 };
 /// True (simulated) signal.
 const TRUE: LineStyle = LineStyle {
     color: TRUE_COLOR,
     width: 2,
+};
+/// Measured-against-reference or error signal: thin, so chattering stays
+/// readable.
+const ACTUAL: LineStyle = LineStyle {
+    color: TRUE_COLOR,
+    width: 1,
 };
 /// Observer estimate, drawn on top of the true signal.
 const ESTIMATE: LineStyle = LineStyle {
@@ -352,7 +361,7 @@ fn speed_error_panel(rows: &[TraceRow]) -> Panel {
         "speed tracking error e_ω = ω_Md − ω_M",
         "e_ω in rad/s",
         YRange::Symmetric,
-        vec![series(rows, "e_ω", TRUE, |r| {
+        vec![series(rows, "e_ω", ACTUAL, |r| {
             r.omega_ref_rad_s - r.omega_rad_s
         })],
     )
@@ -363,7 +372,7 @@ fn pressure_error_panel(rows: &[TraceRow]) -> Panel {
         "pressure tracking error e_Δp = Δp_d − Δp",
         "e_Δp in bar",
         YRange::Symmetric,
-        vec![series(rows, "e_Δp", TRUE, |r| r.dp_ref_bar - r.dp_bar)],
+        vec![series(rows, "e_Δp", ACTUAL, |r| r.dp_ref_bar - r.dp_bar)],
     )
 }
 
@@ -380,7 +389,7 @@ fn fig7(rows: &[TraceRow]) -> Figure {
                 YRange::Padded,
                 vec![
                     series(rows, "desired Δp_d", REFERENCE, |r| r.dp_ref_bar),
-                    series(rows, "Δp", TRUE, |r| r.dp_bar),
+                    series(rows, "Δp", ACTUAL, |r| r.dp_bar),
                 ],
             ),
             panel(
@@ -389,7 +398,7 @@ fn fig7(rows: &[TraceRow]) -> Figure {
                 YRange::Padded,
                 vec![
                     series(rows, "desired ω_Md", REFERENCE, |r| r.omega_ref_rad_s),
-                    series(rows, "ω_M", TRUE, |r| r.omega_rad_s),
+                    series(rows, "ω_M", ACTUAL, |r| r.omega_rad_s),
                 ],
             ),
             pressure_error_panel(rows),
@@ -558,12 +567,51 @@ fn panel_y_range(panel: &Panel) -> (f64, f64) {
 // ---------------------------------------------------------------------------
 // Rendering.
 
+/// Height of the strip above each plot that holds its caption and legend.
+const HEADER_PX: u32 = 26;
+/// Width of the area left of each plot for tick labels and the y description.
+const Y_LABEL_AREA_PX: u32 = 80;
+const X_LABEL_AREA_PX: u32 = 40;
+const PANEL_MARGIN_LEFT_PX: u32 = 8;
+const PANEL_MARGIN_RIGHT_PX: u32 = 18;
+const LEGEND_SAMPLE_PX: i32 = 26;
+const X_TICKS: usize = 11;
+const Y_TICKS: usize = 6;
+
+/// What the output format needs from the drawing code.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Target {
+    /// Rasterised by plotters itself.
+    Png,
+    /// Rasterised later by the viewer.
+    Svg,
+}
+
+impl Target {
+    /// Whether wide lines go out one element per segment. Plotters' bitmap
+    /// backend fills a wide polyline as one polygon, which throws spikes on
+    /// zig-zagging (chattering) data; an SVG viewer joins segments properly.
+    fn wide_lines_as_segments(self) -> bool {
+        self == Target::Png
+    }
+
+    /// Text as handed to the backend. Plotters' ab_glyph renderer drops each
+    /// glyph's left side bearing, which makes word gaps uneven ("t in s" reads
+    /// "tin s"); an en space (U+2002) keeps every gap visible in the PNG.
+    fn text(self, text: &str) -> Cow<'_, str> {
+        match self {
+            Target::Png if text.contains(' ') => Cow::Owned(text.replace(' ', "\u{2002}")),
+            _ => Cow::Borrowed(text),
+        }
+    }
+}
+
 fn render_png(figure: &Figure, t_range: (f64, f64)) -> Result<Vec<u8>, FigureError> {
     let (w, h) = FIGURE_SIZE_PX;
     let mut rgb = vec![0u8; w as usize * h as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        draw_figure(&root, figure, t_range)
+        draw_figure(&root, figure, t_range, Target::Png)
             .and_then(|()| root.present().map_err(|e| e.to_string()))
             .map_err(|message| FigureError::Draw {
                 figure: figure.stem,
@@ -591,7 +639,7 @@ fn render_svg(figure: &Figure, t_range: (f64, f64)) -> Result<String, FigureErro
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, FIGURE_SIZE_PX).into_drawing_area();
-        draw_figure(&root, figure, t_range)
+        draw_figure(&root, figure, t_range, Target::Svg)
             .and_then(|()| root.present().map_err(|e| e.to_string()))
             .map_err(|message| FigureError::Draw {
                 figure: figure.stem,
@@ -605,46 +653,84 @@ fn draw_figure<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     figure: &Figure,
     t_range: (f64, f64),
+    target: Target,
 ) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let body = root
         .titled(
-            &figure.title,
+            &target.text(&figure.title),
             (FONT, TITLE_FONT_PX).into_font().color(&BLACK),
         )
         .map_err(|e| e.to_string())?;
     let areas = body.split_evenly((figure.rows, figure.cols));
     for (area, panel) in areas.iter().zip(&figure.panels) {
-        draw_panel(area, panel, t_range)?;
+        draw_panel(area, panel, t_range, target)?;
     }
     Ok(())
+}
+
+/// One legend entry: a line sample and its label.
+struct LegendEntry<'a> {
+    label: Cow<'a, str>,
+    style: ShapeStyle,
+    dashed: bool,
+}
+
+fn marker_style() -> ShapeStyle {
+    MARKER_COLOR.stroke_width(1)
 }
 
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
     (t0, t1): (f64, f64),
+    target: Target,
 ) -> Result<(), String> {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     let (y0, y1) = panel_y_range(panel);
+    let (header, plot) = area.split_vertically(HEADER_PX);
 
-    let mut chart = ChartBuilder::on(area)
-        .caption(&panel.caption, (FONT, CAPTION_FONT_PX))
-        .margin_left(8)
-        .margin_right(16)
-        .margin_top(4)
+    let mut entries: Vec<LegendEntry> = panel
+        .series
+        .iter()
+        .map(|s| LegendEntry {
+            label: target.text(&s.label),
+            style: s.style.shape(),
+            dashed: false,
+        })
+        .collect();
+    if let Some((_, label)) = &panel.marker {
+        entries.push(LegendEntry {
+            label: target.text(label),
+            style: marker_style(),
+            dashed: true,
+        });
+    }
+    if entries.len() < 2 {
+        entries.clear();
+    }
+    draw_header(&header, &target.text(&panel.caption), &entries).map_err(err)?;
+
+    let mut chart = ChartBuilder::on(&plot)
+        .margin_left(PANEL_MARGIN_LEFT_PX)
+        .margin_right(PANEL_MARGIN_RIGHT_PX)
+        .margin_top(2)
         .margin_bottom(4)
-        .x_label_area_size(38)
-        .y_label_area_size(78)
+        .x_label_area_size(X_LABEL_AREA_PX)
+        .y_label_area_size(Y_LABEL_AREA_PX)
         .build_cartesian_2d(t0..t1, y0..y1)
         .map_err(err)?;
 
+    let x_fmt = TickFormat::new(t0, t1, X_TICKS);
+    let y_fmt = TickFormat::new(y0, y1, Y_TICKS);
     chart
         .configure_mesh()
-        .x_desc("t in s")
-        .y_desc(panel.y_desc.as_str())
-        .x_labels(11)
-        .y_labels(6)
+        .x_desc(target.text("t in s"))
+        .y_desc(target.text(&panel.y_desc))
+        .x_labels(X_TICKS)
+        .y_labels(Y_TICKS)
+        .x_label_formatter(&|v| x_fmt.format(*v))
+        .y_label_formatter(&|v| y_fmt.format(*v))
         .label_style((FONT, TICK_FONT_PX))
         .axis_desc_style((FONT, AXIS_DESC_FONT_PX))
         .bold_line_style(BLACK.mix(0.12))
@@ -654,42 +740,120 @@ fn draw_panel<DB: DrawingBackend>(
 
     for s in &panel.series {
         let style = s.style.shape();
-        chart
-            .draw_series(LineSeries::new(s.points.iter().copied(), style))
-            .map_err(err)?
-            .label(s.label.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
-    }
-
-    let mut legend_entries = panel.series.len();
-    if let Some((t_marker, label)) = &panel.marker {
-        let style = MARKER_COLOR.stroke_width(2);
-        let visible = (t0..=t1).contains(t_marker);
-        let line = if visible {
-            vec![(*t_marker, y0), (*t_marker, y1)]
+        if target.wide_lines_as_segments() && s.style.width > 1 {
+            chart
+                .draw_series(
+                    s.points
+                        .windows(2)
+                        .map(|w| PathElement::new(vec![w[0], w[1]], style)),
+                )
+                .map_err(err)?;
         } else {
-            Vec::new()
-        };
-        chart
-            .draw_series(DashedLineSeries::new(line, 8, 5, style))
-            .map_err(err)?
-            .label(label.as_str())
-            .legend(move |(x, y)| DashedPathElement::new(vec![(x, y), (x + 24, y)], 6, 4, style));
-        legend_entries += 1;
+            chart
+                .draw_series(LineSeries::new(s.points.iter().copied(), style))
+                .map_err(err)?;
+        }
     }
 
-    if legend_entries > 1 {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font((FONT, LEGEND_FONT_PX))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.4))
-            .margin(8)
-            .draw()
-            .map_err(err)?;
+    if let Some((t_marker, _)) = &panel.marker {
+        if (t0..=t1).contains(t_marker) {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(*t_marker, y0), (*t_marker, y1)],
+                    8,
+                    5,
+                    marker_style(),
+                ))
+                .map_err(err)?;
+        }
     }
     Ok(())
+}
+
+/// Caption at the left edge of the plot, legend entries in a row flush with
+/// its right edge: above the data, so a legend never hides a curve.
+fn draw_header<DB: DrawingBackend>(
+    header: &DrawingArea<DB, Shift>,
+    caption: &str,
+    entries: &[LegendEntry],
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let (w, h) = header.dim_in_pixel();
+    let y_mid = h as i32 / 2;
+    let left = (PANEL_MARGIN_LEFT_PX + Y_LABEL_AREA_PX) as i32;
+    let caption_style = (FONT, CAPTION_FONT_PX)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Left, VPos::Center));
+    header.draw(&Text::new(caption, (left, y_mid), caption_style))?;
+
+    let label_style = (FONT, LEGEND_FONT_PX)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Left, VPos::Center));
+    let mut x = w as i32 - PANEL_MARGIN_RIGHT_PX as i32;
+    for entry in entries.iter().rev() {
+        let (text_w, _) = header.estimate_text_size(&entry.label, &label_style)?;
+        x -= text_w as i32;
+        header.draw(&Text::new(&*entry.label, (x, y_mid), label_style.clone()))?;
+        x -= 6 + LEGEND_SAMPLE_PX;
+        let sample = vec![(x, y_mid), (x + LEGEND_SAMPLE_PX, y_mid)];
+        if entry.dashed {
+            header.draw(&DashedPathElement::new(sample, 6, 4, entry.style))?;
+        } else {
+            header.draw(&PathElement::new(sample, entry.style))?;
+        }
+        x -= 20;
+    }
+    Ok(())
+}
+
+/// Tick label formatting with as many decimals as the tick spacing needs.
+struct TickFormat {
+    decimals: usize,
+    scientific: bool,
+}
+
+impl TickFormat {
+    /// For at most `n_ticks` ticks over `lo..hi`. Plotters spaces ticks at a
+    /// 1-2-5 step of at least about `(hi − lo) / (n_ticks + 1)`; the smallest
+    /// such step sets the decimals.
+    fn new(lo: f64, hi: f64, n_ticks: usize) -> Self {
+        let min_step = (hi - lo) / (n_ticks + 1) as f64;
+        let decimals = if min_step > 0.0 && min_step.is_finite() {
+            let exponent = min_step.log10().floor();
+            let mantissa = min_step / 10f64.powf(exponent);
+            let nice = if mantissa <= 1.0 + 1e-9 {
+                1.0
+            } else if mantissa <= 2.0 + 1e-9 {
+                2.0
+            } else if mantissa <= 5.0 + 1e-9 {
+                5.0
+            } else {
+                10.0
+            } * 10f64.powf(exponent);
+            (-(nice.log10() + 1e-9).floor()).clamp(0.0, 12.0) as usize
+        } else {
+            1
+        };
+        let scale = lo.abs().max(hi.abs());
+        Self {
+            decimals,
+            scientific: !(1e-3..1e5).contains(&scale),
+        }
+    }
+
+    fn format(&self, v: f64) -> String {
+        let s = if self.scientific {
+            format!("{v:.2e}")
+        } else {
+            format!("{v:.*}", self.decimals)
+        };
+        // No "-0.00" on the zero line.
+        match s.strip_prefix('-') {
+            Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+            _ => s,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -700,7 +864,7 @@ mod tests {
 
     /// 2001 rows over 2 s with smooth signals, a small chattering error and
     /// switching valve commands.
-    fn synthetic_rows(n: usize) -> Vec<TraceRow> {
+    pub(super) fn synthetic_rows(n: usize) -> Vec<TraceRow> {
         (0..n)
             .map(|i| {
                 let t = i as f64 * 1e-3;
@@ -877,6 +1041,27 @@ mod tests {
     }
 
     #[test]
+    fn tick_labels_have_the_decimals_their_spacing_needs() {
+        let t = TickFormat::new(0.0, 10.0, X_TICKS);
+        assert_eq!(
+            (t.format(0.0), t.format(3.0), t.format(10.0)),
+            ("0".into(), "3".into(), "10".into())
+        );
+        let e = TickFormat::new(-0.0143, 0.0143, Y_TICKS);
+        assert_eq!(
+            (e.format(0.005), e.format(-0.01)),
+            ("0.005".into(), "-0.010".into())
+        );
+        assert_eq!(e.format(-1e-12), "0.000");
+        let w = TickFormat::new(-0.29, 0.29, Y_TICKS);
+        assert_eq!(w.format(0.1), "0.1");
+        let big = TickFormat::new(0.0, 2.0e6, Y_TICKS);
+        assert_eq!(big.format(1.5e6), "1.50e6");
+        let degenerate = TickFormat::new(1.0, 1.0, Y_TICKS);
+        assert_eq!(degenerate.format(1.0), "1.0");
+    }
+
+    #[test]
     fn y_ranges_are_padded_symmetric_and_never_empty() {
         let close =
             |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12;
@@ -901,4 +1086,19 @@ mod tests {
         let (lo, hi) = y_range(YRange::Padded, Some((-f64::MAX, f64::MAX)));
         assert!(lo.is_finite() && hi.is_finite() && hi > lo);
     }
+}
+#[cfg(test)]
+mod tmp_preview {
+    #[test]
+    fn preview() {
+        let rows = super::tests_rows(10_001);
+        let t = std::time::Instant::now();
+        let p = super::write_paper_figures(std::path::Path::new("/tmp/hst-figs"), &rows, Some(4.5))
+            .unwrap();
+        eprintln!("PREVIEW {} files in {:?}", p.len(), t.elapsed());
+    }
+}
+#[cfg(test)]
+fn tests_rows(n: usize) -> Vec<TraceRow> {
+    tests::synthetic_rows(n)
 }

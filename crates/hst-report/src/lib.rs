@@ -1,3 +1,3 @@
-
 pub mod atomic;
 pub mod figures;
+pub mod output;

@@ -1,0 +1,920 @@
+//! Scenarios: every parameter and setting of a study, as TOML.
+//!
+//! A scenario file is layered on the defaults (the reference vehicle, the
+//! paper's reference trajectory, no deviation, no noise), optionally on a
+//! built-in scenario named by `base = "paper"`, and then on `--set key=value`
+//! overrides (dotted keys, the value parsed as TOML, a bare word as a string).
+//! Unknown keys are errors, and [`Scenario::validate`] checks every value
+//! that physics or the loop constrains. `hst show NAME` prints the resolved
+//! scenario with every key.
+
+use crate::vehicle::{VehicleParams, VehicleScale};
+use hst_core::controller::{ControllerConfig, Switching};
+use hst_core::trajectory::{Segment, SpeedTrajectory, TrajectoryError};
+use serde::{Deserialize, Serialize};
+
+/// A whole study: plant, truth deviations, sensors, controller, reference, integrator.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Scenario {
+    /// One line saying what the scenario is for.
+    pub description: String,
+    /// Simulated time, s.
+    pub duration_s: f64,
+    /// Nominal parameters: the controller's model, and the truth before scaling.
+    pub plant: VehicleParams,
+    /// How the simulated truth deviates from the nominal parameters.
+    pub truth: Truth,
+    /// Events acting on the simulated plant only.
+    pub disturbance: Vec<Disturbance>,
+    /// Sensors between the plant and the controller.
+    pub sensors: Sensors,
+    /// The controller or the open-loop inputs.
+    pub controller: Controller,
+    /// Desired motor speed.
+    pub reference: Reference,
+    /// How the plant is integrated between samples.
+    pub integrator: Integrator,
+    /// Initial state of the simulated plant.
+    pub initial: Initial,
+    /// How the run is evaluated.
+    pub metrics: MetricsSettings,
+}
+
+/// How a run is evaluated.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MetricsSettings {
+    /// Errors are evaluated over t ≥ this, s (the start-up before is left out).
+    pub from_s: f64,
+}
+
+impl Default for MetricsSettings {
+    fn default() -> Self {
+        Self { from_s: 0.5 }
+    }
+}
+
+/// The simulated truth.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Truth {
+    /// Truth = nominal × these factors, per key.
+    pub scale: VehicleScale,
+}
+
+/// An event acting on the simulated plant from `at_s` on.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Disturbance {
+    /// An extra cross-port flow k·Δp from the high- to the low-pressure line
+    /// (a relief valve that does not close).
+    ExtraLeakage {
+        /// Start, s.
+        at_s: f64,
+        /// k, m³/(s·Pa).
+        coefficient_m3_per_s_pa: f64,
+    },
+    /// An extra load torque at the motor shaft.
+    LoadTorqueStep {
+        /// Start, s.
+        at_s: f64,
+        /// Torque, N·m (positive opposes forward motion).
+        torque_nm: f64,
+    },
+}
+
+impl Disturbance {
+    /// When the event starts, s.
+    pub fn at_s(&self) -> f64 {
+        match self {
+            Disturbance::ExtraLeakage { at_s, .. } | Disturbance::LoadTorqueStep { at_s, .. } => {
+                *at_s
+            }
+        }
+    }
+}
+
+/// Sensors: a pressure sensor per line, an incremental encoder on the motor;
+/// tilt angles and pump speed are measured as they are.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Sensors {
+    /// Standard deviation of the Gaussian noise of each line-pressure sensor, bar.
+    pub pressure_noise_std_bar: f64,
+    /// Encoder resolution, counts per motor revolution.
+    pub encoder_counts_per_rev: u32,
+    /// Seed of the noise generator.
+    pub seed: u64,
+}
+
+impl Default for Sensors {
+    fn default() -> Self {
+        Self {
+            pressure_noise_std_bar: 0.0,
+            encoder_counts_per_rev: 4096,
+            seed: 1,
+        }
+    }
+}
+
+/// Which controller drives the plant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControllerKind {
+    /// The paper's observer-based sliding-mode controller.
+    SmcObserver,
+    /// Piecewise-linear input tables u_p(t), u_m(t), sampled and held.
+    OpenLoop,
+}
+
+/// The controller section.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Controller {
+    /// `smc-observer` or `open-loop`.
+    pub kind: ControllerKind,
+    /// Sample time of the controller (and of the held inputs), s.
+    pub sample_time_s: f64,
+    /// Open loop: u_P over time as `[[t_s, value], ...]`, linear between points, held beyond.
+    pub u_p: Vec<[f64; 2]>,
+    /// Open loop: u_M over time as `[[t_s, value], ...]`.
+    pub u_m: Vec<[f64; 2]>,
+    /// Sliding-mode gains.
+    pub smc: SmcGains,
+    /// Disturbance observer.
+    pub observer: ObserverGains,
+    /// Encoder speed estimator.
+    pub speed_estimator: SpeedEstimatorSettings,
+    /// Pressure reference (eq. 43–45).
+    pub pressure_reference: PressureReferenceSettings,
+}
+
+impl Default for Controller {
+    fn default() -> Self {
+        Self {
+            kind: ControllerKind::SmcObserver,
+            sample_time_s: 0.001,
+            u_p: Vec::new(),
+            u_m: Vec::new(),
+            smc: SmcGains::default(),
+            observer: ObserverGains::default(),
+            speed_estimator: SpeedEstimatorSettings::default(),
+            pressure_reference: PressureReferenceSettings::default(),
+        }
+    }
+}
+
+/// `sign` (eq. 35) or `boundary-layer` (sat(s/Φ)).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SwitchingKind {
+    /// sgn(s).
+    Sign,
+    /// sat(s/Φ).
+    BoundaryLayer,
+}
+
+/// Gains of the sliding-mode law (eq. 21–36).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SmcGains {
+    /// λ of the pressure loop, 1/s.
+    pub lambda_p_per_s: f64,
+    /// λ of the speed loop, 1/s.
+    pub lambda_m_per_s: f64,
+    /// η_P, bar/s².
+    pub eta_p_bar_per_s2: f64,
+    /// η_M, rad/s³.
+    pub eta_m_rad_per_s3: f64,
+    /// Smallest admitted ratio of true to nominal actuator time constant.
+    pub time_constant_ratio_min: f64,
+    /// Largest admitted ratio of true to nominal actuator time constant.
+    pub time_constant_ratio_max: f64,
+    /// `sign` or `boundary-layer`.
+    pub switching: SwitchingKind,
+    /// Φ_P of the boundary layer, bar/s.
+    pub boundary_layer_p_bar_per_s: f64,
+    /// Φ_M of the boundary layer, rad/s².
+    pub boundary_layer_m_rad_per_s2: f64,
+    /// Δp_min of the damped inverse of g_M, bar.
+    pub motor_gain_dp_min_bar: f64,
+}
+
+impl Default for SmcGains {
+    fn default() -> Self {
+        Self {
+            lambda_p_per_s: 30.0,
+            lambda_m_per_s: 20.0,
+            eta_p_bar_per_s2: 20000.0,
+            eta_m_rad_per_s3: 50.0,
+            time_constant_ratio_min: 0.5,
+            time_constant_ratio_max: 1.5,
+            switching: SwitchingKind::BoundaryLayer,
+            boundary_layer_p_bar_per_s: 200.0,
+            boundary_layer_m_rad_per_s2: 5.0,
+            motor_gain_dp_min_bar: 5.0,
+        }
+    }
+}
+
+/// Gains of the disturbance observer (eq. 42).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ObserverGains {
+    /// s_B1: decay rate of the leakage estimation error, 1/s.
+    pub s_b1_per_s: f64,
+    /// s_B2: decay rate of the torque estimation error, 1/s.
+    pub s_b2_per_s: f64,
+}
+
+impl Default for ObserverGains {
+    fn default() -> Self {
+        Self {
+            s_b1_per_s: 300.0,
+            s_b2_per_s: 20.0,
+        }
+    }
+}
+
+/// The encoder speed estimator.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SpeedEstimatorSettings {
+    /// Bandwidth ω_b, rad/s.
+    pub bandwidth_rad_s: f64,
+}
+
+impl Default for SpeedEstimatorSettings {
+    fn default() -> Self {
+        Self {
+            bandwidth_rad_s: 60.0,
+        }
+    }
+}
+
+/// The pressure reference Δp_d (eq. 43–45).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PressureReferenceSettings {
+    /// u_Md, the desired motor input.
+    pub u_md: f64,
+    /// Largest |Δp_d|, bar (below the relief setting).
+    pub dp_max_bar: f64,
+    /// Low-pass time constant on τ̂_U where it enters Δp_d, s (0: none).
+    pub torque_filter_s: f64,
+}
+
+impl Default for PressureReferenceSettings {
+    fn default() -> Self {
+        Self {
+            u_md: 0.8,
+            dp_max_bar: 400.0,
+            torque_filter_s: 0.05,
+        }
+    }
+}
+
+/// The desired motor speed ω_Md.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Reference {
+    /// ω_Md before the first segment, rad/s.
+    pub initial_omega_rad_s: f64,
+    /// Rest-to-rest moves, in time order.
+    pub segments: Vec<SegmentConfig>,
+}
+
+/// One rest-to-rest move `{ from_s, to_s, omega_rad_s }`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegmentConfig {
+    /// Start, s.
+    pub from_s: f64,
+    /// End, s.
+    pub to_s: f64,
+    /// Level reached at the end, rad/s.
+    pub omega_rad_s: f64,
+}
+
+impl Default for Reference {
+    fn default() -> Self {
+        Self {
+            initial_omega_rad_s: 0.0,
+            segments: vec![
+                SegmentConfig {
+                    from_s: 0.5,
+                    to_s: 5.5,
+                    omega_rad_s: 120.0,
+                },
+                SegmentConfig {
+                    from_s: 6.5,
+                    to_s: 9.5,
+                    omega_rad_s: 40.0,
+                },
+            ],
+        }
+    }
+}
+
+impl Reference {
+    /// The segments as the core's type.
+    pub fn core_segments(&self) -> Vec<Segment> {
+        self.segments
+            .iter()
+            .map(|s| Segment {
+                from_s: s.from_s,
+                to_s: s.to_s,
+                omega_rad_s: s.omega_rad_s,
+            })
+            .collect()
+    }
+}
+
+/// `rk4` or `dopri5`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IntegratorMethod {
+    /// Classic Runge–Kutta, fixed substeps per sample.
+    Rk4,
+    /// Dormand–Prince 5(4), adaptive.
+    Dopri5,
+}
+
+/// Integration of the plant between samples.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Integrator {
+    /// `rk4` or `dopri5`.
+    pub method: IntegratorMethod,
+    /// RK4: steps per controller sample.
+    pub substeps: u32,
+    /// DP5: relative tolerance.
+    pub rel_tol: f64,
+    /// DP5: absolute tolerance of Δp, bar.
+    pub abs_tol_dp_bar: f64,
+    /// DP5: absolute tolerance of ω_M, rad/s.
+    pub abs_tol_omega_rad_s: f64,
+}
+
+impl Default for Integrator {
+    fn default() -> Self {
+        Self {
+            method: IntegratorMethod::Rk4,
+            substeps: 2,
+            rel_tol: 1e-8,
+            abs_tol_dp_bar: 1e-6,
+            abs_tol_omega_rad_s: 1e-8,
+        }
+    }
+}
+
+/// Initial state of the simulated plant.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Initial {
+    /// α̃_P at t = 0.
+    pub alpha_p: f64,
+    /// α̃_M at t = 0.
+    pub alpha_m: f64,
+    /// ω_M at t = 0, rad/s.
+    pub omega_rad_s: f64,
+    /// Start Δp at the pressure reference's first value (the paper) instead of `dp_bar`.
+    pub dp_from_reference: bool,
+    /// Δp at t = 0 when `dp_from_reference` is false, bar.
+    pub dp_bar: f64,
+}
+
+impl Default for Initial {
+    fn default() -> Self {
+        Self {
+            alpha_p: 0.0,
+            alpha_m: 0.8,
+            omega_rad_s: 0.0,
+            dp_from_reference: true,
+            dp_bar: 0.0,
+        }
+    }
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Self {
+            description: String::new(),
+            duration_s: 10.0,
+            plant: VehicleParams::default(),
+            truth: Truth::default(),
+            disturbance: Vec::new(),
+            sensors: Sensors::default(),
+            controller: Controller::default(),
+            reference: Reference::default(),
+            integrator: Integrator::default(),
+            initial: Initial::default(),
+            metrics: MetricsSettings::default(),
+        }
+    }
+}
+
+/// What is wrong with a scenario.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// Not valid TOML (the message carries line and column).
+    #[error("{source_name}: {message}")]
+    Syntax {
+        /// File or scenario name.
+        source_name: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// A key that does not exist or a value of the wrong type.
+    #[error("{source_name}: key `{key}`: {message}")]
+    Schema {
+        /// File or scenario name.
+        source_name: String,
+        /// Dotted key.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A value that is not physical or not usable.
+    #[error("{source_name}: `{key}` = {value}: {reason}")]
+    Invalid {
+        /// File or scenario name.
+        source_name: String,
+        /// Dotted key.
+        key: String,
+        /// The value as given.
+        value: String,
+        /// Why it is rejected.
+        reason: String,
+    },
+    /// A `--set` argument that is not `key=value`.
+    #[error("--set {arg}: {reason}")]
+    Override {
+        /// The argument.
+        arg: String,
+        /// Why it is rejected.
+        reason: String,
+    },
+    /// `base = "..."` names no built-in scenario.
+    #[error(
+        "{source_name}: `base` = \"{base}\": no built-in scenario of that name (try `hst list`)"
+    )]
+    UnknownBase {
+        /// File or scenario name.
+        source_name: String,
+        /// The name given.
+        base: String,
+    },
+}
+
+/// The built-in scenarios: name, TOML text.
+pub const BUILTIN: [(&str, &str); 3] = [
+    ("paper", include_str!("../../../scenarios/paper.toml")),
+    (
+        "paper-leak",
+        include_str!("../../../scenarios/paper-leak.toml"),
+    ),
+    ("nominal", include_str!("../../../scenarios/nominal.toml")),
+];
+
+/// The TOML text of a built-in scenario.
+pub fn builtin(name: &str) -> Option<&'static str> {
+    BUILTIN.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+}
+
+fn merge(into: &mut toml::Table, from: toml::Table) {
+    for (k, v) in from {
+        match (into.get_mut(&k), v) {
+            (Some(toml::Value::Table(a)), toml::Value::Table(b)) => merge(a, b),
+            (_, v) => {
+                into.insert(k, v);
+            }
+        }
+    }
+}
+
+fn parse_table(text: &str, source_name: &str) -> Result<toml::Table, ScenarioError> {
+    text.parse::<toml::Table>()
+        .map_err(|e| ScenarioError::Syntax {
+            source_name: source_name.to_string(),
+            message: e.to_string().trim_end().to_string(),
+        })
+}
+
+/// Resolves `base = "..."` chains (built-ins only) into one table.
+fn resolve_base(
+    mut table: toml::Table,
+    source_name: &str,
+    depth: usize,
+) -> Result<toml::Table, ScenarioError> {
+    let Some(base) = table.remove("base") else {
+        return Ok(table);
+    };
+    let toml::Value::String(base) = base else {
+        return Err(ScenarioError::Schema {
+            source_name: source_name.to_string(),
+            key: "base".into(),
+            message: "must be the name of a built-in scenario (a string)".into(),
+        });
+    };
+    let text = builtin(&base).ok_or_else(|| ScenarioError::UnknownBase {
+        source_name: source_name.to_string(),
+        base: base.clone(),
+    })?;
+    if depth > 8 {
+        return Err(ScenarioError::Schema {
+            source_name: source_name.to_string(),
+            key: "base".into(),
+            message: "too many nested bases".into(),
+        });
+    }
+    let mut resolved = resolve_base(parse_table(text, &base)?, &base, depth + 1)?;
+    merge(&mut resolved, table);
+    Ok(resolved)
+}
+
+/// Applies one `key=value` override to the table.
+fn apply_override(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
+    let bad = |reason: &str| ScenarioError::Override {
+        arg: arg.to_string(),
+        reason: reason.to_string(),
+    };
+    let (key, raw) = arg
+        .split_once('=')
+        .ok_or_else(|| bad("expected key=value"))?;
+    let key = key.trim();
+    if key.is_empty() || key.split('.').any(|p| p.is_empty()) {
+        return Err(bad("the key is empty"));
+    }
+    // The value parsed as TOML; a bare word that is not TOML is a string.
+    let value = match format!("v = {}", raw.trim()).parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").ok_or_else(|| bad("no value"))?,
+        Err(_) => toml::Value::String(raw.trim().to_string()),
+    };
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut cur = table;
+    for p in &parts[..parts.len() - 1] {
+        let entry = cur
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        cur = match entry {
+            toml::Value::Table(t) => t,
+            _ => return Err(bad(&format!("`{p}` is not a table"))),
+        };
+    }
+    cur.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(())
+}
+
+impl Scenario {
+    /// Parses a scenario from TOML text, resolves `base`, applies the
+    /// overrides (`key=value` strings), and validates the result.
+    /// `source_name` (a file path or a built-in name) prefixes every error.
+    pub fn from_toml(
+        text: &str,
+        source_name: &str,
+        overrides: &[String],
+    ) -> Result<Self, ScenarioError> {
+        let table = parse_table(text, source_name)?;
+        let mut table = resolve_base(table, source_name, 0)?;
+        for o in overrides {
+            apply_override(&mut table, o)?;
+        }
+        let scenario: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table))
+            .map_err(|e| ScenarioError::Schema {
+                source_name: source_name.to_string(),
+                key: e.path().to_string(),
+                message: e.inner().to_string().trim_end().to_string(),
+            })?;
+        scenario.validate(source_name)?;
+        Ok(scenario)
+    }
+
+    /// A built-in scenario by name, with overrides.
+    pub fn builtin(name: &str, overrides: &[String]) -> Option<Result<Self, ScenarioError>> {
+        builtin(name).map(|text| Self::from_toml(text, name, overrides))
+    }
+
+    /// The complete TOML with every key.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_else(|e| format!("# cannot serialise: {e}\n"))
+    }
+
+    /// The nominal parameters (the controller's model).
+    pub fn nominal(&self) -> VehicleParams {
+        self.plant.clone()
+    }
+
+    /// The simulated truth's parameters.
+    pub fn truth_params(&self) -> VehicleParams {
+        self.plant.scaled(&self.truth.scale)
+    }
+
+    /// The controller configuration in SI, for the core.
+    pub fn controller_config(&self) -> ControllerConfig {
+        let c = &self.controller;
+        let g = &c.smc;
+        ControllerConfig {
+            nominal: self.plant.to_drive_params(),
+            sample_time_s: c.sample_time_s,
+            lambda_p_per_s: g.lambda_p_per_s,
+            lambda_m_per_s: g.lambda_m_per_s,
+            eta_p: g.eta_p_bar_per_s2 * 1e5,
+            eta_m: g.eta_m_rad_per_s3,
+            time_constant_ratio_min: g.time_constant_ratio_min,
+            time_constant_ratio_max: g.time_constant_ratio_max,
+            switching: match g.switching {
+                SwitchingKind::Sign => Switching::Sign,
+                SwitchingKind::BoundaryLayer => Switching::BoundaryLayer {
+                    phi_p: g.boundary_layer_p_bar_per_s * 1e5,
+                    phi_m: g.boundary_layer_m_rad_per_s2,
+                },
+            },
+            motor_gain_dp_min_pa: g.motor_gain_dp_min_bar * 1e5,
+            observer_s_b1_per_s: c.observer.s_b1_per_s,
+            observer_s_b2_per_s: c.observer.s_b2_per_s,
+            disturbance_compensation: true,
+            encoder_counts_per_rev: self.sensors.encoder_counts_per_rev,
+            speed_estimator_bandwidth_rad_s: c.speed_estimator.bandwidth_rad_s,
+            u_md: c.pressure_reference.u_md,
+            dp_ref_max_pa: c.pressure_reference.dp_max_bar * 1e5,
+            reference_torque_filter_s: c.pressure_reference.torque_filter_s,
+        }
+    }
+
+    /// Checks every value that physics or the loop constrains.
+    pub fn validate(&self, source_name: &str) -> Result<(), ScenarioError> {
+        let invalid =
+            |key: &str, value: &dyn std::fmt::Display, reason: &str| ScenarioError::Invalid {
+                source_name: source_name.to_string(),
+                key: key.to_string(),
+                value: value.to_string(),
+                reason: reason.to_string(),
+            };
+        let positive = |key: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(key, &v, "must be a finite number greater than 0"))
+            }
+        };
+        let non_negative = |key: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(key, &v, "must be a finite number of at least 0"))
+            }
+        };
+        positive("duration_s", self.duration_s)?;
+        if !(self.metrics.from_s.is_finite()
+            && self.metrics.from_s >= 0.0
+            && self.metrics.from_s < self.duration_s)
+        {
+            return Err(invalid(
+                "metrics.from_s",
+                &self.metrics.from_s,
+                "must lie within [0, duration_s)",
+            ));
+        }
+        self.plant
+            .check()
+            .map_err(|(k, v, why)| invalid(&format!("plant.{k}"), &v, why))?;
+        self.truth
+            .scale
+            .check()
+            .map_err(|(k, v, why)| invalid(&format!("truth.scale.{k}"), &v, why))?;
+        self.truth_params().check().map_err(|(k, v, why)| {
+            invalid(
+                &format!("truth.scale.{k}"),
+                &v,
+                &format!("gives a truth value that {why}"),
+            )
+        })?;
+        let relief = self.plant.relief_pressure_bar;
+        if self.plant.charge_pressure_bar >= relief {
+            return Err(invalid(
+                "plant.charge_pressure_bar",
+                &self.plant.charge_pressure_bar,
+                "must be below relief_pressure_bar",
+            ));
+        }
+        for (i, d) in self.disturbance.iter().enumerate() {
+            let key = format!("disturbance[{i}]");
+            non_negative(&format!("{key}.at_s"), d.at_s())?;
+            match d {
+                Disturbance::ExtraLeakage {
+                    coefficient_m3_per_s_pa,
+                    ..
+                } => non_negative(
+                    &format!("{key}.coefficient_m3_per_s_pa"),
+                    *coefficient_m3_per_s_pa,
+                )?,
+                Disturbance::LoadTorqueStep { torque_nm, .. } => {
+                    if !torque_nm.is_finite() {
+                        return Err(invalid(
+                            &format!("{key}.torque_nm"),
+                            torque_nm,
+                            "must be finite",
+                        ));
+                    }
+                }
+            }
+        }
+        non_negative(
+            "sensors.pressure_noise_std_bar",
+            self.sensors.pressure_noise_std_bar,
+        )?;
+        if self.sensors.encoder_counts_per_rev == 0 {
+            return Err(invalid(
+                "sensors.encoder_counts_per_rev",
+                &0,
+                "must be at least 1",
+            ));
+        }
+        let c = &self.controller;
+        positive("controller.sample_time_s", c.sample_time_s)?;
+        if c.sample_time_s > self.duration_s {
+            return Err(invalid(
+                "controller.sample_time_s",
+                &c.sample_time_s,
+                "exceeds duration_s",
+            ));
+        }
+        match c.kind {
+            ControllerKind::OpenLoop => {
+                for (key, table) in [("controller.u_p", &c.u_p), ("controller.u_m", &c.u_m)] {
+                    if table.is_empty() {
+                        return Err(invalid(
+                            key,
+                            &"[]",
+                            "open-loop needs at least one [t_s, value] point",
+                        ));
+                    }
+                    for (i, w) in table.windows(2).enumerate() {
+                        if !(w[1][0] > w[0][0]) {
+                            return Err(invalid(
+                                &format!("{key}[{}]", i + 1),
+                                &w[1][0],
+                                "times must increase",
+                            ));
+                        }
+                    }
+                    if table.iter().any(|p| !p[0].is_finite() || !p[1].is_finite()) {
+                        return Err(invalid(key, &"…", "every time and value must be finite"));
+                    }
+                }
+            }
+            ControllerKind::SmcObserver => {
+                for (key, table) in [("controller.u_p", &c.u_p), ("controller.u_m", &c.u_m)] {
+                    if !table.is_empty() {
+                        return Err(invalid(
+                            key,
+                            &"[...]",
+                            "input tables belong to kind = \"open-loop\"",
+                        ));
+                    }
+                }
+            }
+        }
+        // The controller runs in open loop too (in shadow mode, for its estimates).
+        {
+            let g = &c.smc;
+            positive("controller.smc.lambda_p_per_s", g.lambda_p_per_s)?;
+            positive("controller.smc.lambda_m_per_s", g.lambda_m_per_s)?;
+            non_negative("controller.smc.eta_p_bar_per_s2", g.eta_p_bar_per_s2)?;
+            non_negative("controller.smc.eta_m_rad_per_s3", g.eta_m_rad_per_s3)?;
+            positive(
+                "controller.smc.time_constant_ratio_min",
+                g.time_constant_ratio_min,
+            )?;
+            if g.time_constant_ratio_min > 1.0 {
+                return Err(invalid(
+                    "controller.smc.time_constant_ratio_min",
+                    &g.time_constant_ratio_min,
+                    "must be at most 1 (the nominal value is admitted)",
+                ));
+            }
+            if !(g.time_constant_ratio_max.is_finite() && g.time_constant_ratio_max >= 1.0) {
+                return Err(invalid(
+                    "controller.smc.time_constant_ratio_max",
+                    &g.time_constant_ratio_max,
+                    "must be at least 1",
+                ));
+            }
+            positive(
+                "controller.smc.boundary_layer_p_bar_per_s",
+                g.boundary_layer_p_bar_per_s,
+            )?;
+            positive(
+                "controller.smc.boundary_layer_m_rad_per_s2",
+                g.boundary_layer_m_rad_per_s2,
+            )?;
+            positive(
+                "controller.smc.motor_gain_dp_min_bar",
+                g.motor_gain_dp_min_bar,
+            )?;
+            for (key, v) in [
+                ("controller.observer.s_b1_per_s", c.observer.s_b1_per_s),
+                ("controller.observer.s_b2_per_s", c.observer.s_b2_per_s),
+            ] {
+                positive(key, v)?;
+                if v * c.sample_time_s >= 1.0 {
+                    return Err(invalid(key, &v, "times controller.sample_time_s must be below 1 (the discrete observer would be unstable)"));
+                }
+            }
+            positive(
+                "controller.speed_estimator.bandwidth_rad_s",
+                c.speed_estimator.bandwidth_rad_s,
+            )?;
+            let pr = &c.pressure_reference;
+            if !(pr.u_md >= self.plant.motor_min_displacement && pr.u_md <= 1.0) {
+                return Err(invalid(
+                    "controller.pressure_reference.u_md",
+                    &pr.u_md,
+                    "must lie within [plant.motor_min_displacement, 1]",
+                ));
+            }
+            positive("controller.pressure_reference.dp_max_bar", pr.dp_max_bar)?;
+            if pr.dp_max_bar > relief {
+                return Err(invalid(
+                    "controller.pressure_reference.dp_max_bar",
+                    &pr.dp_max_bar,
+                    "must not exceed plant.relief_pressure_bar",
+                ));
+            }
+            non_negative(
+                "controller.pressure_reference.torque_filter_s",
+                pr.torque_filter_s,
+            )?;
+        }
+        if !self.reference.initial_omega_rad_s.is_finite() {
+            return Err(invalid(
+                "reference.initial_omega_rad_s",
+                &self.reference.initial_omega_rad_s,
+                "must be finite",
+            ));
+        }
+        let segs = self.reference.core_segments();
+        if let Err(e) = SpeedTrajectory::new(self.reference.initial_omega_rad_s, &segs) {
+            return Err(match e {
+                TrajectoryError::EndsBeforeStart { index } => invalid(
+                    &format!("reference.segments[{index}].to_s"),
+                    &segs[index].to_s,
+                    &format!("must be finite and after from_s = {}", segs[index].from_s),
+                ),
+                TrajectoryError::Overlaps { index } => invalid(
+                    &format!("reference.segments[{index}].from_s"),
+                    &segs[index].from_s,
+                    &format!(
+                        "starts before the previous segment ends at {}",
+                        segs[index - 1].to_s
+                    ),
+                ),
+                _ => invalid(
+                    &"reference.segments".to_string(),
+                    &"…",
+                    "a target speed is not finite",
+                ),
+            });
+        }
+        let i = &self.integrator;
+        if i.substeps == 0 {
+            return Err(invalid("integrator.substeps", &0, "must be at least 1"));
+        }
+        positive("integrator.rel_tol", i.rel_tol)?;
+        positive("integrator.abs_tol_dp_bar", i.abs_tol_dp_bar)?;
+        positive("integrator.abs_tol_omega_rad_s", i.abs_tol_omega_rad_s)?;
+        let init = &self.initial;
+        if !(init.alpha_p.is_finite() && (-1.0..=1.0).contains(&init.alpha_p)) {
+            return Err(invalid(
+                "initial.alpha_p",
+                &init.alpha_p,
+                "must lie within [-1, 1]",
+            ));
+        }
+        let eps = self.truth_params().motor_min_displacement;
+        if !(init.alpha_m.is_finite() && init.alpha_m >= eps && init.alpha_m <= 1.0) {
+            return Err(invalid(
+                "initial.alpha_m",
+                &init.alpha_m,
+                &format!("must lie within [{eps}, 1] (the motor's stops)"),
+            ));
+        }
+        if !init.omega_rad_s.is_finite() {
+            return Err(invalid(
+                "initial.omega_rad_s",
+                &init.omega_rad_s,
+                "must be finite",
+            ));
+        }
+        if !(init.dp_bar.is_finite() && init.dp_bar.abs() < relief) {
+            return Err(invalid(
+                "initial.dp_bar",
+                &init.dp_bar,
+                "must be finite and below plant.relief_pressure_bar",
+            ));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,120 @@
+//! The sensors between the simulated plant and the controller: a pressure
+//! sensor per line with seeded Gaussian noise, an incremental encoder on the
+//! motor shaft, and the tilt angles and the pump speed measured as they are.
+
+use hst_core::controller::Measurements;
+use hst_core::model::line_pressures;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use std::f64::consts::TAU;
+
+/// The sensor set of a run. Deterministic: the same seed gives the same noise.
+#[derive(Clone, Debug)]
+pub struct Sensors {
+    rng: ChaCha8Rng,
+    noise: Option<Normal<f64>>,
+    counts_per_rev: f64,
+}
+
+/// The true quantities the sensors look at.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TrueOutputs {
+    /// Δp, Pa.
+    pub dp_pa: f64,
+    /// Charge pressure holding the low-pressure line, Pa.
+    pub charge_pressure_pa: f64,
+    /// Motor shaft angle, rad.
+    pub theta_m_rad: f64,
+    /// α̃_P.
+    pub alpha_p: f64,
+    /// α̃_M.
+    pub alpha_m: f64,
+    /// ω_P, rad/s.
+    pub pump_speed_rad_s: f64,
+}
+
+impl Sensors {
+    /// Pressure noise σ (Pa) per line sensor, encoder resolution, seed.
+    pub fn new(pressure_noise_std_pa: f64, encoder_counts_per_rev: u32, seed: u64) -> Self {
+        Self {
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            noise: if pressure_noise_std_pa > 0.0 {
+                Normal::new(0.0, pressure_noise_std_pa).ok()
+            } else {
+                None
+            },
+            counts_per_rev: f64::from(encoder_counts_per_rev),
+        }
+    }
+
+    /// The encoder's counter for a shaft angle: ⌊θ N/2π⌋, as the i32 register
+    /// of an ECU holds it (wrapping).
+    pub fn encoder_count(&self, theta_m_rad: f64) -> i32 {
+        (theta_m_rad / TAU * self.counts_per_rev).floor() as i64 as i32
+    }
+
+    /// One sample of every sensor.
+    pub fn measure(&mut self, y: &TrueOutputs) -> Measurements {
+        let (pa, pb) = line_pressures(y.dp_pa, y.charge_pressure_pa);
+        let (na, nb) = match &self.noise {
+            Some(n) => (n.sample(&mut self.rng), n.sample(&mut self.rng)),
+            None => (0.0, 0.0),
+        };
+        Measurements {
+            p_a_pa: pa + na,
+            p_b_pa: pb + nb,
+            encoder_count: self.encoder_count(y.theta_m_rad),
+            alpha_p: y.alpha_p,
+            alpha_m: y.alpha_m,
+            pump_speed_rad_s: y.pump_speed_rad_s,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn same_seed_same_noise_other_seed_other_noise() {
+        let y = TrueOutputs {
+            dp_pa: 1e7,
+            charge_pressure_pa: 2e6,
+            ..Default::default()
+        };
+        let draw = |seed| {
+            let mut s = Sensors::new(1e4, 4096, seed);
+            (0..100).map(|_| s.measure(&y).p_a_pa).collect::<Vec<_>>()
+        };
+        assert_eq!(draw(1), draw(1));
+        assert_ne!(draw(1), draw(2));
+    }
+
+    #[test]
+    fn pressure_noise_has_the_stated_deviation() {
+        let y = TrueOutputs {
+            dp_pa: 1e7,
+            charge_pressure_pa: 2e6,
+            ..Default::default()
+        };
+        let mut s = Sensors::new(1e4, 4096, 3);
+        let n = 20_000;
+        let dev: Vec<f64> = (0..n).map(|_| s.measure(&y).p_b_pa - 2e6).collect();
+        let mean = dev.iter().sum::<f64>() / n as f64;
+        let std = (dev.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+        assert!(mean.abs() < 300.0, "mean {mean}");
+        assert!((std / 1e4 - 1.0).abs() < 0.03, "std {std}");
+    }
+
+    #[test]
+    fn encoder_quantises_and_wraps() {
+        let s = Sensors::new(0.0, 4096, 1);
+        assert_eq!(s.encoder_count(0.0), 0);
+        assert_eq!(s.encoder_count(TAU / 4096.0 * 1.5), 1);
+        assert_eq!(s.encoder_count(-1e-9), -1);
+        // beyond i32::MAX counts the register wraps
+        let big = (i32::MAX as f64 + 10.5) * TAU / 4096.0;
+        assert_eq!(s.encoder_count(big), i32::MIN + 10);
+    }
+}
