@@ -24,9 +24,15 @@
 //! u_P = α̃_P + (T̂_uP/g_P)(k_P sw(s_P) + φ_P),  φ_P = Δp̈_d + 2λė_P + λ²e_P − f_P1 − f_P2/T̂_uM  (25, 27)
 //!
 //! f_P2 contains u_M, so the motor command is computed first. With the true
-//! T = T̂/r the loop gives ṡ = −r k sw(s) + (1 − r)φ, so the switching gain
-//! is k_i = η_i + κ_i|φ_i| (eq. 33–34) with κ_i = max |ρ − 1| over the admitted
-//! ratios ρ = T/T̂ ∈ [ρ_min, ρ_max] (eq. 31–32): then ṡ s ≤ −r η |s|.
+//! time constants T_ui = T̂_ui/r_i the loops give
+//!
+//! ṡ_M = −r_M k_M sw(s_M) + (1 − r_M)φ_M                                (30)
+//! ṡ_P = −r_P k_P sw(s_P) + (1 − r_P)φ_P + (1 − r_M) f_P2/T̂_uM            (29)
+//!
+//! so the switching gains are k_M = η_M + κ|φ_M| and
+//! k_P = η_P + κ(|φ_P| + |f_P2|/T̂_uM) (eq. 33–34), with κ = max |ρ − 1| over
+//! the admitted ratios ρ = T/T̂ ∈ [ρ_min, ρ_max] (eq. 31–32; |1 − r|/r = |ρ − 1|):
+//! then ṡ_i s_i ≤ −r_i η_i |s_i|.
 //! sw is sgn (eq. 35) or the boundary layer sat(s/Φ).
 //!
 //! # Where the paper is silent
@@ -307,6 +313,11 @@ impl DriveController {
         self.kappa
     }
 
+    /// The integral states (∫e_P dt in Pa·s, ∫e_M dt in rad) of s_P and s_M.
+    pub fn integrals(&self) -> (f64, f64) {
+        (self.integral_p, self.integral_m)
+    }
+
     /// Back to the state before the first sample.
     pub fn reset(&mut self) {
         self.estimator.reset();
@@ -316,13 +327,6 @@ impl DriveController {
         self.accel_prev = 0.0;
         self.tau_ref = 0.0;
         self.started = false;
-    }
-
-    fn switch(&self, s: f64, phi: f64) -> f64 {
-        match self.cfg.switching {
-            Switching::Sign => sgn(s),
-            Switching::BoundaryLayer { .. } => sat_unit(s / phi),
-        }
     }
 
     /// One controller sample: measurements and the desired speed in, valve
@@ -388,64 +392,36 @@ impl DriveController {
             self.cfg.dp_ref_max_pa,
         );
 
-        // Model derivatives with the estimates (paper-notes §1).
-        let dp_dot = model::dp_rate(&p, alpha_p, alpha_m, wp, omega, q_hat);
-        let omega_dot = model::omega_rate(&p, alpha_m, dp, omega, tau_hat);
         self.accel_prev = model::omega_rate(&p, alpha_m, dp, omega, est.tau_u_nm);
-
-        // Speed loop through the motor (eq. 18, 22, 26, 28).
-        let vm = p.motor_displacement_m3_per_rad;
-        let lm = self.cfg.lambda_m_per_s;
-        let e_m = r.omega_rad_s - omega;
-        let e_m_dot = r.omega_dot - omega_dot;
-        let f_m = (vm * alpha_m * dp_dot - p.damping_nm_s_per_rad * omega_dot) / p.inertia_kg_m2;
-        let g_m = vm * dp / p.inertia_kg_m2;
-        let g_m_min = vm * self.cfg.motor_gain_dp_min_pa / p.inertia_kg_m2;
-        let phi_m = r.omega_ddot + 2.0 * lm * e_m_dot + lm * lm * e_m - f_m;
-        let s_m = e_m_dot + 2.0 * lm * e_m + lm * lm * self.integral_m;
-        let k_m = self.cfg.eta_m + self.kappa * abs(phi_m);
-        let layer_m = match self.cfg.switching {
-            Switching::BoundaryLayer { phi_m, .. } => phi_m,
-            Switching::Sign => 1.0,
-        };
-        let v_m = k_m * self.switch(s_m, layer_m) + phi_m;
-        let u_m_raw = alpha_m + p.motor_time_constant_s * damped_inverse(g_m, g_m_min) * v_m;
-        let motor = p.motor_limits();
-        let u_m = clamp(u_m_raw, motor.min, motor.max);
-        let motor_saturated = u_m != u_m_raw;
-
-        // Pressure loop through the pump (eq. 17, 21, 25, 27), with u_M known.
-        let vp = p.pump_displacement_m3_per_rad;
-        let ch = p.capacitance_m3_per_pa;
-        let lp = self.cfg.lambda_p_per_s;
-        let e_p = dp_ref.dp_pa - dp;
-        let e_p_dot = dp_ref.dp_dot - dp_dot;
-        let f_p1 = 2.0 / ch * (vp * alpha_p * wp_dot - vm * alpha_m * omega_dot);
-        let f_p2 = -2.0 * vm * omega / ch * (u_m - alpha_m);
-        let g_p = 2.0 * vp * wp / ch;
-        // g_P vanishes only with the engine stopped: same damped inverse, at 1 rad/s.
-        let g_p_min = 2.0 * vp / ch;
-        let phi_p = dp_ref.dp_ddot + 2.0 * lp * e_p_dot + lp * lp * e_p
-            - f_p1
-            - f_p2 / p.motor_time_constant_s;
-        let s_p = e_p_dot + 2.0 * lp * e_p + lp * lp * self.integral_p;
-        let k_p = self.cfg.eta_p + self.kappa * abs(phi_p);
-        let layer_p = match self.cfg.switching {
-            Switching::BoundaryLayer { phi_p, .. } => phi_p,
-            Switching::Sign => 1.0,
-        };
-        let v_p = k_p * self.switch(s_p, layer_p) + phi_p;
-        let u_p_raw = alpha_p + p.pump_time_constant_s * damped_inverse(g_p, g_p_min) * v_p;
-        let pump = p.pump_limits();
-        let u_p = clamp(u_p_raw, pump.min, pump.max);
-        let pump_saturated = u_p != u_p_raw;
+        let law = sliding_mode_law(
+            &self.cfg,
+            self.kappa,
+            &LawInput {
+                dp_pa: dp,
+                omega_m_rad_s: omega,
+                alpha_p,
+                alpha_m,
+                pump_speed_rad_s: wp,
+                pump_accel_rad_s2: wp_dot,
+                q_u_hat_m3_s: q_hat,
+                tau_u_hat_nm: tau_hat,
+                speed: *r,
+                pressure: dp_ref,
+                integral_p: self.integral_p,
+                integral_m: self.integral_m,
+            },
+        );
+        let (u_p, u_m) = (law.u_p, law.u_m);
+        let pump_saturated = law.u_p != law.u_p_raw;
+        let motor_saturated = law.u_m != law.u_m_raw;
+        let (s_p, s_m) = (law.s_p, law.s_m);
 
         // Conditional integration: u rises with ∫e times the sign of g.
-        if !(motor_saturated && (u_m_raw - u_m) * e_m * g_m > 0.0) {
-            self.integral_m += ts * e_m;
+        if !(motor_saturated && (law.u_m_raw - u_m) * law.e_m * law.g_m > 0.0) {
+            self.integral_m += ts * law.e_m;
         }
-        if !(pump_saturated && (u_p_raw - u_p) * e_p * g_p > 0.0) {
-            self.integral_p += ts * e_p;
+        if !(pump_saturated && (law.u_p_raw - u_p) * law.e_p * law.g_p > 0.0) {
+            self.integral_p += ts * law.e_p;
         }
 
         StepOutput {
@@ -461,8 +437,158 @@ impl DriveController {
                 pump_saturated,
                 motor_saturated,
                 dp_ref_limited: unlimited.dp_pa != dp_ref.dp_pa,
-                speed_valid: self.started,
+                speed_valid: self.estimator.has_difference(),
             },
         }
+    }
+}
+
+/// What the sliding-mode law acts on at one sample, SI.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LawInput {
+    /// Δp, Pa.
+    pub dp_pa: f64,
+    /// ω_M, rad/s.
+    pub omega_m_rad_s: f64,
+    /// α̃_P.
+    pub alpha_p: f64,
+    /// α̃_M.
+    pub alpha_m: f64,
+    /// ω_P, rad/s.
+    pub pump_speed_rad_s: f64,
+    /// ω̇_P, rad/s².
+    pub pump_accel_rad_s2: f64,
+    /// q̂_U used by the law, m³/s.
+    pub q_u_hat_m3_s: f64,
+    /// τ̂_U used by the law, N·m.
+    pub tau_u_hat_nm: f64,
+    /// ω_Md and derivatives.
+    pub speed: SpeedReference,
+    /// Δp_d and derivatives.
+    pub pressure: PressureReference,
+    /// ∫e_P dt, Pa·s.
+    pub integral_p: f64,
+    /// ∫e_M dt, rad.
+    pub integral_m: f64,
+}
+
+/// Everything the law computed.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LawOutput {
+    /// u_P within [−1, 1].
+    pub u_p: f64,
+    /// u_M within [ε_M, 1].
+    pub u_m: f64,
+    /// u_P before the limit.
+    pub u_p_raw: f64,
+    /// u_M before the limit.
+    pub u_m_raw: f64,
+    /// e_P, Pa (eq. 19).
+    pub e_p: f64,
+    /// e_M, rad/s (eq. 20).
+    pub e_m: f64,
+    /// ė_P from the model, Pa/s.
+    pub e_p_dot: f64,
+    /// ė_M from the model, rad/s².
+    pub e_m_dot: f64,
+    /// s_P, Pa/s (eq. 21).
+    pub s_p: f64,
+    /// s_M, rad/s² (eq. 22).
+    pub s_m: f64,
+    /// φ_P, Pa/s² (eq. 27).
+    pub phi_p: f64,
+    /// φ_M, rad/s³ (eq. 28).
+    pub phi_m: f64,
+    /// k_P = η_P + κ(|φ_P| + |f_P2|/T̂_uM).
+    pub k_p: f64,
+    /// k_M = η_M + κ|φ_M|.
+    pub k_m: f64,
+    /// g_P = 2 Ṽ_P ω_P/C_H.
+    pub g_p: f64,
+    /// g_M = Ṽ_M Δp/J_V.
+    pub g_m: f64,
+}
+
+/// The sliding-mode law of eq. 19–36 with the explicit functions of
+/// paper-notes §1–2 (see the module docs): the motor command first, then the
+/// pump command with the limited u_M in f_P2. Pure: no state.
+pub fn sliding_mode_law(cfg: &ControllerConfig, kappa: f64, x: &LawInput) -> LawOutput {
+    let p = &cfg.nominal;
+    let (dp, omega, alpha_p, alpha_m, wp) = (
+        x.dp_pa,
+        x.omega_m_rad_s,
+        x.alpha_p,
+        x.alpha_m,
+        x.pump_speed_rad_s,
+    );
+    let r = &x.speed;
+    let switch = |s: f64, layer: f64| match cfg.switching {
+        Switching::Sign => sgn(s),
+        Switching::BoundaryLayer { .. } => sat_unit(s / layer),
+    };
+    let (layer_p, layer_m) = match cfg.switching {
+        Switching::BoundaryLayer { phi_p, phi_m } => (phi_p, phi_m),
+        Switching::Sign => (1.0, 1.0),
+    };
+
+    // Model derivatives with the estimates (paper-notes §1).
+    let dp_dot = model::dp_rate(p, alpha_p, alpha_m, wp, omega, x.q_u_hat_m3_s);
+    let omega_dot = model::omega_rate(p, alpha_m, dp, omega, x.tau_u_hat_nm);
+
+    // Speed loop through the motor (eq. 18, 22, 26, 28).
+    let vm = p.motor_displacement_m3_per_rad;
+    let lm = cfg.lambda_m_per_s;
+    let e_m = r.omega_rad_s - omega;
+    let e_m_dot = r.omega_dot - omega_dot;
+    let f_m = (vm * alpha_m * dp_dot - p.damping_nm_s_per_rad * omega_dot) / p.inertia_kg_m2;
+    let g_m = vm * dp / p.inertia_kg_m2;
+    let g_m_min = vm * cfg.motor_gain_dp_min_pa / p.inertia_kg_m2;
+    let phi_m = r.omega_ddot + 2.0 * lm * e_m_dot + lm * lm * e_m - f_m;
+    let s_m = e_m_dot + 2.0 * lm * e_m + lm * lm * x.integral_m;
+    let k_m = cfg.eta_m + kappa * abs(phi_m);
+    let v_m = k_m * switch(s_m, layer_m) + phi_m;
+    let u_m_raw = alpha_m + p.motor_time_constant_s * damped_inverse(g_m, g_m_min) * v_m;
+    let motor = p.motor_limits();
+    let u_m = clamp(u_m_raw, motor.min, motor.max);
+
+    // Pressure loop through the pump (eq. 17, 21, 25, 27), with u_M known.
+    let vp = p.pump_displacement_m3_per_rad;
+    let ch = p.capacitance_m3_per_pa;
+    let lp = cfg.lambda_p_per_s;
+    let e_p = x.pressure.dp_pa - dp;
+    let e_p_dot = x.pressure.dp_dot - dp_dot;
+    let f_p1 = 2.0 / ch * (vp * alpha_p * x.pump_accel_rad_s2 - vm * alpha_m * omega_dot);
+    let f_p2 = -2.0 * vm * omega / ch * (u_m - alpha_m);
+    let g_p = 2.0 * vp * wp / ch;
+    // g_P vanishes only with the engine stopped: the same damped inverse, at 1 rad/s.
+    let g_p_min = 2.0 * vp / ch;
+    let phi_p = x.pressure.dp_ddot + 2.0 * lp * e_p_dot + lp * lp * e_p
+        - f_p1
+        - f_p2 / p.motor_time_constant_s;
+    let s_p = e_p_dot + 2.0 * lp * e_p + lp * lp * x.integral_p;
+    // ṡ_P = −r_P k_P sw(s_P) + (1 − r_P)φ_P + (1 − r_M) f_P2/T̂_uM (eq. 29: ψ_pP and ψ_pM).
+    let k_p = cfg.eta_p + kappa * (abs(phi_p) + abs(f_p2 / p.motor_time_constant_s));
+    let v_p = k_p * switch(s_p, layer_p) + phi_p;
+    let u_p_raw = alpha_p + p.pump_time_constant_s * damped_inverse(g_p, g_p_min) * v_p;
+    let pump = p.pump_limits();
+    let u_p = clamp(u_p_raw, pump.min, pump.max);
+
+    LawOutput {
+        u_p,
+        u_m,
+        u_p_raw,
+        u_m_raw,
+        e_p,
+        e_m,
+        e_p_dot,
+        e_m_dot,
+        s_p,
+        s_m,
+        phi_p,
+        phi_m,
+        k_p,
+        k_m,
+        g_p,
+        g_m,
     }
 }

@@ -32,6 +32,7 @@ pub struct SpeedEstimator {
     theta_hat: f64,
     omega_hat: f64,
     started: bool,
+    differences: u64,
 }
 
 impl SpeedEstimator {
@@ -50,12 +51,14 @@ impl SpeedEstimator {
             theta_hat: 0.0,
             omega_hat: 0.0,
             started: false,
+            differences: 0,
         }
     }
 
     /// Back to the state before the first sample.
     pub fn reset(&mut self) {
         self.started = false;
+        self.differences = 0;
         self.counts = 0;
         self.theta_hat = 0.0;
         self.omega_hat = 0.0;
@@ -64,6 +67,11 @@ impl SpeedEstimator {
     /// The current speed estimate ω̂_M, rad/s.
     pub fn omega_rad_s(&self) -> f64 {
         self.omega_hat
+    }
+
+    /// Whether the estimate has seen at least one encoder difference.
+    pub fn has_difference(&self) -> bool {
+        self.started && self.differences > 0
     }
 
     /// Takes the encoder count of this sample and the model acceleration
@@ -78,6 +86,7 @@ impl SpeedEstimator {
             self.omega_hat = 0.0;
             return self.omega_hat;
         }
+        self.differences = self.differences.saturating_add(1);
         self.counts += i64::from(count.wrapping_sub(self.last_count));
         self.last_count = count;
         let theta_m = (self.counts as f64 + 0.5) * self.rad_per_count;

@@ -224,14 +224,12 @@ impl<const N: usize> Dopri5<N> {
                 t = if last { t_end } else { t + step };
                 x = x_new;
                 k1 = k7; // first same as last
-                if !last {
-                    dt = step * factor;
-                } else if factor < 1.0 {
-                    dt = step * factor;
+                dt = if last && factor >= 1.0 {
+                    // a shortened last step says little about the next one
+                    libm::fmax(dt, step * factor)
                 } else {
-                    // the shortened last step says little about the next one
-                    dt = libm::fmax(dt, step * factor);
-                }
+                    step * factor
+                };
             } else {
                 stats.rejected += 1;
                 dt = step * factor;

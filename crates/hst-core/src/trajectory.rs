@@ -186,8 +186,8 @@ mod tests {
         let p1 = rest_to_rest(1.0);
         assert_eq!(p0, [0.0; 4]);
         assert_relative_eq!(p1[0], 1.0, epsilon = 1e-12);
-        for d in 1..4 {
-            assert_relative_eq!(p1[d], 0.0, epsilon = 1e-9);
+        for d in &p1[1..] {
+            assert_relative_eq!(*d, 0.0, epsilon = 1e-9);
         }
     }
 

@@ -21,6 +21,10 @@
 //! the bundled DejaVu Sans (`assets/DejaVuSans.ttf`, registered once as the
 //! `"sans-serif"` family), so no system fonts are needed.
 //!
+//! Labels spell derivatives as d/dt (dω_Md/dt rather than a dot) and write
+//! the normalised tilt angles α̃_P, α̃_M as α_P, α_M: plotters' bitmap text
+//! renderer cannot place combining accents over a letter.
+//!
 //! Long series are reduced to at most [`MAX_POINTS_PER_SERIES`] points by
 //! keeping the minimum and the maximum of each time bucket, which keeps the
 //! envelope of chattering signals visible. Non-finite samples are skipped.
@@ -415,8 +419,8 @@ fn fig8(rows: &[TraceRow]) -> Figure {
         cols: 1,
         panels: vec![
             panel(
-                "pump: tilt angle α_P and valve command u_P",
-                "α_P, u_P (normalised) in –",
+                "pump: normalised tilt angle α_P and valve command u_P",
+                "α_P, u_P in –",
                 YRange::Padded,
                 vec![
                     series(rows, "command u_P", COMMAND, |r| r.u_p),
@@ -424,8 +428,8 @@ fn fig8(rows: &[TraceRow]) -> Figure {
                 ],
             ),
             panel(
-                "motor: tilt angle α_M and valve command u_M",
-                "α_M, u_M (normalised) in –",
+                "motor: normalised tilt angle α_M and valve command u_M",
+                "α_M, u_M in –",
                 YRange::Padded,
                 vec![
                     series(rows, "command u_M", COMMAND, |r| r.u_m),
@@ -864,7 +868,7 @@ mod tests {
 
     /// 2001 rows over 2 s with smooth signals, a small chattering error and
     /// switching valve commands.
-    pub(super) fn synthetic_rows(n: usize) -> Vec<TraceRow> {
+    fn synthetic_rows(n: usize) -> Vec<TraceRow> {
         (0..n)
             .map(|i| {
                 let t = i as f64 * 1e-3;
@@ -1086,19 +1090,4 @@ mod tests {
         let (lo, hi) = y_range(YRange::Padded, Some((-f64::MAX, f64::MAX)));
         assert!(lo.is_finite() && hi.is_finite() && hi > lo);
     }
-}
-#[cfg(test)]
-mod tmp_preview {
-    #[test]
-    fn preview() {
-        let rows = super::tests_rows(10_001);
-        let t = std::time::Instant::now();
-        let p = super::write_paper_figures(std::path::Path::new("/tmp/hst-figs"), &rows, Some(4.5))
-            .unwrap();
-        eprintln!("PREVIEW {} files in {:?}", p.len(), t.elapsed());
-    }
-}
-#[cfg(test)]
-fn tests_rows(n: usize) -> Vec<TraceRow> {
-    tests::synthetic_rows(n)
 }

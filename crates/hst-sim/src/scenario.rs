@@ -483,6 +483,18 @@ pub fn builtin(name: &str) -> Option<&'static str> {
     BUILTIN.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
 }
 
+/// `key = 0.0000000000015` → `key = 1.5e-12`: small values in exponent form.
+fn readable_float_line(line: &str) -> String {
+    if let Some((key, value)) = line.split_once(" = ") {
+        if let Ok(v) = value.parse::<f64>() {
+            if value.contains('.') && v != 0.0 && v.abs() < 1e-4 {
+                return format!("{key} = {v:e}");
+            }
+        }
+    }
+    line.to_string()
+}
+
 fn merge(into: &mut toml::Table, from: toml::Table) {
     for (k, v) in from {
         match (into.get_mut(&k), v) {
@@ -598,7 +610,16 @@ impl Scenario {
 
     /// The complete TOML with every key.
     pub fn to_toml(&self) -> String {
-        toml::to_string(self).unwrap_or_else(|e| format!("# cannot serialise: {e}\n"))
+        match toml::to_string(self) {
+            Ok(text) => {
+                text.lines()
+                    .map(readable_float_line)
+                    .collect::<Vec<_>>()
+                    .join("\n")
+                    + "\n"
+            }
+            Err(e) => format!("# cannot serialise: {e}\n"),
+        }
     }
 
     /// The nominal parameters (the controller's model).
@@ -752,7 +773,7 @@ impl Scenario {
                         ));
                     }
                     for (i, w) in table.windows(2).enumerate() {
-                        if !(w[1][0] > w[0][0]) {
+                        if w[1][0] <= w[0][0] || w[1][0].is_nan() {
                             return Err(invalid(
                                 &format!("{key}[{}]", i + 1),
                                 &w[1][0],
@@ -871,11 +892,7 @@ impl Scenario {
                         segs[index - 1].to_s
                     ),
                 ),
-                _ => invalid(
-                    &"reference.segments".to_string(),
-                    &"…",
-                    "a target speed is not finite",
-                ),
+                _ => invalid("reference.segments", &"…", "a target speed is not finite"),
             });
         }
         let i = &self.integrator;
