@@ -50,7 +50,7 @@
 //! * **Speed.** ω_M comes from [`crate::estimator`], fed with the model
 //!   acceleration ω̇_M.
 
-use crate::estimator::SpeedEstimator;
+use crate::estimator::{SpeedEstimator, SpeedMethod};
 use crate::math::{abs, clamp, sat_unit, sgn};
 use crate::model;
 use crate::observer::{DisturbanceEstimate, DisturbanceObserver, ObserverInput};
@@ -103,6 +103,8 @@ pub struct ControllerConfig {
     pub disturbance_compensation: bool,
     /// Encoder resolution, counts per motor revolution.
     pub encoder_counts_per_rev: u32,
+    /// How the speed is obtained from the encoder.
+    pub speed_method: SpeedMethod,
     /// Bandwidth ω_b of the speed estimator, rad/s.
     pub speed_estimator_bandwidth_rad_s: f64,
     /// u_Md: the desired motor input of the pressure reference (eq. 43–45).
@@ -282,7 +284,8 @@ impl DriveController {
         );
         Ok(Self {
             kappa,
-            estimator: SpeedEstimator::new(
+            estimator: SpeedEstimator::with_method(
+                cfg.speed_method,
                 cfg.encoder_counts_per_rev,
                 cfg.sample_time_s,
                 cfg.speed_estimator_bandwidth_rad_s,

@@ -19,9 +19,19 @@
 
 use core::f64::consts::TAU;
 
+/// How the speed is obtained from the encoder.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SpeedMethod {
+    /// The tracking observer with model acceleration (the default).
+    TrackingObserver,
+    /// Counts differenced over one sample: ω = ΔN 2π/(N T). For comparison only.
+    Difference,
+}
+
 /// Second-order angle tracking observer with acceleration feed-forward.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpeedEstimator {
+    method: SpeedMethod,
     rad_per_count: f64,
     l1: f64,
     l2: f64,
@@ -40,8 +50,25 @@ impl SpeedEstimator {
     /// revolution, sampled every `sample_time_s`, with bandwidth
     /// `bandwidth_rad_s` (both error poles at e^{−ω_b T}).
     pub fn new(counts_per_rev: u32, sample_time_s: f64, bandwidth_rad_s: f64) -> Self {
+        Self::with_method(
+            SpeedMethod::TrackingObserver,
+            counts_per_rev,
+            sample_time_s,
+            bandwidth_rad_s,
+        )
+    }
+
+    /// An estimator with the given method (`bandwidth_rad_s` is used by the
+    /// tracking observer only).
+    pub fn with_method(
+        method: SpeedMethod,
+        counts_per_rev: u32,
+        sample_time_s: f64,
+        bandwidth_rad_s: f64,
+    ) -> Self {
         let p = libm::exp(-bandwidth_rad_s * sample_time_s);
         Self {
+            method,
             rad_per_count: TAU / counts_per_rev as f64,
             l1: 1.0 - p * p,
             l2: (1.0 - p) * (1.0 - p),
@@ -87,8 +114,13 @@ impl SpeedEstimator {
             return self.omega_hat;
         }
         self.differences = self.differences.saturating_add(1);
-        self.counts += i64::from(count.wrapping_sub(self.last_count));
+        let delta = count.wrapping_sub(self.last_count);
+        self.counts += i64::from(delta);
         self.last_count = count;
+        if self.method == SpeedMethod::Difference {
+            self.omega_hat = f64::from(delta) * self.rad_per_count / self.sample_time_s;
+            return self.omega_hat;
+        }
         let theta_m = (self.counts as f64 + 0.5) * self.rad_per_count;
         let t = self.sample_time_s;
         let theta_pred = self.theta_hat + t * self.omega_hat + 0.5 * t * t * accel_rad_s2;

@@ -49,6 +49,7 @@ fn config(switching: Switching) -> ControllerConfig {
         observer_s_b2_per_s: 20.0,
         disturbance_compensation: true,
         encoder_counts_per_rev: 4096,
+        speed_method: hst_core::estimator::SpeedMethod::TrackingObserver,
         speed_estimator_bandwidth_rad_s: 60.0,
         u_md: 0.8,
         dp_ref_max_pa: 4e7,

@@ -10,6 +10,7 @@
 
 use crate::vehicle::{VehicleParams, VehicleScale};
 use hst_core::controller::{ControllerConfig, Switching};
+use hst_core::estimator::SpeedMethod;
 use hst_core::trajectory::{Segment, SpeedTrajectory, TrajectoryError};
 use serde::{Deserialize, Serialize};
 
@@ -237,17 +238,30 @@ impl Default for ObserverGains {
     }
 }
 
+/// `tracking-observer` (default) or `difference` (counts over one sample, for comparison).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SpeedMethodKind {
+    /// Angle tracking observer with the model's acceleration.
+    TrackingObserver,
+    /// Encoder counts differenced over one sample.
+    Difference,
+}
+
 /// The encoder speed estimator.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SpeedEstimatorSettings {
-    /// Bandwidth ω_b, rad/s.
+    /// `tracking-observer` or `difference`.
+    pub method: SpeedMethodKind,
+    /// Bandwidth ω_b of the tracking observer, rad/s.
     pub bandwidth_rad_s: f64,
 }
 
 impl Default for SpeedEstimatorSettings {
     fn default() -> Self {
         Self {
+            method: SpeedMethodKind::TrackingObserver,
             bandwidth_rad_s: 60.0,
         }
     }
@@ -361,7 +375,7 @@ impl Default for Integrator {
     fn default() -> Self {
         Self {
             method: IntegratorMethod::Rk4,
-            substeps: 2,
+            substeps: 1,
             rel_tol: 1e-8,
             abs_tol_dp_bar: 1e-6,
             abs_tol_omega_rad_s: 1e-8,
@@ -597,7 +611,15 @@ impl Scenario {
             .map_err(|e| ScenarioError::Schema {
                 source_name: source_name.to_string(),
                 key: e.path().to_string(),
-                message: e.inner().to_string().trim_end().to_string(),
+                message: e
+                    .inner()
+                    .to_string()
+                    .lines()
+                    .filter(|l| !l.starts_with("in `"))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+                    .trim_end()
+                    .to_string(),
             })?;
         scenario.validate(source_name)?;
         Ok(scenario)
@@ -657,6 +679,10 @@ impl Scenario {
             observer_s_b2_per_s: c.observer.s_b2_per_s,
             disturbance_compensation: true,
             encoder_counts_per_rev: self.sensors.encoder_counts_per_rev,
+            speed_method: match c.speed_estimator.method {
+                SpeedMethodKind::TrackingObserver => SpeedMethod::TrackingObserver,
+                SpeedMethodKind::Difference => SpeedMethod::Difference,
+            },
             speed_estimator_bandwidth_rad_s: c.speed_estimator.bandwidth_rad_s,
             u_md: c.pressure_reference.u_md,
             dp_ref_max_pa: c.pressure_reference.dp_max_bar * 1e5,

@@ -1,0 +1,276 @@
+//! Closed-loop behaviour of the built-in scenarios and the robustness cases
+//! of the issue, on the deployable controller.
+
+use hst_sim::metrics::{metrics, Metrics};
+use hst_sim::runner::{run, RunError};
+use hst_sim::scenario::Scenario;
+use hst_sim::trace::TraceRow;
+
+fn scenario(name: &str, sets: &[&str]) -> Scenario {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    Scenario::builtin(name, &sets)
+        .expect("built-in")
+        .expect("valid")
+}
+
+fn run_metrics(name: &str, sets: &[&str]) -> (Vec<TraceRow>, Metrics) {
+    let sc = scenario(name, sets);
+    let (rows, _) = run(&sc).unwrap_or_else(|e| panic!("{name} {sets:?}: {e}"));
+    let m = metrics(&rows, sc.metrics.from_s);
+    (rows, m)
+}
+
+fn all_finite(rows: &[TraceRow]) -> bool {
+    rows.iter()
+        .all(|r| r.values().iter().all(|v| v.is_finite()))
+}
+
+#[test]
+fn paper_and_paper_leak_stay_within_the_issue_bounds() {
+    for name in ["paper", "paper-leak"] {
+        let (rows, m) = run_metrics(name, &[]);
+        assert_eq!(rows.len(), 10_001);
+        assert!(all_finite(&rows));
+        assert!(m.omega_err_max_rad_s < 0.5, "{name}: {m:?}");
+        assert!(m.dp_err_max_bar < 2.0, "{name}: {m:?}");
+    }
+}
+
+#[test]
+fn nominal_tracks_at_least_as_well_as_paper() {
+    let (_, nominal) = run_metrics("nominal", &[]);
+    let (_, paper) = run_metrics("paper", &[]);
+    assert!(nominal.omega_err_rms_rad_s <= paper.omega_err_rms_rad_s);
+    assert!(nominal.dp_err_rms_bar <= paper.dp_err_rms_bar);
+    assert!(
+        nominal.omega_err_max_rad_s < 0.5 && nominal.dp_err_max_bar < 2.0,
+        "{nominal:?}"
+    );
+}
+
+#[test]
+fn observer_tracks_the_true_disturbances() {
+    let (rows, m) = run_metrics("paper", &[]);
+    // τ_U (friction, load and the +10 % mass as the nominal model sees it) spans ~40 N·m
+    assert!(m.tau_u_err_rms_nm < 2.0, "{m:?}");
+    // leakage flow is ~5e-5 m³/s at the speed plateau; its RMS error is below a quarter of it
+    let plateau: Vec<&TraceRow> = rows
+        .iter()
+        .filter(|r| (5.5..6.5).contains(&r.t_s))
+        .collect();
+    let mean_q = plateau.iter().map(|r| r.q_u_true_m3_s).sum::<f64>() / plateau.len() as f64;
+    let mean_q_hat = plateau.iter().map(|r| r.q_u_hat_m3_s).sum::<f64>() / plateau.len() as f64;
+    assert!(
+        (mean_q_hat - mean_q).abs() < 0.05 * mean_q,
+        "{mean_q_hat} vs {mean_q}"
+    );
+}
+
+#[test]
+fn extra_leakage_is_estimated_after_it_starts() {
+    let (rows, _) = run_metrics("paper-leak", &[]);
+    let mean = |from: f64, to: f64, f: fn(&TraceRow) -> f64| {
+        let w: Vec<f64> = rows
+            .iter()
+            .filter(|r| (from..to).contains(&r.t_s))
+            .map(f)
+            .collect();
+        w.iter().sum::<f64>() / w.len() as f64
+    };
+    // from 4.5 s on q_U carries 2·2e-12·Δp more, and q̂_U follows it
+    let before = mean(4.3, 4.5, |r| r.q_u_true_m3_s);
+    let after = mean(5.0, 5.2, |r| r.q_u_true_m3_s);
+    let after_hat = mean(5.0, 5.2, |r| r.q_u_hat_m3_s);
+    assert!(after - before > 4e-5, "{before} → {after}");
+    assert!(
+        (after_hat - after).abs() < 0.03 * after,
+        "{after_hat} vs {after}"
+    );
+}
+
+#[test]
+fn same_seed_is_bit_identical_and_another_seed_differs() {
+    let a = run_metrics("paper", &[]).0;
+    let b = run_metrics("paper", &[]).0;
+    let bits = |rows: &[TraceRow]| {
+        rows.iter()
+            .flat_map(|r| r.values().map(f64::to_bits))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(bits(&a), bits(&b));
+    let c = run_metrics("paper", &["sensors.seed=2"]).0;
+    assert_ne!(bits(&a), bits(&c));
+}
+
+#[test]
+fn rk4_and_dopri5_agree_on_paper() {
+    let (rk4, m_rk4) = run_metrics("paper", &[]);
+    let (dp5, m_dp5) = run_metrics("paper", &["integrator.method=dopri5"]);
+    let max_dp = rk4
+        .iter()
+        .zip(&dp5)
+        .map(|(a, b)| (a.dp_bar - b.dp_bar).abs())
+        .fold(0.0, f64::max);
+    let max_w = rk4
+        .iter()
+        .zip(&dp5)
+        .map(|(a, b)| (a.omega_rad_s - b.omega_rad_s).abs())
+        .fold(0.0, f64::max);
+    // the loop closes through a quantising encoder, so tiny integration
+    // differences may flip a count: agreement to far below the noise level
+    assert!(max_dp < 0.01, "max |Δp_rk4 − Δp_dp5| = {max_dp} bar");
+    assert!(max_w < 1e-3, "max |ω_rk4 − ω_dp5| = {max_w} rad/s");
+    assert!((m_rk4.dp_err_max_bar - m_dp5.dp_err_max_bar).abs() < 0.01);
+}
+
+#[test]
+fn reverse_driving_is_stable_with_the_same_gains() {
+    let (rows, m) = run_metrics(
+        "paper",
+        &["reference.segments=[{from_s=0.5,to_s=5.5,omega_rad_s=-120.0},{from_s=6.5,to_s=9.5,omega_rad_s=-40.0}]"],
+    );
+    assert!(all_finite(&rows));
+    assert!(rows.last().unwrap().omega_rad_s < -39.0);
+    assert!(
+        m.omega_err_max_rad_s < 0.5 && m.dp_err_max_bar < 2.0,
+        "{m:?}"
+    );
+}
+
+#[test]
+fn twice_as_heavy_vehicle_is_stable_with_the_same_gains() {
+    // nominal and truth twice as heavy: the acceleration then asks for more
+    // than dp_max_bar, the pressure reference is limited and the speed lags
+    // during the acceleration, but the loop stays stable and catches up
+    let (rows, m) = run_metrics("paper", &["plant.vehicle_mass_kg=12000.0"]);
+    assert!(all_finite(&rows));
+    assert!(rows.iter().all(|r| r.dp_bar.abs() < 450.0));
+    assert!(m.omega_err_max_rad_s < 10.0, "{m:?}");
+    let end = rows.last().unwrap();
+    assert!(
+        (end.omega_ref_rad_s - end.omega_rad_s).abs() < 0.5,
+        "caught up: {end:?}"
+    );
+}
+
+#[test]
+fn two_millisecond_sample_time_is_stable_with_the_same_gains() {
+    let (rows, m) = run_metrics("paper", &["controller.sample_time_s=0.002"]);
+    assert_eq!(rows.len(), 5_001);
+    assert!(all_finite(&rows));
+    assert!(
+        m.omega_err_max_rad_s < 0.5 && m.dp_err_max_bar < 2.0,
+        "{m:?}"
+    );
+}
+
+#[test]
+fn load_torque_step_is_rejected_by_the_observer() {
+    let (rows, m) = run_metrics(
+        "paper",
+        &["disturbance=[{kind=\"load-torque-step\",at_s=3.0,torque_nm=30.0}]"],
+    );
+    assert!(all_finite(&rows));
+    assert!(m.omega_err_max_rad_s < 0.5, "{m:?}");
+    // one second later τ̂_U has absorbed the extra 30 N·m
+    let r = rows.iter().find(|r| r.t_s >= 4.0).unwrap();
+    assert!((r.tau_u_hat_nm - r.tau_u_true_nm).abs() < 3.0, "{r:?}");
+}
+
+#[test]
+fn tracking_observer_beats_encoder_differencing_in_closed_loop() {
+    let (_, observer) = run_metrics("paper", &[]);
+    let (_, difference) = run_metrics("paper", &["controller.speed_estimator.method=difference"]);
+    assert!(
+        difference.omega_err_rms_rad_s > 5.0 * observer.omega_err_rms_rad_s,
+        "{difference:?} vs {observer:?}"
+    );
+    assert!(difference.chatter_u_m_per_s > 2.0 * observer.chatter_u_m_per_s);
+}
+
+#[test]
+fn sign_switching_tracks_but_chatters_more_than_the_boundary_layer() {
+    let (_, layer) = run_metrics("paper", &[]);
+    let (rows, sign) = run_metrics("paper", &["controller.smc.switching=sign"]);
+    assert!(all_finite(&rows));
+    assert!(
+        sign.omega_err_max_rad_s < 0.5 && sign.dp_err_max_bar < 2.0,
+        "{sign:?}"
+    );
+    assert!(sign.chatter_u_p_per_s > layer.chatter_u_p_per_s);
+}
+
+#[test]
+fn actuators_stay_within_their_stops() {
+    // a hard start: the reference jumps to 150 rad/s in 1 s; the pump saturates
+    let (rows, _) = run_metrics(
+        "paper",
+        &[
+            "reference.segments=[{from_s=0.5,to_s=1.5,omega_rad_s=150.0}]",
+            "duration_s=4.0",
+        ],
+    );
+    assert!(
+        rows.iter().any(|r| r.u_p >= 1.0),
+        "the pump must saturate in this test"
+    );
+    for r in &rows {
+        assert!((-1.0..=1.0).contains(&r.alpha_p), "{r:?}");
+        assert!((0.25..=1.0).contains(&r.alpha_m), "{r:?}");
+    }
+}
+
+#[test]
+fn open_loop_tables_are_sampled_and_held_through_the_first_order_lag() {
+    let sc = scenario(
+        "nominal",
+        &[
+            "controller.kind=open-loop",
+            "controller.u_p=[[0.0, 0.0], [0.2, 0.0], [0.2001, 0.02]]",
+            "controller.u_m=[[0.0, 0.8]]",
+            "duration_s=1.0",
+        ],
+    );
+    let (rows, _) = run(&sc).unwrap();
+    // u_P is 0 up to 0.2 s and 0.02 from the first sample after 0.2001 s on
+    let t0 = rows.iter().find(|r| r.u_p == 0.02).unwrap().t_s;
+    assert!((t0 - 0.201).abs() < 1e-9, "{t0}");
+    for r in rows.iter().filter(|r| r.t_s > t0) {
+        let expect = 0.02 * (1.0 - (-(r.t_s - t0) / 0.1).exp());
+        assert!(
+            (r.alpha_p - expect).abs() < 1e-12,
+            "t = {}: {} vs {expect}",
+            r.t_s,
+            r.alpha_p
+        );
+    }
+}
+
+#[test]
+fn a_run_beyond_physics_stops_with_time_and_state() {
+    // full pump stroke into a motor held by 10 kN·m: Δp climbs past the relief setting
+    let sc = scenario(
+        "nominal",
+        &[
+            "controller.kind=open-loop",
+            "controller.u_p=[[0.0, 1.0]]",
+            "controller.u_m=[[0.0, 0.25]]",
+            "disturbance=[{kind=\"load-torque-step\",at_s=0.0,torque_nm=10000.0}]",
+            "initial.alpha_m=0.25",
+        ],
+    );
+    match run(&sc) {
+        Err(e @ RunError::Diverged { .. }) => {
+            let text = e.to_string();
+            assert!(
+                text.contains("t = ") && text.contains("Δp = ") && text.contains("relief"),
+                "{text}"
+            );
+            let RunError::Diverged { t_s, dp_bar, .. } = e else {
+                unreachable!()
+            };
+            assert!(t_s > 0.0 && t_s < 1.0 && dp_bar > 450.0);
+        }
+        other => panic!("expected divergence, got {other:?}"),
+    }
+}
