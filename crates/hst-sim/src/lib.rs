@@ -1,4 +1,9 @@
-//! Scenarios, sensors, the closed-loop runner and metrics of hst (std).
+//! # hst-sim
+//!
+//! Everything around the `no_std` core that a simulation study needs:
+//! scenarios as TOML ([`scenario`], [`vehicle`]), the sensors ([`sensors`]),
+//! the sampled-data loop ([`runner`]) and the figures of merit ([`metrics`]).
+
 pub mod metrics;
 pub mod runner;
 pub mod scenario;
