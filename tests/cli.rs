@@ -4,7 +4,10 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 fn hst(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hst")).args(args).output().expect("hst runs")
+    Command::new(env!("CARGO_BIN_EXE_hst"))
+        .args(args)
+        .output()
+        .expect("hst runs")
 }
 
 fn stderr(o: &Output) -> String {
@@ -18,32 +21,74 @@ fn run_writes_trace_metrics_scenario_and_figures() {
     let o = hst(&["run", "paper-leak", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(stdout.contains("e_omega") && stdout.contains("e_dp"), "{stdout}");
+    assert!(
+        stdout.contains("e_omega") && stdout.contains("e_dp"),
+        "{stdout}"
+    );
     let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
     let mut lines = trace.lines();
     let header = lines.next().unwrap();
     for col in [
-        "t_s", "omega_ref_rad_s", "omega_rad_s", "omega_meas_rad_s", "dp_ref_bar", "dp_bar", "dp_meas_bar", "alpha_p",
-        "alpha_m", "u_p", "u_m", "s_p", "s_m", "q_u_true_m3_s", "q_u_hat_m3_s", "tau_u_true_nm", "tau_u_hat_nm",
+        "t_s",
+        "omega_ref_rad_s",
+        "omega_rad_s",
+        "omega_meas_rad_s",
+        "dp_ref_bar",
+        "dp_bar",
+        "dp_meas_bar",
+        "alpha_p",
+        "alpha_m",
+        "u_p",
+        "u_m",
+        "s_p",
+        "s_m",
+        "q_u_true_m3_s",
+        "q_u_hat_m3_s",
+        "tau_u_true_nm",
+        "tau_u_hat_nm",
     ] {
         assert!(header.split(',').any(|h| h == col), "missing column {col}");
     }
     assert_eq!(lines.count(), 10_001);
     let metrics = std::fs::read_to_string(out.join("metrics.json")).unwrap();
-    for key in ["omega_err_max_rad_s", "dp_err_rms_bar", "omega_iae", "chatter_u_p_per_s", "tau_u_err_rms_nm"] {
+    for key in [
+        "omega_err_max_rad_s",
+        "dp_err_rms_bar",
+        "omega_iae",
+        "chatter_u_p_per_s",
+        "tau_u_err_rms_nm",
+    ] {
         assert!(metrics.contains(key), "{key} missing in {metrics}");
     }
-    for stem in ["fig5_references", "fig6_disturbances", "fig7_tracking", "fig8_tilt_angles", "fig9_extra_leakage"] {
+    for stem in [
+        "fig5_references",
+        "fig6_disturbances",
+        "fig7_tracking",
+        "fig8_tilt_angles",
+        "fig9_extra_leakage",
+    ] {
         for ext in ["png", "svg"] {
             let f = out.join(format!("{stem}.{ext}"));
-            assert!(f.metadata().map(|m| m.len() > 1000).unwrap_or(false), "{} missing", f.display());
+            assert!(
+                f.metadata().map(|m| m.len() > 1000).unwrap_or(false),
+                "{} missing",
+                f.display()
+            );
         }
     }
     // the written scenario reruns to the same trace
     let again = dir.path().join("again");
-    let o = hst(&["run", out.join("scenario.toml").to_str().unwrap(), "--out", again.to_str().unwrap()]);
+    let o = hst(&[
+        "run",
+        out.join("scenario.toml").to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(std::fs::read(out.join("trace.csv")).unwrap(), std::fs::read(again.join("trace.csv")).unwrap());
+    assert_eq!(
+        std::fs::read(out.join("trace.csv")).unwrap(),
+        std::fs::read(again.join("trace.csv")).unwrap()
+    );
     // no temporary files left behind
     for entry in std::fs::read_dir(&out).unwrap() {
         let name = entry.unwrap().file_name().to_string_lossy().into_owned();
@@ -88,11 +133,25 @@ fn bad_input_exits_with_status_2_and_says_why() {
     assert_input_error(&["run", &unknown], "vehicle_mas_kg");
     let mass = write("mass.toml", "[plant]\nvehicle_mass_kg = -1.0\n");
     assert_input_error(&["run", &mass], "plant.vehicle_mass_kg");
-    assert_input_error(&["run", "paper", "--set", "plant.motor_min_displacement=1.2"], "motor_min_displacement");
-    assert_input_error(&["run", "paper", "--set", "controller.sample_time_s=0"], "controller.sample_time_s");
-    assert_input_error(&["run", "paper", "--set", "controller.sample_time_s=11"], "exceeds duration_s");
     assert_input_error(
-        &["run", "paper", "--set", "reference.segments=[{from_s=2.0,to_s=1.0,omega_rad_s=5.0}]"],
+        &["run", "paper", "--set", "plant.motor_min_displacement=1.2"],
+        "motor_min_displacement",
+    );
+    assert_input_error(
+        &["run", "paper", "--set", "controller.sample_time_s=0"],
+        "controller.sample_time_s",
+    );
+    assert_input_error(
+        &["run", "paper", "--set", "controller.sample_time_s=11"],
+        "exceeds duration_s",
+    );
+    assert_input_error(
+        &[
+            "run",
+            "paper",
+            "--set",
+            "reference.segments=[{from_s=2.0,to_s=1.0,omega_rad_s=5.0}]",
+        ],
         "reference.segments[0].to_s",
     );
     assert_input_error(&["run", "no-such-scenario"], "neither a built-in scenario");
@@ -122,6 +181,9 @@ fn a_diverging_run_exits_with_status_1_naming_time_and_state() {
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let e = stderr(&o);
-    assert!(e.contains("diverged at t = ") && e.contains("Δp = ") && e.contains("ω_M = "), "{e}");
+    assert!(
+        e.contains("diverged at t = ") && e.contains("Δp = ") && e.contains("ω_M = "),
+        "{e}"
+    );
     assert!(!out.join("trace.csv").exists(), "no garbage output");
 }

@@ -11,7 +11,9 @@ use hst_sim::runner::{run, run_with};
 use hst_sim::scenario::Scenario;
 
 fn paper() -> Scenario {
-    Scenario::builtin("paper", &[]).expect("built-in").expect("valid")
+    Scenario::builtin("paper", &[])
+        .expect("built-in")
+        .expect("valid")
 }
 
 fn bench_run(c: &mut Criterion) {
@@ -32,12 +34,30 @@ fn bench_parts(c: &mut Criterion) {
     let sc = paper();
     let truth = sc.truth_params().to_drive_params();
     let extra = ExtraDisturbance::default();
-    let x = HydroMechState { dp_pa: 1.5e7, omega_m_rad_s: 100.0, theta_m_rad: 3.0 };
+    let x = HydroMechState {
+        dp_pa: 1.5e7,
+        omega_m_rad_s: 100.0,
+        theta_m_rad: 3.0,
+    };
     c.bench_function("plant right-hand side (eq. 11, 15)", |b| {
-        b.iter(|| hydro_mech_rate(black_box(&truth), &extra, black_box(0.6), 0.8, 209.44, black_box(&x)))
+        b.iter(|| {
+            hydro_mech_rate(
+                black_box(&truth),
+                &extra,
+                black_box(0.6),
+                0.8,
+                209.44,
+                black_box(&x),
+            )
+        })
     });
     let mut ctrl = DriveController::new(sc.controller_config()).expect("valid");
-    let r = SpeedReference { omega_rad_s: 100.0, omega_dot: 10.0, omega_ddot: 1.0, omega_dddot: 0.0 };
+    let r = SpeedReference {
+        omega_rad_s: 100.0,
+        omega_dot: 10.0,
+        omega_ddot: 1.0,
+        omega_dddot: 0.0,
+    };
     let mut count = 0i32;
     c.bench_function("controller step (estimator + observer + SMC)", |b| {
         b.iter(|| {
