@@ -169,6 +169,29 @@ mod tests {
         )
     }
 
+    /// paper-notes §3: differencing over one 1 ms sample at 4096 counts/rev
+    /// resolves the speed in steps of 2π/(N T) = 1.53 rad/s.
+    #[test]
+    fn differencing_quantum_is_two_pi_over_n_t() {
+        let mut est = SpeedEstimator::with_method(SpeedMethod::Difference, 4096, 1e-3, 60.0);
+        est.update(0, 0.0);
+        let quantum = TAU / (4096.0 * 1e-3);
+        assert!(libm::fabs(quantum - 1.534) < 1e-3);
+        // 30 rad/s is 19.56 counts per sample: the estimate jumps between 19 and 20 quanta
+        let (mut theta, mut seen) = (0.0, [false; 2]);
+        for _ in 0..100 {
+            theta += 30.0 * 1e-3;
+            let w = est.update(count_of(theta, 4096), 0.0);
+            let q = w / quantum;
+            assert!(
+                libm::fabs(q - libm::round(q)) < 1e-9,
+                "not a multiple of the quantum: {w}"
+            );
+            seen[(libm::round(q) as i64 - 19) as usize] = true;
+        }
+        assert_eq!(seen, [true, true]);
+    }
+
     #[test]
     fn estimator_beats_differencing_by_an_order_of_magnitude() {
         let (est, diff) = errors(60.0);

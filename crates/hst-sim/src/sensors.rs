@@ -115,6 +115,6 @@ mod tests {
         assert_eq!(s.encoder_count(-1e-9), -1);
         // beyond i32::MAX counts the register wraps
         let big = (i32::MAX as f64 + 10.5) * TAU / 4096.0;
-        assert_eq!(s.encoder_count(big), i32::MIN + 10);
+        assert_eq!(s.encoder_count(big), i32::MIN + 9); // MAX + 1 wraps to MIN
     }
 }
