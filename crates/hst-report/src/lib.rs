@@ -6,3 +6,4 @@
 pub mod atomic;
 pub mod figures;
 pub mod output;
+pub mod report;
