@@ -1,15 +1,19 @@
 //! `hst`: simulation and robust control of hydrostatic drive trains.
 //!
-//! The binary is thin: it parses the command line, resolves the scenario and
-//! hands over to the library crates. Exit status: 0 success, 1 a run that
+//! The binary is thin: it parses the command line, resolves the scenarios
+//! and hands over to the library crates. Exit status: 0 success, 1 a run that
 //! failed (diverged, could not write), 2 bad input (file, key, value).
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use hst_sim::metrics::metrics;
+use hst_report::report::RunRecord;
+use hst_sim::metrics::{metrics, Metrics};
 use hst_sim::runner::run;
-use hst_sim::scenario::{Scenario, BUILTIN};
-use std::path::PathBuf;
+use hst_sim::scenario::{ControllerKind, Scenario, ScenarioSource, BUILTIN};
+use hst_sim::trace::TraceRow;
+use hst_sim::tune::{gains_fragment, tune, tuned_keys, CostWeights, TuneSpec};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -37,7 +41,7 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// List the built-in scenarios.
+    /// List the built-in scenarios and controller kinds.
     List,
     /// Print a scenario as complete TOML with every key, ready to copy and edit.
     Show {
@@ -46,6 +50,41 @@ enum Command {
         /// Override a key, as for `run`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+    },
+    /// Tune a controller's gains (Nelder–Mead) against the cost over one or more scenarios.
+    Tune {
+        /// Scenarios the cost is averaged over (built-in names or files).
+        #[arg(required = true)]
+        scenarios: Vec<String>,
+        /// Controller kind to tune.
+        #[arg(long)]
+        controller: String,
+        /// Gain sets to evaluate (each runs every scenario once).
+        #[arg(long, default_value_t = 400)]
+        budget: usize,
+        /// Weight of the chattering indices in the cost, s.
+        #[arg(long, default_value_t = CostWeights::default().chatter_weight_s)]
+        chatter_weight: f64,
+        /// Override a key in every scenario (e.g. --set sensors.seed=2 to tune on other noise).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Where to write the TOML fragment (default: out/tune/<kind>.toml).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Run controllers on scenarios with the same seed and compare them.
+    Compare {
+        /// Scenarios (default: every built-in).
+        scenarios: Vec<String>,
+        /// Comma-separated controller kinds (default: every closed-loop kind).
+        #[arg(long, value_delimiter = ',')]
+        controllers: Vec<String>,
+        /// Override a key in every run.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output directory.
+        #[arg(long, default_value = "out/compare")]
+        out: PathBuf,
     },
 }
 
@@ -65,9 +104,10 @@ fn input<E: Into<anyhow::Error>>(e: E) -> anyhow::Error {
     anyhow::Error::new(InputError(e.into()))
 }
 
-/// Resolves a scenario argument: a built-in name, else a file path.
-fn load(arg: &str, set: &[String]) -> anyhow::Result<(String, Scenario)> {
-    if let Some(result) = Scenario::builtin(arg, set) {
+/// Resolves a scenario argument: a built-in name, else a file path. Returns
+/// the short name (for output directories and tables) and the source.
+fn source(arg: &str) -> anyhow::Result<(String, ScenarioSource)> {
+    if let Some(result) = ScenarioSource::builtin(arg) {
         return Ok((arg.to_string(), result.map_err(input)?));
     }
     let path = PathBuf::from(arg);
@@ -78,49 +118,292 @@ fn load(arg: &str, set: &[String]) -> anyhow::Result<(String, Scenario)> {
             names.join(", ")
         )));
     }
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("cannot read scenario file {}", path.display()))
-        .map_err(input)?;
     let name = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "scenario".into());
-    let scenario = Scenario::from_toml(&text, &path.display().to_string(), set).map_err(input)?;
-    Ok((name, scenario))
+    Ok((name, ScenarioSource::file(&path).map_err(input)?))
+}
+
+fn kind(name: &str) -> anyhow::Result<ControllerKind> {
+    ControllerKind::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = ControllerKind::CLOSED_LOOP
+            .iter()
+            .map(|k| k.name())
+            .collect();
+        input(anyhow::anyhow!(
+            "unknown controller `{name}` (one of {})",
+            names.join(", ")
+        ))
+    })
+}
+
+fn cmd_run(scenario: &str, set: &[String], out: Option<PathBuf>) -> anyhow::Result<()> {
+    let (name, src) = source(scenario)?;
+    let sc = src.build(set).map_err(input)?;
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&name));
+    let started = std::time::Instant::now();
+    let (rows, stats) = run(&sc).with_context(|| format!("scenario {name}"))?;
+    let elapsed = started.elapsed();
+    let m = metrics(&rows, sc.metrics.from_s);
+    let files = hst_report::output::write_run(&dir, &name, &sc, &rows, &m)?;
+    print!("{}", hst_report::output::summary_table(&name, &m));
+    println!(
+        "simulated {} s in {} samples ({} plant evaluations) in {:.1} ms; wrote {} files to {}",
+        sc.duration_s,
+        stats.samples,
+        stats.rate_evaluations,
+        elapsed.as_secs_f64() * 1e3,
+        files.len(),
+        dir.display()
+    );
+    Ok(())
+}
+
+fn cmd_tune(
+    scenarios: &[String],
+    controller: &str,
+    budget: usize,
+    chatter_weight: f64,
+    set: &[String],
+    out: Option<PathBuf>,
+) -> anyhow::Result<()> {
+    let kind = kind(controller)?;
+    if kind == ControllerKind::OpenLoop {
+        return Err(input(anyhow::anyhow!("open-loop has no gains to tune")));
+    }
+    if !(chatter_weight.is_finite() && chatter_weight >= 0.0) {
+        return Err(input(anyhow::anyhow!(
+            "--chatter-weight {chatter_weight}: must be a finite number of at least 0"
+        )));
+    }
+    let mut names = Vec::new();
+    let mut sources = Vec::new();
+    for s in scenarios {
+        let (name, src) = source(s)?;
+        // validate now, so that bad input is reported before the search
+        src.with_tuned_gains(kind)
+            .and_then(|g| g.build(set))
+            .map_err(input)?;
+        names.push(name);
+        sources.push(src);
+    }
+    let spec = TuneSpec {
+        scenarios: sources,
+        kind,
+        budget,
+        overrides: set.to_vec(),
+        weights: CostWeights {
+            chatter_weight_s: chatter_weight,
+            ..CostWeights::default()
+        },
+    };
+    let bar = indicatif::ProgressBar::new(budget as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} tune {msg} [{bar:30}] {pos}/{len} gain sets, {per_sec}, eta {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message(kind.name().to_string());
+    let started = std::time::Instant::now();
+    let result = tune(&spec, &|n, best| {
+        bar.set_position(n as u64);
+        bar.set_message(format!("{} (best J = {best:.4})", kind.name()));
+    })
+    .map_err(|e| match e {
+        hst_sim::tune::TuneError::BudgetTooSmall { .. } | hst_sim::tune::TuneError::Scenario(_) => {
+            input(e)
+        }
+        other => anyhow::Error::new(other),
+    })?;
+    bar.finish_and_clear();
+    let header = format!(
+        "Tuned gains of `{}`, written by `hst tune`.\n\
+         hst tune {} --controller {} --budget {budget} --chatter-weight {chatter_weight}{}\n\
+         cost J = mean over scenarios of IAE_w/0.1 rad + IAE_dp/(1 bar s) + {chatter_weight} s (chatter_u_p + chatter_u_m)\n\
+         J: {:.4} at the start, {:.4} tuned, after {} gain sets (gains rounded to 4 digits below).\n\
+         Tuned keys: {}",
+        kind.name(),
+        scenarios.join(" "),
+        kind.name(),
+        set.iter().map(|s| format!(" --set {s}")).collect::<String>(),
+        result.initial_cost,
+        result.best_cost,
+        result.evaluations,
+        tuned_keys(kind).join(", "),
+    );
+    let fragment = gains_fragment(kind, &result, &header);
+    let path =
+        out.unwrap_or_else(|| PathBuf::from("out/tune").join(format!("{}.toml", kind.name())));
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("cannot create {}", parent.display()))?;
+    }
+    hst_report::atomic::write_atomic(&path, fragment.as_bytes())
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    println!(
+        "tuned {} on {}: J {:.4} -> {:.4} in {} gain sets ({:.1} s); wrote {}",
+        kind.name(),
+        names.join(", "),
+        result.initial_cost,
+        result.best_cost,
+        result.evaluations,
+        started.elapsed().as_secs_f64(),
+        path.display()
+    );
+    for (k, v) in &result.gains {
+        println!("  {k} = {v:.4e}");
+    }
+    Ok(())
+}
+
+struct Finished {
+    scenario: String,
+    kind: ControllerKind,
+    rows: Vec<TraceRow>,
+    metrics: Metrics,
+    toml: String,
+}
+
+fn cmd_compare(
+    scenarios: &[String],
+    controllers: &[String],
+    set: &[String],
+    out: &Path,
+) -> anyhow::Result<()> {
+    let names: Vec<String> = if scenarios.is_empty() {
+        BUILTIN.iter().map(|(n, _)| n.to_string()).collect()
+    } else {
+        scenarios.to_vec()
+    };
+    let kinds: Vec<ControllerKind> = if controllers.is_empty() {
+        ControllerKind::CLOSED_LOOP.to_vec()
+    } else {
+        controllers
+            .iter()
+            .map(|c| kind(c))
+            .collect::<anyhow::Result<_>>()?
+    };
+    if kinds.contains(&ControllerKind::OpenLoop) {
+        return Err(input(anyhow::anyhow!(
+            "open-loop is not a controller to compare"
+        )));
+    }
+    // Resolve every (scenario, controller) first: bad input fails before any run.
+    let mut jobs = Vec::new();
+    for arg in &names {
+        let (name, src) = source(arg)?;
+        for &k in &kinds {
+            let sc = src
+                .with_tuned_gains(k)
+                .and_then(|s| s.build(set))
+                .map_err(input)?;
+            jobs.push((name.clone(), k, sc));
+        }
+    }
+    let finished: Vec<Finished> = jobs
+        .into_par_iter()
+        .map(|(scenario, kind, sc)| -> anyhow::Result<Finished> {
+            let (rows, _) = run(&sc)
+                .with_context(|| format!("scenario {scenario}, controller {}", kind.name()))?;
+            let metrics = metrics(&rows, sc.metrics.from_s);
+            Ok(Finished {
+                scenario,
+                kind,
+                rows,
+                metrics,
+                toml: sc.to_toml(),
+            })
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let records: Vec<RunRecord> = finished
+        .iter()
+        .map(|f| RunRecord {
+            scenario: &f.scenario,
+            controller: f.kind.name(),
+            rows: &f.rows,
+            metrics: &f.metrics,
+            scenario_toml: &f.toml,
+        })
+        .collect();
+
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let write = |file: &str, bytes: &[u8]| {
+        let path = out.join(file);
+        hst_report::atomic::write_atomic(&path, bytes)
+            .with_context(|| format!("cannot write {}", path.display()))
+    };
+    write(
+        "comparison.csv",
+        &hst_report::output::comparison_csv(&records),
+    )?;
+    write(
+        "comparison.json",
+        hst_report::output::comparison_json(&records).as_bytes(),
+    )?;
+    let mut overlays = Vec::new();
+    for (scenario, runs) in hst_report::overlay::group_by_scenario(&records) {
+        hst_report::overlay::write_overlay_figures(out, scenario, &runs)?;
+        overlays.push((
+            scenario.to_string(),
+            hst_report::overlay::overlay_svg(scenario, &runs)?,
+        ));
+    }
+    let gains: Vec<(String, String)> = kinds
+        .iter()
+        .map(|k| {
+            let text = hst_sim::scenario::tuned_gains(k.name())
+                .unwrap_or("# no shipped gains: the defaults\n");
+            (k.name().to_string(), text.to_string())
+        })
+        .collect();
+    let html = hst_report::html::comparison_report_html("hst compare", &records, &overlays, &gains);
+    write("report.html", html.as_bytes())?;
+    print!("{}", hst_report::output::comparison_table(&records));
+    println!(
+        "wrote comparison.csv, comparison.json, overlay figures and report.html to {}",
+        out.display()
+    );
+    Ok(())
 }
 
 fn run_cli() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { scenario, set, out } => {
-            let (name, sc) = load(&scenario, &set)?;
-            let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&name));
-            let started = std::time::Instant::now();
-            let (rows, stats) = run(&sc).with_context(|| format!("scenario {name}"))?;
-            let elapsed = started.elapsed();
-            let m = metrics(&rows, sc.metrics.from_s);
-            let files = hst_report::output::write_run(&dir, &sc, &rows, &m)?;
-            print!("{}", hst_report::output::summary_table(&name, &m));
-            println!(
-                "simulated {} s in {} samples ({} plant evaluations) in {:.1} ms; wrote {} files to {}",
-                sc.duration_s,
-                stats.samples,
-                stats.rate_evaluations,
-                elapsed.as_secs_f64() * 1e3,
-                files.len(),
-                dir.display()
-            );
-        }
+        Command::Run { scenario, set, out } => cmd_run(&scenario, &set, out)?,
         Command::List => {
+            println!("scenarios:");
             for (name, text) in BUILTIN {
                 let sc = Scenario::from_toml(text, name, &[])?;
-                println!("{name:<12} {}", sc.description);
+                println!("  {name:<12} {}", sc.description);
+            }
+            println!("controllers (controller.kind):");
+            for k in ControllerKind::CLOSED_LOOP
+                .into_iter()
+                .chain([ControllerKind::OpenLoop])
+            {
+                println!("  {}", k.name());
             }
         }
         Command::Show { scenario, set } => {
-            let (_, sc) = load(&scenario, &set)?;
-            print!("{}", sc.to_toml());
+            let (_, src) = source(&scenario)?;
+            print!("{}", src.build(&set).map_err(input)?.to_toml());
         }
+        Command::Tune {
+            scenarios,
+            controller,
+            budget,
+            chatter_weight,
+            set,
+            out,
+        } => cmd_tune(&scenarios, &controller, budget, chatter_weight, &set, out)?,
+        Command::Compare {
+            scenarios,
+            controllers,
+            set,
+            out,
+        } => cmd_compare(&scenarios, &controllers, &set, &out)?,
     }
     Ok(())
 }

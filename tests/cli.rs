@@ -102,7 +102,23 @@ fn list_and_show() {
     assert!(o.status.success());
     let text = String::from_utf8_lossy(&o.stdout);
     for name in ["paper", "paper-leak", "nominal"] {
-        assert!(text.lines().any(|l| l.starts_with(name)), "{text}");
+        assert!(
+            text.lines().any(|l| l.trim_start().starts_with(name)),
+            "{text}"
+        );
+    }
+    for kind in [
+        "smc-observer",
+        "smc",
+        "inverse-dynamics",
+        "super-twisting",
+        "pi-scheduled",
+        "open-loop",
+    ] {
+        assert!(
+            text.lines().any(|l| l.trim() == kind),
+            "{kind} missing in {text}"
+        );
     }
     let o = hst(&["show", "paper", "--set", "duration_s=3.5"]);
     assert!(o.status.success());

@@ -22,4 +22,6 @@ pub mod math;
 pub mod model;
 pub mod observer;
 pub mod params;
+pub mod pi;
+pub mod smc;
 pub mod trajectory;

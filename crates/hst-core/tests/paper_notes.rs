@@ -1,12 +1,11 @@
 //! Each claim of `shared/design/paper-notes.md` §1–3, checked.
 
 use approx::assert_relative_eq;
-use hst_core::controller::{
-    sliding_mode_law, ControllerConfig, DriveController, LawInput, Measurements, Switching,
-};
+use hst_core::controller::{ControllerConfig, DriveController, Law, Measurements};
 use hst_core::model;
 use hst_core::observer::{DisturbanceEstimate, DisturbanceObserver, ObserverInput};
 use hst_core::params::DriveParams;
+use hst_core::smc::{sliding_mode_law, LawInput, LawOutput, SmcConfig, Switching};
 use hst_core::trajectory::{pressure_reference, PressureReference, Segment, SpeedTrajectory};
 
 /// The reference vehicle's lumped parameters (reference-parameters.md).
@@ -32,10 +31,8 @@ fn reference() -> DriveParams {
     }
 }
 
-fn config(switching: Switching) -> ControllerConfig {
-    ControllerConfig {
-        nominal: reference(),
-        sample_time_s: 1e-3,
+fn smc(switching: Switching) -> SmcConfig {
+    SmcConfig {
         lambda_p_per_s: 30.0,
         lambda_m_per_s: 20.0,
         eta_p: 2e9,
@@ -45,9 +42,17 @@ fn config(switching: Switching) -> ControllerConfig {
         switching,
         // tiny: the damped inverse is 1/g to rounding here
         motor_gain_dp_min_pa: 1.0,
+        disturbance_compensation: true,
+    }
+}
+
+fn config(switching: Switching) -> ControllerConfig {
+    ControllerConfig {
+        nominal: reference(),
+        sample_time_s: 1e-3,
+        law: Law::SlidingMode(smc(switching)),
         observer_s_b1_per_s: 300.0,
         observer_s_b2_per_s: 20.0,
-        disturbance_compensation: true,
         encoder_counts_per_rev: 4096,
         speed_method: hst_core::estimator::SpeedMethod::TrackingObserver,
         speed_estimator_bandwidth_rad_s: 60.0,
@@ -83,16 +88,12 @@ fn rk4(p: &DriveParams, r: f64, u: (f64, f64), x: &[f64; 4], h: f64) -> [f64; 4]
 
 struct Setup {
     cfg: ControllerConfig,
+    smc: SmcConfig,
     segs: [Segment; 1],
 }
 
 impl Setup {
-    fn law_at(
-        &self,
-        t: f64,
-        x: &[f64; 4],
-        integral: (f64, f64),
-    ) -> hst_core::controller::LawOutput {
+    fn law_at(&self, t: f64, x: &[f64; 4], integral: (f64, f64)) -> LawOutput {
         let traj = SpeedTrajectory::new(0.0, &self.segs).unwrap();
         let speed = traj.at(t);
         let p = &self.cfg.nominal;
@@ -106,7 +107,8 @@ impl Setup {
             f64::INFINITY,
         );
         sliding_mode_law(
-            &self.cfg,
+            &self.smc,
+            &self.cfg.nominal,
             0.5,
             &LawInput {
                 dp_pa: x[2],
@@ -121,6 +123,7 @@ impl Setup {
                 pressure,
                 integral_p: integral.0,
                 integral_m: integral.1,
+                ..Default::default()
             },
         )
     }
@@ -133,7 +136,7 @@ fn s_dot_numeric(
     t: f64,
     x: &[f64; 4],
     integral: (f64, f64),
-) -> (f64, f64, hst_core::controller::LawOutput) {
+) -> (f64, f64, LawOutput) {
     let law = setup.law_at(t, x, integral);
     let u = (law.u_p, law.u_m);
     let h = 1e-6;
@@ -151,11 +154,13 @@ fn s_dot_numeric(
 }
 
 fn mid_acceleration_state() -> (Setup, f64, [f64; 4], (f64, f64)) {
+    let switching = Switching::BoundaryLayer {
+        phi_p: 2e7,
+        phi_m: 5.0,
+    };
     let setup = Setup {
-        cfg: config(Switching::BoundaryLayer {
-            phi_p: 2e7,
-            phi_m: 5.0,
-        }),
+        cfg: config(switching),
+        smc: smc(switching),
         segs: [Segment {
             from_s: 0.5,
             to_s: 5.5,
@@ -351,14 +356,16 @@ fn measurements(dp: f64) -> Measurements {
 /// stays finite and continuous through the sign change and is held there.
 #[test]
 fn dp_sign_change_keeps_motor_command_finite() {
-    let mut cfg = config(Switching::BoundaryLayer {
+    let mut cfg = smc(Switching::BoundaryLayer {
         phi_p: 2e7,
         phi_m: 5.0,
     });
     cfg.motor_gain_dp_min_pa = 5e5;
+    let p = reference();
     let law_at = |dp: f64| {
         sliding_mode_law(
             &cfg,
+            &p,
             0.5,
             &LawInput {
                 dp_pa: dp,
@@ -384,7 +391,6 @@ fn dp_sign_change_keeps_motor_command_finite() {
     );
     // |u − α| ≤ T̂ |v| /(2 g_min) everywhere, and u is Lipschitz in Δp with
     // constant T̂ |v| (Ṽ_M/J_V)/g_min² (the damped inverse's steepest slope)
-    let p = cfg.nominal;
     let g_min = p.motor_displacement_m3_per_rad * cfg.motor_gain_dp_min_pa / p.inertia_kg_m2;
     let step = 1e3; // −20 bar … +20 bar in 0.01-bar steps
     let mut prev = law_at(-2e6);

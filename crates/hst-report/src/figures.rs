@@ -11,6 +11,11 @@
 //! | `fig8_tilt_angles` | Fig. 8 | normalised tilt angles α̃_P and α̃_M of pump and motor, each with its valve command u_P, u_M drawn thin and light behind it |
 //! | `fig9_extra_leakage` | Fig. 9 | q_U true vs estimate with a dashed marker at the onset of the extra leakage (L/min); e_ω (rad/s); e_Δp (bar) — only when the run had an extra leakage |
 //!
+//! [`paper_figures_svg`] gives the same figures as SVG strings, without
+//! writing files (for the HTML report of [`crate::html`]). The comparison
+//! figures of several controllers on one scenario are in [`crate::overlay`];
+//! both share this module's drawing code.
+//!
 //! The plant side is the simulated *true* state (`omega_rad_s`, `dp_bar`),
 //! not the noisy measurements. Leakage flows are converted from m³/s to
 //! L/min (1 m³/s = 60 000 L/min) for plotting only; the axis label says so.
@@ -117,25 +122,63 @@ pub fn write_paper_figures(
     extra_leakage_at_s: Option<f64>,
 ) -> Result<Vec<PathBuf>, FigureError> {
     ensure_font()?;
-    std::fs::create_dir_all(dir).map_err(|source| FigureError::Io {
-        path: dir.to_path_buf(),
-        source,
-    })?;
+    create_dir(dir)?;
+    let figures = paper_figures(rows, extra_leakage_at_s);
+    let t_range = time_range(rows.iter().map(|r| r.t_s));
 
+    let mut written = Vec::with_capacity(2 * figures.len());
+    for figure in &figures {
+        written.extend(write_png_and_svg(dir, figure.stem, figure, t_range)?);
+    }
+    Ok(written)
+}
+
+/// The same figures as [`write_paper_figures`], as `(stem, SVG markup)` in
+/// the same order, without touching the file system: for embedding in an
+/// HTML report. The markup is exactly what `{stem}.svg` would contain (it
+/// starts with `<svg`, no XML prolog).
+pub fn paper_figures_svg(
+    rows: &[TraceRow],
+    extra_leakage_at_s: Option<f64>,
+) -> Result<Vec<(&'static str, String)>, FigureError> {
+    ensure_font()?;
+    let t_range = time_range(rows.iter().map(|r| r.t_s));
+    paper_figures(rows, extra_leakage_at_s)
+        .iter()
+        .map(|figure| Ok((figure.stem, render_svg(figure, t_range)?)))
+        .collect()
+}
+
+/// Fig. 5–8, and Fig. 9 when `extra_leakage_at_s` is `Some`.
+fn paper_figures(rows: &[TraceRow], extra_leakage_at_s: Option<f64>) -> Vec<Figure> {
     let mut figures = vec![fig5(rows), fig6(rows), fig7(rows), fig8(rows)];
     if let Some(t_s) = extra_leakage_at_s {
         figures.push(fig9(rows, t_s));
     }
-    let t_range = time_range(rows);
+    figures
+}
 
-    let mut written = Vec::with_capacity(2 * figures.len());
-    for figure in &figures {
-        let png = render_png(figure, t_range)?;
-        written.push(write_file(dir, figure.stem, "png", &png)?);
-        let svg = render_svg(figure, t_range)?;
-        written.push(write_file(dir, figure.stem, "svg", svg.as_bytes())?);
-    }
-    Ok(written)
+/// Creates `dir` and its parents if missing.
+pub(crate) fn create_dir(dir: &Path) -> Result<(), FigureError> {
+    std::fs::create_dir_all(dir).map_err(|source| FigureError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })
+}
+
+/// Renders `figure` and writes `{file_stem}.png` and `{file_stem}.svg` into
+/// `dir` (which must exist); returns the two paths, PNG first.
+pub(crate) fn write_png_and_svg(
+    dir: &Path,
+    file_stem: &str,
+    figure: &Figure,
+    t_range: (f64, f64),
+) -> Result<[PathBuf; 2], FigureError> {
+    let png = render_png(figure, t_range)?;
+    let png_path = write_file(dir, file_stem, "png", &png)?;
+    let svg = render_svg(figure, t_range)?;
+    let svg_path = write_file(dir, file_stem, "svg", svg.as_bytes())?;
+    Ok([png_path, svg_path])
 }
 
 fn write_file(dir: &Path, stem: &str, ext: &str, bytes: &[u8]) -> Result<PathBuf, FigureError> {
@@ -148,7 +191,7 @@ fn write_file(dir: &Path, stem: &str, ext: &str, bytes: &[u8]) -> Result<PathBuf
 }
 
 /// Registers the bundled DejaVu Sans as `"sans-serif"` once per process.
-fn ensure_font() -> Result<(), FigureError> {
+pub(crate) fn ensure_font() -> Result<(), FigureError> {
     static REGISTERED: OnceLock<Result<(), String>> = OnceLock::new();
     REGISTERED
         .get_or_init(|| {
@@ -168,7 +211,7 @@ fn ensure_font() -> Result<(), FigureError> {
 
 /// How a panel chooses its y-range.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum YRange {
+pub(crate) enum YRange {
     /// Data min … max, padded by 10 %.
     Padded,
     /// Symmetric about zero, ±(1.1 · max |y|): for tracking errors.
@@ -176,9 +219,9 @@ enum YRange {
 }
 
 #[derive(Clone, Copy, Debug)]
-struct LineStyle {
-    color: RGBColor,
-    width: u32,
+pub(crate) struct LineStyle {
+    pub(crate) color: RGBColor,
+    pub(crate) width: u32,
 }
 
 impl LineStyle {
@@ -215,34 +258,42 @@ const COMMAND: LineStyle = LineStyle {
 };
 
 #[derive(Debug)]
-struct Series {
-    label: String,
-    style: LineStyle,
-    points: Vec<(f64, f64)>,
+pub(crate) struct Series {
+    pub(crate) label: String,
+    pub(crate) style: LineStyle,
+    pub(crate) points: Vec<(f64, f64)>,
 }
 
 #[derive(Debug)]
-struct Panel {
-    caption: String,
-    y_desc: String,
-    y_range: YRange,
+pub(crate) struct Panel {
+    pub(crate) caption: String,
+    pub(crate) y_desc: String,
+    pub(crate) y_range: YRange,
     /// Drawn in order: the last one is on top.
-    series: Vec<Series>,
+    pub(crate) series: Vec<Series>,
     /// A vertical dashed line at this time, with its legend label.
-    marker: Option<(f64, String)>,
+    pub(crate) marker: Option<(f64, String)>,
 }
 
 #[derive(Debug)]
-struct Figure {
-    stem: &'static str,
-    title: String,
-    rows: usize,
-    cols: usize,
+pub(crate) struct Figure {
+    /// Names the figure in errors (and is the file stem of the paper's).
+    pub(crate) stem: &'static str,
+    pub(crate) title: String,
+    /// Pixels of the PNG, user units of the SVG.
+    pub(crate) size: (u32, u32),
+    pub(crate) rows: usize,
+    pub(crate) cols: usize,
     /// Row-major, `rows * cols` of them.
-    panels: Vec<Panel>,
+    pub(crate) panels: Vec<Panel>,
+    /// A legend shared by all panels, in one row under the title. When it is
+    /// not empty the panels draw no legends of their own.
+    pub(crate) legend: Vec<(String, LineStyle)>,
 }
 
-fn series(
+/// The samples of `y` against time, non-finite ones skipped, min/max
+/// decimated to at most [`MAX_POINTS_PER_SERIES`] points.
+pub(crate) fn series(
     rows: &[TraceRow],
     label: &str,
     style: LineStyle,
@@ -260,7 +311,7 @@ fn series(
     }
 }
 
-fn panel(caption: &str, y_desc: &str, y_range: YRange, series: Vec<Series>) -> Panel {
+pub(crate) fn panel(caption: &str, y_desc: &str, y_range: YRange, series: Vec<Series>) -> Panel {
     Panel {
         caption: caption.to_string(),
         y_desc: y_desc.to_string(),
@@ -282,6 +333,8 @@ fn fig5(rows: &[TraceRow]) -> Figure {
     Figure {
         stem: PAPER_FIGURE_STEMS[0],
         title: "Fig. 5 – Desired trajectories and their time derivatives".into(),
+        size: FIGURE_SIZE_PX,
+        legend: Vec::new(),
         rows: 3,
         cols: 2,
         panels: vec![
@@ -343,6 +396,8 @@ fn fig6(rows: &[TraceRow]) -> Figure {
     Figure {
         stem: PAPER_FIGURE_STEMS[1],
         title: "Fig. 6 – Disturbance estimation".into(),
+        size: FIGURE_SIZE_PX,
+        legend: Vec::new(),
         rows: 2,
         cols: 1,
         panels: vec![
@@ -384,6 +439,8 @@ fn fig7(rows: &[TraceRow]) -> Figure {
     Figure {
         stem: PAPER_FIGURE_STEMS[2],
         title: "Fig. 7 – Tracking of pressure difference and motor speed".into(),
+        size: FIGURE_SIZE_PX,
+        legend: Vec::new(),
         rows: 2,
         cols: 2,
         panels: vec![
@@ -415,6 +472,8 @@ fn fig8(rows: &[TraceRow]) -> Figure {
     Figure {
         stem: PAPER_FIGURE_STEMS[3],
         title: "Fig. 8 – Normalised tilt angles of pump and motor".into(),
+        size: FIGURE_SIZE_PX,
+        legend: Vec::new(),
         rows: 2,
         cols: 1,
         panels: vec![
@@ -463,6 +522,8 @@ fn fig9(rows: &[TraceRow], extra_leakage_at_s: f64) -> Figure {
             ),
             None => "Fig. 9 – Leakage estimation and tracking errors with an extra leakage".into(),
         },
+        size: FIGURE_SIZE_PX,
+        legend: Vec::new(),
         rows: 3,
         cols: 1,
         panels,
@@ -514,9 +575,10 @@ fn finite_bounds(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
         })
 }
 
-/// Time axis of the whole run; `0..1` when there is nothing to show.
-fn time_range(rows: &[TraceRow]) -> (f64, f64) {
-    match finite_bounds(rows.iter().map(|r| r.t_s)) {
+/// Time axis spanning all finite `times`; `0..1` when there is nothing to
+/// show.
+pub(crate) fn time_range(times: impl Iterator<Item = f64>) -> (f64, f64) {
+    match finite_bounds(times) {
         None => (0.0, 1.0),
         Some((lo, hi)) if hi > lo => (lo, hi),
         Some((lo, _)) => (lo, lo + 1.0),
@@ -558,7 +620,7 @@ fn y_range(mode: YRange, bounds: Option<(f64, f64)>) -> (f64, f64) {
     }
 }
 
-fn panel_y_range(panel: &Panel) -> (f64, f64) {
+pub(crate) fn panel_y_range(panel: &Panel) -> (f64, f64) {
     let bounds = finite_bounds(
         panel
             .series
@@ -579,6 +641,11 @@ const X_LABEL_AREA_PX: u32 = 40;
 const PANEL_MARGIN_LEFT_PX: u32 = 8;
 const PANEL_MARGIN_RIGHT_PX: u32 = 18;
 const LEGEND_SAMPLE_PX: i32 = 26;
+/// Height of the figure-wide legend strip under the title.
+const LEGEND_STRIP_PX: u32 = 28;
+/// Line width of the samples in a figure-wide legend, so that the colour of
+/// a thin series is easy to tell.
+const LEGEND_SAMPLE_WIDTH_PX: u32 = 3;
 const X_TICKS: usize = 11;
 const Y_TICKS: usize = 6;
 
@@ -610,8 +677,8 @@ impl Target {
     }
 }
 
-fn render_png(figure: &Figure, t_range: (f64, f64)) -> Result<Vec<u8>, FigureError> {
-    let (w, h) = FIGURE_SIZE_PX;
+pub(crate) fn render_png(figure: &Figure, t_range: (f64, f64)) -> Result<Vec<u8>, FigureError> {
+    let (w, h) = figure.size;
     let mut rgb = vec![0u8; w as usize * h as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
@@ -639,10 +706,10 @@ fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>, png::EncodingError>
     Ok(out)
 }
 
-fn render_svg(figure: &Figure, t_range: (f64, f64)) -> Result<String, FigureError> {
+pub(crate) fn render_svg(figure: &Figure, t_range: (f64, f64)) -> Result<String, FigureError> {
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, FIGURE_SIZE_PX).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, figure.size).into_drawing_area();
         draw_figure(&root, figure, t_range, Target::Svg)
             .and_then(|()| root.present().map_err(|e| e.to_string()))
             .map_err(|message| FigureError::Draw {
@@ -666,9 +733,60 @@ fn draw_figure<DB: DrawingBackend>(
             (FONT, TITLE_FONT_PX).into_font().color(&BLACK),
         )
         .map_err(|e| e.to_string())?;
+    let body = if figure.legend.is_empty() {
+        body
+    } else {
+        let (strip, rest) = body.split_vertically(LEGEND_STRIP_PX);
+        let entries: Vec<LegendEntry> = figure
+            .legend
+            .iter()
+            .map(|(label, style)| LegendEntry {
+                label: target.text(label),
+                style: style.color.stroke_width(LEGEND_SAMPLE_WIDTH_PX),
+                dashed: false,
+            })
+            .collect();
+        draw_legend_row(&strip, &entries).map_err(|e| e.to_string())?;
+        rest
+    };
+    let panel_legends = figure.legend.is_empty();
     let areas = body.split_evenly((figure.rows, figure.cols));
     for (area, panel) in areas.iter().zip(&figure.panels) {
-        draw_panel(area, panel, t_range, target)?;
+        draw_panel(area, panel, t_range, target, panel_legends)?;
+    }
+    Ok(())
+}
+
+/// A figure-wide legend: entries in one row, centred over the plots (or
+/// flush left when they are wider than the strip).
+fn draw_legend_row<DB: DrawingBackend>(
+    strip: &DrawingArea<DB, Shift>,
+    entries: &[LegendEntry],
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    const GAP_SAMPLE_TEXT: i32 = 6;
+    const GAP_ENTRIES: i32 = 28;
+    let (w, h) = strip.dim_in_pixel();
+    let y_mid = h as i32 / 2;
+    let label_style = (FONT, LEGEND_FONT_PX + 1)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Left, VPos::Center));
+    let mut widths = Vec::with_capacity(entries.len());
+    for entry in entries {
+        widths.push(strip.estimate_text_size(&entry.label, &label_style)?.0 as i32);
+    }
+    let total: i32 = widths
+        .iter()
+        .map(|w| LEGEND_SAMPLE_PX + GAP_SAMPLE_TEXT + w)
+        .sum::<i32>()
+        + GAP_ENTRIES * (entries.len() as i32 - 1).max(0);
+    let mut x = ((w as i32 - total) / 2).max(PANEL_MARGIN_LEFT_PX as i32);
+    for (entry, text_w) in entries.iter().zip(widths) {
+        let sample = vec![(x, y_mid), (x + LEGEND_SAMPLE_PX, y_mid)];
+        strip.draw(&PathElement::new(sample, entry.style))?;
+        x += LEGEND_SAMPLE_PX + GAP_SAMPLE_TEXT;
+        strip.draw(&Text::new(&*entry.label, (x, y_mid), label_style.clone()))?;
+        x += text_w + GAP_ENTRIES;
     }
     Ok(())
 }
@@ -689,6 +807,7 @@ fn draw_panel<DB: DrawingBackend>(
     panel: &Panel,
     (t0, t1): (f64, f64),
     target: Target,
+    legend: bool,
 ) -> Result<(), String> {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     let (y0, y1) = panel_y_range(panel);
@@ -710,7 +829,7 @@ fn draw_panel<DB: DrawingBackend>(
             dashed: true,
         });
     }
-    if entries.len() < 2 {
+    if entries.len() < 2 || !legend {
         entries.clear();
     }
     draw_header(&header, &target.text(&panel.caption), &entries).map_err(err)?;
@@ -981,6 +1100,20 @@ mod tests {
         let svg = std::fs::read_to_string(&paths[9]).unwrap();
         assert!(svg.contains("extra leakage from 1 s"));
         assert!(svg.contains("q_U in L/min"));
+    }
+
+    #[test]
+    fn svg_strings_are_the_files_contents() {
+        let rows = synthetic_rows(501);
+        let dir = tempfile::tempdir().unwrap();
+        let paths = write_paper_figures(dir.path(), &rows, Some(0.3)).unwrap();
+        let svgs = paper_figures_svg(&rows, Some(0.3)).unwrap();
+        let stems: Vec<&str> = svgs.iter().map(|(stem, _)| *stem).collect();
+        assert_eq!(stems, PAPER_FIGURE_STEMS);
+        for ((_, svg), path) in svgs.iter().zip(paths.iter().skip(1).step_by(2)) {
+            assert_eq!(*svg, std::fs::read_to_string(path).unwrap());
+        }
+        assert_eq!(paper_figures_svg(&[], None).unwrap().len(), 4);
     }
 
     #[test]

@@ -5,5 +5,7 @@
 
 pub mod atomic;
 pub mod figures;
+pub mod html;
 pub mod output;
+pub mod overlay;
 pub mod report;

@@ -4,6 +4,7 @@
 
 use crate::atomic::write_atomic;
 use crate::figures::{write_paper_figures, FigureError};
+use crate::report::RunRecord;
 use hst_sim::metrics::Metrics;
 use hst_sim::scenario::{Disturbance, Scenario};
 use hst_sim::trace::{TraceRow, TRACE_COLUMNS};
@@ -57,6 +58,7 @@ fn write(path: PathBuf, bytes: &[u8]) -> Result<PathBuf, OutputError> {
 /// Writes every output of a run into `dir` (created if missing); returns the paths.
 pub fn write_run(
     dir: &Path,
+    name: &str,
     scenario: &Scenario,
     rows: &[TraceRow],
     m: &Metrics,
@@ -74,8 +76,139 @@ pub fn write_run(
         Disturbance::ExtraLeakage { at_s, .. } => Some(*at_s),
         _ => None,
     });
-    written.extend(write_paper_figures(dir, rows, leak_at)?);
+    let figures = write_paper_figures(dir, rows, leak_at)?;
+    // report.html inlines the SVGs just written
+    let mut svgs: Vec<(&str, String)> = Vec::new();
+    for path in figures
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "svg"))
+    {
+        let svg = std::fs::read_to_string(path).map_err(|source| OutputError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        let stem = crate::figures::PAPER_FIGURE_STEMS
+            .iter()
+            .find(|s| path.file_stem().is_some_and(|f| f == **s))
+            .copied()
+            .unwrap_or("figure");
+        svgs.push((stem, svg));
+    }
+    written.extend(figures);
+    let toml = scenario.to_toml();
+    let record = RunRecord {
+        scenario: name,
+        controller: scenario.controller.kind.name(),
+        rows,
+        metrics: m,
+        scenario_toml: &toml,
+    };
+    written.push(write(
+        dir.join("report.html"),
+        crate::html::run_report_html(name, &record, &svgs).as_bytes(),
+    )?);
     Ok(written)
+}
+
+/// The columns of `comparison.csv` (and the keys of each `comparison.json` row).
+pub const COMPARISON_COLUMNS: [&str; 12] = [
+    "scenario",
+    "controller",
+    "omega_err_max_rad_s",
+    "omega_err_rms_rad_s",
+    "omega_iae",
+    "dp_err_max_bar",
+    "dp_err_rms_bar",
+    "dp_iae",
+    "chatter_u_p_per_s",
+    "chatter_u_m_per_s",
+    "effort_u_p",
+    "effort_u_m",
+];
+
+fn comparison_values(m: &Metrics) -> [f64; 10] {
+    [
+        m.omega_err_max_rad_s,
+        m.omega_err_rms_rad_s,
+        m.omega_iae,
+        m.dp_err_max_bar,
+        m.dp_err_rms_bar,
+        m.dp_iae,
+        m.chatter_u_p_per_s,
+        m.chatter_u_m_per_s,
+        m.effort_u_p,
+        m.effort_u_m,
+    ]
+}
+
+/// `comparison.csv`: one row per (scenario, controller).
+pub fn comparison_csv(runs: &[RunRecord]) -> Vec<u8> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let _ = w.write_record(COMPARISON_COLUMNS);
+    for r in runs {
+        let mut rec = vec![r.scenario.to_string(), r.controller.to_string()];
+        rec.extend(comparison_values(r.metrics).iter().map(|v| v.to_string()));
+        let _ = w.write_record(&rec);
+    }
+    w.into_inner().unwrap_or_default()
+}
+
+/// `comparison.json`: a list of objects with the keys of [`COMPARISON_COLUMNS`].
+pub fn comparison_json(runs: &[RunRecord]) -> String {
+    let rows: Vec<serde_json::Value> = runs
+        .iter()
+        .map(|r| {
+            let mut obj = serde_json::Map::new();
+            obj.insert("scenario".into(), r.scenario.into());
+            obj.insert("controller".into(), r.controller.into());
+            for (k, v) in COMPARISON_COLUMNS[2..]
+                .iter()
+                .zip(comparison_values(r.metrics))
+            {
+                obj.insert(k.to_string(), serde_json::Value::from(v));
+            }
+            serde_json::Value::Object(obj)
+        })
+        .collect();
+    serde_json::to_string_pretty(&rows).unwrap_or_default() + "\n"
+}
+
+/// The comparison as a table for the terminal.
+pub fn comparison_table(runs: &[RunRecord]) -> String {
+    let mut s = format!(
+        "{:<12} {:<17} {:>10} {:>10} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}\n",
+        "scenario",
+        "controller",
+        "max|e_w|",
+        "RMS e_w",
+        "IAE_w",
+        "max|e_dp|",
+        "RMS e_dp",
+        "IAE_dp",
+        "chat u_P",
+        "chat u_M"
+    );
+    s.push_str(&format!(
+        "{:<12} {:<17} {:>10} {:>10} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}\n",
+        "", "", "rad/s", "rad/s", "rad", "bar", "bar", "bar*s", "1/s", "1/s"
+    ));
+    for r in runs {
+        let m = r.metrics;
+        s.push_str(&format!(
+            "{:<12} {:<17} {:>10.4} {:>10.4} {:>9.4} {:>9.3} {:>9.3} {:>9.3} {:>9.1} {:>9.1}\n",
+            r.scenario,
+            r.controller,
+            m.omega_err_max_rad_s,
+            m.omega_err_rms_rad_s,
+            m.omega_iae,
+            m.dp_err_max_bar,
+            m.dp_err_rms_bar,
+            m.dp_iae,
+            m.chatter_u_p_per_s,
+            m.chatter_u_m_per_s
+        ));
+    }
+    s
 }
 
 /// The short summary table printed at the end of a run.
@@ -124,6 +257,39 @@ mod tests {
         assert!(lines[0].starts_with("t_s,omega_ref_rad_s,"));
         assert_eq!(lines[0].split(',').count(), TRACE_COLUMNS.len());
         assert_eq!(lines[1].split(',').nth(10), Some("1.5"));
+    }
+
+    #[test]
+    fn comparison_files_have_one_row_per_run_and_the_issue_columns() {
+        let m = Metrics {
+            omega_iae: 0.5,
+            ..Default::default()
+        };
+        let rows = [TraceRow::default()];
+        let runs = [
+            RunRecord {
+                scenario: "paper",
+                controller: "smc",
+                rows: &rows,
+                metrics: &m,
+                scenario_toml: "",
+            },
+            RunRecord {
+                scenario: "paper",
+                controller: "pi-scheduled",
+                rows: &rows,
+                metrics: &m,
+                scenario_toml: "",
+            },
+        ];
+        let csv = String::from_utf8(comparison_csv(&runs)).unwrap();
+        assert_eq!(csv.lines().count(), 3);
+        assert_eq!(csv.lines().next().unwrap(), COMPARISON_COLUMNS.join(","));
+        let json: serde_json::Value = serde_json::from_str(&comparison_json(&runs)).unwrap();
+        assert_eq!(json.as_array().unwrap().len(), 2);
+        assert_eq!(json[1]["controller"], "pi-scheduled");
+        assert_eq!(json[0]["omega_iae"], 0.5);
+        assert!(comparison_table(&runs).contains("pi-scheduled"));
     }
 
     #[test]

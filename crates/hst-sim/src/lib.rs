@@ -9,4 +9,5 @@ pub mod runner;
 pub mod scenario;
 pub mod sensors;
 pub mod trace;
+pub mod tune;
 pub mod vehicle;

@@ -9,10 +9,13 @@
 //! scenario with every key.
 
 use crate::vehicle::{VehicleParams, VehicleScale};
-use hst_core::controller::{ControllerConfig, Switching};
+use hst_core::controller::{ControllerConfig, Law};
 use hst_core::estimator::SpeedMethod;
+use hst_core::pi::PiConfig;
+use hst_core::smc::{SmcConfig, SuperTwisting, Switching};
 use hst_core::trajectory::{Segment, SpeedTrajectory, TrajectoryError};
 use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
 
 /// A whole study: plant, truth deviations, sensors, controller, reference, integrator.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -125,8 +128,47 @@ impl Default for Sensors {
 pub enum ControllerKind {
     /// The paper's observer-based sliding-mode controller.
     SmcObserver,
+    /// The same sliding-mode law without disturbance compensation.
+    Smc,
+    /// Feed-forward and error dynamics with the observer, no switching term (k = 0).
+    InverseDynamics,
+    /// Super-twisting (second-order sliding mode) on the same sliding variables, with the observer.
+    SuperTwisting,
+    /// The industrial baseline: gain-scheduled PI speed control, primary then secondary.
+    PiScheduled,
     /// Piecewise-linear input tables u_p(t), u_m(t), sampled and held.
     OpenLoop,
+}
+
+impl ControllerKind {
+    /// Every closed-loop kind, in the order of the comparison.
+    pub const CLOSED_LOOP: [ControllerKind; 5] = [
+        ControllerKind::SmcObserver,
+        ControllerKind::Smc,
+        ControllerKind::InverseDynamics,
+        ControllerKind::SuperTwisting,
+        ControllerKind::PiScheduled,
+    ];
+
+    /// The name used in scenario files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerKind::SmcObserver => "smc-observer",
+            ControllerKind::Smc => "smc",
+            ControllerKind::InverseDynamics => "inverse-dynamics",
+            ControllerKind::SuperTwisting => "super-twisting",
+            ControllerKind::PiScheduled => "pi-scheduled",
+            ControllerKind::OpenLoop => "open-loop",
+        }
+    }
+
+    /// The kind of a name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::CLOSED_LOOP
+            .into_iter()
+            .chain([ControllerKind::OpenLoop])
+            .find(|k| k.name() == name)
+    }
 }
 
 /// The controller section.
@@ -141,8 +183,12 @@ pub struct Controller {
     pub u_p: Vec<[f64; 2]>,
     /// Open loop: u_M over time as `[[t_s, value], ...]`.
     pub u_m: Vec<[f64; 2]>,
-    /// Sliding-mode gains.
+    /// Sliding-mode gains (smc-observer, smc, inverse-dynamics, super-twisting).
     pub smc: SmcGains,
+    /// Super-twisting gains.
+    pub super_twisting: SuperTwistingGains,
+    /// Scheduled PI gains.
+    pub pi: PiGains,
     /// Disturbance observer.
     pub observer: ObserverGains,
     /// Encoder speed estimator.
@@ -159,6 +205,8 @@ impl Default for Controller {
             u_p: Vec::new(),
             u_m: Vec::new(),
             smc: SmcGains::default(),
+            super_twisting: SuperTwistingGains::default(),
+            pi: PiGains::default(),
             observer: ObserverGains::default(),
             speed_estimator: SpeedEstimatorSettings::default(),
             pressure_reference: PressureReferenceSettings::default(),
@@ -215,6 +263,67 @@ impl Default for SmcGains {
             boundary_layer_p_bar_per_s: 200.0,
             boundary_layer_m_rad_per_s2: 5.0,
             motor_gain_dp_min_bar: 5.0,
+        }
+    }
+}
+
+/// Gains of the super-twisting term ν = a √(|s|/Φ) sgn(s) + w, ẇ = b sgn(s),
+/// with Φ the `boundary_layer_*` of `[controller.smc]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SuperTwistingGains {
+    /// a_P, bar/s².
+    pub alpha_p_bar_per_s2: f64,
+    /// b_P, bar/s³.
+    pub beta_p_bar_per_s3: f64,
+    /// a_M, rad/s³.
+    pub alpha_m_rad_per_s3: f64,
+    /// b_M, rad/s⁴.
+    pub beta_m_rad_per_s4: f64,
+}
+
+impl Default for SuperTwistingGains {
+    fn default() -> Self {
+        Self {
+            alpha_p_bar_per_s2: 20000.0,
+            beta_p_bar_per_s3: 100000.0,
+            alpha_m_rad_per_s3: 50.0,
+            beta_m_rad_per_s4: 500.0,
+        }
+    }
+}
+
+/// Gains of the scheduled PI baseline (`hst_core::pi`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PiGains {
+    /// K_p at standstill (flow-equivalent rad/s per rad/s of speed error).
+    pub kp_low: f64,
+    /// K_p at and above the corner speed.
+    pub kp_high: f64,
+    /// K_i at standstill, 1/s.
+    pub ki_low_per_s: f64,
+    /// K_i at and above the corner speed, 1/s.
+    pub ki_high_per_s: f64,
+    /// Corner speed (motor starts to destroke) as a fraction of the speed at
+    /// full pump stroke and full motor displacement.
+    pub corner_fraction: f64,
+    /// K_d of the active damping: pump command per bar of high-passed pressure, 1/bar.
+    pub pressure_damping_per_bar: f64,
+    /// T_d: time constant of the pressure high-pass, s.
+    pub damping_filter_s: f64,
+}
+
+impl Default for PiGains {
+    fn default() -> Self {
+        Self {
+            kp_low: 0.5,
+            kp_high: 0.5,
+            ki_low_per_s: 1.0,
+            ki_high_per_s: 1.0,
+            corner_fraction: 0.9,
+            pressure_damping_per_bar: 0.002,
+            damping_filter_s: 1.0,
         }
     }
 }
@@ -470,6 +579,24 @@ pub enum ScenarioError {
         /// Why it is rejected.
         reason: String,
     },
+    /// A scenario file cannot be read.
+    #[error("cannot read scenario file {path}: {reason}")]
+    Read {
+        /// The file.
+        path: String,
+        /// Why.
+        reason: String,
+    },
+    /// An `include` cannot be resolved.
+    #[error("{source_name}: include `{include}`: {reason}")]
+    Include {
+        /// File or scenario name.
+        source_name: String,
+        /// The include as resolved.
+        include: String,
+        /// Why.
+        reason: String,
+    },
     /// `base = "..."` names no built-in scenario.
     #[error(
         "{source_name}: `base` = \"{base}\": no built-in scenario of that name (try `hst list`)"
@@ -528,36 +655,207 @@ fn parse_table(text: &str, source_name: &str) -> Result<toml::Table, ScenarioErr
         })
 }
 
-/// Resolves `base = "..."` chains (built-ins only) into one table.
-fn resolve_base(
+/// The tuned gains that ship with hst (`gains/<kind>.toml`, written by
+/// `hst tune`), as TOML fragments a scenario includes with
+/// `include = ["gains:<kind>"]`.
+pub const TUNED_GAINS: [(&str, &str); 5] = [
+    (
+        "smc-observer",
+        include_str!("../../../gains/smc-observer.toml"),
+    ),
+    ("smc", include_str!("../../../gains/smc.toml")),
+    (
+        "inverse-dynamics",
+        include_str!("../../../gains/inverse-dynamics.toml"),
+    ),
+    (
+        "super-twisting",
+        include_str!("../../../gains/super-twisting.toml"),
+    ),
+    (
+        "pi-scheduled",
+        include_str!("../../../gains/pi-scheduled.toml"),
+    ),
+];
+
+/// The shipped tuned gains of a controller kind.
+pub fn tuned_gains(kind: &str) -> Option<&'static str> {
+    TUNED_GAINS
+        .iter()
+        .find(|(k, _)| *k == kind)
+        .map(|(_, t)| *t)
+}
+
+fn schema_error(source_name: &str, key: &str, message: &str) -> ScenarioError {
+    ScenarioError::Schema {
+        source_name: source_name.to_string(),
+        key: key.to_string(),
+        message: message.to_string(),
+    }
+}
+
+/// Resolves `base = "..."` (a built-in) and `include = [...]` (files
+/// relative to `dir`, or `"gains:<kind>"`) into one table: base first, then
+/// the includes in order, then the table's own keys.
+fn resolve(
     mut table: toml::Table,
     source_name: &str,
+    dir: Option<&Path>,
     depth: usize,
 ) -> Result<toml::Table, ScenarioError> {
-    let Some(base) = table.remove("base") else {
-        return Ok(table);
-    };
-    let toml::Value::String(base) = base else {
-        return Err(ScenarioError::Schema {
-            source_name: source_name.to_string(),
-            key: "base".into(),
-            message: "must be the name of a built-in scenario (a string)".into(),
-        });
-    };
-    let text = builtin(&base).ok_or_else(|| ScenarioError::UnknownBase {
-        source_name: source_name.to_string(),
-        base: base.clone(),
-    })?;
     if depth > 8 {
-        return Err(ScenarioError::Schema {
-            source_name: source_name.to_string(),
-            key: "base".into(),
-            message: "too many nested bases".into(),
-        });
+        return Err(schema_error(
+            source_name,
+            "base/include",
+            "nested more than 8 deep (a cycle?)",
+        ));
     }
-    let mut resolved = resolve_base(parse_table(text, &base)?, &base, depth + 1)?;
+    let mut resolved = toml::Table::new();
+    if let Some(base) = table.remove("base") {
+        let toml::Value::String(base) = base else {
+            return Err(schema_error(
+                source_name,
+                "base",
+                "must be the name of a built-in scenario (a string)",
+            ));
+        };
+        let text = builtin(&base).ok_or_else(|| ScenarioError::UnknownBase {
+            source_name: source_name.to_string(),
+            base: base.clone(),
+        })?;
+        resolved = resolve(parse_table(text, &base)?, &base, None, depth + 1)?;
+    }
+    if let Some(include) = table.remove("include") {
+        let list = match include {
+            toml::Value::Array(a) => a,
+            _ => {
+                return Err(schema_error(
+                    source_name,
+                    "include",
+                    "must be a list of file paths or \"gains:<kind>\"",
+                ))
+            }
+        };
+        for item in list {
+            let toml::Value::String(item) = item else {
+                return Err(schema_error(
+                    source_name,
+                    "include",
+                    "every entry must be a string",
+                ));
+            };
+            let (text, name, sub_dir) = if let Some(kind) = item.strip_prefix("gains:") {
+                let text = tuned_gains(kind).ok_or_else(|| ScenarioError::Include {
+                    source_name: source_name.to_string(),
+                    include: item.clone(),
+                    reason: format!(
+                        "no shipped gains for `{kind}` (one of {})",
+                        TUNED_GAINS.map(|(k, _)| k).join(", ")
+                    ),
+                })?;
+                (text.to_string(), item.clone(), None)
+            } else {
+                let path = dir
+                    .map(|d| d.join(&item))
+                    .unwrap_or_else(|| PathBuf::from(&item));
+                let text = std::fs::read_to_string(&path).map_err(|e| ScenarioError::Include {
+                    source_name: source_name.to_string(),
+                    include: path.display().to_string(),
+                    reason: e.to_string(),
+                })?;
+                let parent = path.parent().map(Path::to_path_buf);
+                (text, path.display().to_string(), parent)
+            };
+            let t = resolve(
+                parse_table(&text, &name)?,
+                &name,
+                sub_dir.as_deref(),
+                depth + 1,
+            )?;
+            merge(&mut resolved, t);
+        }
+    }
     merge(&mut resolved, table);
     Ok(resolved)
+}
+
+/// A scenario's TOML with `base` and `include` resolved, before overrides
+/// and validation: further layers (tuned gains) can go on top.
+#[derive(Clone, Debug)]
+pub struct ScenarioSource {
+    name: String,
+    table: toml::Table,
+}
+
+impl ScenarioSource {
+    /// From TOML text; `dir` is where relative includes are looked up.
+    pub fn from_toml(text: &str, name: &str, dir: Option<&Path>) -> Result<Self, ScenarioError> {
+        let table = resolve(parse_table(text, name)?, name, dir, 0)?;
+        Ok(Self {
+            name: name.to_string(),
+            table,
+        })
+    }
+
+    /// A built-in scenario by name.
+    pub fn builtin(name: &str) -> Option<Result<Self, ScenarioError>> {
+        builtin(name).map(|text| Self::from_toml(text, name, None))
+    }
+
+    /// A scenario file.
+    pub fn file(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Read {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        Self::from_toml(&text, &path.display().to_string(), path.parent())
+    }
+
+    /// The name errors are prefixed with.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Puts the shipped tuned gains of `kind` on top (what `hst compare` runs).
+    pub fn with_tuned_gains(&self, kind: ControllerKind) -> Result<Self, ScenarioError> {
+        let mut out = self.clone();
+        let mut layer = toml::Table::new();
+        layer.insert("kind".into(), toml::Value::String(kind.name().into()));
+        let mut controller = toml::Table::new();
+        controller.insert("controller".into(), toml::Value::Table(layer));
+        if let Some(text) = tuned_gains(kind.name()) {
+            let name = format!("gains:{}", kind.name());
+            let gains = resolve(parse_table(text, &name)?, &name, None, 1)?;
+            merge(&mut out.table, gains);
+        }
+        merge(&mut out.table, controller);
+        Ok(out)
+    }
+
+    /// Applies the overrides, deserialises and validates.
+    pub fn build(&self, overrides: &[String]) -> Result<Scenario, ScenarioError> {
+        let mut table = self.table.clone();
+        for o in overrides {
+            apply_override(&mut table, o)?;
+        }
+        let source_name = &self.name;
+        let scenario: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table))
+            .map_err(|e| ScenarioError::Schema {
+                source_name: source_name.to_string(),
+                key: e.path().to_string(),
+                message: e
+                    .inner()
+                    .to_string()
+                    .lines()
+                    .filter(|l| !l.starts_with("in `"))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+                    .trim_end()
+                    .to_string(),
+            })?;
+        scenario.validate(source_name)?;
+        Ok(scenario)
+    }
 }
 
 /// Applies one `key=value` override to the table.
@@ -602,27 +900,7 @@ impl Scenario {
         source_name: &str,
         overrides: &[String],
     ) -> Result<Self, ScenarioError> {
-        let table = parse_table(text, source_name)?;
-        let mut table = resolve_base(table, source_name, 0)?;
-        for o in overrides {
-            apply_override(&mut table, o)?;
-        }
-        let scenario: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table))
-            .map_err(|e| ScenarioError::Schema {
-                source_name: source_name.to_string(),
-                key: e.path().to_string(),
-                message: e
-                    .inner()
-                    .to_string()
-                    .lines()
-                    .filter(|l| !l.starts_with("in `"))
-                    .collect::<Vec<_>>()
-                    .join(" ")
-                    .trim_end()
-                    .to_string(),
-            })?;
-        scenario.validate(source_name)?;
-        Ok(scenario)
+        ScenarioSource::from_toml(text, source_name, None)?.build(overrides)
     }
 
     /// A built-in scenario by name, with overrides.
@@ -654,30 +932,62 @@ impl Scenario {
         self.plant.scaled(&self.truth.scale)
     }
 
-    /// The controller configuration in SI, for the core.
+    /// The controller configuration in SI, for the core. An open-loop
+    /// scenario gets the smc-observer configuration (it runs in shadow mode).
     pub fn controller_config(&self) -> ControllerConfig {
         let c = &self.controller;
         let g = &c.smc;
+        let phi_p = g.boundary_layer_p_bar_per_s * 1e5;
+        let phi_m = g.boundary_layer_m_rad_per_s2;
+        let st = &c.super_twisting;
+        let smc = |switching: Switching, disturbance_compensation: bool| {
+            Law::SlidingMode(SmcConfig {
+                lambda_p_per_s: g.lambda_p_per_s,
+                lambda_m_per_s: g.lambda_m_per_s,
+                eta_p: g.eta_p_bar_per_s2 * 1e5,
+                eta_m: g.eta_m_rad_per_s3,
+                time_constant_ratio_min: g.time_constant_ratio_min,
+                time_constant_ratio_max: g.time_constant_ratio_max,
+                switching,
+                motor_gain_dp_min_pa: g.motor_gain_dp_min_bar * 1e5,
+                disturbance_compensation,
+            })
+        };
+        let configured = match g.switching {
+            SwitchingKind::Sign => Switching::Sign,
+            SwitchingKind::BoundaryLayer => Switching::BoundaryLayer { phi_p, phi_m },
+        };
+        let law = match c.kind {
+            ControllerKind::SmcObserver | ControllerKind::OpenLoop => smc(configured, true),
+            ControllerKind::Smc => smc(configured, false),
+            ControllerKind::InverseDynamics => smc(Switching::Off, true),
+            ControllerKind::SuperTwisting => smc(
+                Switching::SuperTwisting(SuperTwisting {
+                    phi_p,
+                    phi_m,
+                    alpha_p: st.alpha_p_bar_per_s2 * 1e5,
+                    beta_p: st.beta_p_bar_per_s3 * 1e5,
+                    alpha_m: st.alpha_m_rad_per_s3,
+                    beta_m: st.beta_m_rad_per_s4,
+                }),
+                true,
+            ),
+            ControllerKind::PiScheduled => Law::PiScheduled(PiConfig {
+                kp_low: c.pi.kp_low,
+                kp_high: c.pi.kp_high,
+                ki_low_per_s: c.pi.ki_low_per_s,
+                ki_high_per_s: c.pi.ki_high_per_s,
+                corner_fraction: c.pi.corner_fraction,
+                pressure_damping_per_pa: c.pi.pressure_damping_per_bar * 1e-5,
+                damping_filter_s: c.pi.damping_filter_s,
+            }),
+        };
         ControllerConfig {
             nominal: self.plant.to_drive_params(),
             sample_time_s: c.sample_time_s,
-            lambda_p_per_s: g.lambda_p_per_s,
-            lambda_m_per_s: g.lambda_m_per_s,
-            eta_p: g.eta_p_bar_per_s2 * 1e5,
-            eta_m: g.eta_m_rad_per_s3,
-            time_constant_ratio_min: g.time_constant_ratio_min,
-            time_constant_ratio_max: g.time_constant_ratio_max,
-            switching: match g.switching {
-                SwitchingKind::Sign => Switching::Sign,
-                SwitchingKind::BoundaryLayer => Switching::BoundaryLayer {
-                    phi_p: g.boundary_layer_p_bar_per_s * 1e5,
-                    phi_m: g.boundary_layer_m_rad_per_s2,
-                },
-            },
-            motor_gain_dp_min_pa: g.motor_gain_dp_min_bar * 1e5,
+            law,
             observer_s_b1_per_s: c.observer.s_b1_per_s,
             observer_s_b2_per_s: c.observer.s_b2_per_s,
-            disturbance_compensation: true,
             encoder_counts_per_rev: self.sensors.encoder_counts_per_rev,
             speed_method: match c.speed_estimator.method {
                 SpeedMethodKind::TrackingObserver => SpeedMethod::TrackingObserver,
@@ -812,7 +1122,7 @@ impl Scenario {
                     }
                 }
             }
-            ControllerKind::SmcObserver => {
+            _ => {
                 for (key, table) in [("controller.u_p", &c.u_p), ("controller.u_m", &c.u_m)] {
                     if !table.is_empty() {
                         return Err(invalid(
@@ -826,6 +1136,37 @@ impl Scenario {
         }
         // The controller runs in open loop too (in shadow mode, for its estimates).
         {
+            let st = &c.super_twisting;
+            for (key, v) in [
+                (
+                    "controller.super_twisting.alpha_p_bar_per_s2",
+                    st.alpha_p_bar_per_s2,
+                ),
+                (
+                    "controller.super_twisting.beta_p_bar_per_s3",
+                    st.beta_p_bar_per_s3,
+                ),
+                (
+                    "controller.super_twisting.alpha_m_rad_per_s3",
+                    st.alpha_m_rad_per_s3,
+                ),
+                (
+                    "controller.super_twisting.beta_m_rad_per_s4",
+                    st.beta_m_rad_per_s4,
+                ),
+                ("controller.pi.kp_low", c.pi.kp_low),
+                ("controller.pi.kp_high", c.pi.kp_high),
+                ("controller.pi.ki_low_per_s", c.pi.ki_low_per_s),
+                ("controller.pi.ki_high_per_s", c.pi.ki_high_per_s),
+            ] {
+                non_negative(key, v)?;
+            }
+            positive("controller.pi.corner_fraction", c.pi.corner_fraction)?;
+            non_negative(
+                "controller.pi.pressure_damping_per_bar",
+                c.pi.pressure_damping_per_bar,
+            )?;
+            positive("controller.pi.damping_filter_s", c.pi.damping_filter_s)?;
             let g = &c.smc;
             positive("controller.smc.lambda_p_per_s", g.lambda_p_per_s)?;
             positive("controller.smc.lambda_m_per_s", g.lambda_m_per_s)?;

@@ -1,0 +1,315 @@
+//! The sliding-mode law of the paper (eq. 17–36) and its variants: without
+//! disturbance compensation (plain SMC), without switching (inverse dynamics,
+//! the approach of the paper's refs. [6], [7]), and with a super-twisting
+//! (second-order sliding-mode) term on the same sliding variables.
+//!
+//! # The law (paper-notes §1–2)
+//!
+//! With the disturbance estimates in place of the disturbances, the model
+//! derivatives are Δṗ = (2/C_H)(Ṽ_P α̃_P ω_P − Ṽ_M α̃_M ω_M) − q̂_U/C_H and
+//! J_V ω̇_M = Ṽ_M Δp α̃_M − d_V ω_M − τ̂_U. Differentiating once more and
+//! inserting T_ui α̇_i = u_i − α̃_i (eq. 13):
+//!
+//! ω̈_M = f_M + (g_M/T_uM)(u_M − α̃_M)                          (18)
+//!   f_M = (Ṽ_M α̃_M Δṗ − d_V ω̇_M)/J_V,   g_M = Ṽ_M Δp/J_V
+//! Δp̈ = f_P1 + f_P2/T_uM + (g_P/T_uP)(u_P − α̃_P)              (17)
+//!   f_P1 = (2/C_H)(Ṽ_P α̃_P ω̇_P − Ṽ_M α̃_M ω̇_M)
+//!   f_P2 = −(2 Ṽ_M ω_M/C_H)(u_M − α̃_M),   g_P = 2 Ṽ_P ω_P/C_H
+//!
+//! With e_P = Δp_d − Δp (19), e_M = ω_Md − ω_M (20), the errors' derivatives
+//! taken from the model (never by differentiating a noisy measurement) and
+//! s_i = ė_i + 2λ_i e_i + λ_i² ∫e_i (21–22):
+//!
+//! u_M = α̃_M + (T̂_uM/g_M)(k_M sw(s_M) + φ_M),  φ_M = ω̈_Md + 2λė_M + λ²e_M − f_M        (26, 28)
+//! u_P = α̃_P + (T̂_uP/g_P)(k_P sw(s_P) + φ_P),  φ_P = Δp̈_d + 2λė_P + λ²e_P − f_P1 − f_P2/T̂_uM  (25, 27)
+//!
+//! f_P2 contains u_M, so the motor command is computed first. With the true
+//! time constants T_ui = T̂_ui/r_i the loops give
+//!
+//! ṡ_M = −r_M k_M sw(s_M) + (1 − r_M)φ_M                                (30)
+//! ṡ_P = −r_P k_P sw(s_P) + (1 − r_P)φ_P + (1 − r_M) f_P2/T̂_uM            (29)
+//!
+//! so the switching gains are k_M = η_M + κ|φ_M| and
+//! k_P = η_P + κ(|φ_P| + |f_P2|/T̂_uM) (eq. 33–34), with κ = max |ρ − 1| over
+//! the admitted ratios ρ = T/T̂ ∈ [ρ_min, ρ_max] (eq. 31–32; |1 − r|/r = |ρ − 1|):
+//! then ṡ_i s_i ≤ −r_i η_i |s_i|.
+//! sw is sgn (eq. 35) or the boundary layer sat(s/Φ).
+//!
+//! # Where the paper is silent
+//!
+//! * **g_M → 0** at Δp = 0 (standstill without load, every change between
+//!   driving and braking). 1/g_M is replaced by the damped inverse
+//!   g_M/(g_M² + g_min²), g_min = Ṽ_M Δp_min/J_V: equal to 1/g_M for
+//!   |Δp| ≫ Δp_min, zero at Δp = 0, where the motor has no authority over
+//!   ω̈_M and its command is held at its position. Bounded by
+//!   1/(2 g_min) everywhere, and continuous (no sign flips on noise).
+//!   The same is done for g_P at a stalled engine.
+//! * **Saturation and windup.** u_P ∈ [−1, 1], u_M ∈ [ε_M, 1]; the integral
+//!   of e_i stops while the command is saturated and the error would drive
+//!   it further (conditional integration).
+//! * **Speed.** ω_M comes from [`crate::estimator`], fed with the model
+//!   acceleration ω̇_M.
+//!
+//! # Variants of the switching term
+//!
+//! With v_i = φ_i + ν_i the command is u_i = α̃_i + (T̂_ui/g_i) v_i and the
+//! loop gives ṡ_i = −r_i ν_i + (1 − r_i)φ_i (+ the f_P2 term). ν_i is
+//!
+//! * `Sign`: k_i sgn(s_i) (eq. 34–35),
+//! * `BoundaryLayer`: k_i sat(s_i/Φ_i),
+//! * `Off`: 0 — the inverse dynamics with error dynamics only; the integral
+//!   in s_i then plays no role,
+//! * `SuperTwisting`: a_i √(|s_i|/Φ_i) sgn(s_i) + w_i with ẇ_i = b_i sgn(s_i)
+//!   (Levant's super-twisting algorithm; Moreno & Osorio 2012): continuous
+//!   in time, so no boundary layer is needed; w_i stops while the command
+//!   is saturated.
+
+use crate::math::{abs, clamp, sat_unit, sgn};
+use crate::model;
+use crate::params::DriveParams;
+use crate::trajectory::{PressureReference, SpeedReference};
+
+/// Gains of the super-twisting term (module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SuperTwisting {
+    /// Φ_P: scale of s_P, Pa/s.
+    pub phi_p: f64,
+    /// Φ_M: scale of s_M, rad/s².
+    pub phi_m: f64,
+    /// a_P, Pa/s².
+    pub alpha_p: f64,
+    /// b_P, Pa/s³.
+    pub beta_p: f64,
+    /// a_M, rad/s³.
+    pub alpha_m: f64,
+    /// b_M, rad/s⁴.
+    pub beta_m: f64,
+}
+
+/// How the switching term acts on the sliding variable.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Switching {
+    /// k sgn(s), eq. 35.
+    Sign,
+    /// k sat(s/Φ) with layer widths Φ_P (Pa/s) and Φ_M (rad/s²).
+    BoundaryLayer {
+        /// Φ_P, Pa/s.
+        phi_p: f64,
+        /// Φ_M, rad/s².
+        phi_m: f64,
+    },
+    /// No switching term (k = 0): inverse dynamics with error dynamics.
+    Off,
+    /// Super-twisting.
+    SuperTwisting(SuperTwisting),
+}
+
+/// Gains of the sliding-mode family, SI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SmcConfig {
+    /// λ of the pressure loop, 1/s (eq. 21).
+    pub lambda_p_per_s: f64,
+    /// λ of the speed loop, 1/s (eq. 22).
+    pub lambda_m_per_s: f64,
+    /// η_P: reaching rate of s_P, Pa/s² (eq. 34, 36).
+    pub eta_p: f64,
+    /// η_M: reaching rate of s_M, rad/s³ (eq. 34, 36).
+    pub eta_m: f64,
+    /// ρ_min: smallest admitted ratio T_ui/T̂_ui of true to nominal actuator time constant (eq. 31).
+    pub time_constant_ratio_min: f64,
+    /// ρ_max: largest admitted ratio T_ui/T̂_ui (eq. 31).
+    pub time_constant_ratio_max: f64,
+    /// The switching term.
+    pub switching: Switching,
+    /// Δp_min of the damped inverse of g_M, Pa.
+    pub motor_gain_dp_min_pa: f64,
+    /// Use the observer's estimates in the law and in Δp_d (the paper);
+    /// `false` uses the nominal model's q_U(Δp) and τ_U(ω_M) (eq. 12, 15)
+    /// there instead (plain SMC: the switching gain and the integral of s
+    /// must cover every deviation of the truth from the nominal model).
+    pub disturbance_compensation: bool,
+}
+
+impl SmcConfig {
+    /// κ = max |ρ − 1| over the admitted time-constant ratios (eq. 32–33).
+    pub fn kappa(&self) -> f64 {
+        libm::fmax(
+            abs(self.time_constant_ratio_min - 1.0),
+            abs(self.time_constant_ratio_max - 1.0),
+        )
+    }
+}
+
+/// The damped inverse g/(g² + g_min²): 1/g for |g| ≫ g_min, 0 at g = 0.
+#[inline]
+pub fn damped_inverse(g: f64, g_min: f64) -> f64 {
+    g / (g * g + g_min * g_min)
+}
+
+/// What the sliding-mode law acts on at one sample, SI.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LawInput {
+    /// Δp, Pa.
+    pub dp_pa: f64,
+    /// ω_M, rad/s.
+    pub omega_m_rad_s: f64,
+    /// α̃_P.
+    pub alpha_p: f64,
+    /// α̃_M.
+    pub alpha_m: f64,
+    /// ω_P, rad/s.
+    pub pump_speed_rad_s: f64,
+    /// ω̇_P, rad/s².
+    pub pump_accel_rad_s2: f64,
+    /// q̂_U used by the law, m³/s.
+    pub q_u_hat_m3_s: f64,
+    /// τ̂_U used by the law, N·m.
+    pub tau_u_hat_nm: f64,
+    /// ω_Md and derivatives.
+    pub speed: SpeedReference,
+    /// Δp_d and derivatives.
+    pub pressure: PressureReference,
+    /// ∫e_P dt, Pa·s.
+    pub integral_p: f64,
+    /// ∫e_M dt, rad.
+    pub integral_m: f64,
+    /// Super-twisting state w_P, Pa/s² (0 for the other switchings).
+    pub twisting_p: f64,
+    /// Super-twisting state w_M, rad/s³.
+    pub twisting_m: f64,
+}
+
+/// Everything the law computed.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LawOutput {
+    /// u_P within [−1, 1].
+    pub u_p: f64,
+    /// u_M within [ε_M, 1].
+    pub u_m: f64,
+    /// u_P before the limit.
+    pub u_p_raw: f64,
+    /// u_M before the limit.
+    pub u_m_raw: f64,
+    /// e_P, Pa (eq. 19).
+    pub e_p: f64,
+    /// e_M, rad/s (eq. 20).
+    pub e_m: f64,
+    /// ė_P from the model, Pa/s.
+    pub e_p_dot: f64,
+    /// ė_M from the model, rad/s².
+    pub e_m_dot: f64,
+    /// s_P, Pa/s (eq. 21).
+    pub s_p: f64,
+    /// s_M, rad/s² (eq. 22).
+    pub s_m: f64,
+    /// φ_P, Pa/s² (eq. 27).
+    pub phi_p: f64,
+    /// φ_M, rad/s³ (eq. 28).
+    pub phi_m: f64,
+    /// k_P = η_P + κ(|φ_P| + |f_P2|/T̂_uM).
+    pub k_p: f64,
+    /// k_M = η_M + κ|φ_M|.
+    pub k_m: f64,
+    /// g_P = 2 Ṽ_P ω_P/C_H.
+    pub g_p: f64,
+    /// g_M = Ṽ_M Δp/J_V.
+    pub g_m: f64,
+}
+
+/// The sliding-mode law of eq. 19–36 with the explicit functions of
+/// paper-notes §1–2 (see the module docs): the motor command first, then the
+/// pump command with the limited u_M in f_P2. Pure: the integral and
+/// super-twisting states are inputs; the caller advances them.
+pub fn sliding_mode_law(
+    cfg: &SmcConfig,
+    nominal: &DriveParams,
+    kappa: f64,
+    x: &LawInput,
+) -> LawOutput {
+    let p = nominal;
+    let (dp, omega, alpha_p, alpha_m, wp) = (
+        x.dp_pa,
+        x.omega_m_rad_s,
+        x.alpha_p,
+        x.alpha_m,
+        x.pump_speed_rad_s,
+    );
+    let r = &x.speed;
+    // ν = k sw(s), or the super-twisting term (module docs)
+    let nu = |s: f64, k: f64, loop_p: bool| match cfg.switching {
+        Switching::Sign => k * sgn(s),
+        Switching::BoundaryLayer { phi_p, phi_m } => {
+            k * sat_unit(s / if loop_p { phi_p } else { phi_m })
+        }
+        Switching::Off => 0.0,
+        Switching::SuperTwisting(st) => {
+            let (a, phi, w) = if loop_p {
+                (st.alpha_p, st.phi_p, x.twisting_p)
+            } else {
+                (st.alpha_m, st.phi_m, x.twisting_m)
+            };
+            a * libm::sqrt(abs(s) / phi) * sgn(s) + w
+        }
+    };
+
+    // Model derivatives with the estimates (paper-notes §1).
+    let dp_dot = model::dp_rate(p, alpha_p, alpha_m, wp, omega, x.q_u_hat_m3_s);
+    let omega_dot = model::omega_rate(p, alpha_m, dp, omega, x.tau_u_hat_nm);
+
+    // Speed loop through the motor (eq. 18, 22, 26, 28).
+    let vm = p.motor_displacement_m3_per_rad;
+    let lm = cfg.lambda_m_per_s;
+    let e_m = r.omega_rad_s - omega;
+    let e_m_dot = r.omega_dot - omega_dot;
+    let f_m = (vm * alpha_m * dp_dot - p.damping_nm_s_per_rad * omega_dot) / p.inertia_kg_m2;
+    let g_m = vm * dp / p.inertia_kg_m2;
+    let g_m_min = vm * cfg.motor_gain_dp_min_pa / p.inertia_kg_m2;
+    let phi_m = r.omega_ddot + 2.0 * lm * e_m_dot + lm * lm * e_m - f_m;
+    let s_m = e_m_dot + 2.0 * lm * e_m + lm * lm * x.integral_m;
+    let k_m = cfg.eta_m + kappa * abs(phi_m);
+    let v_m = nu(s_m, k_m, false) + phi_m;
+    let u_m_raw = alpha_m + p.motor_time_constant_s * damped_inverse(g_m, g_m_min) * v_m;
+    let motor = p.motor_limits();
+    let u_m = clamp(u_m_raw, motor.min, motor.max);
+
+    // Pressure loop through the pump (eq. 17, 21, 25, 27), with u_M known.
+    let vp = p.pump_displacement_m3_per_rad;
+    let ch = p.capacitance_m3_per_pa;
+    let lp = cfg.lambda_p_per_s;
+    let e_p = x.pressure.dp_pa - dp;
+    let e_p_dot = x.pressure.dp_dot - dp_dot;
+    let f_p1 = 2.0 / ch * (vp * alpha_p * x.pump_accel_rad_s2 - vm * alpha_m * omega_dot);
+    let f_p2 = -2.0 * vm * omega / ch * (u_m - alpha_m);
+    let g_p = 2.0 * vp * wp / ch;
+    // g_P vanishes only with the engine stopped: the same damped inverse, at 1 rad/s.
+    let g_p_min = 2.0 * vp / ch;
+    let phi_p = x.pressure.dp_ddot + 2.0 * lp * e_p_dot + lp * lp * e_p
+        - f_p1
+        - f_p2 / p.motor_time_constant_s;
+    let s_p = e_p_dot + 2.0 * lp * e_p + lp * lp * x.integral_p;
+    // ṡ_P = −r_P k_P sw(s_P) + (1 − r_P)φ_P + (1 − r_M) f_P2/T̂_uM (eq. 29: ψ_pP and ψ_pM).
+    let k_p = cfg.eta_p + kappa * (abs(phi_p) + abs(f_p2 / p.motor_time_constant_s));
+    let v_p = nu(s_p, k_p, true) + phi_p;
+    let u_p_raw = alpha_p + p.pump_time_constant_s * damped_inverse(g_p, g_p_min) * v_p;
+    let pump = p.pump_limits();
+    let u_p = clamp(u_p_raw, pump.min, pump.max);
+
+    LawOutput {
+        u_p,
+        u_m,
+        u_p_raw,
+        u_m_raw,
+        e_p,
+        e_m,
+        e_p_dot,
+        e_m_dot,
+        s_p,
+        s_m,
+        phi_p,
+        phi_m,
+        k_p,
+        k_m,
+        g_p,
+        g_m,
+    }
+}

@@ -1,0 +1,365 @@
+//! Gain tuning: a derivative-free optimiser (Nelder–Mead, `argmin`) on the
+//! gains of one controller kind, against one cost, over a set of scenarios.
+//!
+//! Every kind is tuned the same way, which is what makes the comparison of
+//! `hst compare` fair:
+//!
+//! * the gains are searched in log space (all are positive), starting from
+//!   the kind's current gains with a simplex of factor-2 steps;
+//! * the cost of a gain set is the mean over the scenarios of
+//!   J = IAE_ω/0.1 rad + IAE_Δp/(1 bar·s) + w_c (chatter_P + chatter_M),
+//!   w_c = 0.002 s by default ([`CostWeights`]); a run that diverges at t
+//!   costs 1000 (2 − t/T), so that the search still sees which way is better;
+//! * the budget is the number of gain sets evaluated (each one run per
+//!   scenario), the same for every kind.
+//!
+//! The front end every controller shares (encoder speed estimator) is not
+//! tuned; the observer gains are tuned for the kinds whose law uses the
+//! observer's estimates.
+
+use crate::metrics::{Metrics, MetricsAccumulator};
+use crate::runner::{run_with, RunError};
+use crate::scenario::{ControllerKind, Scenario, ScenarioError, ScenarioSource};
+use argmin::core::{CostFunction, Error, Executor};
+use argmin::solver::neldermead::NelderMead;
+use rayon::prelude::*;
+use std::sync::Mutex;
+
+/// Weights of the tuning cost.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CostWeights {
+    /// IAE of ω_M that counts as 1, rad.
+    pub omega_iae_scale_rad: f64,
+    /// IAE of Δp that counts as 1, bar·s.
+    pub dp_iae_scale_bar_s: f64,
+    /// Weight of the summed chattering indices, s.
+    pub chatter_weight_s: f64,
+}
+
+impl Default for CostWeights {
+    fn default() -> Self {
+        Self {
+            omega_iae_scale_rad: 0.1,
+            dp_iae_scale_bar_s: 1.0,
+            chatter_weight_s: 0.002,
+        }
+    }
+}
+
+/// The cost of a failed run.
+pub const FAILED_RUN_COST: f64 = 1000.0;
+
+impl CostWeights {
+    /// J of one run's metrics.
+    pub fn cost(&self, m: &Metrics) -> f64 {
+        let j = m.omega_iae / self.omega_iae_scale_rad
+            + m.dp_iae / self.dp_iae_scale_bar_s
+            + self.chatter_weight_s * (m.chatter_u_p_per_s + m.chatter_u_m_per_s);
+        if j.is_finite() {
+            j
+        } else {
+            FAILED_RUN_COST
+        }
+    }
+}
+
+/// The scenario keys tuned for a controller kind.
+pub fn tuned_keys(kind: ControllerKind) -> &'static [&'static str] {
+    const SMC: [&str; 6] = [
+        "controller.smc.lambda_p_per_s",
+        "controller.smc.lambda_m_per_s",
+        "controller.smc.eta_p_bar_per_s2",
+        "controller.smc.eta_m_rad_per_s3",
+        "controller.smc.boundary_layer_p_bar_per_s",
+        "controller.smc.boundary_layer_m_rad_per_s2",
+    ];
+    match kind {
+        ControllerKind::SmcObserver | ControllerKind::OpenLoop => &[
+            SMC[0],
+            SMC[1],
+            SMC[2],
+            SMC[3],
+            SMC[4],
+            SMC[5],
+            "controller.observer.s_b1_per_s",
+            "controller.observer.s_b2_per_s",
+        ],
+        ControllerKind::Smc => &SMC,
+        ControllerKind::InverseDynamics => &[
+            SMC[0],
+            SMC[1],
+            "controller.observer.s_b1_per_s",
+            "controller.observer.s_b2_per_s",
+        ],
+        ControllerKind::SuperTwisting => &[
+            SMC[0],
+            SMC[1],
+            "controller.super_twisting.alpha_p_bar_per_s2",
+            "controller.super_twisting.beta_p_bar_per_s3",
+            "controller.super_twisting.alpha_m_rad_per_s3",
+            "controller.super_twisting.beta_m_rad_per_s4",
+            "controller.observer.s_b1_per_s",
+            "controller.observer.s_b2_per_s",
+        ],
+        ControllerKind::PiScheduled => &[
+            "controller.pi.kp_low",
+            "controller.pi.kp_high",
+            "controller.pi.ki_low_per_s",
+            "controller.pi.ki_high_per_s",
+            "controller.pi.pressure_damping_per_bar",
+            "controller.pi.damping_filter_s",
+        ],
+    }
+}
+
+/// The value of a dotted key of a scenario (a number), if it exists.
+pub fn value_of(scenario: &Scenario, key: &str) -> Option<f64> {
+    let mut v = toml::Value::try_from(scenario).ok()?;
+    for part in key.split('.') {
+        v = v.get(part)?.clone();
+    }
+    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+}
+
+/// Why tuning could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum TuneError {
+    /// A scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The kind cannot be tuned.
+    #[error("controller kind `{0}` has no gains to tune")]
+    NotTunable(&'static str),
+    /// The budget is too small for the number of gains.
+    #[error("--budget {budget} is too small: {needed} evaluations are needed to start the simplex for {keys} gains")]
+    BudgetTooSmall {
+        /// Given.
+        budget: usize,
+        /// Needed.
+        needed: usize,
+        /// Number of tuned gains.
+        keys: usize,
+    },
+    /// A scenario key to tune is not a positive number.
+    #[error("`{0}` is not a positive number in the scenario; it cannot be tuned in log space")]
+    BadStart(String),
+    /// The optimiser failed.
+    #[error("optimiser: {0}")]
+    Optimiser(String),
+}
+
+/// What to tune.
+#[derive(Clone, Debug)]
+pub struct TuneSpec {
+    /// The scenarios (with `base`/`include` resolved) the cost is averaged over.
+    pub scenarios: Vec<ScenarioSource>,
+    /// The kind whose gains are tuned.
+    pub kind: ControllerKind,
+    /// Number of gain sets to evaluate.
+    pub budget: usize,
+    /// Overrides applied to every scenario (e.g. the noise seed).
+    pub overrides: Vec<String>,
+    /// The cost.
+    pub weights: CostWeights,
+}
+
+/// The outcome of a tuning run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TuneResult {
+    /// The tuned keys and their best values.
+    pub gains: Vec<(String, f64)>,
+    /// Cost at the start.
+    pub initial_cost: f64,
+    /// Best cost found.
+    pub best_cost: f64,
+    /// Gain sets evaluated.
+    pub evaluations: usize,
+}
+
+struct Evaluation<'a> {
+    spec: &'a TuneSpec,
+    keys: &'static [&'static str],
+    start: Vec<f64>,
+    record: &'a Mutex<Record>,
+    progress: &'a (dyn Fn(usize, f64) + Sync),
+}
+
+#[derive(Default)]
+struct Record {
+    evaluations: usize,
+    best: Option<(Vec<f64>, f64)>,
+    first_cost: Option<f64>,
+}
+
+impl Evaluation<'_> {
+    fn overrides(&self, x: &[f64]) -> Vec<String> {
+        let mut o = self.spec.overrides.clone();
+        for ((key, x0), xi) in self.keys.iter().zip(&self.start).zip(x) {
+            o.push(format!("{key}={:e}", x0 * xi.exp()));
+        }
+        o
+    }
+
+    fn cost_of(&self, x: &[f64]) -> f64 {
+        let overrides = self.overrides(x);
+        let costs: Vec<f64> = self
+            .spec
+            .scenarios
+            .par_iter()
+            .map(|src| {
+                let Ok(sc) = src
+                    .with_tuned_gains(self.spec.kind)
+                    .and_then(|s| s.build(&overrides))
+                else {
+                    return FAILED_RUN_COST;
+                };
+                let mut acc = MetricsAccumulator::new(sc.metrics.from_s);
+                match run_with(&sc, |r| acc.push(r)) {
+                    Ok(_) => self.spec.weights.cost(&acc.finish()),
+                    // the earlier a run fails, the worse: the search can still tell
+                    Err(RunError::Diverged { t_s, .. }) => {
+                        FAILED_RUN_COST * (2.0 - t_s / sc.duration_s)
+                    }
+                    Err(_) => 2.0 * FAILED_RUN_COST,
+                }
+            })
+            .collect();
+        costs.iter().sum::<f64>() / costs.len().max(1) as f64
+    }
+}
+
+impl CostFunction for Evaluation<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, x: &Vec<f64>) -> Result<f64, Error> {
+        {
+            let rec = self.record.lock().map_err(|_| Error::msg("poisoned"))?;
+            if rec.evaluations >= self.spec.budget {
+                return Err(Error::msg("budget exhausted"));
+            }
+        }
+        let j = self.cost_of(x);
+        let mut rec = self.record.lock().map_err(|_| Error::msg("poisoned"))?;
+        rec.evaluations += 1;
+        rec.first_cost.get_or_insert(j);
+        if rec.best.as_ref().is_none_or(|(_, b)| j < *b) {
+            rec.best = Some((x.clone(), j));
+        }
+        let best = rec.best.as_ref().map(|b| b.1).unwrap_or(j);
+        (self.progress)(rec.evaluations, best);
+        Ok(j)
+    }
+}
+
+/// Tunes the gains of `spec.kind`; `progress(evaluations, best_cost)` is
+/// called after every evaluation. Deterministic: the same spec gives the
+/// same result, whatever the thread count.
+pub fn tune(
+    spec: &TuneSpec,
+    progress: &(dyn Fn(usize, f64) + Sync),
+) -> Result<TuneResult, TuneError> {
+    if spec.kind == ControllerKind::OpenLoop {
+        return Err(TuneError::NotTunable("open-loop"));
+    }
+    let keys = tuned_keys(spec.kind);
+    let needed = 2 * (keys.len() + 1);
+    if spec.budget < needed {
+        return Err(TuneError::BudgetTooSmall {
+            budget: spec.budget,
+            needed,
+            keys: keys.len(),
+        });
+    }
+    let first = spec
+        .scenarios
+        .first()
+        .ok_or_else(|| TuneError::Optimiser("no scenario".into()))?
+        .with_tuned_gains(spec.kind)?
+        .build(&spec.overrides)?;
+    let mut start = Vec::with_capacity(keys.len());
+    for key in keys {
+        match value_of(&first, key) {
+            Some(v) if v > 0.0 && v.is_finite() => start.push(v),
+            _ => return Err(TuneError::BadStart(key.to_string())),
+        }
+    }
+    // simplex in log space around the start: the origin and a factor 2 along each axis
+    let n = keys.len();
+    let mut simplex = vec![vec![0.0; n]];
+    for i in 0..n {
+        let mut v = vec![0.0; n];
+        v[i] = std::f64::consts::LN_2;
+        simplex.push(v);
+    }
+    let record = Mutex::new(Record::default());
+    let eval = Evaluation {
+        spec,
+        keys,
+        start: start.clone(),
+        record: &record,
+        progress,
+    };
+    let solver = NelderMead::new(simplex)
+        .with_sd_tolerance(1e-6)
+        .map_err(|e| TuneError::Optimiser(e.to_string()))?;
+    // The search ends when the simplex has converged, or with the
+    // "budget exhausted" error of the cost function: both are normal ends.
+    let outcome = Executor::new(eval, solver)
+        .configure(|s| s.max_iters(spec.budget as u64))
+        .run();
+    if let Err(e) = outcome {
+        if !e.to_string().contains("budget exhausted") {
+            return Err(TuneError::Optimiser(e.to_string()));
+        }
+    }
+    let rec = record
+        .into_inner()
+        .map_err(|_| TuneError::Optimiser("poisoned".into()))?;
+    let (x, best_cost) = rec
+        .best
+        .ok_or_else(|| TuneError::Optimiser("nothing evaluated".into()))?;
+    Ok(TuneResult {
+        gains: keys
+            .iter()
+            .zip(&start)
+            .zip(&x)
+            .map(|((k, x0), xi)| (k.to_string(), x0 * xi.exp()))
+            .collect(),
+        initial_cost: rec.first_cost.unwrap_or(best_cost),
+        best_cost,
+        evaluations: rec.evaluations,
+    })
+}
+
+/// The tuned gains as a TOML fragment a scenario can include
+/// (`include = ["file.toml"]`), with a header saying how they were obtained.
+pub fn gains_fragment(kind: ControllerKind, result: &TuneResult, header: &str) -> String {
+    let mut root = toml::Table::new();
+    let mut controller = toml::Table::new();
+    controller.insert("kind".into(), toml::Value::String(kind.name().into()));
+    for (key, value) in &result.gains {
+        let parts: Vec<&str> = key.split('.').collect();
+        // keys are controller.<section>.<name>
+        if let [_, section, name] = parts[..] {
+            let entry = controller
+                .entry(section.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            if let toml::Value::Table(t) = entry {
+                // four significant digits: a gain is not known better than that
+                let rounded: f64 = format!("{value:.3e}").parse().unwrap_or(*value);
+                t.insert(name.to_string(), toml::Value::Float(rounded));
+            }
+        }
+    }
+    root.insert("controller".into(), toml::Value::Table(controller));
+    let body = toml::to_string(&root).unwrap_or_default();
+    let mut out = String::new();
+    for line in header.lines() {
+        out.push_str("# ");
+        out.push_str(line);
+        out.push('\n');
+    }
+    out.push_str(&body);
+    out
+}
