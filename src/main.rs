@@ -8,7 +8,7 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use hst_report::report::RunRecord;
 use hst_sim::metrics::{metrics, Metrics};
-use hst_sim::runner::run;
+use hst_sim::runner::{run, run_with};
 use hst_sim::scenario::{ControllerKind, Scenario, ScenarioSource, BUILTIN};
 use hst_sim::trace::TraceRow;
 use hst_sim::tune::{gains_fragment, tune, tuned_keys, CostWeights, TuneSpec};
@@ -264,6 +264,7 @@ struct Finished {
     rows: Vec<TraceRow>,
     metrics: Metrics,
     toml: String,
+    failure: Option<String>,
 }
 
 fn cmd_compare(
@@ -302,21 +303,23 @@ fn cmd_compare(
             jobs.push((name.clone(), k, sc));
         }
     }
+    // A run that fails is a row with its error (and its trace up to then).
     let finished: Vec<Finished> = jobs
         .into_par_iter()
-        .map(|(scenario, kind, sc)| -> anyhow::Result<Finished> {
-            let (rows, _) = run(&sc)
-                .with_context(|| format!("scenario {scenario}, controller {}", kind.name()))?;
+        .map(|(scenario, kind, sc)| {
+            let mut rows = Vec::new();
+            let outcome = run_with(&sc, |r| rows.push(*r));
             let metrics = metrics(&rows, sc.metrics.from_s);
-            Ok(Finished {
+            Finished {
                 scenario,
                 kind,
                 rows,
                 metrics,
                 toml: sc.to_toml(),
-            })
+                failure: outcome.err().map(|e| e.to_string()),
+            }
         })
-        .collect::<anyhow::Result<_>>()?;
+        .collect();
     let records: Vec<RunRecord> = finished
         .iter()
         .map(|f| RunRecord {
@@ -325,6 +328,7 @@ fn cmd_compare(
             rows: &f.rows,
             metrics: &f.metrics,
             scenario_toml: &f.toml,
+            failure: f.failure.as_deref(),
         })
         .collect();
 

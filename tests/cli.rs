@@ -76,6 +76,10 @@ fn run_writes_trace_metrics_scenario_and_figures() {
             );
         }
     }
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(
+        html.contains("<svg") && html.contains("dp_err_max_bar") && html.contains("[truth.scale]")
+    );
     // the written scenario reruns to the same trace
     let again = dir.path().join("again");
     let o = hst(&[
@@ -202,4 +206,103 @@ fn a_diverging_run_exits_with_status_1_naming_time_and_state() {
         "{e}"
     );
     assert!(!out.join("trace.csv").exists(), "no garbage output");
+}
+
+#[test]
+fn compare_writes_tables_overlays_and_a_self_contained_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cmp");
+    let o = hst(&[
+        "compare",
+        "paper",
+        "nominal",
+        "--controllers",
+        "smc-observer,pi-scheduled",
+        "--set",
+        "duration_s=3.0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(out.join("comparison.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "scenario,controller,omega_err_max_rad_s,omega_err_rms_rad_s,omega_iae,dp_err_max_bar,dp_err_rms_bar,dp_iae,chatter_u_p_per_s,chatter_u_m_per_s,effort_u_p,effort_u_m,status"
+    );
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 4);
+    assert!(
+        rows[0].starts_with("paper,smc-observer,") && rows[3].starts_with("nominal,pi-scheduled,")
+    );
+    assert!(rows.iter().all(|r| r.ends_with(",ok")));
+    let json = std::fs::read_to_string(out.join("comparison.json")).unwrap();
+    assert!(json.contains("\"controller\": \"pi-scheduled\""));
+    for f in [
+        "overlay_paper.png",
+        "overlay_paper.svg",
+        "overlay_nominal.png",
+        "overlay_nominal.svg",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(
+        html.contains("<svg") && html.contains("pi-scheduled") && html.contains("[controller.smc]")
+    );
+    assert!(!html.contains("src=\"http") && !html.contains("href=\"http"));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("smc-observer") && stdout.contains("pi-scheduled"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn tune_writes_a_fragment_that_a_scenario_includes() {
+    let dir = tempfile::tempdir().unwrap();
+    let gains = dir.path().join("inverse.toml");
+    let o = hst(&[
+        "tune",
+        "paper",
+        "--controller",
+        "inverse-dynamics",
+        "--budget",
+        "20",
+        "--set",
+        "duration_s=2.0",
+        "--out",
+        gains.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&gains).unwrap();
+    assert!(
+        text.starts_with("# Tuned gains of `inverse-dynamics`"),
+        "{text}"
+    );
+    assert!(text.contains("kind = \"inverse-dynamics\"") && text.contains("lambda_p_per_s"));
+    let scenario = dir.path().join("use.toml");
+    std::fs::write(
+        &scenario,
+        "base = \"paper\"\nduration_s = 2.0\ninclude = [\"inverse.toml\"]\n",
+    )
+    .unwrap();
+    let o = hst(&["show", scenario.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("kind = \"inverse-dynamics\""));
+    assert_input_error(
+        &["tune", "paper", "--controller", "lqr"],
+        "unknown controller `lqr`",
+    );
+    assert_input_error(
+        &[
+            "tune",
+            "paper",
+            "--controller",
+            "smc-observer",
+            "--budget",
+            "3",
+        ],
+        "too small",
+    );
 }

@@ -138,3 +138,103 @@ pub fn pi_scheduled_law(cfg: &PiConfig, p: &DriveParams, x: &PiInput) -> PiOutpu
         e,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vehicle() -> DriveParams {
+        DriveParams {
+            pump_displacement_m3_per_rad: 8.9127e-6,
+            motor_displacement_m3_per_rad: 1.2732e-5,
+            capacitance_m3_per_pa: 2e-12,
+            internal_leakage_m3_per_s_pa: 0.0,
+            external_leakage_a_m3_per_s_pa: 0.0,
+            external_leakage_b_m3_per_s_pa: 0.0,
+            charge_pressure_pa: 2e6,
+            pump_time_constant_s: 0.1,
+            motor_time_constant_s: 0.1,
+            motor_min_displacement: 0.25,
+            inertia_kg_m2: 3.5,
+            damping_nm_s_per_rad: 0.8,
+            motor_friction_nm: 0.0,
+            gearbox_friction_nm: 0.0,
+            gearbox_ratio: 2.5,
+            friction_smoothing_rad_s: 0.1,
+            load_torque_nm: 0.0,
+        }
+    }
+
+    const PI: PiConfig = PiConfig {
+        kp_low: 1.0,
+        kp_high: 3.0,
+        ki_low_per_s: 0.5,
+        ki_high_per_s: 1.5,
+        corner_fraction: 0.9,
+        pressure_damping_per_pa: 0.0,
+        damping_filter_s: 1.0,
+    };
+
+    #[test]
+    fn pump_strokes_first_then_the_motor_destrokes() {
+        let p = vehicle();
+        let wp = 209.44;
+        let wc = PI.corner_speed(&p, wp);
+        assert!((wc - 0.9 * 8.9127e-6 * wp / 1.2732e-5).abs() < 1e-9);
+        assert_eq!(PI.motor_schedule(&p, wp, 0.0), 1.0);
+        assert_eq!(PI.motor_schedule(&p, wp, 0.99 * wc), 1.0);
+        assert!((PI.motor_schedule(&p, wp, 2.0 * wc) - 0.5).abs() < 1e-12);
+        assert!(
+            (PI.motor_schedule(&p, wp, -2.0 * wc) - 0.5).abs() < 1e-12,
+            "reverse is symmetric"
+        );
+        assert_eq!(PI.motor_schedule(&p, wp, 10.0 * wc), 0.25, "limited at ε_M");
+    }
+
+    #[test]
+    fn feed_forward_delivers_the_flow_of_the_desired_speed() {
+        let p = vehicle();
+        let x = PiInput {
+            omega_m_rad_s: 50.0,
+            omega_ref_rad_s: 50.0,
+            pump_speed_rad_s: 209.44,
+            ..Default::default()
+        };
+        let out = pi_scheduled_law(&PI, &p, &x);
+        let flow = out.u_p * p.pump_displacement_m3_per_rad * 209.44;
+        assert!((flow - p.motor_displacement_m3_per_rad * 1.0 * 50.0).abs() < 1e-12);
+        assert_eq!(out.e, 0.0);
+    }
+
+    #[test]
+    fn gains_are_scheduled_on_speed_and_the_output_saturates() {
+        let p = vehicle();
+        let wc = PI.corner_speed(&p, 209.44);
+        let at = |w: f64| {
+            let x = PiInput {
+                omega_m_rad_s: w - 1.0,
+                omega_ref_rad_s: w,
+                pump_speed_rad_s: 209.44,
+                ..Default::default()
+            };
+            let ff = PiInput {
+                omega_m_rad_s: w,
+                ..x
+            };
+            pi_scheduled_law(&PI, &p, &x).u_p_raw - pi_scheduled_law(&PI, &p, &ff).u_p_raw
+        };
+        let norm = p.motor_displacement_m3_per_rad / (p.pump_displacement_m3_per_rad * 209.44);
+        assert!((at(0.0) - norm * 1.0).abs() < 1e-12, "K_p at standstill");
+        assert!((at(0.5 * wc) - norm * 2.0).abs() < 1e-12, "halfway");
+        let big = PiInput {
+            omega_m_rad_s: 0.0,
+            omega_ref_rad_s: 140.0,
+            pump_speed_rad_s: 209.44,
+            integral: 50.0,
+            ..Default::default()
+        };
+        let out = pi_scheduled_law(&PI, &p, &big);
+        assert_eq!(out.u_p, 1.0);
+        assert!(out.u_p_raw > 1.0);
+    }
+}

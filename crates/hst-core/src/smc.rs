@@ -313,3 +313,93 @@ pub fn sliding_mode_law(
         g_m,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The super-twisting term a √(|s|/Φ) sgn(s) + w is continuous in s:
+    /// no jump at s = 0, unlike sgn.
+    #[test]
+    fn super_twisting_term_is_continuous_through_zero() {
+        let p = DriveParams {
+            pump_displacement_m3_per_rad: 8.9127e-6,
+            motor_displacement_m3_per_rad: 1.2732e-5,
+            capacitance_m3_per_pa: 2e-12,
+            internal_leakage_m3_per_s_pa: 1.5e-12,
+            external_leakage_a_m3_per_s_pa: 5e-13,
+            external_leakage_b_m3_per_s_pa: 5e-13,
+            charge_pressure_pa: 2e6,
+            pump_time_constant_s: 0.1,
+            motor_time_constant_s: 0.1,
+            motor_min_displacement: 0.25,
+            inertia_kg_m2: 3.5,
+            damping_nm_s_per_rad: 0.8,
+            motor_friction_nm: 10.0,
+            gearbox_friction_nm: 5.0,
+            gearbox_ratio: 2.5,
+            friction_smoothing_rad_s: 0.1,
+            load_torque_nm: 42.0,
+        };
+        let st = SuperTwisting {
+            phi_p: 2e7,
+            phi_m: 5.0,
+            alpha_p: 2e9,
+            beta_p: 1e10,
+            alpha_m: 50.0,
+            beta_m: 500.0,
+        };
+        let cfg = |switching| SmcConfig {
+            lambda_p_per_s: 30.0,
+            lambda_m_per_s: 20.0,
+            eta_p: 2e9,
+            eta_m: 50.0,
+            time_constant_ratio_min: 0.5,
+            time_constant_ratio_max: 1.5,
+            switching,
+            motor_gain_dp_min_pa: 5e5,
+            disturbance_compensation: true,
+        };
+        // vary ω_M so that s_M passes through 0 and watch u_M
+        let u_m_at = |switching, omega: f64| {
+            sliding_mode_law(
+                &cfg(switching),
+                &p,
+                0.5,
+                &LawInput {
+                    dp_pa: 1.5e7,
+                    omega_m_rad_s: omega,
+                    alpha_p: 0.6,
+                    alpha_m: 0.8,
+                    pump_speed_rad_s: 209.44,
+                    tau_u_hat_nm: 60.0,
+                    speed: SpeedReference {
+                        omega_rad_s: 100.0,
+                        ..Default::default()
+                    },
+                    ..Default::default()
+                },
+            )
+        };
+        let max_jump = |switching| {
+            let mut prev = u_m_at(switching, 99.0);
+            let mut jump: f64 = 0.0;
+            let mut crossed = false;
+            for k in 1..=20_000 {
+                let law = u_m_at(switching, 99.0 + k as f64 * 1e-4);
+                crossed |= law.s_m.signum() != prev.s_m.signum();
+                jump = jump.max((law.u_m_raw - prev.u_m_raw).abs());
+                prev = law;
+            }
+            assert!(crossed, "s_M must change sign in this test");
+            jump
+        };
+        let twisting = max_jump(Switching::SuperTwisting(st));
+        let sign = max_jump(Switching::Sign);
+        assert!(sign > 0.01, "sgn jumps: {sign}");
+        assert!(
+            twisting < sign / 20.0,
+            "super-twisting {twisting} vs sign {sign}"
+        );
+    }
+}

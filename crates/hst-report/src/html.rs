@@ -126,7 +126,7 @@ const ALL_METRICS: [MetricInfo; 13] = [
 /// into [`ALL_METRICS`]. Smaller is better in each.
 const COMPARED: [usize; 10] = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10];
 
-const STYLE: &str = r#"
+const STYLE: &str = r#"td.failed { color: #a00; font-style: italic; } 
 :root { color-scheme: light; }
 body { font-family: "DejaVu Sans", "Segoe UI", Helvetica, Arial, sans-serif; color: #1b1f24;
   background: #fff; margin: 0 auto; padding: 1.2rem 2rem 3rem; max-width: 1280px; line-height: 1.45; }
@@ -400,7 +400,10 @@ pub fn comparison_report_html(
             .map(|&i| {
                 let values: Vec<f64> = group
                     .iter()
-                    .map(|r| (ALL_METRICS[i].value)(r.metrics))
+                    .map(|r| match r.failure {
+                        None => (ALL_METRICS[i].value)(r.metrics),
+                        Some(_) => f64::NAN,
+                    })
                     .collect();
                 best_flags(&values)
             })
@@ -432,6 +435,15 @@ pub fn comparison_report_html(
                 "<td class=\"ctrl\">{}</td>",
                 escape_html(run.controller)
             );
+            if let Some(failure) = run.failure {
+                let _ = writeln!(
+                    out,
+                    "<td class=\"failed\" colspan=\"{}\">failed: {}</td></tr>",
+                    COMPARED.len(),
+                    escape_html(failure)
+                );
+                continue;
+            }
             for (c, &i) in COMPARED.iter().enumerate() {
                 let text = escape_html(&format_sig4((ALL_METRICS[i].value)(run.metrics)));
                 if best[c][k] {
@@ -563,6 +575,7 @@ mod tests {
             rows: &rows,
             metrics: &m,
             scenario_toml: TOML,
+            failure: None,
         };
         let figures = [
             ("fig7_tracking", svg("Fig. 7")),
@@ -598,6 +611,7 @@ mod tests {
             rows: &rows,
             metrics: &m,
             scenario_toml: TOML,
+            failure: None,
         };
         let figures = crate::figures::paper_figures_svg(&rows, Some(0.1)).unwrap();
         let figures: Vec<(&str, String)> = figures.into_iter().collect();
@@ -628,6 +642,7 @@ mod tests {
             rows,
             metrics,
             scenario_toml: TOML,
+            failure: None,
         };
         let runs = [
             rec("paper", "smc-observer", &traces[0][..], &m1),

@@ -102,6 +102,7 @@ pub fn write_run(
         rows,
         metrics: m,
         scenario_toml: &toml,
+        failure: None,
     };
     written.push(write(
         dir.join("report.html"),
@@ -110,8 +111,10 @@ pub fn write_run(
     Ok(written)
 }
 
-/// The columns of `comparison.csv` (and the keys of each `comparison.json` row).
-pub const COMPARISON_COLUMNS: [&str; 12] = [
+/// The columns of `comparison.csv` (and the keys of each `comparison.json`
+/// row). `status` is `ok`, or the error of a run that failed; its metric
+/// fields are then empty (CSV) or null (JSON).
+pub const COMPARISON_COLUMNS: [&str; 13] = [
     "scenario",
     "controller",
     "omega_err_max_rad_s",
@@ -124,6 +127,7 @@ pub const COMPARISON_COLUMNS: [&str; 12] = [
     "chatter_u_m_per_s",
     "effort_u_p",
     "effort_u_m",
+    "status",
 ];
 
 fn comparison_values(m: &Metrics) -> [f64; 10] {
@@ -147,7 +151,16 @@ pub fn comparison_csv(runs: &[RunRecord]) -> Vec<u8> {
     let _ = w.write_record(COMPARISON_COLUMNS);
     for r in runs {
         let mut rec = vec![r.scenario.to_string(), r.controller.to_string()];
-        rec.extend(comparison_values(r.metrics).iter().map(|v| v.to_string()));
+        match r.failure {
+            None => {
+                rec.extend(comparison_values(r.metrics).iter().map(|v| v.to_string()));
+                rec.push("ok".into());
+            }
+            Some(e) => {
+                rec.extend(std::iter::repeat_n(String::new(), 10));
+                rec.push(e.to_string());
+            }
+        }
         let _ = w.write_record(&rec);
     }
     w.into_inner().unwrap_or_default()
@@ -161,12 +174,17 @@ pub fn comparison_json(runs: &[RunRecord]) -> String {
             let mut obj = serde_json::Map::new();
             obj.insert("scenario".into(), r.scenario.into());
             obj.insert("controller".into(), r.controller.into());
-            for (k, v) in COMPARISON_COLUMNS[2..]
+            for (k, v) in COMPARISON_COLUMNS[2..12]
                 .iter()
                 .zip(comparison_values(r.metrics))
             {
-                obj.insert(k.to_string(), serde_json::Value::from(v));
+                let value = match r.failure {
+                    None => serde_json::Value::from(v),
+                    Some(_) => serde_json::Value::Null,
+                };
+                obj.insert(k.to_string(), value);
             }
+            obj.insert("status".into(), r.failure.unwrap_or("ok").into());
             serde_json::Value::Object(obj)
         })
         .collect();
@@ -194,6 +212,13 @@ pub fn comparison_table(runs: &[RunRecord]) -> String {
     ));
     for r in runs {
         let m = r.metrics;
+        if let Some(e) = r.failure {
+            s.push_str(&format!(
+                "{:<12} {:<17} FAILED: {e}\n",
+                r.scenario, r.controller
+            ));
+            continue;
+        }
         s.push_str(&format!(
             "{:<12} {:<17} {:>10.4} {:>10.4} {:>9.4} {:>9.3} {:>9.3} {:>9.3} {:>9.1} {:>9.1}\n",
             r.scenario,
@@ -273,6 +298,7 @@ mod tests {
                 rows: &rows,
                 metrics: &m,
                 scenario_toml: "",
+                failure: None,
             },
             RunRecord {
                 scenario: "paper",
@@ -280,6 +306,7 @@ mod tests {
                 rows: &rows,
                 metrics: &m,
                 scenario_toml: "",
+                failure: None,
             },
         ];
         let csv = String::from_utf8(comparison_csv(&runs)).unwrap();
@@ -289,6 +316,19 @@ mod tests {
         assert_eq!(json.as_array().unwrap().len(), 2);
         assert_eq!(json[1]["controller"], "pi-scheduled");
         assert_eq!(json[0]["omega_iae"], 0.5);
+        assert_eq!(json[0]["status"], "ok");
+        let failed = [RunRecord {
+            failure: Some("diverged at t = 1 s"),
+            ..runs[0]
+        }];
+        let csv = String::from_utf8(comparison_csv(&failed)).unwrap();
+        assert!(csv
+            .lines()
+            .nth(1)
+            .unwrap()
+            .ends_with(",,diverged at t = 1 s"));
+        let json: serde_json::Value = serde_json::from_str(&comparison_json(&failed)).unwrap();
+        assert!(json[0]["omega_iae"].is_null());
         assert!(comparison_table(&runs).contains("pi-scheduled"));
     }
 

@@ -242,6 +242,7 @@ mod tests {
                 rows,
                 metrics,
                 scenario_toml: "",
+                failure: None,
             })
             .collect()
     }
@@ -382,6 +383,7 @@ mod tests {
             rows: &[],
             metrics: &metrics,
             scenario_toml: "",
+            failure: None,
         };
         let runs = [rec("a", "smc"), rec("b", "smc"), rec("a", "pi-scheduled")];
         let groups = group_by_scenario(&runs);

@@ -17,4 +17,7 @@ pub struct RunRecord<'a> {
     pub metrics: &'a Metrics,
     /// The resolved scenario, every key, as TOML (what `hst show` prints).
     pub scenario_toml: &'a str,
+    /// `None` for a run that completed; the error of one that failed (its
+    /// rows and metrics then cover the time up to the failure).
+    pub failure: Option<&'a str>,
 }

@@ -5,7 +5,9 @@
 //! `hst compare` fair:
 //!
 //! * the gains are searched in log space (all are positive), starting from
-//!   the kind's current gains with a simplex of factor-2 steps;
+//!   the kind's current gains with a simplex of factor-2 steps, restarted
+//!   from the best point whenever the simplex has converged, until the
+//!   budget is spent;
 //! * the cost of a gain set is the mean over the scenarios of
 //!   J = IAE_ω/0.1 rad + IAE_Δp/(1 bar·s) + w_c (chatter_P + chatter_M),
 //!   w_c = 0.002 s by default ([`CostWeights`]); a run that diverges at t
@@ -284,33 +286,53 @@ pub fn tune(
             _ => return Err(TuneError::BadStart(key.to_string())),
         }
     }
-    // simplex in log space around the start: the origin and a factor 2 along each axis
+    // Nelder–Mead in log space, restarted from the best point with a fresh
+    // simplex (factor-2 steps along each axis) whenever it has converged,
+    // until the budget is spent: every kind uses its whole budget.
     let n = keys.len();
-    let mut simplex = vec![vec![0.0; n]];
-    for i in 0..n {
-        let mut v = vec![0.0; n];
-        v[i] = std::f64::consts::LN_2;
-        simplex.push(v);
-    }
     let record = Mutex::new(Record::default());
-    let eval = Evaluation {
-        spec,
-        keys,
-        start: start.clone(),
-        record: &record,
-        progress,
-    };
-    let solver = NelderMead::new(simplex)
-        .with_sd_tolerance(1e-6)
-        .map_err(|e| TuneError::Optimiser(e.to_string()))?;
-    // The search ends when the simplex has converged, or with the
-    // "budget exhausted" error of the cost function: both are normal ends.
-    let outcome = Executor::new(eval, solver)
-        .configure(|s| s.max_iters(spec.budget as u64))
-        .run();
-    if let Err(e) = outcome {
-        if !e.to_string().contains("budget exhausted") {
-            return Err(TuneError::Optimiser(e.to_string()));
+    let mut centre = vec![0.0; n];
+    loop {
+        let used = record
+            .lock()
+            .map_err(|_| TuneError::Optimiser("poisoned".into()))?
+            .evaluations;
+        // argmin evaluates the n + 1 vertices before its first iteration
+        if spec.budget - used < 2 * (n + 1) {
+            break;
+        }
+        let mut simplex = vec![centre.clone()];
+        for i in 0..n {
+            let mut v = centre.clone();
+            v[i] += std::f64::consts::LN_2;
+            simplex.push(v);
+        }
+        let eval = Evaluation {
+            spec,
+            keys,
+            start: start.clone(),
+            record: &record,
+            progress,
+        };
+        let solver = NelderMead::new(simplex)
+            .with_sd_tolerance(1e-6)
+            .map_err(|e| TuneError::Optimiser(e.to_string()))?;
+        // A search ends when the simplex has converged, or with the "budget
+        // exhausted" error of the cost function: both are normal ends.
+        let outcome = Executor::new(eval, solver)
+            .configure(|s| s.max_iters(spec.budget as u64))
+            .run();
+        if let Err(e) = outcome {
+            if !e.to_string().contains("budget exhausted") {
+                return Err(TuneError::Optimiser(e.to_string()));
+            }
+        }
+        let rec = record
+            .lock()
+            .map_err(|_| TuneError::Optimiser("poisoned".into()))?;
+        match &rec.best {
+            Some((x, _)) => centre = x.clone(),
+            None => break,
         }
     }
     let rec = record
