@@ -6,14 +6,19 @@
 //! were), so that the only difference between the runs below is the
 //! integrator. Each is compared with Dormand–Prince 5(4) at rel_tol 1e-12.
 //!
-//! `cargo run --release --example convergence`
+//! `cargo run --release --example convergence [-- SCENARIO [key=value]...]`
+//! (default `paper`; e.g. `paper-two-line` for the two-line plant).
 
 use hst_sim::runner::run;
 use hst_sim::scenario::{ControllerKind, IntegratorMethod, Scenario};
 use std::time::Instant;
 
 fn main() -> anyhow::Result<()> {
-    let paper = Scenario::builtin("paper", &[]).expect("built-in")?;
+    let mut args = std::env::args().skip(1);
+    let name = args.next().unwrap_or_else(|| "paper".into());
+    let sets: Vec<String> = args.collect();
+    let paper = Scenario::builtin(&name, &sets)
+        .ok_or_else(|| anyhow::anyhow!("no built-in scenario `{name}`"))??;
     let (closed, _) = run(&paper)?;
     let mut replay = paper.clone();
     replay.controller.kind = ControllerKind::OpenLoop;
@@ -31,7 +36,7 @@ fn main() -> anyhow::Result<()> {
     };
     let (reference, _) = run(&with(IntegratorMethod::Dopri5, 1, 1e-12))?;
 
-    println!("paper, commands replayed in open loop; errors against DP5 at rel_tol 1e-12");
+    println!("{name}, commands replayed in open loop; errors against DP5 at rel_tol 1e-12");
     println!(
         "{:<22} {:>14} {:>16} {:>12} {:>10}",
         "integrator", "max |ΔΔp| bar", "max |Δω| rad/s", "evaluations", "ms/run"

@@ -16,6 +16,7 @@
 
 pub mod actuator;
 pub mod controller;
+pub mod engine;
 pub mod estimator;
 pub mod integrate;
 pub mod math;
@@ -25,3 +26,4 @@ pub mod params;
 pub mod pi;
 pub mod smc;
 pub mod trajectory;
+pub mod two_line;

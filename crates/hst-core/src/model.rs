@@ -79,6 +79,8 @@ pub struct ExtraDisturbance {
     pub cross_leakage_m3_per_s_pa: f64,
     /// Extra load torque at the motor shaft, N·m (adds to τ_U).
     pub load_torque_nm: f64,
+    /// The motor shaft is blocked: ω̇_M = 0 (the simulation also holds ω_M = 0).
+    pub shaft_locked: bool,
 }
 
 /// State of the hydraulic-mechanical part that is integrated numerically.
@@ -127,7 +129,11 @@ pub fn hydro_mech_rate(
     let tau_u = disturbance_torque(p, x.omega_m_rad_s) + extra.load_torque_nm;
     HydroMechState {
         dp_pa: dp_rate(p, alpha_p, alpha_m, pump_speed_rad_s, x.omega_m_rad_s, q_u),
-        omega_m_rad_s: omega_rate(p, alpha_m, x.dp_pa, x.omega_m_rad_s, tau_u),
+        omega_m_rad_s: if extra.shaft_locked {
+            0.0
+        } else {
+            omega_rate(p, alpha_m, x.dp_pa, x.omega_m_rad_s, tau_u)
+        },
         theta_m_rad: x.omega_m_rad_s,
     }
 }

@@ -1020,6 +1020,7 @@ mod tests {
                         + if t >= 1.05 { 5e-6 } else { 0.0 },
                     tau_u_true_nm: 200.0 + 50.0 * (w * t).cos(),
                     tau_u_hat_nm: 200.0 + 50.0 * (w * t - 0.05).cos() + chatter,
+                    ..Default::default()
                 }
             })
             .collect()

@@ -9,5 +9,6 @@ pub mod runner;
 pub mod scenario;
 pub mod sensors;
 pub mod trace;
+pub mod truth;
 pub mod tune;
 pub mod vehicle;

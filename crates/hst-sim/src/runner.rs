@@ -6,14 +6,16 @@
 //! the commands held (zero-order hold): the actuators in closed form
 //! ([`ActuatorPath`]), Δp, ω_M and θ_M by RK4 or DP5, restarted every sample.
 
-use crate::scenario::{ControllerKind, Disturbance, IntegratorMethod, Scenario};
+use crate::scenario::{ControllerKind, EngineModel, IntegratorMethod, Scenario};
 use crate::sensors::{Sensors, TrueOutputs};
 use crate::trace::TraceRow;
+use crate::truth::{extra_disturbance, ControlOriented, SampleSystem, Truth, TwoLine};
+use crate::vehicle::{PlantModel, VehicleParams};
 use hst_core::actuator::ActuatorPath;
 use hst_core::controller::{ConfigError, DriveController};
-use hst_core::integrate::{Dopri5, IntegrateError, OdeSystem, Rk4};
-use hst_core::model::{self, ExtraDisturbance, HydroMechState};
-use hst_core::params::DriveParams;
+use hst_core::engine::EngineParams;
+use hst_core::integrate::{Dopri5, IntegrateError, Rk4};
+use hst_core::model::{self, line_pressures};
 use hst_core::trajectory::{pressure_reference, SpeedTrajectory};
 
 /// Why a run stopped.
@@ -51,54 +53,6 @@ pub struct RunStats {
     pub rejected_steps: u64,
 }
 
-/// The simulated plant over one sample: truth parameters, the actuator paths
-/// under the held commands, the pump speed, and the disturbance events.
-struct SampleSystem<'a> {
-    truth: &'a DriveParams,
-    events: &'a [Disturbance],
-    t0: f64,
-    pump: ActuatorPath,
-    motor: ActuatorPath,
-    pump_speed_rad_s: f64,
-}
-
-/// The sum of the events active at time `t_s`.
-pub fn extra_disturbance(events: &[Disturbance], t_s: f64) -> ExtraDisturbance {
-    let mut e = ExtraDisturbance::default();
-    for d in events {
-        match *d {
-            Disturbance::ExtraLeakage {
-                at_s,
-                coefficient_m3_per_s_pa,
-            } if t_s >= at_s => {
-                e.cross_leakage_m3_per_s_pa += coefficient_m3_per_s_pa;
-            }
-            Disturbance::LoadTorqueStep { at_s, torque_nm } if t_s >= at_s => {
-                e.load_torque_nm += torque_nm;
-            }
-            _ => {}
-        }
-    }
-    e
-}
-
-impl OdeSystem<3> for SampleSystem<'_> {
-    #[inline]
-    fn rate(&self, t: f64, x: &[f64; 3]) -> [f64; 3] {
-        let tau = t - self.t0;
-        let extra = extra_disturbance(self.events, t);
-        model::hydro_mech_rate(
-            self.truth,
-            &extra,
-            self.pump.at(tau),
-            self.motor.at(tau),
-            self.pump_speed_rad_s,
-            &HydroMechState::from_array(*x),
-        )
-        .to_array()
-    }
-}
-
 /// Piecewise-linear table value at `t`, held beyond its ends.
 pub fn table_value(table: &[[f64; 2]], t: f64) -> f64 {
     match table {
@@ -114,19 +68,105 @@ pub fn table_value(table: &[[f64; 2]], t: f64) -> f64 {
 }
 
 /// Runs a validated scenario; calls `sink` with each sample's row.
-pub fn run_with<F: FnMut(&TraceRow)>(
+pub fn run_with<F: FnMut(&TraceRow)>(scenario: &Scenario, sink: F) -> Result<RunStats, RunError> {
+    let truth_v = scenario.truth_params();
+    let engine = match scenario.engine.model {
+        EngineModel::Constant => None,
+        EngineModel::Governed => Some(scenario.engine.to_engine_params()),
+    };
+    let init = &scenario.initial;
+    let dp0 = initial_dp(scenario);
+    let it = &scenario.integrator;
+    let (tol_p, tol_w) = (it.abs_tol_dp_bar * 1e5, it.abs_tol_omega_rad_s);
+    match truth_v.model {
+        PlantModel::ControlOriented => {
+            let truth = ControlOriented {
+                params: truth_v.to_drive_params(),
+                engine,
+                relief_pa: truth_v.relief_pressure_pa(),
+            };
+            let wp0 = initial_pump_speed(
+                &truth_v,
+                engine.as_ref(),
+                truth.params.pump_displacement_m3_per_rad * init.alpha_p * dp0,
+            );
+            simulate(
+                scenario,
+                &truth,
+                [dp0, init.omega_rad_s, 0.0, wp0],
+                [tol_p, tol_w, tol_w, tol_w],
+                sink,
+            )
+        }
+        PlantModel::TwoLine => {
+            let params = truth_v.to_two_line_params();
+            let (pa, pb) = line_pressures(dp0, params.base.charge_pressure_pa);
+            let wp0 = initial_pump_speed(
+                &truth_v,
+                engine.as_ref(),
+                params.pump_displacement(init.alpha_p) * dp0,
+            );
+            let truth = TwoLine { params, engine };
+            simulate(
+                scenario,
+                &truth,
+                [pa, pb, init.omega_rad_s, 0.0, wp0],
+                [tol_p, tol_p, tol_w, tol_w, tol_w],
+                sink,
+            )
+        }
+    }
+}
+
+/// Δp at t = 0: the pressure reference's first value (eq. 43 with the
+/// observer's initial estimate, the nominal τ_U), or `initial.dp_bar`.
+fn initial_dp(scenario: &Scenario) -> f64 {
+    let init = &scenario.initial;
+    if !init.dp_from_reference {
+        return init.dp_bar * 1e5;
+    }
+    let nominal = scenario.plant.to_drive_params();
+    let cfg = scenario.controller_config();
+    let segments = scenario.reference.core_segments();
+    let trajectory = SpeedTrajectory {
+        initial_omega_rad_s: scenario.reference.initial_omega_rad_s,
+        segments: &segments,
+    };
+    pressure_reference(
+        nominal.inertia_kg_m2,
+        nominal.damping_nm_s_per_rad,
+        nominal.motor_displacement_m3_per_rad,
+        cfg.u_md,
+        model::disturbance_torque(&nominal, init.omega_rad_s),
+        &trajectory.at(0.0),
+        cfg.dp_ref_max_pa,
+    )
+    .dp_pa
+}
+
+/// ω_P at t = 0: the constant pump speed, or the governed engine's steady
+/// speed under the initial pump torque.
+fn initial_pump_speed(
+    truth: &VehicleParams,
+    engine: Option<&EngineParams>,
+    pump_torque_nm: f64,
+) -> f64 {
+    engine.map_or(truth.pump_speed_rad_s(), |e| e.steady_speed(pump_torque_nm))
+}
+
+fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
     scenario: &Scenario,
+    truth: &T,
+    x0: [f64; N],
+    abs_tol: [f64; N],
     mut sink: F,
 ) -> Result<RunStats, RunError> {
     let nominal = scenario.plant.to_drive_params();
-    let truth_v = scenario.truth_params();
-    let truth = truth_v.to_drive_params();
-    let pump_speed = truth_v.pump_speed_rad_s();
-    let relief_pa = truth_v.relief_pressure_pa();
+    let truth_params = scenario.truth_params().to_drive_params();
     let ts = scenario.controller.sample_time_s;
     let n_samples = (scenario.duration_s / ts).round() as u64;
-    let cfg = scenario.controller_config();
-    let mut controller = DriveController::new(cfg).map_err(RunError::Config)?;
+    let mut controller =
+        DriveController::new(scenario.controller_config()).map_err(RunError::Config)?;
     let segments = scenario.reference.core_segments();
     let trajectory = SpeedTrajectory {
         initial_omega_rad_s: scenario.reference.initial_omega_rad_s,
@@ -137,83 +177,45 @@ pub fn run_with<F: FnMut(&TraceRow)>(
         scenario.sensors.encoder_counts_per_rev,
         scenario.sensors.seed,
     );
-    let init = &scenario.initial;
-    let dp0 = if init.dp_from_reference {
-        // Δp_d(0) of eq. 43 with the observer's initial estimate (the nominal τ_U).
-        pressure_reference(
-            nominal.inertia_kg_m2,
-            nominal.damping_nm_s_per_rad,
-            nominal.motor_displacement_m3_per_rad,
-            cfg.u_md,
-            model::disturbance_torque(&nominal, init.omega_rad_s),
-            &trajectory.at(0.0),
-            cfg.dp_ref_max_pa,
-        )
-        .dp_pa
-    } else {
-        init.dp_bar * 1e5
-    };
-    let mut x = HydroMechState {
-        dp_pa: dp0,
-        omega_m_rad_s: init.omega_rad_s,
-        theta_m_rad: 0.0,
-    };
-    let mut alpha_p = init.alpha_p;
-    let mut alpha_m = init.alpha_m;
-    let rk4 = Rk4 {
-        substeps: scenario.integrator.substeps,
-    };
+    let mut x = x0;
+    let mut alpha_p = scenario.initial.alpha_p;
+    let mut alpha_m = scenario.initial.alpha_m;
     let it = &scenario.integrator;
-    let mut dp5 = Dopri5::new(
-        it.rel_tol,
-        [
-            it.abs_tol_dp_bar * 1e5,
-            it.abs_tol_omega_rad_s,
-            it.abs_tol_omega_rad_s,
-        ],
-    );
+    let rk4 = Rk4 {
+        substeps: it.substeps,
+    };
+    let mut dp5 = Dopri5::new(it.rel_tol, abs_tol);
     let mut stats = RunStats::default();
     let events = &scenario.disturbance;
     let open_loop = scenario.controller.kind == ControllerKind::OpenLoop;
 
     for k in 0..=n_samples {
         let t = k as f64 * ts;
-        let diverged = |reason: String, x: &HydroMechState, ap: f64, am: f64| RunError::Diverged {
+        let extra = extra_disturbance(events, t);
+        truth.project(&mut x, &extra);
+        let y = truth.outputs(&x);
+        let diverged = |reason: String| RunError::Diverged {
             t_s: t,
             reason,
-            dp_bar: x.dp_pa * 1e-5,
-            omega_rad_s: x.omega_m_rad_s,
-            alpha_p: ap,
-            alpha_m: am,
-        };
-        if !(x.dp_pa.is_finite() && x.omega_m_rad_s.is_finite() && x.theta_m_rad.is_finite()) {
-            return Err(diverged(
-                "the state is not finite".into(),
-                &x,
-                alpha_p,
-                alpha_m,
-            ));
-        }
-        if x.dp_pa.abs() > relief_pa {
-            return Err(diverged(
-                format!(
-                    "|Δp| beyond the relief setting of {:.0} bar: the control-oriented model has no relief valve, so it no longer describes the machine",
-                    relief_pa * 1e-5
-                ),
-                &x,
-                alpha_p,
-                alpha_m,
-            ));
-        }
-        let y = TrueOutputs {
-            dp_pa: x.dp_pa,
-            charge_pressure_pa: truth.charge_pressure_pa,
-            theta_m_rad: x.theta_m_rad,
+            dp_bar: y.dp_pa() * 1e-5,
+            omega_rad_s: y.omega_m_rad_s,
             alpha_p,
             alpha_m,
-            pump_speed_rad_s: pump_speed,
         };
-        let meas = sensors.measure(&y);
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(diverged("the state is not finite".into()));
+        }
+        if let Some(reason) = truth.check(&x) {
+            return Err(diverged(reason));
+        }
+        let meas = sensors.measure(&TrueOutputs {
+            p_a_pa: y.p_a_pa,
+            p_b_pa: y.p_b_pa,
+            theta_m_rad: y.theta_m_rad,
+            alpha_p,
+            alpha_m,
+            pump_speed_rad_s: y.pump_speed_rad_s,
+        });
         let reference = trajectory.at(t);
         let out = controller.step(&meas, &reference);
         let (u_p, u_m) = if open_loop {
@@ -227,22 +229,20 @@ pub fn run_with<F: FnMut(&TraceRow)>(
         if !(u_p.is_finite() && u_m.is_finite()) {
             return Err(diverged(
                 "the controller returned a non-finite command".into(),
-                &x,
-                alpha_p,
-                alpha_m,
             ));
         }
 
         // The true disturbances as the nominal model sees them: what the observer estimates.
-        let extra = extra_disturbance(events, t);
-        let rate = model::hydro_mech_rate(&truth, &extra, alpha_p, alpha_m, pump_speed, &x);
+        let (dp_dot, omega_dot) =
+            truth.dp_and_omega_rate(&truth.rate(&x, alpha_p, alpha_m, &extra));
+        let dp = y.dp_pa();
         let q_u_true = 2.0
-            * (nominal.pump_displacement_m3_per_rad * alpha_p * pump_speed
-                - nominal.motor_displacement_m3_per_rad * alpha_m * x.omega_m_rad_s)
-            - nominal.capacitance_m3_per_pa * rate.dp_pa;
-        let tau_u_true = nominal.motor_displacement_m3_per_rad * alpha_m * x.dp_pa
-            - nominal.damping_nm_s_per_rad * x.omega_m_rad_s
-            - nominal.inertia_kg_m2 * rate.omega_m_rad_s;
+            * (nominal.pump_displacement_m3_per_rad * alpha_p * y.pump_speed_rad_s
+                - nominal.motor_displacement_m3_per_rad * alpha_m * y.omega_m_rad_s)
+            - nominal.capacitance_m3_per_pa * dp_dot;
+        let tau_u_true = nominal.motor_displacement_m3_per_rad * alpha_m * dp
+            - nominal.damping_nm_s_per_rad * y.omega_m_rad_s
+            - nominal.inertia_kg_m2 * omega_dot;
 
         sink(&TraceRow {
             t_s: t,
@@ -250,13 +250,16 @@ pub fn run_with<F: FnMut(&TraceRow)>(
             omega_ref_dot_rad_s2: reference.omega_dot,
             omega_ref_ddot_rad_s3: reference.omega_ddot,
             omega_ref_dddot_rad_s4: reference.omega_dddot,
-            omega_rad_s: x.omega_m_rad_s,
+            omega_rad_s: y.omega_m_rad_s,
             omega_meas_rad_s: out.omega_hat_rad_s,
             dp_ref_bar: out.dp_ref.dp_pa * 1e-5,
             dp_ref_dot_bar_s: out.dp_ref.dp_dot * 1e-5,
             dp_ref_ddot_bar_s2: out.dp_ref.dp_ddot * 1e-5,
-            dp_bar: x.dp_pa * 1e-5,
+            dp_bar: dp * 1e-5,
             dp_meas_bar: out.dp_pa * 1e-5,
+            p_a_bar: y.p_a_pa * 1e-5,
+            p_b_bar: y.p_b_pa * 1e-5,
+            omega_p_rad_s: y.pump_speed_rad_s,
             alpha_p,
             alpha_m,
             u_p,
@@ -274,31 +277,30 @@ pub fn run_with<F: FnMut(&TraceRow)>(
         }
 
         let sys = SampleSystem {
-            truth: &truth,
+            truth,
             events,
             t0: t,
             pump: ActuatorPath::new(
                 alpha_p,
                 u_p,
-                truth.pump_time_constant_s,
-                truth.pump_limits(),
+                truth_params.pump_time_constant_s,
+                truth_params.pump_limits(),
             ),
             motor: ActuatorPath::new(
                 alpha_m,
                 u_m,
-                truth.motor_time_constant_s,
-                truth.motor_limits(),
+                truth_params.motor_time_constant_s,
+                truth_params.motor_limits(),
             ),
-            pump_speed_rad_s: pump_speed,
         };
-        let x_next = match scenario.integrator.method {
+        x = match it.method {
             IntegratorMethod::Rk4 => {
                 stats.rate_evaluations += 4 * u64::from(rk4.substeps);
-                rk4.advance(&sys, t, &x.to_array(), ts)
+                rk4.advance(&sys, t, &x, ts)
             }
             IntegratorMethod::Dopri5 => {
-                let (xn, s) = dp5.advance(&sys, t, &x.to_array(), ts).map_err(|e| {
-                    let reason = match e {
+                let (xn, s) = dp5.advance(&sys, t, &x, ts).map_err(|e| {
+                    diverged(match e {
                         IntegrateError::StepSizeTooSmall { t_s } => {
                             format!("DP5 step size too small at {t_s:.6} s")
                         }
@@ -309,8 +311,7 @@ pub fn run_with<F: FnMut(&TraceRow)>(
                             format!("DP5 took too many steps at {t_s:.6} s")
                         }
                         _ => "DP5 failed".to_string(),
-                    };
-                    diverged(reason, &x, alpha_p, alpha_m)
+                    })
                 })?;
                 stats.rate_evaluations += u64::from(s.evaluations);
                 stats.rejected_steps += u64::from(s.rejected);
@@ -319,7 +320,6 @@ pub fn run_with<F: FnMut(&TraceRow)>(
         };
         alpha_p = sys.pump.at(ts);
         alpha_m = sys.motor.at(ts);
-        x = HydroMechState::from_array(x_next);
     }
     Ok(stats)
 }

@@ -29,6 +29,8 @@ pub struct Scenario {
     pub plant: VehicleParams,
     /// How the simulated truth deviates from the nominal parameters.
     pub truth: Truth,
+    /// The engine driving the pump (simulated truth only).
+    pub engine: Engine,
     /// Events acting on the simulated plant only.
     pub disturbance: Vec<Disturbance>,
     /// Sensors between the plant and the controller.
@@ -86,15 +88,90 @@ pub enum Disturbance {
         /// Torque, N·m (positive opposes forward motion).
         torque_nm: f64,
     },
+    /// The motor shaft is blocked from `at_s` on (the vehicle against a wall):
+    /// ω_M is set to 0 at the first sample instant from then and held.
+    ShaftLocked {
+        /// Start, s.
+        at_s: f64,
+    },
+}
+
+/// `constant` (the pump turns at `plant.pump_speed_rpm`) or `governed`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EngineModel {
+    /// Fixed pump speed.
+    Constant,
+    /// A diesel engine with a droop governor and a full-load curve (`hst_core::engine`).
+    Governed,
+}
+
+/// The engine driving the pump.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Engine {
+    /// `constant` or `governed`.
+    pub model: EngineModel,
+    /// Inertia of engine, flywheel and pump at the pump shaft, kg·m².
+    pub inertia_kg_m2: f64,
+    /// Governor high-idle speed, rpm.
+    pub high_idle_rpm: f64,
+    /// Governor droop: full-load torque is asked for at high idle × (1 − droop).
+    pub droop: f64,
+    /// Drag torque of the engine without fuel (above high idle), N·m.
+    pub drag_torque_nm: f64,
+    /// Full-load torque curve `[[rpm, N·m], ...]`, ascending in speed.
+    pub full_load_torque: Vec<[f64; 2]>,
+}
+
+impl Default for Engine {
+    /// A 75 kW class diesel: 420 N·m at 1400 rpm, 375 N·m at 1900 rpm.
+    fn default() -> Self {
+        Self {
+            model: EngineModel::Constant,
+            inertia_kg_m2: 1.5,
+            high_idle_rpm: 2100.0,
+            droop: 0.1,
+            drag_torque_nm: 40.0,
+            full_load_torque: vec![
+                [1000.0, 300.0],
+                [1400.0, 420.0],
+                [1800.0, 400.0],
+                [2200.0, 330.0],
+            ],
+        }
+    }
+}
+
+impl Engine {
+    /// The core's engine parameters, SI.
+    pub fn to_engine_params(&self) -> hst_core::engine::EngineParams {
+        let rpm = std::f64::consts::TAU / 60.0;
+        let mut full_load = [(0.0, 0.0); hst_core::engine::MAX_CURVE_POINTS];
+        for (slot, p) in full_load.iter_mut().zip(&self.full_load_torque) {
+            *slot = (p[0] * rpm, p[1]);
+        }
+        hst_core::engine::EngineParams {
+            inertia_kg_m2: self.inertia_kg_m2,
+            high_idle_rad_s: self.high_idle_rpm * rpm,
+            droop: self.droop,
+            drag_torque_nm: self.drag_torque_nm,
+            full_load,
+            curve_len: self
+                .full_load_torque
+                .len()
+                .min(hst_core::engine::MAX_CURVE_POINTS),
+        }
+    }
 }
 
 impl Disturbance {
     /// When the event starts, s.
     pub fn at_s(&self) -> f64 {
         match self {
-            Disturbance::ExtraLeakage { at_s, .. } | Disturbance::LoadTorqueStep { at_s, .. } => {
-                *at_s
-            }
+            Disturbance::ExtraLeakage { at_s, .. }
+            | Disturbance::LoadTorqueStep { at_s, .. }
+            | Disturbance::ShaftLocked { at_s } => *at_s,
         }
     }
 }
@@ -527,6 +604,7 @@ impl Default for Scenario {
             duration_s: 10.0,
             plant: VehicleParams::default(),
             truth: Truth::default(),
+            engine: Engine::default(),
             disturbance: Vec::new(),
             sensors: Sensors::default(),
             controller: Controller::default(),
@@ -610,13 +688,18 @@ pub enum ScenarioError {
 }
 
 /// The built-in scenarios: name, TOML text.
-pub const BUILTIN: [(&str, &str); 3] = [
+pub const BUILTIN: [(&str, &str); 5] = [
     ("paper", include_str!("../../../scenarios/paper.toml")),
     (
         "paper-leak",
         include_str!("../../../scenarios/paper-leak.toml"),
     ),
     ("nominal", include_str!("../../../scenarios/nominal.toml")),
+    (
+        "paper-two-line",
+        include_str!("../../../scenarios/paper-two-line.toml"),
+    ),
+    ("relief", include_str!("../../../scenarios/relief.toml")),
 ];
 
 /// The TOML text of a built-in scenario.
@@ -1076,6 +1159,46 @@ impl Scenario {
                         ));
                     }
                 }
+                Disturbance::ShaftLocked { .. } => {}
+            }
+        }
+        let e = &self.engine;
+        positive("engine.inertia_kg_m2", e.inertia_kg_m2)?;
+        positive("engine.high_idle_rpm", e.high_idle_rpm)?;
+        non_negative("engine.drag_torque_nm", e.drag_torque_nm)?;
+        if !(e.droop > 0.0 && e.droop < 1.0) {
+            return Err(invalid(
+                "engine.droop",
+                &e.droop,
+                "must lie strictly between 0 and 1",
+            ));
+        }
+        if e.full_load_torque.is_empty()
+            || e.full_load_torque.len() > hst_core::engine::MAX_CURVE_POINTS
+        {
+            return Err(invalid(
+                "engine.full_load_torque",
+                &e.full_load_torque.len(),
+                &format!(
+                    "needs 1 to {} [rpm, N*m] points",
+                    hst_core::engine::MAX_CURVE_POINTS
+                ),
+            ));
+        }
+        for (i, p) in e.full_load_torque.iter().enumerate() {
+            if !(p[0].is_finite() && p[1].is_finite() && p[0] > 0.0 && p[1] >= 0.0) {
+                return Err(invalid(
+                    &format!("engine.full_load_torque[{i}]"),
+                    &format!("{p:?}"),
+                    "needs a speed > 0 and a torque >= 0",
+                ));
+            }
+            if i > 0 && p[0] <= e.full_load_torque[i - 1][0] {
+                return Err(invalid(
+                    &format!("engine.full_load_torque[{i}]"),
+                    &p[0],
+                    "speeds must increase",
+                ));
             }
         }
         non_negative(

@@ -3,7 +3,6 @@
 //! motor shaft, and the tilt angles and the pump speed measured as they are.
 
 use hst_core::controller::Measurements;
-use hst_core::model::line_pressures;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -20,10 +19,10 @@ pub struct Sensors {
 /// The true quantities the sensors look at.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TrueOutputs {
-    /// Δp, Pa.
-    pub dp_pa: f64,
-    /// Charge pressure holding the low-pressure line, Pa.
-    pub charge_pressure_pa: f64,
+    /// p_A, Pa.
+    pub p_a_pa: f64,
+    /// p_B, Pa.
+    pub p_b_pa: f64,
     /// Motor shaft angle, rad.
     pub theta_m_rad: f64,
     /// α̃_P.
@@ -56,7 +55,7 @@ impl Sensors {
 
     /// One sample of every sensor.
     pub fn measure(&mut self, y: &TrueOutputs) -> Measurements {
-        let (pa, pb) = line_pressures(y.dp_pa, y.charge_pressure_pa);
+        let (pa, pb) = (y.p_a_pa, y.p_b_pa);
         let (na, nb) = match &self.noise {
             Some(n) => (n.sample(&mut self.rng), n.sample(&mut self.rng)),
             None => (0.0, 0.0),
@@ -79,8 +78,8 @@ mod tests {
     #[test]
     fn same_seed_same_noise_other_seed_other_noise() {
         let y = TrueOutputs {
-            dp_pa: 1e7,
-            charge_pressure_pa: 2e6,
+            p_a_pa: 1.2e7,
+            p_b_pa: 2e6,
             ..Default::default()
         };
         let draw = |seed| {
@@ -94,8 +93,8 @@ mod tests {
     #[test]
     fn pressure_noise_has_the_stated_deviation() {
         let y = TrueOutputs {
-            dp_pa: 1e7,
-            charge_pressure_pa: 2e6,
+            p_a_pa: 1.2e7,
+            p_b_pa: 2e6,
             ..Default::default()
         };
         let mut s = Sensors::new(1e4, 4096, 3);

@@ -24,6 +24,11 @@ pub struct TraceRow {
     pub dp_bar: f64,
     /// Pressure difference from the two noisy line-pressure sensors.
     pub dp_meas_bar: f64,
+    /// True line pressures p_A, p_B (gauge).
+    pub p_a_bar: f64,
+    pub p_b_bar: f64,
+    /// True pump (engine) speed ω_P.
+    pub omega_p_rad_s: f64,
     /// Normalised tilt angles α̃_P, α̃_M of the simulated plant.
     pub alpha_p: f64,
     pub alpha_m: f64,
@@ -42,7 +47,7 @@ pub struct TraceRow {
 }
 
 /// Column names of [`TraceRow`], in field order, as written to `trace.csv`.
-pub const TRACE_COLUMNS: [&str; 22] = [
+pub const TRACE_COLUMNS: [&str; 25] = [
     "t_s",
     "omega_ref_rad_s",
     "omega_ref_dot_rad_s2",
@@ -55,6 +60,9 @@ pub const TRACE_COLUMNS: [&str; 22] = [
     "dp_ref_ddot_bar_s2",
     "dp_bar",
     "dp_meas_bar",
+    "p_a_bar",
+    "p_b_bar",
+    "omega_p_rad_s",
     "alpha_p",
     "alpha_m",
     "u_p",
@@ -69,7 +77,7 @@ pub const TRACE_COLUMNS: [&str; 22] = [
 
 impl TraceRow {
     /// The row's values in the order of [`TRACE_COLUMNS`].
-    pub fn values(&self) -> [f64; 22] {
+    pub fn values(&self) -> [f64; 25] {
         [
             self.t_s,
             self.omega_ref_rad_s,
@@ -83,6 +91,9 @@ impl TraceRow {
             self.dp_ref_ddot_bar_s2,
             self.dp_bar,
             self.dp_meas_bar,
+            self.p_a_bar,
+            self.p_b_bar,
+            self.omega_p_rad_s,
             self.alpha_p,
             self.alpha_m,
             self.u_p,

@@ -3,6 +3,7 @@
 //! truth, and the one conversion to the core's SI [`DriveParams`].
 
 use hst_core::params::DriveParams;
+use hst_core::two_line::TwoLineParams;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
@@ -18,6 +19,8 @@ enum Rule {
     NonNegative,
     /// in the open interval (0, 1)
     UnitOpen,
+    /// finite (a gauge pressure, checked further by `check`)
+    NonNegativeOrGauge,
 }
 
 impl Rule {
@@ -26,6 +29,7 @@ impl Rule {
             Rule::Positive => v.is_finite() && v > 0.0,
             Rule::NonNegative => v.is_finite() && v >= 0.0,
             Rule::UnitOpen => v > 0.0 && v < 1.0,
+            Rule::NonNegativeOrGauge => v.is_finite(),
         };
         if ok {
             Ok(())
@@ -34,6 +38,7 @@ impl Rule {
                 Rule::Positive => "must be a finite number greater than 0",
                 Rule::NonNegative => "must be a finite number of at least 0",
                 Rule::UnitOpen => "must lie strictly between 0 and 1",
+                Rule::NonNegativeOrGauge => "must be finite",
             })
         }
     }
@@ -46,12 +51,34 @@ macro_rules! vehicle_params {
         #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
         #[serde(default, deny_unknown_fields)]
         pub struct VehicleParams {
+            /// Which model simulates the truth: `control-oriented` (eq. 16, the
+            /// controller's model) or `two-line` (`hst_core::two_line`).
+            pub model: PlantModel,
             $( $(#[doc = $doc])* pub $key: f64, )*
+            /// V_A of the two-line model, L (absent: `line_volume_l`).
+            #[serde(skip_serializing_if = "Option::is_none")]
+            pub line_volume_a_l: Option<f64>,
+            /// V_B of the two-line model, L (absent: `line_volume_l`).
+            #[serde(skip_serializing_if = "Option::is_none")]
+            pub line_volume_b_l: Option<f64>,
+            /// β_A of the two-line model, bar (absent: `bulk_modulus_bar`).
+            #[serde(skip_serializing_if = "Option::is_none")]
+            pub bulk_modulus_a_bar: Option<f64>,
+            /// β_B of the two-line model, bar (absent: `bulk_modulus_bar`).
+            #[serde(skip_serializing_if = "Option::is_none")]
+            pub bulk_modulus_b_bar: Option<f64>,
         }
 
         impl Default for VehicleParams {
             fn default() -> Self {
-                Self { $( $key: $default, )* }
+                Self {
+                    model: PlantModel::ControlOriented,
+                    $( $key: $default, )*
+                    line_volume_a_l: None,
+                    line_volume_b_l: None,
+                    bulk_modulus_a_bar: None,
+                    bulk_modulus_b_bar: None,
+                }
             }
         }
 
@@ -71,13 +98,43 @@ macro_rules! vehicle_params {
 
         impl VehicleParams {
             /// These parameters, each multiplied by its factor in `s`.
+            /// The per-line volumes and moduli scale with their shared key.
             pub fn scaled(&self, s: &VehicleScale) -> Self {
-                Self { $( $key: self.$key * s.$key, )* }
+                Self {
+                    model: self.model,
+                    $( $key: self.$key * s.$key, )*
+                    line_volume_a_l: self.line_volume_a_l.map(|v| v * s.line_volume_l),
+                    line_volume_b_l: self.line_volume_b_l.map(|v| v * s.line_volume_l),
+                    bulk_modulus_a_bar: self.bulk_modulus_a_bar.map(|v| v * s.bulk_modulus_bar),
+                    bulk_modulus_b_bar: self.bulk_modulus_b_bar.map(|v| v * s.bulk_modulus_bar),
+                }
             }
 
             /// Checks every value; on failure returns the key and the reason.
             pub fn check(&self) -> Result<(), (&'static str, f64, &'static str)> {
                 $( Rule::$rule.check(self.$key).map_err(|why| (stringify!($key), self.$key, why))?; )*
+                for (key, v) in [
+                    ("line_volume_a_l", self.line_volume_a_l),
+                    ("line_volume_b_l", self.line_volume_b_l),
+                    ("bulk_modulus_a_bar", self.bulk_modulus_a_bar),
+                    ("bulk_modulus_b_bar", self.bulk_modulus_b_bar),
+                ] {
+                    if let Some(v) = v {
+                        Rule::Positive.check(v).map_err(|why| (key, v, why))?;
+                    }
+                }
+                if self.pump_max_angle_deg >= 80.0 {
+                    return Err(("pump_max_angle_deg", self.pump_max_angle_deg, "must be below 80 degrees (tan law)"));
+                }
+                if self.motor_max_angle_deg > 90.0 {
+                    return Err(("motor_max_angle_deg", self.motor_max_angle_deg, "must be at most 90 degrees (sin law)"));
+                }
+                if self.vapour_pressure_bar >= self.charge_pressure_bar {
+                    return Err(("vapour_pressure_bar", self.vapour_pressure_bar, "must be below charge_pressure_bar"));
+                }
+                if !(self.vapour_pressure_bar.is_finite() && self.vapour_pressure_bar >= -1.0) {
+                    return Err(("vapour_pressure_bar", self.vapour_pressure_bar, "is gauge pressure: at least -1 bar"));
+                }
                 Ok(())
             }
         }
@@ -147,6 +204,28 @@ vehicle_params! {
     friction_smoothing_rad_s: 0.1, Positive;
     /// f_r: rolling resistance; load at the wheel τ_L = f_r m_v g r_w.
     rolling_resistance: 0.03, NonNegative;
+    /// Two-line model: pressure override of the relief valves at their rated flow, bar.
+    relief_override_bar: 20.0, Positive;
+    /// Two-line model: rated flow of a relief valve, L/min.
+    relief_rated_flow_l_min: 120.0, Positive;
+    /// Two-line model: largest flow of the charge pump, L/min.
+    charge_pump_flow_l_min: 30.0, Positive;
+    /// Two-line model: conductance of an open check valve, L/min per bar.
+    check_valve_conductance_l_min_per_bar: 6.0, Positive;
+    /// Two-line model: vapour-pressure floor, bar (gauge; −0.9 bar is 0.1 bar absolute).
+    vapour_pressure_bar: -0.9, NonNegativeOrGauge;
+    /// Two-line model: entrained-air volume fraction at 1 bar (0: constant bulk modulus).
+    entrained_air_fraction: 0.0, NonNegative;
+}
+
+/// The model of the simulated truth.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlantModel {
+    /// The controller's model, eq. 16 (with p_A, p_B split around p_c).
+    ControlOriented,
+    /// Two line pressures, nonlinear displacements, charge circuit, relief valves.
+    TwoLine,
 }
 
 impl VehicleParams {
@@ -186,6 +265,30 @@ impl VehicleParams {
             friction_smoothing_rad_s: self.friction_smoothing_rad_s,
             load_torque_nm: self.rolling_resistance * self.vehicle_mass_kg * GRAVITY_M_S2 * r
                 / (ia * ig),
+        }
+    }
+}
+
+impl VehicleParams {
+    /// The two-line model's parameters (eq. 1–9 and the circuit), SI.
+    pub fn to_two_line_params(&self) -> TwoLineParams {
+        let l_min = 1e-3 / 60.0;
+        TwoLineParams {
+            base: self.to_drive_params(),
+            volume_a_m3: self.line_volume_a_l.unwrap_or(self.line_volume_l) * 1e-3,
+            volume_b_m3: self.line_volume_b_l.unwrap_or(self.line_volume_l) * 1e-3,
+            bulk_modulus_a_pa: self.bulk_modulus_a_bar.unwrap_or(self.bulk_modulus_bar) * 1e5,
+            bulk_modulus_b_pa: self.bulk_modulus_b_bar.unwrap_or(self.bulk_modulus_bar) * 1e5,
+            air_fraction: self.entrained_air_fraction,
+            pump_max_angle_rad: self.pump_max_angle_deg.to_radians(),
+            motor_max_angle_rad: self.motor_max_angle_deg.to_radians(),
+            relief_pa: self.relief_pressure_bar * 1e5,
+            relief_override_pa: self.relief_override_bar * 1e5,
+            relief_rated_flow_m3_s: self.relief_rated_flow_l_min * l_min,
+            charge_flow_m3_s: self.charge_pump_flow_l_min * l_min,
+            check_valve_conductance_m3_per_s_pa: self.check_valve_conductance_l_min_per_bar * l_min
+                / 1e5,
+            vapour_pa: self.vapour_pressure_bar * 1e5,
         }
     }
 }
