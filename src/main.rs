@@ -74,7 +74,7 @@ enum Command {
     },
     /// Run controllers on scenarios with the same seed and compare them.
     Compare {
-        /// Scenarios (default: every built-in).
+        /// Scenarios (default: every built-in closed-loop study).
         scenarios: Vec<String>,
         /// Comma-separated controller kinds (default: every closed-loop kind).
         #[arg(long, value_delimiter = ',')]
@@ -274,7 +274,15 @@ fn cmd_compare(
     out: &Path,
 ) -> anyhow::Result<()> {
     let names: Vec<String> = if scenarios.is_empty() {
-        BUILTIN.iter().map(|(n, _)| n.to_string()).collect()
+        // every built-in that is a closed-loop study (not the open-loop `relief`)
+        BUILTIN
+            .iter()
+            .filter(|(n, t)| {
+                Scenario::from_toml(t, n, &[])
+                    .is_ok_and(|s| s.controller.kind != ControllerKind::OpenLoop)
+            })
+            .map(|(n, _)| n.to_string())
+            .collect()
     } else {
         scenarios.to_vec()
     };

@@ -8,6 +8,7 @@ pub mod metrics;
 pub mod runner;
 pub mod scenario;
 pub mod sensors;
+pub mod sweep;
 pub mod trace;
 pub mod truth;
 pub mod tune;

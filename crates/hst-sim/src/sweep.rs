@@ -271,10 +271,11 @@ impl SweepError {
     }
 }
 
-fn io_err(action: &'static str, path: &Path) -> impl FnOnce(io::Error) -> SweepError + '_ {
+fn io_err(action: &'static str, path: &Path) -> impl FnOnce(io::Error) -> SweepError {
+    let path = path.display().to_string();
     move |source| SweepError::Io {
         action,
-        path: path.display().to_string(),
+        path,
         source,
     }
 }
@@ -334,9 +335,7 @@ impl Distribution {
         match *self {
             Distribution::Uniform { lo, hi } => {
                 if !finite(&[lo, hi]) || lo > hi {
-                    return Err(format!(
-                        "uniform = [{lo}, {hi}]: needs finite lo ≤ hi"
-                    ));
+                    return Err(format!("uniform = [{lo}, {hi}]: needs finite lo ≤ hi"));
                 }
             }
             Distribution::LogUniform { lo, hi } => {
@@ -845,7 +844,9 @@ impl Sweep {
             }
         };
         if spec.runs == Some(0) {
-            return Err(err("`runs` = 0: needs at least one draw (or omit it for a pure grid)".into()));
+            return Err(err(
+                "`runs` = 0: needs at least one draw (or omit it for a pure grid)".into(),
+            ));
         }
         for (key, bound) in &spec.bounds {
             if metric_index(key).is_none() {
@@ -885,9 +886,8 @@ impl Sweep {
             match dist {
                 Distribution::Grid(values) => {
                     for v in values {
-                        try_value(&v.to_string()).map_err(|e| {
-                            err(format!("[vary] `{name}`: grid value {v}: {e}"))
-                        })?;
+                        try_value(&v.to_string())
+                            .map_err(|e| err(format!("[vary] `{name}`: grid value {v}: {e}")))?;
                     }
                 }
                 _ => {
@@ -933,23 +933,29 @@ impl Sweep {
         };
         // Every key at its centre, and each grid value with the others there.
         let centre = sweep.centre_values();
-        let centre_sc = sweep.source.build(&sweep.overrides(0, &centre)).map_err(|e| {
-            err(format!(
-                "the scenario with every varied key at its centre ({}): {e}",
-                sweep.describe(&centre)
-            ))
-        })?;
+        let centre_sc = sweep
+            .source
+            .build(&sweep.overrides(0, &centre))
+            .map_err(|e| {
+                err(format!(
+                    "the scenario with every varied key at its centre ({}): {e}",
+                    sweep.describe(&centre)
+                ))
+            })?;
         for (j, k) in sweep.keys.iter().enumerate() {
             if let Distribution::Grid(values) = &k.dist {
                 for v in values.iter().skip(1) {
                     let mut vals = centre.clone();
                     vals[j] = v.clone();
-                    sweep.source.build(&sweep.overrides(0, &vals)).map_err(|e| {
-                        err(format!(
+                    sweep
+                        .source
+                        .build(&sweep.overrides(0, &vals))
+                        .map_err(|e| {
+                            err(format!(
                             "[vary] `{}`: grid value {v} with the other keys at their centre: {e}",
                             k.name
                         ))
-                    })?;
+                        })?;
                 }
             }
         }
@@ -1326,10 +1332,7 @@ struct ReadRuns {
     partial: bool,
 }
 
-fn parse_row(
-    rec: &csv::StringRecord,
-    layout: &Layout,
-) -> Result<RunRow, String> {
+fn parse_row(rec: &csv::StringRecord, layout: &Layout) -> Result<RunRow, String> {
     let nk = layout.keys.len();
     let expected = nk + N_METRICS + 4;
     if rec.len() != expected {
@@ -1368,7 +1371,12 @@ fn parse_row(
 
 /// Reads `runs.csv`: its header must be the layout's; rows must belong to
 /// the shard; a duplicate index must repeat the same row.
-fn read_runs(path: &Path, layout: &Layout, shard: Shard, total: u64) -> Result<ReadRuns, SweepError> {
+fn read_runs(
+    path: &Path,
+    layout: &Layout,
+    shard: Shard,
+    total: u64,
+) -> Result<ReadRuns, SweepError> {
     let bytes = fs::read(path).map_err(io_err("read", path))?;
     let complete = bytes
         .iter()
@@ -1525,8 +1533,7 @@ pub fn run_sweep(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepOutcome, Swe
         }
     } else {
         let found = CampaignFile::read(dir)?;
-        if found.spec_fnv1a64 != expected.spec_fnv1a64 || found.total_runs != expected.total_runs
-        {
+        if found.spec_fnv1a64 != expected.spec_fnv1a64 || found.total_runs != expected.total_runs {
             return Err(campaign_err(
                 dir,
                 format!(
@@ -1569,7 +1576,10 @@ pub fn run_sweep(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepOutcome, Swe
         write_atomic(&dir.join(SCENARIO_FILE), sweep.centre_toml.as_bytes())?;
         write_atomic(&dir.join(CAMPAIGN_FILE), expected.text().as_bytes())?;
     } else {
-        for (file, text) in [(SPEC_FILE, &sweep.text), (SCENARIO_FILE, &sweep.centre_toml)] {
+        for (file, text) in [
+            (SPEC_FILE, &sweep.text),
+            (SCENARIO_FILE, &sweep.centre_toml),
+        ] {
             if !dir.join(file).exists() {
                 write_atomic(&dir.join(file), text.as_bytes())?;
             }
@@ -1673,7 +1683,11 @@ fn finish(dir: &Path, layout: &Layout, shard: Shard, total: u64) -> Result<Sweep
             format!(
                 "{} of {expected} runs in {RUNS_FILE}{}: continue with --resume",
                 found.rows.len(),
-                if found.partial { " and a partial line" } else { "" }
+                if found.partial {
+                    " and a partial line"
+                } else {
+                    ""
+                }
             ),
         ));
     }
@@ -1975,7 +1989,12 @@ impl Summary {
         let within_all_bounds = (!runs.layout.bounds.is_empty()).then(|| {
             let k = ok_rows
                 .iter()
-                .filter(|(_, m)| runs.layout.bounds.iter().all(|(name, b)| within(m, name, *b)))
+                .filter(|(_, m)| {
+                    runs.layout
+                        .bounds
+                        .iter()
+                        .all(|(name, b)| within(m, name, *b))
+                })
                 .count() as u64;
             WithinAll {
                 within: k,
@@ -2025,7 +2044,10 @@ impl Summary {
                 ));
             }
         }
-        let pct = |f: Option<f64>| f.map(|f| format!("{:.1} %", 100.0 * f)).unwrap_or("-".into());
+        let pct = |f: Option<f64>| {
+            f.map(|f| format!("{:.1} %", 100.0 * f))
+                .unwrap_or("-".into())
+        };
         for (name, b) in &self.bounds.0 {
             s.push_str(&format!(
                 "  within {name} <= {}: {} runs, {}\n",
