@@ -86,6 +86,39 @@ enum Command {
         #[arg(long, default_value = "out/compare")]
         out: PathBuf,
     },
+    /// Run a campaign: Monte Carlo draws and grids over scenario keys, metrics of every run.
+    Sweep {
+        /// A built-in sweep (see --list) or a sweep spec file (TOML).
+        #[arg(required_unless_present = "list")]
+        spec: Option<String>,
+        /// Output directory (default: out/sweep/<name>, or out/sweep/<name>.shard-K-of-N).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Continue the campaign in --out where it stopped (starts it if --out is new or empty).
+        #[arg(long)]
+        resume: bool,
+        /// Run only the runs i with i mod N = K-1 (K = 1..N); `hst merge` combines the N folders.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Worker threads (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// List the built-in sweeps.
+        #[arg(long)]
+        list: bool,
+        /// Print the scenario of run INDEX as complete TOML (for `hst run`) and run nothing.
+        #[arg(long, value_name = "INDEX")]
+        show_run: Option<u64>,
+    },
+    /// Combine the folders of `hst sweep --shard K/N`, K = 1..N, into one campaign.
+    Merge {
+        /// Output directory (new or empty).
+        #[arg(long)]
+        out: PathBuf,
+        /// The shard folders, all N of them, in any order.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+    },
 }
 
 /// An error caused by the user's input: exit status 2.
@@ -380,6 +413,217 @@ fn cmd_compare(
     Ok(())
 }
 
+/// Resolves a sweep argument: a built-in sweep, else a spec file.
+fn sweep_source(arg: &str) -> anyhow::Result<(String, hst_sim::sweep::Sweep)> {
+    use hst_sim::sweep::{Sweep, BUILTIN_SWEEPS};
+    if let Some(result) = Sweep::builtin(arg) {
+        return Ok((arg.to_string(), result.map_err(sweep_error)?));
+    }
+    let path = PathBuf::from(arg);
+    if !path.is_file() {
+        let names: Vec<&str> = BUILTIN_SWEEPS.iter().map(|(n, _)| *n).collect();
+        return Err(input(anyhow::anyhow!(
+            "`{arg}` is neither a built-in sweep ({}) nor a file",
+            names.join(", ")
+        )));
+    }
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "sweep".into());
+    Ok((name, Sweep::file(&path).map_err(sweep_error)?))
+}
+
+fn sweep_error(e: hst_sim::sweep::SweepError) -> anyhow::Error {
+    if e.is_input() {
+        input(e)
+    } else {
+        anyhow::Error::new(e)
+    }
+}
+
+/// Set by Ctrl-C: the sweep starts no more runs.
+static SWEEP_CANCEL: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+#[allow(clippy::too_many_arguments)]
+fn cmd_sweep(
+    spec: Option<&str>,
+    out: Option<PathBuf>,
+    resume: bool,
+    shard: Option<&str>,
+    threads: Option<usize>,
+    list: bool,
+    show_run: Option<u64>,
+) -> anyhow::Result<()> {
+    use hst_sim::sweep::{
+        run_sweep, Shard, SweepOptions, SweepOutcome, SweepProgress, BUILTIN_SWEEPS,
+    };
+    use std::sync::atomic::{AtomicU64, Ordering};
+    if list {
+        println!("sweeps (hst sweep NAME; the spec: sweeps/NAME.toml):");
+        for (name, _) in BUILTIN_SWEEPS {
+            let (_, sweep) = sweep_source(name)?;
+            println!(
+                "  {name:<28} {:>6} runs  {}",
+                sweep.total_runs(),
+                sweep.spec().description
+            );
+        }
+        return Ok(());
+    }
+    let Some(arg) = spec else {
+        return Err(input(anyhow::anyhow!(
+            "a sweep spec is needed: a file, or a built-in (hst sweep --list)"
+        )));
+    };
+    let (name, sweep) = sweep_source(arg)?;
+    if let Some(index) = show_run {
+        if index >= sweep.total_runs() {
+            return Err(input(anyhow::anyhow!(
+                "--show-run {index}: the campaign has runs 0 to {}",
+                sweep.total_runs().saturating_sub(1)
+            )));
+        }
+        let sc = sweep.scenario_of(index).map_err(input)?;
+        print!(
+            "# run {index} of the sweep {name} (hst sweep {arg} --show-run {index})\n{}",
+            sc.to_toml()
+        );
+        return Ok(());
+    }
+    let shard = match shard {
+        Some(s) => Shard::parse(s).map_err(|m| input(anyhow::anyhow!(m)))?,
+        None => Shard::WHOLE,
+    };
+    let dir = out.unwrap_or_else(|| {
+        let base = PathBuf::from("out/sweep");
+        if shard == Shard::WHOLE {
+            base.join(&name)
+        } else {
+            base.join(format!("{name}.shard-{}-of-{}", shard.index, shard.count))
+        }
+    });
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        if n == 0 {
+            return Err(input(anyhow::anyhow!("--threads 0: needs at least 1")));
+        }
+        pool = pool.num_threads(n);
+    }
+    let pool = pool.build().context("cannot start the worker threads")?;
+    // Ctrl-C: finish and write the runs in progress, then stop; twice: at once.
+    let _ = ctrlc::set_handler(|| {
+        if SWEEP_CANCEL.swap(true, std::sync::atomic::Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\nstopping: writing the runs in progress (Ctrl-C again to stop at once)");
+    });
+    let shard_runs = shard.len(sweep.total_runs());
+    println!(
+        "sweep {name}: {} runs ({} grid points x {} draws){}, {} threads, in {}",
+        sweep.total_runs(),
+        sweep.grid_points(),
+        sweep.draws(),
+        if shard == Shard::WHOLE {
+            String::new()
+        } else {
+            format!("; shard {shard}: {shard_runs} of them")
+        },
+        pool.current_num_threads(),
+        dir.display()
+    );
+    let bar = indicatif::ProgressBar::new(shard_runs);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} sweep {msg}[{bar:30}] {pos}/{len} runs, {per_sec}, eta {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let shown = AtomicU64::new(u64::MAX);
+    let progress = |p: SweepProgress| {
+        // the first call: the runs found on resume; the rate counts from here
+        if shown.load(Ordering::Relaxed) == u64::MAX {
+            shown.store(p.done, Ordering::Relaxed);
+            bar.set_position(p.done);
+            bar.reset_eta();
+            return;
+        }
+        if shown.fetch_max(p.done, Ordering::Relaxed) < p.done {
+            bar.set_position(p.done);
+        }
+        if p.failed > 0 {
+            bar.set_message(format!("({} failed) ", p.failed));
+        }
+    };
+    let started = std::time::Instant::now();
+    let outcome = pool
+        .install(|| {
+            run_sweep(
+                &sweep,
+                &SweepOptions {
+                    out: &dir,
+                    resume,
+                    shard,
+                    cancel: Some(&SWEEP_CANCEL),
+                    progress: Some(&progress),
+                },
+            )
+        })
+        .map_err(sweep_error);
+    bar.finish_and_clear();
+    match outcome? {
+        SweepOutcome::Interrupted { done, total } => {
+            eprintln!(
+                "interrupted: {done} of {total} runs are in {}; continue with:\n  hst sweep {arg} --out {}{} --resume",
+                dir.join(hst_sim::sweep::RUNS_FILE).display(),
+                dir.display(),
+                if shard == Shard::WHOLE {
+                    String::new()
+                } else {
+                    format!(" --shard {shard}")
+                }
+            );
+            std::process::exit(130);
+        }
+        SweepOutcome::Complete { runs, summary, ran } => {
+            let secs = started.elapsed().as_secs_f64();
+            let figures = if shard == Shard::WHOLE {
+                hst_report::sweep_figures::write_sweep_figures(&dir, &runs, &summary)?.len()
+            } else {
+                0
+            };
+            print!("{}", summary.table());
+            println!(
+                "ran {ran} runs in {secs:.1} s ({:.0} runs/s); wrote runs.csv, summary.json{} to {}",
+                ran as f64 / secs.max(1e-9),
+                if figures > 0 {
+                    format!(" and {figures} figure files")
+                } else if shard != Shard::WHOLE {
+                    format!(" (shard {shard}: hst merge the {} shard folders for the figures)", shard.count)
+                } else {
+                    String::new()
+                },
+                dir.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+fn cmd_merge(out: &Path, shards: &[PathBuf]) -> anyhow::Result<()> {
+    let (runs, summary) = hst_sim::sweep::merge(out, shards).map_err(sweep_error)?;
+    let figures = hst_report::sweep_figures::write_sweep_figures(out, &runs, &summary)?;
+    print!("{}", summary.table());
+    println!(
+        "merged {} shards ({} runs) into {}: runs.csv, summary.json and {} figure files",
+        shards.len(),
+        runs.rows.len(),
+        out.display(),
+        figures.len()
+    );
+    Ok(())
+}
+
 fn run_cli() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
@@ -416,6 +660,24 @@ fn run_cli() -> anyhow::Result<()> {
             set,
             out,
         } => cmd_compare(&scenarios, &controllers, &set, &out)?,
+        Command::Sweep {
+            spec,
+            out,
+            resume,
+            shard,
+            threads,
+            list,
+            show_run,
+        } => cmd_sweep(
+            spec.as_deref(),
+            out,
+            resume,
+            shard.as_deref(),
+            threads,
+            list,
+            show_run,
+        )?,
+        Command::Merge { out, shards } => cmd_merge(&out, &shards)?,
     }
     Ok(())
 }

@@ -18,7 +18,12 @@ use crate::observer::{DisturbanceEstimate, DisturbanceObserver, ObserverInput};
 use crate::params::DriveParams;
 use crate::pi::{pi_scheduled_law, PiConfig, PiInput};
 use crate::smc::{sliding_mode_law, LawInput, SmcConfig, Switching};
+use crate::supervisor::{SupervisionConfig, Supervisor};
 use crate::trajectory::{pressure_reference, PressureReference, SpeedReference};
+
+/// Samples of tilt-angle history the safe state starts its ramps from
+/// (64 ms at 1 kHz: longer than the default `frozen_time_s` plus detection).
+pub const COMMAND_HISTORY: usize = 64;
 
 /// Which control law, with its gains.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -55,6 +60,8 @@ pub struct ControllerConfig {
     /// Time constant of the low-pass on τ̂_U where it enters Δp_d (eq. 43), s
     /// (0: none). The paper neglects τ̂̇_U in eq. 44–45; the filter makes that true.
     pub reference_torque_filter_s: f64,
+    /// Plausibility checks and the safe reaction ([`crate::supervisor`]).
+    pub supervision: SupervisionConfig,
 }
 
 /// Why a configuration cannot make a controller. Each names the field.
@@ -97,6 +104,11 @@ pub struct Status {
     pub dp_ref_limited: bool,
     /// The speed estimate has had at least one encoder difference.
     pub speed_valid: bool,
+    /// Sensors whose measurement was rejected at this sample ([`crate::supervisor::sensor`] bits).
+    pub rejected: u8,
+    /// Sensors that have been rejected since the last reset: while non-zero
+    /// the controller is in its safe state (pump ramping to neutral).
+    pub fault: u8,
 }
 
 /// Everything a step computed: the commands and what led to them.
@@ -138,6 +150,17 @@ pub struct DriveController {
     twisting: [f64; 2],
     /// Low-passed Δp of the PI's pressure feedback, Pa.
     dp_lowpass: f64,
+    supervisor: Supervisor,
+    /// Latched fault mask, the commands it froze, and the time since.
+    fault: u8,
+    safe_commands: (f64, f64),
+    fault_time_s: f64,
+    /// The commands of the last sample.
+    last_commands: (f64, f64),
+    /// The measured tilt angles of the last [`COMMAND_HISTORY`] plausible
+    /// samples (ring buffer; `history_next` is the oldest).
+    history: [(f64, f64); COMMAND_HISTORY],
+    history_next: usize,
     accel_prev: f64,
     pump_speed_prev: f64,
     tau_ref: f64,
@@ -243,6 +266,21 @@ impl ControllerConfig {
         }
         positive(self.dp_ref_max_pa, "dp_ref_max")?;
         non_negative(self.reference_torque_filter_s, "reference_torque_filter_s")?;
+        let sv = &self.supervision;
+        if !(sv.pressure_min_pa.is_finite()
+            && sv.pressure_max_pa.is_finite()
+            && sv.pressure_min_pa < sv.pressure_max_pa)
+        {
+            return Err(ConfigError::OutOfRange("supervision pressure_min/max"));
+        }
+        positive(sv.low_line_tolerance_pa, "supervision low_line_tolerance")?;
+        non_negative(sv.angle_tolerance, "supervision angle_tolerance")?;
+        positive(sv.pump_speed_max_rad_s, "supervision pump_speed_max")?;
+        positive(sv.frozen_time_s, "supervision frozen_time_s")?;
+        non_negative(sv.ramp_to_neutral_s, "supervision ramp_to_neutral_s")?;
+        if sv.encoder_max_step == 0 {
+            return Err(ConfigError::NotPositive("supervision encoder_max_step"));
+        }
         Ok(())
     }
 }
@@ -274,6 +312,13 @@ impl DriveController {
             integral_m: 0.0,
             twisting: [0.0; 2],
             dp_lowpass: 0.0,
+            supervisor: Supervisor::new(cfg.supervision, cfg.sample_time_s),
+            fault: 0,
+            safe_commands: (0.0, 0.0),
+            fault_time_s: 0.0,
+            last_commands: (0.0, cfg.nominal.motor_min_displacement),
+            history: [(0.0, cfg.nominal.motor_min_displacement); COMMAND_HISTORY],
+            history_next: 0,
             accel_prev: 0.0,
             pump_speed_prev: 0.0,
             tau_ref: 0.0,
@@ -305,6 +350,13 @@ impl DriveController {
         self.integral_m = 0.0;
         self.twisting = [0.0; 2];
         self.dp_lowpass = 0.0;
+        self.supervisor.reset();
+        self.fault = 0;
+        self.safe_commands = (0.0, 0.0);
+        self.fault_time_s = 0.0;
+        self.last_commands = (0.0, self.cfg.nominal.motor_min_displacement);
+        self.history = [(0.0, self.cfg.nominal.motor_min_displacement); COMMAND_HISTORY];
+        self.history_next = 0;
         self.accel_prev = 0.0;
         self.pump_speed_prev = 0.0;
         self.tau_ref = 0.0;
@@ -314,6 +366,85 @@ impl DriveController {
     /// One controller sample: measurements and the desired speed in, valve
     /// commands out. Call once per sample time.
     pub fn step(&mut self, m: &Measurements, r: &SpeedReference) -> StepOutput {
+        if self.fault != 0 {
+            let rejected = self.supervisor.check(m, self.last_commands);
+            self.fault |= rejected;
+            return self.safe_state(rejected);
+        }
+        let rejected = self.supervisor.check(m, self.last_commands);
+        if rejected != 0 {
+            return self.enter_safe_state(rejected);
+        }
+        let out = self.control(m, r);
+        // the observer's estimates must stay plausible (supervisor docs)
+        let rejected = self
+            .supervisor
+            .check_estimates(out.disturbance.q_u_m3_s, out.disturbance.tau_u_nm);
+        if rejected != 0 {
+            return self.enter_safe_state(rejected);
+        }
+        self.last_commands = (out.u_p, out.u_m);
+        self.history[self.history_next] = (m.alpha_p, m.alpha_m);
+        self.history_next = (self.history_next + 1) % COMMAND_HISTORY;
+        out
+    }
+
+    /// The safe start of the ramps: the tilt angles measured
+    /// [`COMMAND_HISTORY`] samples ago (the oldest in the history). A wrong
+    /// but plausible measurement may have been used for a while before it
+    /// was caught (up to `frozen_time_s`), and in that time the law may have
+    /// stroked the pump up; the physical swashplate of before is a start
+    /// without a jump of its own (the commands themselves chatter).
+    fn safe_commands(&self) -> (f64, f64) {
+        self.history[self.history_next]
+    }
+
+    fn enter_safe_state(&mut self, rejected: u8) -> StepOutput {
+        self.safe_commands = self.safe_commands();
+        self.fault_time_s = 0.0;
+        self.fault = rejected;
+        self.safe_state(rejected)
+    }
+
+    /// The safe reaction to a fault: ramp u_P to neutral and u_M to full
+    /// displacement, from the safe commands, within `ramp_to_neutral_s`.
+    fn safe_state(&mut self, rejected: u8) -> StepOutput {
+        let ramp = self.cfg.supervision.ramp_to_neutral_s;
+        self.fault_time_s += self.cfg.sample_time_s;
+        // a smooth ramp (zero slope at both ends) excites the hydraulic-
+        // mechanical resonance least
+        let x = if ramp > 0.0 {
+            crate::math::clamp(self.fault_time_s / ramp, 0.0, 1.0)
+        } else {
+            1.0
+        };
+        let left = 1.0 - x * x * (3.0 - 2.0 * x);
+        let u_p = self.safe_commands.0 * left;
+        // the motor swings out to full displacement along the same ramp: the
+        // braking torque then needs the least pressure
+        let u_m = 1.0 - (1.0 - self.safe_commands.1) * left;
+        self.last_commands = (u_p, u_m);
+        StepOutput {
+            u_p,
+            u_m,
+            dp_ref: PressureReference::default(),
+            dp_pa: f64::NAN,
+            omega_hat_rad_s: f64::NAN,
+            s_p: 0.0,
+            s_m: 0.0,
+            disturbance: DisturbanceEstimate {
+                q_u_m3_s: f64::NAN,
+                tau_u_nm: f64::NAN,
+            },
+            status: Status {
+                rejected,
+                fault: self.fault,
+                ..Status::default()
+            },
+        }
+    }
+
+    fn control(&mut self, m: &Measurements, r: &SpeedReference) -> StepOutput {
         let p = self.cfg.nominal;
         let ts = self.cfg.sample_time_s;
         let dp = m.p_a_pa - m.p_b_pa;
@@ -468,6 +599,8 @@ impl DriveController {
                 motor_saturated,
                 dp_ref_limited,
                 speed_valid: self.estimator.has_difference(),
+                rejected: 0,
+                fault: 0,
             },
         }
     }

@@ -25,5 +25,6 @@ pub mod observer;
 pub mod params;
 pub mod pi;
 pub mod smc;
+pub mod supervisor;
 pub mod trajectory;
 pub mod two_line;

@@ -7,8 +7,8 @@
 //!
 //! Line A is the line the pump delivers into for α̃_P > 0. With C_k(p) = V_k/β_k(p):
 //!
-//! C_A ṗ_A = q_P − q_M − q_IL − q_ELA + q_cA − q_rAB + q_rBA − q_x
-//! C_B ṗ_B = −q_P + q_M + q_IL − q_ELB + q_cB + q_rAB − q_rBA + q_x
+//! C_A ṗ_A = q_P − q_M − q_IL − q_ELA + q_cA − q_fA − q_rAB + q_rBA − q_x
+//! C_B ṗ_B = −q_P + q_M + q_IL − q_ELB + q_cB − q_fB + q_rAB − q_rBA + q_x
 //! J_V ω̇_M = Ṽ_M(α̃_M)(p_A − p_B) − d_V ω_M − τ_U(ω_M)
 //!
 //! * q_P = Ṽ_P(α̃_P) ω_P, q_M = Ṽ_M(α̃_M) ω_M with Ṽ_P(α̃) = Ṽ_P tan(α_P,max α̃)/tan(α_P,max)
@@ -18,6 +18,11 @@
 //! * Charge circuit: the charge pump, held at p_c by its own relief valve,
 //!   feeds a line through its check valve when the line is below p_c:
 //!   q_ck = min(G_cv (p_c − p_k), Q_c) for p_k < p_c, else 0.
+//! * Flushing valve (on the motor, as on most closed-circuit motors): the
+//!   low-pressure line drains to the case when it is above p_c,
+//!   q_fk = G_f (p_k − p_c) for the lower line k while p_k > p_c; with the
+//!   check valves it holds the low line at the charge pressure both ways
+//!   (G_f = 0: no flushing valve, the low line floats above p_c).
 //! * Cross-over relief valves: q_rAB = (Q_r/Δp_o) (p_A − p_B − p_r) for
 //!   p_A − p_B > p_r (and the mirror for B): the flow rises over the override
 //!   Δp_o from nothing at the setting p_r to the rated flow Q_r — a valve
@@ -67,6 +72,8 @@ pub struct TwoLineParams {
     pub charge_flow_m3_s: f64,
     /// G_cv: conductance of the open check valves, m³/(s·Pa).
     pub check_valve_conductance_m3_per_s_pa: f64,
+    /// G_f: conductance of the flushing valve, m³/(s·Pa) (0: none).
+    pub flushing_conductance_m3_per_s_pa: f64,
     /// p_v: vapour-pressure floor (gauge), Pa.
     pub vapour_pa: f64,
 }
@@ -102,6 +109,10 @@ pub struct LineFlows {
     pub charge_a: f64,
     /// q_cB: charge flow into B.
     pub charge_b: f64,
+    /// q_fA: flushing flow out of A.
+    pub flushing_a: f64,
+    /// q_fB: flushing flow out of B.
+    pub flushing_b: f64,
     /// q_rAB − q_rBA: net relief flow from A to B.
     pub relief: f64,
     /// q_x: extra cross-port leakage from A to B.
@@ -112,14 +123,14 @@ impl LineFlows {
     /// Net flow into line A.
     pub fn into_a(&self) -> f64 {
         self.pump - self.motor - self.internal - self.external_a + self.charge_a
+            - self.flushing_a
             - self.relief
             - self.extra
     }
 
     /// Net flow into line B.
     pub fn into_b(&self) -> f64 {
-        -self.pump + self.motor + self.internal - self.external_b
-            + self.charge_b
+        -self.pump + self.motor + self.internal - self.external_b + self.charge_b - self.flushing_b
             + self.relief
             + self.extra
     }
@@ -193,7 +204,17 @@ impl TwoLineParams {
     ) -> LineFlows {
         let p = &self.base;
         let dp = x.p_a_pa - x.p_b_pa;
+        let flush = |p_low: f64| {
+            self.flushing_conductance_m3_per_s_pa * libm::fmax(p_low - p.charge_pressure_pa, 0.0)
+        };
+        let (flushing_a, flushing_b) = if dp < 0.0 {
+            (flush(x.p_a_pa), 0.0)
+        } else {
+            (0.0, flush(x.p_b_pa))
+        };
         LineFlows {
+            flushing_a,
+            flushing_b,
             pump: self.pump_displacement(alpha_p) * pump_speed_rad_s,
             motor: self.motor_displacement(alpha_m) * x.omega_m_rad_s,
             internal: p.internal_leakage_m3_per_s_pa * dp,
@@ -274,6 +295,7 @@ mod tests {
             relief_rated_flow_m3_s: 2e-3,
             charge_flow_m3_s: 5e-4,
             check_valve_conductance_m3_per_s_pa: 1e-9,
+            flushing_conductance_m3_per_s_pa: 1e-9,
             vapour_pa: -0.9e5,
         }
     }

@@ -59,6 +59,22 @@ fn config(switching: Switching) -> ControllerConfig {
         u_md: 0.8,
         dp_ref_max_pa: 4e7,
         reference_torque_filter_s: 0.0,
+        // the supervision out of the way: these tests feed the law
+        // measurements that no plant would give (frozen, inconsistent)
+        supervision: hst_core::supervisor::SupervisionConfig {
+            pressure_min_pa: -1e5,
+            pressure_max_pa: 6e7,
+            charge_pressure_pa: 2e6,
+            low_line_tolerance_pa: 1e6,
+            angle_tolerance: 0.05,
+            motor_min_displacement: 0.25,
+            pump_speed_max_rad_s: 400.0,
+            encoder_max_step: 300,
+            frozen_time_s: 1e9,
+            ramp_to_neutral_s: 3.0,
+            leakage_max_m3_s: 1e9,
+            disturbance_torque_max_nm: 1e9,
+        },
     }
 }
 

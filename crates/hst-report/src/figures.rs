@@ -66,7 +66,7 @@ pub const MAX_POINTS_PER_SERIES: usize = 2000;
 const M3_S_TO_L_MIN: f64 = 60_000.0;
 
 /// Font family used for all text; registered from the bundled TTF.
-const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 
 const TITLE_FONT_PX: u32 = 22;
 const CAPTION_FONT_PX: u32 = 16;
@@ -695,7 +695,7 @@ pub(crate) fn render_png(figure: &Figure, t_range: (f64, f64)) -> Result<Vec<u8>
     })
 }
 
-fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>, png::EncodingError> {
+pub(crate) fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>, png::EncodingError> {
     let mut out = Vec::new();
     let mut encoder = png::Encoder::new(&mut out, w, h);
     encoder.set_color(png::ColorType::Rgb);

@@ -9,3 +9,4 @@ pub mod html;
 pub mod output;
 pub mod overlay;
 pub mod report;
+pub mod sweep_figures;

@@ -7,7 +7,7 @@
 //! ([`ActuatorPath`]), Δp, ω_M and θ_M by RK4 or DP5, restarted every sample.
 
 use crate::scenario::{ControllerKind, EngineModel, IntegratorMethod, Scenario};
-use crate::sensors::{Sensors, TrueOutputs};
+use crate::sensors::{FaultInjector, Sensors, TrueOutputs};
 use crate::trace::TraceRow;
 use crate::truth::{extra_disturbance, ControlOriented, SampleSystem, Truth, TwoLine};
 use crate::vehicle::{PlantModel, VehicleParams};
@@ -177,6 +177,7 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
         scenario.sensors.encoder_counts_per_rev,
         scenario.sensors.seed,
     );
+    let mut faults = FaultInjector::new(&scenario.fault);
     let mut x = x0;
     let mut alpha_p = scenario.initial.alpha_p;
     let mut alpha_m = scenario.initial.alpha_m;
@@ -208,14 +209,17 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
         if let Some(reason) = truth.check(&x) {
             return Err(diverged(reason));
         }
-        let meas = sensors.measure(&TrueOutputs {
-            p_a_pa: y.p_a_pa,
-            p_b_pa: y.p_b_pa,
-            theta_m_rad: y.theta_m_rad,
-            alpha_p,
-            alpha_m,
-            pump_speed_rad_s: y.pump_speed_rad_s,
-        });
+        let meas = faults.apply(
+            t,
+            sensors.measure(&TrueOutputs {
+                p_a_pa: y.p_a_pa,
+                p_b_pa: y.p_b_pa,
+                theta_m_rad: y.theta_m_rad,
+                alpha_p,
+                alpha_m,
+                pump_speed_rad_s: y.pump_speed_rad_s,
+            }),
+        );
         let reference = trajectory.at(t);
         let out = controller.step(&meas, &reference);
         let (u_p, u_m) = if open_loop {
@@ -270,6 +274,7 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
             q_u_hat_m3_s: out.disturbance.q_u_m3_s,
             tau_u_true_nm: tau_u_true,
             tau_u_hat_nm: out.disturbance.tau_u_nm,
+            fault: f64::from(out.status.fault),
         });
         stats.samples += 1;
         if k == n_samples {

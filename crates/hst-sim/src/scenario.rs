@@ -13,6 +13,7 @@ use hst_core::controller::{ControllerConfig, Law};
 use hst_core::estimator::SpeedMethod;
 use hst_core::pi::PiConfig;
 use hst_core::smc::{SmcConfig, SuperTwisting, Switching};
+use hst_core::supervisor::SupervisionConfig;
 use hst_core::trajectory::{Segment, SpeedTrajectory, TrajectoryError};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -33,6 +34,8 @@ pub struct Scenario {
     pub engine: Engine,
     /// Events acting on the simulated plant only.
     pub disturbance: Vec<Disturbance>,
+    /// Sensor faults (between the plant and the controller).
+    pub fault: Vec<Fault>,
     /// Sensors between the plant and the controller.
     pub sensors: Sensors,
     /// The controller or the open-loop inputs.
@@ -272,6 +275,8 @@ pub struct Controller {
     pub speed_estimator: SpeedEstimatorSettings,
     /// Pressure reference (eq. 43–45).
     pub pressure_reference: PressureReferenceSettings,
+    /// Plausibility checks and the safe reaction.
+    pub supervision: SupervisionSettings,
 }
 
 impl Default for Controller {
@@ -287,6 +292,7 @@ impl Default for Controller {
             observer: ObserverGains::default(),
             speed_estimator: SpeedEstimatorSettings::default(),
             pressure_reference: PressureReferenceSettings::default(),
+            supervision: SupervisionSettings::default(),
         }
     }
 }
@@ -475,6 +481,96 @@ impl Default for PressureReferenceSettings {
     }
 }
 
+/// Plausibility of the measurements and the safe reaction (`hst_core::supervisor`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SupervisionSettings {
+    /// Lowest plausible line pressure (gauge), bar.
+    pub pressure_min_bar: f64,
+    /// Highest plausible line pressure, bar.
+    pub pressure_max_bar: f64,
+    /// Allowed deviation of the low line from `plant.charge_pressure_bar`, bar.
+    pub low_line_tolerance_bar: f64,
+    /// Allowed excursion of a tilt angle beyond its stops (normalised).
+    pub angle_tolerance: f64,
+    /// Highest plausible pump speed, rpm.
+    pub pump_speed_max_rpm: f64,
+    /// Highest plausible motor speed (limits the encoder step), rad/s.
+    pub motor_speed_max_rad_s: f64,
+    /// How long a reading may stay unchanged while it should move, s.
+    pub frozen_time_s: f64,
+    /// Time in which the pump ramps to neutral after a fault, s.
+    pub ramp_to_neutral_s: f64,
+    /// Largest plausible leakage estimate |q̂_U|, L/min.
+    pub leakage_max_l_min: f64,
+    /// Largest plausible disturbance-torque estimate |τ̂_U|, N·m.
+    pub disturbance_torque_max_nm: f64,
+}
+
+impl Default for SupervisionSettings {
+    fn default() -> Self {
+        Self {
+            pressure_min_bar: -1.0,
+            pressure_max_bar: 600.0,
+            low_line_tolerance_bar: 10.0,
+            angle_tolerance: 0.05,
+            pump_speed_max_rpm: 3500.0,
+            motor_speed_max_rad_s: 400.0,
+            frozen_time_s: 0.05,
+            ramp_to_neutral_s: 3.0,
+            leakage_max_l_min: 30.0,
+            disturbance_torque_max_nm: 600.0,
+        }
+    }
+}
+
+/// Which sensor a fault acts on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SensorName {
+    /// Line pressure A.
+    PressureA,
+    /// Line pressure B.
+    PressureB,
+    /// Motor encoder.
+    Encoder,
+    /// Pump tilt angle.
+    PumpAngle,
+    /// Motor tilt angle.
+    MotorAngle,
+    /// Pump speed.
+    PumpSpeed,
+}
+
+/// What goes wrong with the sensor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FaultKind {
+    /// The reading freezes at its value at `at_s`.
+    SensorStuck,
+    /// The signal is lost: an analog reading becomes NaN (the ECU's input
+    /// conditioning flags it), the encoder counter stops.
+    SensorDropout,
+    /// A constant offset is added: bar for pressures, counts for the encoder,
+    /// normalised for angles, rpm for the pump speed.
+    SensorOffset,
+}
+
+/// A sensor fault from `at_s` on (acts on what the controller sees only).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fault {
+    /// `sensor-stuck`, `sensor-dropout` or `sensor-offset`.
+    pub kind: FaultKind,
+    /// `pressure-a`, `pressure-b`, `encoder`, `pump-angle`, `motor-angle` or `pump-speed`.
+    pub sensor: SensorName,
+    /// Start, s.
+    pub at_s: f64,
+    /// For `sensor-offset`: the offset in the sensor's unit.
+    #[serde(default)]
+    pub offset: f64,
+}
+
 /// The desired motor speed ω_Md.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -606,6 +702,7 @@ impl Default for Scenario {
             truth: Truth::default(),
             engine: Engine::default(),
             disturbance: Vec::new(),
+            fault: Vec::new(),
             sensors: Sensors::default(),
             controller: Controller::default(),
             reference: Reference::default(),
@@ -1080,6 +1177,27 @@ impl Scenario {
             u_md: c.pressure_reference.u_md,
             dp_ref_max_pa: c.pressure_reference.dp_max_bar * 1e5,
             reference_torque_filter_s: c.pressure_reference.torque_filter_s,
+            supervision: {
+                let sv = &c.supervision;
+                let counts = f64::from(self.sensors.encoder_counts_per_rev);
+                SupervisionConfig {
+                    pressure_min_pa: sv.pressure_min_bar * 1e5,
+                    pressure_max_pa: sv.pressure_max_bar * 1e5,
+                    charge_pressure_pa: self.plant.charge_pressure_bar * 1e5,
+                    low_line_tolerance_pa: sv.low_line_tolerance_bar * 1e5,
+                    angle_tolerance: sv.angle_tolerance,
+                    motor_min_displacement: self.plant.motor_min_displacement,
+                    pump_speed_max_rad_s: sv.pump_speed_max_rpm * std::f64::consts::TAU / 60.0,
+                    encoder_max_step: (sv.motor_speed_max_rad_s * c.sample_time_s * counts
+                        / std::f64::consts::TAU)
+                        .ceil()
+                        .max(1.0) as u32,
+                    frozen_time_s: sv.frozen_time_s,
+                    ramp_to_neutral_s: sv.ramp_to_neutral_s,
+                    leakage_max_m3_s: sv.leakage_max_l_min * 1e-3 / 60.0,
+                    disturbance_torque_max_nm: sv.disturbance_torque_max_nm,
+                }
+            },
         }
     }
 
@@ -1162,6 +1280,60 @@ impl Scenario {
                 Disturbance::ShaftLocked { .. } => {}
             }
         }
+        for (i, f) in self.fault.iter().enumerate() {
+            non_negative(&format!("fault[{i}].at_s"), f.at_s)?;
+            if !f.offset.is_finite() {
+                return Err(invalid(
+                    &format!("fault[{i}].offset"),
+                    &f.offset,
+                    "must be finite",
+                ));
+            }
+            if f.kind != FaultKind::SensorOffset && f.offset != 0.0 {
+                return Err(invalid(
+                    &format!("fault[{i}].offset"),
+                    &f.offset,
+                    "belongs to kind = \"sensor-offset\"",
+                ));
+            }
+        }
+        let sv = &self.controller.supervision;
+        if !(sv.pressure_min_bar.is_finite()
+            && sv.pressure_max_bar.is_finite()
+            && sv.pressure_min_bar < sv.pressure_max_bar)
+        {
+            return Err(invalid(
+                "controller.supervision.pressure_max_bar",
+                &sv.pressure_max_bar,
+                "must be finite and above pressure_min_bar",
+            ));
+        }
+        positive(
+            "controller.supervision.low_line_tolerance_bar",
+            sv.low_line_tolerance_bar,
+        )?;
+        non_negative("controller.supervision.angle_tolerance", sv.angle_tolerance)?;
+        positive(
+            "controller.supervision.pump_speed_max_rpm",
+            sv.pump_speed_max_rpm,
+        )?;
+        positive(
+            "controller.supervision.motor_speed_max_rad_s",
+            sv.motor_speed_max_rad_s,
+        )?;
+        positive("controller.supervision.frozen_time_s", sv.frozen_time_s)?;
+        non_negative(
+            "controller.supervision.ramp_to_neutral_s",
+            sv.ramp_to_neutral_s,
+        )?;
+        positive(
+            "controller.supervision.leakage_max_l_min",
+            sv.leakage_max_l_min,
+        )?;
+        positive(
+            "controller.supervision.disturbance_torque_max_nm",
+            sv.disturbance_torque_max_nm,
+        )?;
         let e = &self.engine;
         positive("engine.inertia_kg_m2", e.inertia_kg_m2)?;
         positive("engine.high_idle_rpm", e.high_idle_rpm)?;

@@ -117,3 +117,63 @@ mod tests {
         assert_eq!(s.encoder_count(big), i32::MIN + 9); // MAX + 1 wraps to MIN
     }
 }
+
+/// Applies the scenario's sensor faults to what the controller sees.
+#[derive(Clone, Debug, Default)]
+pub struct FaultInjector {
+    faults: Vec<crate::scenario::Fault>,
+    /// The readings frozen by a stuck or dropped-out sensor, once active.
+    frozen: Vec<Option<Measurements>>,
+}
+
+impl FaultInjector {
+    /// The faults of a scenario.
+    pub fn new(faults: &[crate::scenario::Fault]) -> Self {
+        Self {
+            faults: faults.to_vec(),
+            frozen: vec![None; faults.len()],
+        }
+    }
+
+    /// The measurement at time `t_s` with the active faults applied.
+    pub fn apply(&mut self, t_s: f64, m: Measurements) -> Measurements {
+        use crate::scenario::{FaultKind, SensorName};
+        let mut out = m;
+        for (f, frozen) in self.faults.iter().zip(self.frozen.iter_mut()) {
+            if t_s < f.at_s {
+                continue;
+            }
+            let held = *frozen.get_or_insert(m);
+            match (f.kind, f.sensor) {
+                (FaultKind::SensorStuck, s)
+                | (FaultKind::SensorDropout, s @ SensorName::Encoder) => match s {
+                    SensorName::PressureA => out.p_a_pa = held.p_a_pa,
+                    SensorName::PressureB => out.p_b_pa = held.p_b_pa,
+                    SensorName::Encoder => out.encoder_count = held.encoder_count,
+                    SensorName::PumpAngle => out.alpha_p = held.alpha_p,
+                    SensorName::MotorAngle => out.alpha_m = held.alpha_m,
+                    SensorName::PumpSpeed => out.pump_speed_rad_s = held.pump_speed_rad_s,
+                },
+                (FaultKind::SensorDropout, s) => match s {
+                    SensorName::PressureA => out.p_a_pa = f64::NAN,
+                    SensorName::PressureB => out.p_b_pa = f64::NAN,
+                    SensorName::PumpAngle => out.alpha_p = f64::NAN,
+                    SensorName::MotorAngle => out.alpha_m = f64::NAN,
+                    SensorName::PumpSpeed => out.pump_speed_rad_s = f64::NAN,
+                    SensorName::Encoder => {}
+                },
+                (FaultKind::SensorOffset, s) => match s {
+                    SensorName::PressureA => out.p_a_pa += f.offset * 1e5,
+                    SensorName::PressureB => out.p_b_pa += f.offset * 1e5,
+                    SensorName::Encoder => {
+                        out.encoder_count = out.encoder_count.wrapping_add(f.offset as i32)
+                    }
+                    SensorName::PumpAngle => out.alpha_p += f.offset,
+                    SensorName::MotorAngle => out.alpha_m += f.offset,
+                    SensorName::PumpSpeed => out.pump_speed_rad_s += f.offset * TAU / 60.0,
+                },
+            }
+        }
+        out
+    }
+}

@@ -427,9 +427,14 @@ impl<'de> Visitor<'de> for VaryVisitor {
                     VaryNode::Table(sub) => {
                         entries.extend(sub.into_iter().map(|(k, d)| (format!("{key}.{k}"), d)))
                     }
+                    VaryNode::Other("an array") => {
+                        return Err(de::Error::custom(format!(
+                            "unknown distribution `{key}`: expected {DISTRIBUTIONS}"
+                        )))
+                    }
                     VaryNode::Other(what) => {
                         return Err(de::Error::custom(format!(
-                            "`{key}` = {what}: not a distribution (write {DISTRIBUTIONS}; `{key}` is no distribution name)"
+                            "`{key}` = {what}: expected a distribution, {DISTRIBUTIONS}"
                         )))
                     }
                 },
@@ -820,7 +825,12 @@ impl Sweep {
                         path.display()
                     )));
                 }
-                ScenarioSource::file(&path).map_err(|e| scenario_err("`scenario`", e))?
+                // Named as written in the spec, so that the rows' error
+                // messages do not depend on the folder hst runs in.
+                let text = fs::read_to_string(&path)
+                    .map_err(|e| err(format!("`scenario`: cannot read {}: {e}", path.display())))?;
+                ScenarioSource::from_toml(&text, &spec.scenario, path.parent())
+                    .map_err(|e| scenario_err("`scenario`", e))?
             }
         };
         let source = match &spec.controller {
@@ -959,9 +969,10 @@ impl Sweep {
                 }
             }
         }
+        // Nothing here may depend on how the spec was named on the command
+        // line: the file's hash identifies the campaign across machines.
         sweep.centre_toml = format!(
-            "# The scenario of the sweep `{}` with every varied key at its centre{}.\n{}",
-            sweep.name,
+            "# The scenario of this sweep with every varied key at its centre{}.\n{}",
             if sweep.keys.is_empty() {
                 String::new()
             } else {
@@ -1943,7 +1954,7 @@ impl Summary {
                         let worst = ok_rows
                             .iter()
                             .fold(None::<(u64, f64)>, |acc, (r, m)| match acc {
-                                Some((_, w)) if !(m[j] > w) => acc,
+                                Some((_, w)) if m[j].total_cmp(&w).is_le() => acc,
                                 _ => Some((r.index, m[j])),
                             })
                             .map(|(i, _)| i)

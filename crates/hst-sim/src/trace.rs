@@ -44,10 +44,12 @@ pub struct TraceRow {
     /// Lumped disturbance torque τ_U: true (as the nominal model sees it) and the observer's.
     pub tau_u_true_nm: f64,
     pub tau_u_hat_nm: f64,
+    /// The controller's latched fault mask (0: healthy; bits of `hst_core::supervisor::sensor`).
+    pub fault: f64,
 }
 
 /// Column names of [`TraceRow`], in field order, as written to `trace.csv`.
-pub const TRACE_COLUMNS: [&str; 25] = [
+pub const TRACE_COLUMNS: [&str; 26] = [
     "t_s",
     "omega_ref_rad_s",
     "omega_ref_dot_rad_s2",
@@ -73,11 +75,12 @@ pub const TRACE_COLUMNS: [&str; 25] = [
     "q_u_hat_m3_s",
     "tau_u_true_nm",
     "tau_u_hat_nm",
+    "fault",
 ];
 
 impl TraceRow {
     /// The row's values in the order of [`TRACE_COLUMNS`].
-    pub fn values(&self) -> [f64; 25] {
+    pub fn values(&self) -> [f64; 26] {
         [
             self.t_s,
             self.omega_ref_rad_s,
@@ -104,6 +107,7 @@ impl TraceRow {
             self.q_u_hat_m3_s,
             self.tau_u_true_nm,
             self.tau_u_hat_nm,
+            self.fault,
         ]
     }
 }

@@ -212,6 +212,8 @@ vehicle_params! {
     charge_pump_flow_l_min: 30.0, Positive;
     /// Two-line model: conductance of an open check valve, L/min per bar.
     check_valve_conductance_l_min_per_bar: 6.0, Positive;
+    /// Two-line model: conductance of the flushing valve on the low line, L/min per bar (0: none).
+    flushing_valve_conductance_l_min_per_bar: 6.0, NonNegative;
     /// Two-line model: vapour-pressure floor, bar (gauge; −0.9 bar is 0.1 bar absolute).
     vapour_pressure_bar: -0.9, NonNegativeOrGauge;
     /// Two-line model: entrained-air volume fraction at 1 bar (0: constant bulk modulus).
@@ -287,6 +289,8 @@ impl VehicleParams {
             relief_rated_flow_m3_s: self.relief_rated_flow_l_min * l_min,
             charge_flow_m3_s: self.charge_pump_flow_l_min * l_min,
             check_valve_conductance_m3_per_s_pa: self.check_valve_conductance_l_min_per_bar * l_min
+                / 1e5,
+            flushing_conductance_m3_per_s_pa: self.flushing_valve_conductance_l_min_per_bar * l_min
                 / 1e5,
             vapour_pa: self.vapour_pressure_bar * 1e5,
         }

@@ -67,7 +67,9 @@ impl OdeSystem<7> for Pair<'_> {
 /// mild manoeuvre: the lines start at 150 bar, so no check valve opens.
 fn mild_manoeuvre(tl: &TwoLineParams) -> (f64, f64, f64, f64) {
     let mut tl = *tl;
-    // without external leakage the mean line pressure stays where it starts
+    // without external leakage and flushing valve the mean line pressure
+    // stays where it starts
+    tl.flushing_conductance_m3_per_s_pa = 0.0;
     tl.base.external_leakage_a_m3_per_s_pa = 0.0;
     tl.base.external_leakage_b_m3_per_s_pa = 0.0;
     let tl = &tl;
@@ -161,7 +163,7 @@ fn a_stalled_motor_drives_the_pressure_to_the_relief_setting() {
         ..Default::default()
     };
     let q = p.flows(&x, last.alpha_p, last.alpha_m, last.omega_p_rad_s, 0.0);
-    let leak = q.internal + q.external_a;
+    let leak = q.internal + q.external_a + q.flushing_a;
     assert!(
         (q.relief - (q.pump - leak)).abs() < 1e-3 * q.pump,
         "relief {} vs pump {} − leakage {}",
