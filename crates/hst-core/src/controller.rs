@@ -384,7 +384,8 @@ impl DriveController {
             return self.enter_safe_state(rejected);
         }
         self.last_commands = (out.u_p, out.u_m);
-        self.history[self.history_next] = (m.alpha_p, m.alpha_m);
+        // the index is kept reduced, so no bounds check can fail
+        self.history[self.history_next % COMMAND_HISTORY] = (m.alpha_p, m.alpha_m);
         self.history_next = (self.history_next + 1) % COMMAND_HISTORY;
         out
     }
@@ -396,7 +397,7 @@ impl DriveController {
     /// stroked the pump up; the physical swashplate of before is a start
     /// without a jump of its own (the commands themselves chatter).
     fn safe_commands(&self) -> (f64, f64) {
-        self.history[self.history_next]
+        self.history[self.history_next % COMMAND_HISTORY]
     }
 
     fn enter_safe_state(&mut self, rejected: u8) -> StepOutput {

@@ -1,0 +1,140 @@
+//! Link-time proof that the deployable controller cannot panic, and a
+//! measure of its flash and RAM on a Cortex-M4F.
+//!
+//! The binary runs `DriveController::new` and then `step` forever on inputs
+//! read with volatile loads (so nothing is folded away at compile time) and
+//! writes the commands with volatile stores. Its panic handler calls
+//! `hst_core_panic_is_reachable`, which no object file defines: if the
+//! optimised code still contains any path to a panic (an overflow check, an
+//! index out of bounds, an `unwrap`), the linker fails on that undefined
+//! symbol. A successful link is the proof.
+#![no_std]
+#![no_main]
+
+use core::panic::PanicInfo;
+use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
+use hst_core::controller::{ControllerConfig, DriveController, Law, Measurements, StepOutput};
+use hst_core::estimator::SpeedMethod;
+use hst_core::params::DriveParams;
+use hst_core::smc::{SmcConfig, Switching};
+use hst_core::supervisor::SupervisionConfig;
+use hst_core::trajectory::SpeedReference;
+
+extern "C" {
+    /// Deliberately undefined.
+    fn hst_core_panic_is_reachable() -> !;
+}
+
+#[panic_handler]
+fn panic(_: &PanicInfo) -> ! {
+    // SAFETY: never called if the link succeeds; that is the point.
+    unsafe { hst_core_panic_is_reachable() }
+}
+
+/// The reference vehicle and the paper's controller (values of `hst show paper`, SI).
+static mut CONFIG: ControllerConfig = ControllerConfig {
+    nominal: DriveParams {
+        pump_displacement_m3_per_rad: 8.912676813146139e-6,
+        motor_displacement_m3_per_rad: 1.2732395447351627e-5,
+        capacitance_m3_per_pa: 2e-12,
+        internal_leakage_m3_per_s_pa: 1.5e-12,
+        external_leakage_a_m3_per_s_pa: 5e-13,
+        external_leakage_b_m3_per_s_pa: 5e-13,
+        charge_pressure_pa: 2e6,
+        pump_time_constant_s: 0.1,
+        motor_time_constant_s: 0.1,
+        motor_min_displacement: 0.25,
+        inertia_kg_m2: 3.5456,
+        damping_nm_s_per_rad: 0.8,
+        motor_friction_nm: 10.0,
+        gearbox_friction_nm: 5.0,
+        gearbox_ratio: 2.5,
+        friction_smoothing_rad_s: 0.1,
+        load_torque_nm: 42.379,
+    },
+    sample_time_s: 0.001,
+    law: Law::SlidingMode(SmcConfig {
+        lambda_p_per_s: 30.0,
+        lambda_m_per_s: 20.0,
+        eta_p: 2e9,
+        eta_m: 50.0,
+        time_constant_ratio_min: 0.5,
+        time_constant_ratio_max: 1.5,
+        switching: Switching::BoundaryLayer {
+            phi_p: 2e7,
+            phi_m: 5.0,
+        },
+        motor_gain_dp_min_pa: 5e5,
+        disturbance_compensation: true,
+    }),
+    observer_s_b1_per_s: 300.0,
+    observer_s_b2_per_s: 20.0,
+    encoder_counts_per_rev: 4096,
+    speed_method: SpeedMethod::TrackingObserver,
+    speed_estimator_bandwidth_rad_s: 60.0,
+    u_md: 0.8,
+    dp_ref_max_pa: 4e7,
+    reference_torque_filter_s: 0.05,
+    supervision: SupervisionConfig {
+        pressure_min_pa: -1e5,
+        pressure_max_pa: 6e7,
+        charge_pressure_pa: 2e6,
+        low_line_tolerance_pa: 1e6,
+        angle_tolerance: 0.05,
+        motor_min_displacement: 0.25,
+        pump_speed_max_rad_s: 366.5,
+        encoder_max_step: 261,
+        frozen_time_s: 0.05,
+        ramp_to_neutral_s: 3.0,
+        leakage_max_m3_s: 5e-4,
+        disturbance_torque_max_nm: 600.0,
+    },
+};
+
+static mut MEASUREMENTS: Measurements = Measurements {
+    p_a_pa: 6e6,
+    p_b_pa: 2e6,
+    encoder_count: 0,
+    alpha_p: 0.0,
+    alpha_m: 0.8,
+    pump_speed_rad_s: 209.44,
+};
+
+static mut REFERENCE: SpeedReference = SpeedReference {
+    omega_rad_s: 0.0,
+    omega_dot: 0.0,
+    omega_ddot: 0.0,
+    omega_dddot: 0.0,
+};
+
+static mut OUTPUT: Option<StepOutput> = None;
+
+static mut CONTROLLER: Option<DriveController> = None;
+
+#[cfg(feature = "reachable-panic")]
+static mut INDEX: usize = 3;
+
+/// The entry point.
+#[no_mangle]
+pub extern "C" fn _start() -> ! {
+    // SAFETY: single-threaded bare-metal program; the statics are only
+    // touched here, through raw pointers with volatile access.
+    unsafe {
+        let cfg = read_volatile(addr_of!(CONFIG));
+        write_volatile(addr_of_mut!(CONTROLLER), DriveController::new(cfg).ok());
+        let controller = &mut *addr_of_mut!(CONTROLLER);
+        loop {
+            if let Some(c) = controller.as_mut() {
+                let m = read_volatile(addr_of!(MEASUREMENTS));
+                let r = read_volatile(addr_of!(REFERENCE));
+                write_volatile(addr_of_mut!(OUTPUT), Some(c.step(&m, &r)));
+            }
+            #[cfg(feature = "reachable-panic")]
+            {
+                let table = [1.0f64, 2.0, 3.0];
+                let i = read_volatile(addr_of!(INDEX));
+                write_volatile(addr_of_mut!(REFERENCE.omega_rad_s), table[i]);
+            }
+        }
+    }
+}
