@@ -10,6 +10,12 @@
 
 use crate::params::AngleLimits;
 
+/// The decay e^{−τ/T} of a first-order lag after τ (as [`ActuatorPath::at`] computes it).
+#[inline]
+pub fn decay(tau_s: f64, time_constant_s: f64) -> f64 {
+    libm::exp(-tau_s / time_constant_s)
+}
+
 /// The path α(τ), 0 ≤ τ ≤ h, of one actuator over one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ActuatorPath {
@@ -56,6 +62,9 @@ impl ActuatorPath {
     /// α(τ), τ the time since the sample instant.
     #[inline]
     pub fn at(&self, tau_s: f64) -> f64 {
+        if tau_s == 0.0 {
+            return self.alpha0;
+        }
         if let Some(s) = self.stop {
             if tau_s >= self.hit_s || self.time_constant_s <= 0.0 {
                 return s;
@@ -63,7 +72,21 @@ impl ActuatorPath {
         } else if self.time_constant_s <= 0.0 {
             return self.target;
         }
-        self.target + (self.alpha0 - self.target) * libm::exp(-tau_s / self.time_constant_s)
+        self.target + (self.alpha0 - self.target) * decay(tau_s, self.time_constant_s)
+    }
+
+    /// α(τ) with the decay e^{−τ/T} supplied by the caller (who knows it for
+    /// the integrator's fixed stage times: the same value, without an `exp`).
+    #[inline]
+    pub fn at_decayed(&self, tau_s: f64, decay: f64) -> f64 {
+        if let Some(s) = self.stop {
+            if tau_s >= self.hit_s || self.time_constant_s <= 0.0 {
+                return s;
+            }
+        } else if self.time_constant_s <= 0.0 {
+            return self.target;
+        }
+        self.target + (self.alpha0 - self.target) * decay
     }
 
     /// Time after the sample instant at which the state reaches its stop, if it does.
@@ -111,6 +134,16 @@ mod tests {
         assert_eq!(at_stop.at(0.01), 1.0);
         let back = ActuatorPath::new(1.0, 0.5, 0.05, PUMP);
         assert!(back.at(0.01) < 1.0);
+    }
+
+    #[test]
+    fn a_supplied_decay_gives_the_same_path() {
+        for (a0, u) in [(0.2, 0.6), (0.9, 2.0), (0.5, -3.0)] {
+            let path = ActuatorPath::new(a0, u, 0.05, PUMP);
+            for tau in [0.0005, 0.001, 0.01, 0.2] {
+                assert_eq!(path.at_decayed(tau, decay(tau, 0.05)), path.at(tau));
+            }
+        }
     }
 
     #[test]

@@ -460,11 +460,13 @@ impl DriveController {
             alpha_m: m.alpha_m,
             pump_speed_rad_s: wp,
         };
-        let initial = DisturbanceEstimate {
+        // the nominal model's disturbances: the observer's start, and what the
+        // law uses without compensation
+        let nominal = || DisturbanceEstimate {
             q_u_m3_s: model::leakage_flow(&p, dp),
             tau_u_nm: model::disturbance_torque(&p, omega),
         };
-        let est = self.observer.update(&p, &y, initial);
+        let est = self.observer.update(&p, &y, nominal);
         self.accel_prev = model::omega_rate(&p, m.alpha_m, dp, omega, est.tau_u_nm);
         let compensate = match &self.cfg.law {
             Law::SlidingMode(smc) => smc.disturbance_compensation,
@@ -474,7 +476,8 @@ impl DriveController {
         let (q_hat, tau_hat) = if compensate {
             (est.q_u_m3_s, est.tau_u_nm)
         } else {
-            (initial.q_u_m3_s, initial.tau_u_nm)
+            let n = nominal();
+            (n.q_u_m3_s, n.tau_u_nm)
         };
         let wp_dot = if self.started {
             (wp - self.pump_speed_prev) / ts

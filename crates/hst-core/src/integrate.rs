@@ -36,12 +36,25 @@ impl Rk4 {
         x0: &[f64; N],
         h: f64,
     ) -> [f64; N] {
+        self.advance_from(sys, t0, x0, &sys.rate(t0, x0), h)
+    }
+
+    /// As [`Rk4::advance`], with the rate at (t0, x0) already known (the
+    /// caller evaluated it for another purpose): 4·`substeps` − 1 evaluations.
+    pub fn advance_from<S: OdeSystem<N>, const N: usize>(
+        &self,
+        sys: &S,
+        t0: f64,
+        x0: &[f64; N],
+        rate0: &[f64; N],
+        h: f64,
+    ) -> [f64; N] {
         let n = if self.substeps == 0 { 1 } else { self.substeps };
         let dt = h / n as f64;
         let mut x = *x0;
         for j in 0..n {
             let t = t0 + j as f64 * dt;
-            let k1 = sys.rate(t, &x);
+            let k1 = if j == 0 { *rate0 } else { sys.rate(t, &x) };
             let k2 = sys.rate(t + 0.5 * dt, &axpy(&x, 0.5 * dt, &k1));
             let k3 = sys.rate(t + 0.5 * dt, &axpy(&x, 0.5 * dt, &k2));
             let k4 = sys.rate(t + dt, &axpy(&x, dt, &k3));

@@ -32,9 +32,22 @@ pub fn leakage_flow(p: &DriveParams, dp_pa: f64) -> f64 {
 #[inline]
 pub fn disturbance_torque(p: &DriveParams, omega_m_rad_s: f64) -> f64 {
     let eps = p.friction_smoothing_rad_s;
-    p.motor_friction_nm * libm::tanh(omega_m_rad_s / eps)
-        + p.gearbox_friction_nm * libm::tanh(omega_m_rad_s / (p.gearbox_ratio * eps))
+    p.motor_friction_nm * smooth_sign(omega_m_rad_s / eps)
+        + p.gearbox_friction_nm * smooth_sign(omega_m_rad_s / (p.gearbox_ratio * eps))
         + p.load_torque_nm
+}
+
+/// tanh(x), exactly ±1 in f64 for |x| > 19.1 (1 − tanh(19.1) < 2⁻⁵⁴): the
+/// friction of a turning shaft costs no transcendental function.
+#[inline]
+fn smooth_sign(x: f64) -> f64 {
+    if x > 19.1 {
+        1.0
+    } else if x < -19.1 {
+        -1.0
+    } else {
+        libm::tanh(x)
+    }
 }
 
 /// Δṗ of eq. 11 for a given lumped leakage q_U, Pa/s:
@@ -135,5 +148,18 @@ pub fn hydro_mech_rate(
             omega_rate(p, alpha_m, x.dp_pa, x.omega_m_rad_s, tau_u)
         },
         theta_m_rad: x.omega_m_rad_s,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::smooth_sign;
+
+    #[test]
+    fn smooth_sign_is_tanh_to_the_last_bit() {
+        for k in -4000..=4000 {
+            let x = k as f64 * 0.01;
+            assert_eq!(smooth_sign(x), libm::tanh(x), "x = {x}");
+        }
     }
 }

@@ -86,15 +86,17 @@ impl DisturbanceObserver {
     }
 
     /// One sample: returns τ̂_S at this sample and advances z over the next
-    /// sample by eq. 41. On the first call the estimate starts at `initial`.
+    /// sample by eq. 41. On the first call the estimate starts at
+    /// `initial()` (called only then).
     pub fn update(
         &mut self,
         p: &DriveParams,
         y: &ObserverInput,
-        initial: DisturbanceEstimate,
+        initial: impl FnOnce() -> DisturbanceEstimate,
     ) -> DisturbanceEstimate {
         if !self.started {
             self.started = true;
+            let initial = initial();
             self.z = [
                 initial.q_u_m3_s - self.h1 * y.dp_pa,
                 initial.tau_u_nm - self.h2 * y.omega_m_rad_s,

@@ -292,9 +292,9 @@ fn observer_error_decays_at_s_b_and_the_printed_sign_diverges() {
     let (h1, h2) = obs.gains();
     assert_relative_eq!(h1, -s1 * p.capacitance_m3_per_pa);
     assert_relative_eq!(h2, -s2 * p.inertia_kg_m2);
-    let mut est = obs.update(&p, &y, initial);
+    let mut est = obs.update(&p, &y, || initial);
     for _ in 0..100 {
-        est = obs.update(&p, &y, initial);
+        est = obs.update(&p, &y, || initial);
     }
     // 100 steps of (1 − s_B T)
     assert_relative_eq!(
@@ -315,9 +315,9 @@ fn observer_error_decays_at_s_b_and_the_printed_sign_diverges() {
 
     // the paper's printed sign: h₁ = +s_B1 C_H, h₂ = +s_B2 J_V
     let mut printed = DisturbanceObserver::new(&p, -s1, -s2, ts);
-    let mut bad = printed.update(&p, &y, initial);
+    let mut bad = printed.update(&p, &y, || initial);
     for _ in 0..100 {
-        bad = printed.update(&p, &y, initial);
+        bad = printed.update(&p, &y, || initial);
     }
     assert!(
         (bad.q_u_m3_s - q_u).abs() > 100.0 * dq0,

@@ -51,28 +51,55 @@ fn bench_parts(c: &mut Criterion) {
             )
         })
     });
-    let mut ctrl = DriveController::new(sc.controller_config()).expect("valid");
-    let r = SpeedReference {
-        omega_rad_s: 100.0,
-        omega_dot: 10.0,
-        omega_ddot: 1.0,
-        omega_dddot: 0.0,
-    };
-    let mut count = 0i32;
-    c.bench_function("controller step (estimator + observer + SMC)", |b| {
-        b.iter(|| {
-            count = count.wrapping_add(65);
+    // The measurements of a real `paper` run (true line pressures, tilt
+    // angles, pump speed, the encoder count of the true angle), replayed in
+    // order: plausible for the supervision, so the full law runs every step.
+    let (rows, _) = run(&sc).expect("runs");
+    let counts = f64::from(sc.sensors.encoder_counts_per_rev);
+    let mut theta = 0.0;
+    let mut prev_omega = rows[0].omega_rad_s;
+    let measurements: Vec<(Measurements, SpeedReference)> = rows
+        .iter()
+        .map(|r| {
+            theta += 0.5 * (prev_omega + r.omega_rad_s) * sc.controller.sample_time_s;
+            prev_omega = r.omega_rad_s;
             let m = Measurements {
-                p_a_pa: 1.7e7,
-                p_b_pa: 2e6,
-                encoder_count: count,
-                alpha_p: 0.6,
-                alpha_m: 0.8,
-                pump_speed_rad_s: 209.44,
+                p_a_pa: r.p_a_bar * 1e5,
+                p_b_pa: r.p_b_bar * 1e5,
+                encoder_count: (theta / std::f64::consts::TAU * counts).floor() as i64 as i32,
+                alpha_p: r.alpha_p,
+                alpha_m: r.alpha_m,
+                pump_speed_rad_s: r.omega_p_rad_s,
             };
-            ctrl.step(black_box(&m), black_box(&r))
+            let reference = SpeedReference {
+                omega_rad_s: r.omega_ref_rad_s,
+                omega_dot: r.omega_ref_dot_rad_s2,
+                omega_ddot: r.omega_ref_ddot_rad_s3,
+                omega_dddot: r.omega_ref_dddot_rad_s4,
+            };
+            (m, reference)
         })
-    });
+        .collect();
+    let mut ctrl = DriveController::new(sc.controller_config()).expect("valid");
+    let mut i = 0;
+    let mut faults = 0u8;
+    c.bench_function(
+        "controller step (supervision + estimator + observer + SMC)",
+        |b| {
+            b.iter(|| {
+                if i == measurements.len() {
+                    ctrl.reset();
+                    i = 0;
+                }
+                let (m, r) = &measurements[i];
+                i += 1;
+                let out = ctrl.step(black_box(m), black_box(r));
+                faults |= out.status.fault;
+                out
+            })
+        },
+    );
+    assert_eq!(faults, 0, "the benchmark must not run the safe state");
 }
 
 criterion_group!(benches, bench_run, bench_parts);

@@ -9,7 +9,9 @@
 use crate::scenario::{ControllerKind, EngineModel, IntegratorMethod, Scenario};
 use crate::sensors::{FaultInjector, Sensors, TrueOutputs};
 use crate::trace::TraceRow;
-use crate::truth::{extra_disturbance, ControlOriented, SampleSystem, Truth, TwoLine};
+use crate::truth::{
+    extra_disturbance, stage_decays, ControlOriented, SampleSystem, Truth, TwoLine,
+};
 use crate::vehicle::{PlantModel, VehicleParams};
 use hst_core::actuator::ActuatorPath;
 use hst_core::controller::{ConfigError, DriveController};
@@ -178,6 +180,11 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
         scenario.sensors.seed,
     );
     let mut faults = FaultInjector::new(&scenario.fault);
+    let decays = stage_decays(
+        ts / f64::from(scenario.integrator.substeps.max(1)),
+        truth_params.pump_time_constant_s,
+        truth_params.motor_time_constant_s,
+    );
     let mut x = x0;
     let mut alpha_p = scenario.initial.alpha_p;
     let mut alpha_m = scenario.initial.alpha_m;
@@ -237,8 +244,9 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
         }
 
         // The true disturbances as the nominal model sees them: what the observer estimates.
-        let (dp_dot, omega_dot) =
-            truth.dp_and_omega_rate(&truth.rate(&x, alpha_p, alpha_m, &extra));
+        // (this rate is also the integrator's first stage)
+        let rate0 = truth.rate(&x, alpha_p, alpha_m, &extra);
+        let (dp_dot, omega_dot) = truth.dp_and_omega_rate(&rate0);
         let dp = y.dp_pa();
         let q_u_true = 2.0
             * (nominal.pump_displacement_m3_per_rad * alpha_p * y.pump_speed_rad_s
@@ -281,27 +289,28 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
             break;
         }
 
-        let sys = SampleSystem {
+        let sys = SampleSystem::new(
             truth,
             events,
-            t0: t,
-            pump: ActuatorPath::new(
+            t,
+            ActuatorPath::new(
                 alpha_p,
                 u_p,
                 truth_params.pump_time_constant_s,
                 truth_params.pump_limits(),
             ),
-            motor: ActuatorPath::new(
+            ActuatorPath::new(
                 alpha_m,
                 u_m,
                 truth_params.motor_time_constant_s,
                 truth_params.motor_limits(),
             ),
-        };
+            decays,
+        );
         x = match it.method {
             IntegratorMethod::Rk4 => {
                 stats.rate_evaluations += 4 * u64::from(rk4.substeps);
-                rk4.advance(&sys, t, &x, ts)
+                rk4.advance_from(&sys, t, &x, &rate0, ts)
             }
             IntegratorMethod::Dopri5 => {
                 let (xn, s) = dp5.advance(&sys, t, &x, ts).map_err(|e| {
@@ -323,8 +332,7 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
                 xn
             }
         };
-        alpha_p = sys.pump.at(ts);
-        alpha_m = sys.motor.at(ts);
+        (alpha_p, alpha_m) = sys.angles(ts);
     }
     Ok(stats)
 }

@@ -226,14 +226,78 @@ pub struct SampleSystem<'a, T> {
     pub pump: ActuatorPath,
     /// α̃_M(τ).
     pub motor: ActuatorPath,
+    /// The last (τ, α̃_P, α̃_M): RK4 asks twice for the midpoint.
+    cache: core::cell::Cell<(f64, f64, f64)>,
+    /// Known decays (τ, e^{−τ/T_P}, e^{−τ/T_M}) for the integrator's stage times.
+    decays: [(f64, f64, f64); 2],
+}
+
+/// The decays e^{−τ/T} of both actuators at the midpoint and the end of a
+/// one-substep RK4 sample, computed once per run: the actuator paths then
+/// cost no `exp` in the loop.
+pub fn stage_decays(
+    sample_s: f64,
+    pump_time_constant_s: f64,
+    motor_time_constant_s: f64,
+) -> [(f64, f64, f64); 2] {
+    let d = |tau: f64| {
+        (
+            tau,
+            hst_core::actuator::decay(tau, pump_time_constant_s),
+            hst_core::actuator::decay(tau, motor_time_constant_s),
+        )
+    };
+    [d(0.5 * sample_s), d(sample_s)]
+}
+
+impl<'a, T> SampleSystem<'a, T> {
+    /// The truth over the sample from `t0` under the actuator paths.
+    pub fn new(
+        truth: &'a T,
+        events: &'a [Disturbance],
+        t0: f64,
+        pump: ActuatorPath,
+        motor: ActuatorPath,
+        decays: [(f64, f64, f64); 2],
+    ) -> Self {
+        Self {
+            truth,
+            events,
+            t0,
+            pump,
+            motor,
+            cache: core::cell::Cell::new((f64::NAN, 0.0, 0.0)),
+            decays,
+        }
+    }
+
+    /// (α̃_P, α̃_M) at τ after the sample instant.
+    #[inline]
+    pub fn angles(&self, tau: f64) -> (f64, f64) {
+        let (t, a, b) = self.cache.get();
+        if t == tau {
+            return (a, b);
+        }
+        // a stage time known to within rounding (τ = (t0 + h/2) − t0 is not
+        // exactly h/2): its precomputed decays, exact to 1e-15
+        let known = self.decays.iter().find(|d| (tau - d.0).abs() <= 1e-9 * d.0);
+        let (a, b) = match known {
+            Some(&(_, dp, dm)) => (
+                self.pump.at_decayed(tau, dp),
+                self.motor.at_decayed(tau, dm),
+            ),
+            None => (self.pump.at(tau), self.motor.at(tau)),
+        };
+        self.cache.set((tau, a, b));
+        (a, b)
+    }
 }
 
 impl<const N: usize, T: Truth<N>> OdeSystem<N> for SampleSystem<'_, T> {
     #[inline]
     fn rate(&self, t: f64, x: &[f64; N]) -> [f64; N] {
-        let tau = t - self.t0;
+        let (alpha_p, alpha_m) = self.angles(t - self.t0);
         let extra = extra_disturbance(self.events, t);
-        self.truth
-            .rate(x, self.pump.at(tau), self.motor.at(tau), &extra)
+        self.truth.rate(x, alpha_p, alpha_m, &extra)
     }
 }
