@@ -3,12 +3,15 @@
 //! right-hand-side evaluation.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use hst_core::actuator::ActuatorPath;
 use hst_core::controller::{DriveController, Measurements};
+use hst_core::integrate::OdeSystem;
 use hst_core::model::{hydro_mech_rate, ExtraDisturbance, HydroMechState};
 use hst_core::trajectory::SpeedReference;
 use hst_sim::metrics::MetricsAccumulator;
 use hst_sim::runner::{run, run_with};
 use hst_sim::scenario::Scenario;
+use hst_sim::truth::{stage_decays, ControlOriented, SampleSystem};
 
 fn paper() -> Scenario {
     Scenario::builtin("paper", &[])
@@ -39,6 +42,34 @@ fn bench_parts(c: &mut Criterion) {
         omega_m_rad_s: 100.0,
         theta_m_rad: 3.0,
     };
+    // the derivative as the integrator calls it: actuator paths, events,
+    // model (eq. 11, 15) and pump speed
+    let truth_model = ControlOriented {
+        params: truth,
+        engine: None,
+        relief_pa: 4.5e7,
+    };
+    let limits = truth.pump_limits();
+    let sys = SampleSystem::new(
+        &truth_model,
+        &sc.disturbance,
+        5.0,
+        ActuatorPath::new(0.6, 0.65, 0.05, limits),
+        ActuatorPath::new(0.8, 0.78, 0.05, truth.motor_limits()),
+        stage_decays(1e-3, 0.05, 0.05),
+    );
+    let x4 = [1.5e7, 100.0, 3.0, 209.44];
+    let mut tau = 0.0;
+    c.bench_function(
+        "plant derivative as integrated (actuators, events, eq. 11, 15)",
+        |b| {
+            b.iter(|| {
+                // a new stage time each call: no cache hit
+                tau = if tau >= 1e-3 { 1e-9 } else { tau + 1.3e-7 };
+                sys.rate(black_box(5.0 + tau), black_box(&x4))
+            })
+        },
+    );
     c.bench_function("plant right-hand side (eq. 11, 15)", |b| {
         b.iter(|| {
             hydro_mech_rate(
