@@ -56,6 +56,33 @@ pub struct AngleLimits {
 }
 
 impl DriveParams {
+    /// The reference vehicle of `reference-parameters.md` (Rexroth A4VG 56
+    /// pump, A6VM 80 motor, 6 t vehicle) as lumped SI values: for tests,
+    /// examples and as a starting point on an ECU. (The simulation derives
+    /// the same values from the data-sheet keys of its scenarios; a test
+    /// there checks that they agree.)
+    pub const REFERENCE: DriveParams = DriveParams {
+        pump_displacement_m3_per_rad: 56e-6 / core::f64::consts::TAU,
+        motor_displacement_m3_per_rad: 80e-6 / core::f64::consts::TAU,
+        capacitance_m3_per_pa: 2e-3 / 1e9,
+        internal_leakage_m3_per_s_pa: 1.5e-12,
+        external_leakage_a_m3_per_s_pa: 5e-13,
+        external_leakage_b_m3_per_s_pa: 5e-13,
+        charge_pressure_pa: 2e6,
+        pump_time_constant_s: 0.1,
+        motor_time_constant_s: 0.1,
+        motor_min_displacement: 0.25,
+        // J_M + J_g/i_g² + (J_a + m r²)/(i_a² i_g²)
+        inertia_kg_m2: 0.008 + 0.5 / 6.25 + (1.0 + 6000.0 * 0.36) / 625.0,
+        damping_nm_s_per_rad: 5.0 / 6.25,
+        motor_friction_nm: 10.0,
+        gearbox_friction_nm: 5.0,
+        gearbox_ratio: 2.5,
+        friction_smoothing_rad_s: 0.1,
+        // f_r m g r_w / (i_a i_g)
+        load_torque_nm: 0.03 * 6000.0 * 9.81 * 0.6 / 25.0,
+    };
+
     /// Limits of the normalised pump angle α̃_P.
     pub fn pump_limits(&self) -> AngleLimits {
         AngleLimits {

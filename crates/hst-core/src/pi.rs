@@ -143,25 +143,16 @@ pub fn pi_scheduled_law(cfg: &PiConfig, p: &DriveParams, x: &PiInput) -> PiOutpu
 mod tests {
     use super::*;
 
+    /// The reference vehicle without leakage, friction and load.
     fn vehicle() -> DriveParams {
         DriveParams {
-            pump_displacement_m3_per_rad: 8.9127e-6,
-            motor_displacement_m3_per_rad: 1.2732e-5,
-            capacitance_m3_per_pa: 2e-12,
             internal_leakage_m3_per_s_pa: 0.0,
             external_leakage_a_m3_per_s_pa: 0.0,
             external_leakage_b_m3_per_s_pa: 0.0,
-            charge_pressure_pa: 2e6,
-            pump_time_constant_s: 0.1,
-            motor_time_constant_s: 0.1,
-            motor_min_displacement: 0.25,
-            inertia_kg_m2: 3.5,
-            damping_nm_s_per_rad: 0.8,
             motor_friction_nm: 0.0,
             gearbox_friction_nm: 0.0,
-            gearbox_ratio: 2.5,
-            friction_smoothing_rad_s: 0.1,
             load_torque_nm: 0.0,
+            ..DriveParams::REFERENCE
         }
     }
 
@@ -180,7 +171,8 @@ mod tests {
         let p = vehicle();
         let wp = 209.44;
         let wc = PI.corner_speed(&p, wp);
-        assert!((wc - 0.9 * 8.9127e-6 * wp / 1.2732e-5).abs() < 1e-9);
+        let full = p.pump_displacement_m3_per_rad * wp / p.motor_displacement_m3_per_rad;
+        assert!((wc - 0.9 * full).abs() < 1e-9);
         assert_eq!(PI.motor_schedule(&p, wp, 0.0), 1.0);
         assert_eq!(PI.motor_schedule(&p, wp, 0.99 * wc), 1.0);
         assert!((PI.motor_schedule(&p, wp, 2.0 * wc) - 0.5).abs() < 1e-12);

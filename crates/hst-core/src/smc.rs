@@ -322,25 +322,7 @@ mod tests {
     /// no jump at s = 0, unlike sgn.
     #[test]
     fn super_twisting_term_is_continuous_through_zero() {
-        let p = DriveParams {
-            pump_displacement_m3_per_rad: 8.9127e-6,
-            motor_displacement_m3_per_rad: 1.2732e-5,
-            capacitance_m3_per_pa: 2e-12,
-            internal_leakage_m3_per_s_pa: 1.5e-12,
-            external_leakage_a_m3_per_s_pa: 5e-13,
-            external_leakage_b_m3_per_s_pa: 5e-13,
-            charge_pressure_pa: 2e6,
-            pump_time_constant_s: 0.1,
-            motor_time_constant_s: 0.1,
-            motor_min_displacement: 0.25,
-            inertia_kg_m2: 3.5,
-            damping_nm_s_per_rad: 0.8,
-            motor_friction_nm: 10.0,
-            gearbox_friction_nm: 5.0,
-            gearbox_ratio: 2.5,
-            friction_smoothing_rad_s: 0.1,
-            load_torque_nm: 42.0,
-        };
+        let p = DriveParams::REFERENCE;
         let st = SuperTwisting {
             phi_p: 2e7,
             phi_m: 5.0,

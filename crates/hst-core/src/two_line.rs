@@ -264,25 +264,7 @@ mod tests {
 
     fn params() -> TwoLineParams {
         TwoLineParams {
-            base: DriveParams {
-                pump_displacement_m3_per_rad: 8.9127e-6,
-                motor_displacement_m3_per_rad: 1.2732e-5,
-                capacitance_m3_per_pa: 2e-12,
-                internal_leakage_m3_per_s_pa: 1.5e-12,
-                external_leakage_a_m3_per_s_pa: 5e-13,
-                external_leakage_b_m3_per_s_pa: 5e-13,
-                charge_pressure_pa: 2e6,
-                pump_time_constant_s: 0.1,
-                motor_time_constant_s: 0.1,
-                motor_min_displacement: 0.25,
-                inertia_kg_m2: 3.5,
-                damping_nm_s_per_rad: 0.8,
-                motor_friction_nm: 10.0,
-                gearbox_friction_nm: 5.0,
-                gearbox_ratio: 2.5,
-                friction_smoothing_rad_s: 0.1,
-                load_torque_nm: 42.0,
-            },
+            base: DriveParams::REFERENCE,
             volume_a_m3: 2e-3,
             volume_b_m3: 2e-3,
             bulk_modulus_a_pa: 1e9,
@@ -303,11 +285,15 @@ mod tests {
     #[test]
     fn displacement_laws_are_rated_at_one_and_odd() {
         let p = params();
-        assert!((p.pump_displacement(1.0) - 8.9127e-6).abs() < 1e-18);
-        assert!((p.motor_displacement(1.0) - 1.2732e-5).abs() < 1e-18);
+        let (vp, vm) = (
+            p.base.pump_displacement_m3_per_rad,
+            p.base.motor_displacement_m3_per_rad,
+        );
+        assert!((p.pump_displacement(1.0) - vp).abs() < 1e-18);
+        assert!((p.motor_displacement(1.0) - vm).abs() < 1e-18);
         assert!((p.pump_displacement(-0.5) + p.pump_displacement(0.5)).abs() < 1e-20);
         // tan is convex: below the linear law at half stroke
-        let half = p.pump_displacement(0.5) / 8.9127e-6;
+        let half = p.pump_displacement(0.5) / vp;
         assert!(half < 0.5 && half > 0.48, "{half}");
     }
 

@@ -33,25 +33,7 @@ fn panic(_: &PanicInfo) -> ! {
 
 /// The reference vehicle and the paper's controller (values of `hst show paper`, SI).
 static mut CONFIG: ControllerConfig = ControllerConfig {
-    nominal: DriveParams {
-        pump_displacement_m3_per_rad: 8.912676813146139e-6,
-        motor_displacement_m3_per_rad: 1.2732395447351627e-5,
-        capacitance_m3_per_pa: 2e-12,
-        internal_leakage_m3_per_s_pa: 1.5e-12,
-        external_leakage_a_m3_per_s_pa: 5e-13,
-        external_leakage_b_m3_per_s_pa: 5e-13,
-        charge_pressure_pa: 2e6,
-        pump_time_constant_s: 0.1,
-        motor_time_constant_s: 0.1,
-        motor_min_displacement: 0.25,
-        inertia_kg_m2: 3.5456,
-        damping_nm_s_per_rad: 0.8,
-        motor_friction_nm: 10.0,
-        gearbox_friction_nm: 5.0,
-        gearbox_ratio: 2.5,
-        friction_smoothing_rad_s: 0.1,
-        load_torque_nm: 42.379,
-    },
+    nominal: DriveParams::REFERENCE,
     sample_time_s: 0.001,
     law: Law::SlidingMode(SmcConfig {
         lambda_p_per_s: 30.0,

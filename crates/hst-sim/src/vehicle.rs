@@ -335,6 +335,48 @@ mod tests {
     }
 
     #[test]
+    fn the_core_reference_vehicle_is_the_default_scenario_vehicle() {
+        let p = VehicleParams::default().to_drive_params();
+        let r = DriveParams::REFERENCE;
+        assert_relative_eq!(
+            p.pump_displacement_m3_per_rad,
+            r.pump_displacement_m3_per_rad,
+            max_relative = 1e-15
+        );
+        assert_relative_eq!(
+            p.motor_displacement_m3_per_rad,
+            r.motor_displacement_m3_per_rad,
+            max_relative = 1e-15
+        );
+        assert_relative_eq!(
+            p.capacitance_m3_per_pa,
+            r.capacitance_m3_per_pa,
+            max_relative = 1e-15
+        );
+        assert_relative_eq!(p.inertia_kg_m2, r.inertia_kg_m2, max_relative = 1e-15);
+        assert_relative_eq!(
+            p.damping_nm_s_per_rad,
+            r.damping_nm_s_per_rad,
+            max_relative = 1e-15
+        );
+        assert_relative_eq!(p.load_torque_nm, r.load_torque_nm, max_relative = 1e-15);
+        assert_eq!(
+            (
+                p.internal_leakage_m3_per_s_pa,
+                p.charge_pressure_pa,
+                p.motor_min_displacement,
+                p.gearbox_ratio
+            ),
+            (
+                r.internal_leakage_m3_per_s_pa,
+                r.charge_pressure_pa,
+                r.motor_min_displacement,
+                r.gearbox_ratio
+            )
+        );
+    }
+
+    #[test]
     fn scale_multiplies_per_key() {
         let v = VehicleParams::default();
         let s = VehicleScale {
