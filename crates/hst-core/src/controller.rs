@@ -161,6 +161,7 @@ pub struct DriveController {
     /// samples (ring buffer; `history_next` is the oldest).
     history: [(f64, f64); COMMAND_HISTORY],
     history_next: usize,
+    history_filled: bool,
     accel_prev: f64,
     pump_speed_prev: f64,
     tau_ref: f64,
@@ -319,6 +320,7 @@ impl DriveController {
             last_commands: (0.0, cfg.nominal.motor_min_displacement),
             history: [(0.0, cfg.nominal.motor_min_displacement); COMMAND_HISTORY],
             history_next: 0,
+            history_filled: false,
             accel_prev: 0.0,
             pump_speed_prev: 0.0,
             tau_ref: 0.0,
@@ -357,6 +359,7 @@ impl DriveController {
         self.last_commands = (0.0, self.cfg.nominal.motor_min_displacement);
         self.history = [(0.0, self.cfg.nominal.motor_min_displacement); COMMAND_HISTORY];
         self.history_next = 0;
+        self.history_filled = false;
         self.accel_prev = 0.0;
         self.pump_speed_prev = 0.0;
         self.tau_ref = 0.0;
@@ -384,6 +387,11 @@ impl DriveController {
             return self.enter_safe_state(rejected);
         }
         self.last_commands = (out.u_p, out.u_m);
+        if !self.history_filled {
+            // before 64 samples have passed, the oldest angles are the first ones
+            self.history = [(m.alpha_p, m.alpha_m); COMMAND_HISTORY];
+            self.history_filled = true;
+        }
         // the index is kept reduced, so no bounds check can fail
         self.history[self.history_next % COMMAND_HISTORY] = (m.alpha_p, m.alpha_m);
         self.history_next = (self.history_next + 1) % COMMAND_HISTORY;
@@ -397,7 +405,16 @@ impl DriveController {
     /// stroked the pump up; the physical swashplate of before is a start
     /// without a jump of its own (the commands themselves chatter).
     fn safe_commands(&self) -> (f64, f64) {
-        self.history[self.history_next % COMMAND_HISTORY]
+        let (alpha_p, alpha_m) = self.history[self.history_next % COMMAND_HISTORY];
+        // measured angles may lie up to the supervision's tolerance beyond the stops
+        let (pump, motor) = (
+            self.cfg.nominal.pump_limits(),
+            self.cfg.nominal.motor_limits(),
+        );
+        (
+            crate::math::clamp(alpha_p, pump.min, pump.max),
+            crate::math::clamp(alpha_m, motor.min, motor.max),
+        )
     }
 
     fn enter_safe_state(&mut self, rejected: u8) -> StepOutput {

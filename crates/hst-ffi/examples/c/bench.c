@@ -1,0 +1,126 @@
+/*
+ * bench.c: host time of one hst_controller_step.
+ *
+ * Records 10 s at 1 kHz of a closed loop with the crude plant of step.c
+ * (nominal model, Euler steps) following the paper's first move
+ * (0 -> 120 rad/s between 0.5 s and 5.5 s, 7th-order rest-to-rest), then
+ * replays the recorded measurements and references through a reset
+ * controller PASSES times (argument 1, default 20) and prints the mean
+ * time per step. The measurements are plausible, so every step runs the
+ * full law (no fault: the line says "faults 0").
+ *
+ * Build (host, optimised library):
+ *   cargo build -p hst-ffi --release
+ *   cc -std=c99 -O2 -I crates/hst-ffi/include crates/hst-ffi/examples/c/bench.c \
+ *      target/release/libhst_ffi.a -lm -lpthread -ldl -o bench && ./bench
+ */
+#define _POSIX_C_SOURCE 199309L
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+#include "hst.h"
+
+#define SAMPLES 10000
+#define TAU_RAD 6.283185307179586
+
+static uint64_t controller_mem[HST_CONTROLLER_SIZE / 8];
+static hst_measurements measurements[SAMPLES];
+static hst_reference references[SAMPLES];
+
+/* omega_Md from 0 to 120 rad/s between 0.5 s and 5.5 s, with 3 derivatives */
+static hst_reference reference_at(double t) {
+    const double t0 = 0.5, t1 = 5.5, d_omega = 120.0;
+    const double T = t1 - t0;
+    hst_reference r = {0.0, 0.0, 0.0, 0.0};
+    if (t <= t0) {
+        return r;
+    }
+    if (t >= t1) {
+        r.omega_rad_s = d_omega;
+        return r;
+    }
+    double s = (t - t0) / T, s2 = s * s, s3 = s2 * s, s4 = s3 * s;
+    r.omega_rad_s = d_omega * s4 * (35.0 - 84.0 * s + 70.0 * s2 - 20.0 * s3);
+    r.omega_dot_rad_s2 = d_omega / T * s3 * (140.0 - 420.0 * s + 420.0 * s2 - 140.0 * s3);
+    r.omega_ddot_rad_s3 =
+        d_omega / (T * T) * s2 * (420.0 - 1680.0 * s + 2100.0 * s2 - 840.0 * s3);
+    r.omega_dddot_rad_s4 =
+        d_omega / (T * T * T) * s * (840.0 - 5040.0 * s + 8400.0 * s2 - 4200.0 * s3);
+    return r;
+}
+
+static double seconds(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+int main(int argc, char **argv) {
+    int passes = argc > 1 ? atoi(argv[1]) : 20;
+    if (passes < 1) {
+        passes = 1;
+    }
+    hst_config cfg;
+    hst_config_default(&cfg);
+    hst_controller *ctrl = (hst_controller *)controller_mem;
+    int32_t rc = hst_controller_init(ctrl, sizeof controller_mem, &cfg);
+    if (rc != HST_OK) {
+        fprintf(stderr, "hst_controller_init: %s\n", hst_error_name(rc));
+        return 1;
+    }
+
+    /* record a closed loop */
+    const double ts = cfg.sample_time_s;
+    const double pump_speed = 2000.0 * TAU_RAD / 60.0;
+    double alpha_p = 0.0, alpha_m = 0.8, omega = 0.0, theta = 0.0;
+    double dp = cfg.load_torque_nm / (cfg.motor_displacement_m3_per_rad * alpha_m);
+    long faults = 0;
+    hst_output out;
+    for (int k = 0; k < SAMPLES; ++k) {
+        double ripple = (double)((k * 37) % 11 - 5) * 100.0;
+        hst_measurements *m = &measurements[k];
+        m->p_a_pa = cfg.charge_pressure_pa + (dp > 0.0 ? dp : 0.0) + ripple;
+        m->p_b_pa = cfg.charge_pressure_pa + (dp < 0.0 ? -dp : 0.0) - ripple;
+        m->encoder_count =
+            (int32_t)(int64_t)floor(theta / TAU_RAD * (double)cfg.encoder_counts_per_rev);
+        m->alpha_p = alpha_p;
+        m->alpha_m = alpha_m;
+        m->pump_speed_rad_s = pump_speed;
+        references[k] = reference_at(k * ts);
+        if (hst_controller_step(ctrl, m, &references[k], &out) != HST_OK) {
+            return 1;
+        }
+        faults += out.fault != 0;
+        double dp_dot = (2.0 * (cfg.pump_displacement_m3_per_rad * alpha_p * pump_speed -
+                                cfg.motor_displacement_m3_per_rad * alpha_m * omega) -
+                         2.0 * cfg.internal_leakage_m3_per_s_pa * dp) /
+                        cfg.capacitance_m3_per_pa;
+        double omega_dot = (cfg.motor_displacement_m3_per_rad * dp * alpha_m -
+                            cfg.damping_nm_s_per_rad * omega - cfg.load_torque_nm) /
+                           cfg.inertia_kg_m2;
+        alpha_p += ts / cfg.pump_time_constant_s * (out.u_p - alpha_p);
+        alpha_m += ts / cfg.motor_time_constant_s * (out.u_m - alpha_m);
+        theta += ts * omega;
+        omega += ts * omega_dot;
+        dp += ts * dp_dot;
+    }
+
+    /* replay */
+    double sink = 0.0;
+    double start = seconds();
+    for (int pass = 0; pass < passes; ++pass) {
+        hst_controller_reset(ctrl);
+        for (int k = 0; k < SAMPLES; ++k) {
+            hst_controller_step(ctrl, &measurements[k], &references[k], &out);
+            sink += out.u_p;
+        }
+    }
+    double elapsed = seconds() - start;
+    printf("%d samples x %d passes: %.1f ns per hst_controller_step, faults %ld, "
+           "omega at 10 s %.2f rad/s (checksum %.6g)\n",
+           SAMPLES, passes, elapsed / ((double)SAMPLES * passes) * 1e9, faults, omega, sink);
+    return 0;
+}

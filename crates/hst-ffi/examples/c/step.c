@@ -1,0 +1,109 @@
+/*
+ * step.c: the hst controller from C, in a closed loop with a crude plant.
+ *
+ * The controller lives in a static buffer, is configured with the
+ * reference-vehicle defaults and runs 50 samples (1 kHz) against the nominal
+ * model integrated with Euler steps (no friction), starting from rest with
+ * the pressure that holds the rolling resistance. At sample 40 the line-A
+ * pressure sensor fails (NaN): the controller rejects it, latches the fault
+ * and ramps its commands towards the safe state (pump neutral, motor at full
+ * displacement); the commands stay valid and are still applied.
+ *
+ * Prints one line per sample: k u_p u_m status rejected fault, the commands
+ * with %.17g (tests/c_example.rs replays the same loop through the Rust API
+ * and compares the text). Returns 0.
+ *
+ * Build (host):
+ *   cargo build -p hst-ffi
+ *   cc -std=c99 -I crates/hst-ffi/include crates/hst-ffi/examples/c/step.c \
+ *      target/debug/libhst_ffi.a -lm -lpthread -ldl -o step
+ */
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "hst.h"
+
+#define SAMPLES 50
+#define FAULT_AT 40
+#define TAU_RAD 6.283185307179586
+
+/* the controller's memory: no heap */
+static uint64_t controller_mem[HST_CONTROLLER_SIZE / 8];
+
+int main(void) {
+    hst_config cfg;
+    hst_config_default(&cfg);
+
+    if (hst_controller_size() > sizeof controller_mem) {
+        fprintf(stderr, "header and library disagree on the controller size\n");
+        return 1;
+    }
+    hst_controller *ctrl = (hst_controller *)controller_mem;
+    int32_t rc = hst_controller_init(ctrl, sizeof controller_mem, &cfg);
+    if (rc != HST_OK) {
+        char field[64];
+        hst_config_check(&cfg, field, sizeof field);
+        fprintf(stderr, "hst_controller_init: %s (%s)\n", hst_error_name(rc), field);
+        return 1;
+    }
+
+    /* the plant: nominal model, Euler steps of one sample */
+    const double ts = cfg.sample_time_s;
+    const double pump_speed = 2000.0 * TAU_RAD / 60.0; /* engine at 2000 rpm */
+    double alpha_p = 0.0, alpha_m = 0.8;
+    double omega = 0.0, theta = 0.0;
+    double dp = cfg.load_torque_nm / (cfg.motor_displacement_m3_per_rad * alpha_m);
+    double u_p = 0.0, u_m = alpha_m;
+
+    for (int k = 0; k < SAMPLES; ++k) {
+        /* measure (a deterministic ±500 Pa ripple on both lines) */
+        double ripple = (double)((k * 37) % 11 - 5) * 100.0;
+        hst_measurements m;
+        m.p_a_pa = cfg.charge_pressure_pa + (dp > 0.0 ? dp : 0.0) + ripple;
+        m.p_b_pa = cfg.charge_pressure_pa + (dp < 0.0 ? -dp : 0.0) - ripple;
+        m.encoder_count =
+            (int32_t)(int64_t)floor(theta / TAU_RAD * (double)cfg.encoder_counts_per_rev);
+        m.alpha_p = alpha_p;
+        m.alpha_m = alpha_m;
+        m.pump_speed_rad_s = pump_speed;
+        if (k == FAULT_AT) {
+            m.p_a_pa = NAN; /* the line-A sensor fails */
+        }
+
+        /* the reference: omega = a t^3 and its derivatives */
+        double t = k * ts;
+        const double a = 2000.0;
+        hst_reference r;
+        r.omega_rad_s = a * t * t * t;
+        r.omega_dot_rad_s2 = 3.0 * a * t * t;
+        r.omega_ddot_rad_s3 = 6.0 * a * t;
+        r.omega_dddot_rad_s4 = 6.0 * a;
+
+        hst_output out;
+        rc = hst_controller_step(ctrl, &m, &r, &out);
+        if (rc != HST_OK) {
+            fprintf(stderr, "hst_controller_step: %s\n", hst_error_name(rc));
+            return 1;
+        }
+        printf("%d %.17g %.17g %u %u %u\n", k, out.u_p, out.u_m, (unsigned)out.status,
+               (unsigned)out.rejected, (unsigned)out.fault);
+
+        /* apply the commands and hold them over the sample */
+        u_p = out.u_p;
+        u_m = out.u_m;
+        double dp_dot = (2.0 * (cfg.pump_displacement_m3_per_rad * alpha_p * pump_speed -
+                                cfg.motor_displacement_m3_per_rad * alpha_m * omega) -
+                         2.0 * cfg.internal_leakage_m3_per_s_pa * dp) /
+                        cfg.capacitance_m3_per_pa;
+        double omega_dot = (cfg.motor_displacement_m3_per_rad * dp * alpha_m -
+                            cfg.damping_nm_s_per_rad * omega - cfg.load_torque_nm) /
+                           cfg.inertia_kg_m2;
+        alpha_p += ts / cfg.pump_time_constant_s * (u_p - alpha_p);
+        alpha_m += ts / cfg.motor_time_constant_s * (u_m - alpha_m);
+        theta += ts * omega;
+        omega += ts * omega_dot;
+        dp += ts * dp_dot;
+    }
+    return 0;
+}

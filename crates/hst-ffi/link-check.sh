@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Link-time proof that no panic is reachable from the C API on a Cortex-M4F.
+#
+# Builds the thumbv7em-none-eabihf static library with the feature
+# `panic-link-check` (its panic handler calls hst_ffi_panic_is_reachable,
+# which nothing defines), then links it with rust-lld and --gc-sections,
+# every exported hst_* function a root: the link succeeds only if no path
+# from them reaches the panic handler. A negative control forces the handler
+# in and must fail. Prints the text size of the linked API.
+#
+#   bash crates/hst-ffi/link-check.sh          (from anywhere in the repository)
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+
+target=thumbv7em-none-eabihf
+dir=target/hst-ffi-link-check
+cargo build -p hst-ffi --release --target "$target" --features panic-link-check \
+    --target-dir "$dir" --locked
+lib="$dir/$target/release/libhst_ffi.a"
+lld="$(rustc --print sysroot)/lib/rustlib/$(rustc -vV | sed -n 's/^host: //p')/bin/rust-lld"
+
+roots=()
+for f in hst_controller_size hst_controller_align hst_error_name hst_config_default \
+    hst_config_check hst_controller_init hst_controller_step hst_controller_reset \
+    hst_controller_status hst_controller_fault; do
+    roots+=("--undefined=$f")
+done
+# every exported function of the library must be a root
+exported=$(grep -c '^pub .*extern "C" fn hst_' crates/hst-ffi/src/lib.rs)
+if [ "$exported" -ne "${#roots[@]}" ]; then
+    echo "link-check.sh lists ${#roots[@]} functions, src/lib.rs exports $exported" >&2
+    exit 1
+fi
+
+"$lld" -flavor gnu --gc-sections --entry=hst_controller_step "${roots[@]}" "$lib" \
+    -o "$dir/api.elf"
+echo "no reachable panic in the ${#roots[@]} exported functions"
+size "$dir/api.elf" 2>/dev/null || true
+
+# negative control: with the panic handler kept, the link must fail
+handler=$(nm "$lib" 2>/dev/null | awk '/ T .*rust_begin_unwind$/ && !h {h = $3} END {print h}')
+if [ -z "$handler" ] || "$lld" -flavor gnu --gc-sections --entry=hst_controller_step \
+    "${roots[@]}" "--undefined=$handler" "$lib" -o "$dir/negative.elf" 2>/dev/null; then
+    echo "the negative control linked: the check is broken" >&2
+    exit 1
+fi
+echo "negative control: the kept panic handler does not link (as it must)"

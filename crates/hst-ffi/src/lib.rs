@@ -1,0 +1,1142 @@
+//! # hst-ffi
+//!
+//! The deployable drive controller ([`hst_core::controller::DriveController`])
+//! as a C component: `extern "C"` functions over `#[repr(C)]` structs, no
+//! global state, no allocation (the caller provides the controller's
+//! memory), no reachable panic. The C header `include/hst.h` is generated from
+//! this file by cbindgen (the test `tests/header.rs` checks it is current).
+//!
+//! # Panics and `no_std`
+//!
+//! The crate is `#![no_std]` and never allocates. On bare-metal targets
+//! (`target_os = "none"`, e.g. `thumbv7em-none-eabihf`, whose panic strategy
+//! is `abort`) it defines a `#[panic_handler]` that loops forever: a static
+//! library for such a target must contain one, and cargo builds the
+//! `staticlib` crate type whenever it builds this crate, so the handler
+//! cannot be left to the user (a Rust firmware uses `hst-core` directly).
+//! No panic is reachable from the API: there is no unwrap, expect, panic,
+//! slice indexing or integer arithmetic that can fail (clippy denies them
+//! here), and the feature `panic-link-check` proves it at link time: the
+//! handler then calls `hst_ffi_panic_is_reachable`, which no object defines,
+//! so a final link of the static library that keeps any panic path fails.
+//! On hosted targets the crate links `std`, which provides the handler, so
+//! the host static library needs the system libraries `std` needs
+//! (`-lm -lpthread -ldl` on Linux; `cargo rustc -p hst-ffi --lib --crate-type
+//! staticlib -- --print native-static-libs` lists them).
+//!
+//! # Safety contract of the C API
+//!
+//! Every pointer argument may be null (that is reported as
+//! [`HST_ERR_NULL`]); a non-null pointer must point to readable (or, for
+//! outputs, writable) memory of the pointed-to type. Input and output
+//! structs are read and written unaligned, so any address works. The
+//! controller handle must be aligned to [`HST_CONTROLLER_ALIGN`] and hold at
+//! least [`hst_controller_size`] bytes; it must not be used from two threads
+//! or interrupt levels at the same time (no function takes a lock).
+#![no_std]
+#![deny(unsafe_op_in_unsafe_fn)]
+#![deny(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::indexing_slicing,
+    clippy::arithmetic_side_effects,
+    clippy::undocumented_unsafe_blocks
+)]
+#![warn(missing_docs)]
+// The C names are the Rust names: what the header shows is what this file says.
+#![allow(non_camel_case_types)]
+
+#[cfg(not(target_os = "none"))]
+extern crate std;
+
+use core::ffi::c_char;
+use core::mem::{align_of, size_of};
+
+use hst_core::controller::{
+    ConfigError, ControllerConfig, DriveController, Law, Measurements, Status, StepOutput,
+};
+use hst_core::estimator::SpeedMethod;
+use hst_core::params::DriveParams;
+use hst_core::pi::PiConfig;
+use hst_core::smc::{SmcConfig, SuperTwisting, Switching};
+use hst_core::supervisor::{sensor, SupervisionConfig};
+use hst_core::trajectory::SpeedReference;
+
+#[cfg(all(target_os = "none", not(feature = "panic-link-check")))]
+#[panic_handler]
+fn panic(_info: &core::panic::PanicInfo) -> ! {
+    // Unreachable from the C API; a watchdog resets an ECU that got here.
+    loop {
+        core::hint::spin_loop();
+    }
+}
+
+#[cfg(all(target_os = "none", feature = "panic-link-check"))]
+extern "C" {
+    /// Deliberately undefined: see the `panic-link-check` feature.
+    fn hst_ffi_panic_is_reachable() -> !;
+}
+
+#[cfg(all(target_os = "none", feature = "panic-link-check"))]
+#[panic_handler]
+fn panic(_info: &core::panic::PanicInfo) -> ! {
+    // SAFETY: a final link that keeps this call fails (undefined symbol);
+    // one that succeeds has proved the call unreachable.
+    unsafe { hst_ffi_panic_is_reachable() }
+}
+
+// ---------------------------------------------------------------------------
+// Memory
+// ---------------------------------------------------------------------------
+
+/// Bytes of memory a controller needs (an upper bound for every target; the
+/// exact figure of this build is hst_controller_size()). Provide it, aligned
+/// to HST_CONTROLLER_ALIGN, e.g. `static uint64_t mem[HST_CONTROLLER_SIZE / 8];`.
+/// The library never allocates.
+pub const HST_CONTROLLER_SIZE: usize = 2560;
+
+/// Alignment, in bytes, the controller memory must have.
+pub const HST_CONTROLLER_ALIGN: usize = 8;
+
+/// A controller: opaque, it lives in memory the caller provides (at least
+/// HST_CONTROLLER_SIZE bytes aligned to HST_CONTROLLER_ALIGN; cast that
+/// memory to `hst_controller *`) and is set up by hst_controller_init. It
+/// holds no pointers: the bytes may be copied to make a second controller in
+/// the same state.
+pub struct hst_controller {
+    _opaque: [u8; 0],
+}
+
+/// What the caller's memory holds after `hst_controller_init`.
+#[repr(C)]
+struct Slot {
+    /// [`MAGIC`] once initialised.
+    magic: u64,
+    /// Status bits of the last step.
+    status: u32,
+    /// Latched fault mask of the last step.
+    fault: u8,
+    controller: DriveController,
+}
+
+/// "HSTCTRL1": marks memory that `hst_controller_init` has set up.
+const MAGIC: u64 = 0x4853_5443_5452_4c31;
+
+const _: () = assert!(size_of::<Slot>() <= HST_CONTROLLER_SIZE);
+const _: () = assert!(align_of::<Slot>() <= HST_CONTROLLER_ALIGN);
+const _: () = assert!(HST_CONTROLLER_SIZE.is_multiple_of(HST_CONTROLLER_ALIGN));
+
+/// The bytes a controller needs in this build (≤ HST_CONTROLLER_SIZE): a
+/// start-up check that the header and the library agree.
+#[no_mangle]
+pub extern "C" fn hst_controller_size() -> usize {
+    size_of::<Slot>()
+}
+
+/// The alignment, in bytes, a controller's memory needs in this build
+/// (≤ HST_CONTROLLER_ALIGN).
+#[no_mangle]
+pub extern "C" fn hst_controller_align() -> usize {
+    align_of::<Slot>()
+}
+
+// ---------------------------------------------------------------------------
+// Return codes
+// ---------------------------------------------------------------------------
+
+/// Return codes: HST_OK (0) or a negative error (an int32_t in C).
+#[repr(i32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum hst_status {
+    /// Success.
+    HST_OK = 0,
+    /// A pointer argument is null.
+    HST_ERR_NULL = -1,
+    /// The controller memory is smaller than hst_controller_size().
+    HST_ERR_BUFFER_TOO_SMALL = -2,
+    /// The controller memory is not aligned to HST_CONTROLLER_ALIGN.
+    HST_ERR_MISALIGNED = -3,
+    /// The controller memory has not been set up by a successful
+    /// hst_controller_init (or has been overwritten since).
+    HST_ERR_NOT_INITIALISED = -4,
+    /// Configuration: a value that must be finite and > 0 is not.
+    HST_ERR_CONFIG_NOT_POSITIVE = -5,
+    /// Configuration: a value that must be finite and ≥ 0 is not.
+    HST_ERR_CONFIG_NEGATIVE = -6,
+    /// Configuration: a value lies outside its range (e.g.
+    /// motor_min_displacement not in (0, 1), u_md not in
+    /// [motor_min_displacement, 1], an observer decay rate × sample_time_s
+    /// ≥ 1, smc_time_constant_ratio_min > 1).
+    HST_ERR_CONFIG_OUT_OF_RANGE = -7,
+    /// Configuration: `law`, `switching` or `speed_method` is not one of its
+    /// HST_LAW_*, HST_SWITCHING_*, HST_SPEED_* values.
+    HST_ERR_CONFIG_UNKNOWN_ENUM = -8,
+    /// Configuration: rejected for another reason.
+    HST_ERR_CONFIG_INVALID = -9,
+    /// hst_controller_step: a value of the speed reference is NaN or
+    /// infinite. The controller has not run (its state is unchanged, `out`
+    /// untouched): the caller must hold its actuators safe itself.
+    HST_ERR_REFERENCE_NOT_FINITE = -10,
+}
+
+use hst_status::*;
+
+impl hst_status {
+    /// Every return code.
+    pub const ALL: [hst_status; 11] = [
+        HST_OK,
+        HST_ERR_NULL,
+        HST_ERR_BUFFER_TOO_SMALL,
+        HST_ERR_MISALIGNED,
+        HST_ERR_NOT_INITIALISED,
+        HST_ERR_CONFIG_NOT_POSITIVE,
+        HST_ERR_CONFIG_NEGATIVE,
+        HST_ERR_CONFIG_OUT_OF_RANGE,
+        HST_ERR_CONFIG_UNKNOWN_ENUM,
+        HST_ERR_CONFIG_INVALID,
+        HST_ERR_REFERENCE_NOT_FINITE,
+    ];
+
+    /// The code with this value, if there is one.
+    pub fn from_code(code: i32) -> Option<Self> {
+        Self::ALL.into_iter().find(|s| *s as i32 == code)
+    }
+
+    /// The name of the code, as in the header.
+    pub const fn name(self) -> &'static core::ffi::CStr {
+        match self {
+            HST_OK => c"HST_OK",
+            HST_ERR_NULL => c"HST_ERR_NULL",
+            HST_ERR_BUFFER_TOO_SMALL => c"HST_ERR_BUFFER_TOO_SMALL",
+            HST_ERR_MISALIGNED => c"HST_ERR_MISALIGNED",
+            HST_ERR_NOT_INITIALISED => c"HST_ERR_NOT_INITIALISED",
+            HST_ERR_CONFIG_NOT_POSITIVE => c"HST_ERR_CONFIG_NOT_POSITIVE",
+            HST_ERR_CONFIG_NEGATIVE => c"HST_ERR_CONFIG_NEGATIVE",
+            HST_ERR_CONFIG_OUT_OF_RANGE => c"HST_ERR_CONFIG_OUT_OF_RANGE",
+            HST_ERR_CONFIG_UNKNOWN_ENUM => c"HST_ERR_CONFIG_UNKNOWN_ENUM",
+            HST_ERR_CONFIG_INVALID => c"HST_ERR_CONFIG_INVALID",
+            HST_ERR_REFERENCE_NOT_FINITE => c"HST_ERR_REFERENCE_NOT_FINITE",
+        }
+    }
+}
+
+/// The name of a return code ("HST_OK", "HST_ERR_NULL", ...), a static
+/// NUL-terminated string; "HST_ERR_UNKNOWN" for a code that is none of them.
+#[no_mangle]
+pub extern "C" fn hst_error_name(code: i32) -> *const c_char {
+    hst_status::from_code(code)
+        .map_or(c"HST_ERR_UNKNOWN", hst_status::name)
+        .as_ptr()
+}
+
+// ---------------------------------------------------------------------------
+// Enumerations of the configuration (int32_t fields)
+// ---------------------------------------------------------------------------
+
+/// hst_config.law: the paper's sliding-mode control with the disturbance
+/// observer's estimates in the law and in the pressure reference.
+pub const HST_LAW_SMC_OBSERVER: i32 = 0;
+/// hst_config.law: the same sliding-mode law with the nominal model's
+/// leakage and friction instead of the observer's estimates.
+pub const HST_LAW_SMC: i32 = 1;
+/// hst_config.law: feed-forward and error dynamics with the observer, no
+/// switching term (uses smc_lambda_*).
+pub const HST_LAW_INVERSE_DYNAMICS: i32 = 2;
+/// hst_config.law: second-order sliding mode (super_twisting_* gains, the
+/// boundary layers smc_boundary_layer_* as the scales of s), with the observer.
+pub const HST_LAW_SUPER_TWISTING: i32 = 3;
+/// hst_config.law: the industrial gain-scheduled PI with flow feed-forward
+/// and pressure-feedback damping (pi_* gains).
+pub const HST_LAW_PI_SCHEDULED: i32 = 4;
+
+/// hst_config.switching (HST_LAW_SMC_OBSERVER, HST_LAW_SMC): k·sat(s/Φ)
+/// with the layers smc_boundary_layer_p_pa_per_s and smc_boundary_layer_m_rad_per_s2.
+pub const HST_SWITCHING_BOUNDARY_LAYER: i32 = 0;
+/// hst_config.switching (HST_LAW_SMC_OBSERVER, HST_LAW_SMC): k·sgn(s), the
+/// paper's eq. 35 (more chattering).
+pub const HST_SWITCHING_SIGN: i32 = 1;
+
+/// hst_config.speed_method: second-order angle tracking observer on the
+/// encoder with the model's acceleration as feed-forward (the default).
+pub const HST_SPEED_TRACKING_OBSERVER: i32 = 0;
+/// hst_config.speed_method: encoder counts differenced over one sample (for
+/// comparison only: ±2π/(N·T_s) quantisation noise).
+pub const HST_SPEED_DIFFERENCE: i32 = 1;
+
+// ---------------------------------------------------------------------------
+// Status bits and sensor masks
+// ---------------------------------------------------------------------------
+
+/// hst_output.status: u_p was limited to [−1, 1].
+pub const HST_STATUS_PUMP_SATURATED: u32 = 1u32 << 0;
+/// hst_output.status: u_m was limited to [motor_min_displacement, 1].
+pub const HST_STATUS_MOTOR_SATURATED: u32 = 1u32 << 1;
+/// hst_output.status: |Δp_d| was limited to dp_ref_max_pa (the reference
+/// asks for more acceleration than the circuit can give; the speed lags).
+pub const HST_STATUS_DP_REF_LIMITED: u32 = 1u32 << 2;
+/// hst_output.status: the speed estimate has seen at least one encoder
+/// difference (clear on the first sample after init or reset).
+pub const HST_STATUS_SPEED_VALID: u32 = 1u32 << 3;
+/// hst_output.status: a measurement was rejected at this sample
+/// (hst_output.rejected names the sensors).
+pub const HST_STATUS_REJECTED: u32 = 1u32 << 4;
+/// hst_output.status: a fault is latched (hst_output.fault names the
+/// sensors): the controller is in its safe state and uses no measurement;
+/// the commands ramp u_p to 0 and u_m to 1 within
+/// supervision_ramp_to_neutral_s. Only hst_controller_reset (or a new
+/// hst_controller_init) clears it.
+pub const HST_STATUS_FAULT: u32 = 1u32 << 5;
+/// hst_controller_status(): the handle is null, misaligned or not initialised.
+pub const HST_STATUS_NOT_INITIALISED: u32 = 1u32 << 31;
+
+/// Sensor mask bit (hst_output.rejected, hst_output.fault): line pressure A.
+pub const HST_SENSOR_PRESSURE_A: u8 = 1 << 0;
+/// Sensor mask bit: line pressure B.
+pub const HST_SENSOR_PRESSURE_B: u8 = 1 << 1;
+/// Sensor mask bit: motor encoder.
+pub const HST_SENSOR_ENCODER: u8 = 1 << 2;
+/// Sensor mask bit: pump tilt angle.
+pub const HST_SENSOR_PUMP_ANGLE: u8 = 1 << 3;
+/// Sensor mask bit: motor tilt angle.
+pub const HST_SENSOR_MOTOR_ANGLE: u8 = 1 << 4;
+/// Sensor mask bit: pump (engine) speed.
+pub const HST_SENSOR_PUMP_SPEED: u8 = 1 << 5;
+/// Sensor mask bit: the measurements contradict the model (the disturbance
+/// observer's estimates left their plausible range): a pressure or speed
+/// signal that is wrong but within its range.
+pub const HST_SENSOR_MODEL: u8 = 1 << 6;
+/// hst_controller_fault(): the handle is null, misaligned or not initialised
+/// (no sensor uses this bit).
+pub const HST_FAULT_INVALID_HANDLE: u8 = 1 << 7;
+
+const _: () = {
+    assert!(HST_SENSOR_PRESSURE_A == sensor::PRESSURE_A);
+    assert!(HST_SENSOR_PRESSURE_B == sensor::PRESSURE_B);
+    assert!(HST_SENSOR_ENCODER == sensor::ENCODER);
+    assert!(HST_SENSOR_PUMP_ANGLE == sensor::PUMP_ANGLE);
+    assert!(HST_SENSOR_MOTOR_ANGLE == sensor::MOTOR_ANGLE);
+    assert!(HST_SENSOR_PUMP_SPEED == sensor::PUMP_SPEED);
+    assert!(HST_SENSOR_MODEL == sensor::MODEL);
+};
+
+// ---------------------------------------------------------------------------
+// Structs
+// ---------------------------------------------------------------------------
+
+/// Configuration of a controller, SI units (the unit ends each name; no unit:
+/// dimensionless). hst_config_default fills the reference
+/// vehicle (Rexroth A4VG 56 pump, A6VM 80 motor, 6 t vehicle) with the
+/// smc-observer gains of the `paper` scenario. Integer fields named `law`,
+/// `switching` and `speed_method` take the HST_LAW_*, HST_SWITCHING_* and
+/// HST_SPEED_* values.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct hst_config {
+    // --- the nominal model the controller is designed on -------------------
+    /// Ṽ_P: pump displacement at normalised angle 1, per radian, m³/rad.
+    pub pump_displacement_m3_per_rad: f64,
+    /// Ṽ_M: motor displacement at normalised angle 1, per radian, m³/rad.
+    pub motor_displacement_m3_per_rad: f64,
+    /// C_H = V/β: hydraulic capacitance of one line, m³/Pa.
+    pub capacitance_m3_per_pa: f64,
+    /// k_IL: internal (cross-port) leakage coefficient, m³/(s·Pa).
+    pub internal_leakage_m3_per_s_pa: f64,
+    /// k_ELA: external leakage of line A, m³/(s·Pa).
+    pub external_leakage_a_m3_per_s_pa: f64,
+    /// k_ELB: external leakage of line B, m³/(s·Pa).
+    pub external_leakage_b_m3_per_s_pa: f64,
+    /// p_c: charge pressure that holds the low-pressure line (gauge), Pa.
+    /// Also the supervision's low-line reference.
+    pub charge_pressure_pa: f64,
+    /// T̂_uP: time constant of the pump's swashplate servo, s.
+    pub pump_time_constant_s: f64,
+    /// T̂_uM: time constant of the motor's bent-axis servo, s.
+    pub motor_time_constant_s: f64,
+    /// ε_M: lower stop of the normalised motor angle, in (0, 1). Also the
+    /// supervision's lower motor-angle limit.
+    pub motor_min_displacement: f64,
+    /// J_V: inertia of vehicle and drive train at the motor shaft, kg·m².
+    pub inertia_kg_m2: f64,
+    /// d_V: viscous damping at the motor shaft, N·m·s/rad.
+    pub damping_nm_s_per_rad: f64,
+    /// τ_Mf: Coulomb friction of the motor, N·m.
+    pub motor_friction_nm: f64,
+    /// τ_gf: Coulomb friction of the gearbox at the motor shaft, N·m.
+    pub gearbox_friction_nm: f64,
+    /// i_g: gearbox ratio (the gearbox friction switches with ω_M/i_g).
+    pub gearbox_ratio: f64,
+    /// ε: smoothing speed of the friction's tanh, rad/s.
+    pub friction_smoothing_rad_s: f64,
+    /// τ_L/(i_a i_g): load torque at the motor shaft, N·m.
+    pub load_torque_nm: f64,
+
+    // --- sampling and law ---------------------------------------------------
+    /// T_s: the controller's sample time, s. hst_controller_step must be
+    /// called once every sample_time_s, at a fixed rate.
+    pub sample_time_s: f64,
+    /// The control law: an HST_LAW_* value.
+    pub law: i32,
+    /// The switching term of HST_LAW_SMC_OBSERVER and HST_LAW_SMC: an
+    /// HST_SWITCHING_* value (ignored by the other laws).
+    pub switching: i32,
+
+    // --- sliding-mode gains (every law but HST_LAW_PI_SCHEDULED) ------------
+    /// λ_P of the pressure loop, 1/s.
+    pub smc_lambda_p_per_s: f64,
+    /// λ_M of the speed loop, 1/s.
+    pub smc_lambda_m_per_s: f64,
+    /// η_P: reaching rate of s_P, Pa/s².
+    pub smc_eta_p_pa_per_s2: f64,
+    /// η_M: reaching rate of s_M, rad/s³.
+    pub smc_eta_m_rad_per_s3: f64,
+    /// ρ_min: smallest admitted ratio of true to nominal actuator time constant (≤ 1).
+    pub smc_time_constant_ratio_min: f64,
+    /// ρ_max: largest admitted ratio of true to nominal actuator time constant (≥ 1).
+    pub smc_time_constant_ratio_max: f64,
+    /// Φ_P: boundary layer of s_P (and the scale of s_P for super-twisting), Pa/s.
+    pub smc_boundary_layer_p_pa_per_s: f64,
+    /// Φ_M: boundary layer of s_M (and the scale of s_M for super-twisting), rad/s².
+    pub smc_boundary_layer_m_rad_per_s2: f64,
+    /// Δp_min of the damped inverse of the motor gain (g_M → 0 at Δp = 0), Pa.
+    pub smc_motor_gain_dp_min_pa: f64,
+
+    // --- super-twisting gains (HST_LAW_SUPER_TWISTING) ------------------------
+    /// a_P, Pa/s².
+    pub super_twisting_alpha_p_pa_per_s2: f64,
+    /// b_P, Pa/s³.
+    pub super_twisting_beta_p_pa_per_s3: f64,
+    /// a_M, rad/s³.
+    pub super_twisting_alpha_m_rad_per_s3: f64,
+    /// b_M, rad/s⁴.
+    pub super_twisting_beta_m_rad_per_s4: f64,
+
+    // --- scheduled PI gains (HST_LAW_PI_SCHEDULED) ----------------------------
+    /// K_p at standstill (flow-equivalent rad/s per rad/s of speed error).
+    pub pi_kp_low: f64,
+    /// K_p at and above the corner speed.
+    pub pi_kp_high: f64,
+    /// K_i at standstill, 1/s.
+    pub pi_ki_low_per_s: f64,
+    /// K_i at and above the corner speed, 1/s.
+    pub pi_ki_high_per_s: f64,
+    /// Corner speed as a fraction of the speed at full pump stroke and full
+    /// motor displacement.
+    pub pi_corner_fraction: f64,
+    /// K_d: pump command per Pa of high-passed pressure, 1/Pa.
+    pub pi_pressure_damping_per_pa: f64,
+    /// T_d: time constant of the pressure high-pass, s.
+    pub pi_damping_filter_s: f64,
+
+    // --- front end: observer, speed estimator, pressure reference -----------
+    /// s_B1: decay rate of the leakage estimation error, 1/s (s_B1·T_s < 1).
+    pub observer_s_b1_per_s: f64,
+    /// s_B2: decay rate of the torque estimation error, 1/s (s_B2·T_s < 1).
+    pub observer_s_b2_per_s: f64,
+    /// Encoder resolution, counts per motor revolution.
+    pub encoder_counts_per_rev: u32,
+    /// How the speed is obtained from the encoder: an HST_SPEED_* value.
+    pub speed_method: i32,
+    /// ω_b: bandwidth of the speed estimator, rad/s.
+    pub speed_estimator_bandwidth_rad_s: f64,
+    /// u_Md: the desired motor input of the pressure reference, in
+    /// [motor_min_displacement, 1].
+    pub u_md: f64,
+    /// Largest |Δp_d|, Pa (below the relief setting).
+    pub dp_ref_max_pa: f64,
+    /// Time constant of the low-pass on τ̂_U where it enters Δp_d, s (0: none).
+    pub reference_torque_filter_s: f64,
+
+    // --- supervision: plausibility limits and the safe reaction -------------
+    /// Lowest plausible line pressure (gauge), Pa.
+    pub supervision_pressure_min_pa: f64,
+    /// Highest plausible line pressure, Pa.
+    pub supervision_pressure_max_pa: f64,
+    /// Allowed deviation of the low line from charge_pressure_pa, Pa.
+    pub supervision_low_line_tolerance_pa: f64,
+    /// Allowed excursion of a tilt angle beyond its stops (normalised).
+    pub supervision_angle_tolerance: f64,
+    /// Highest plausible pump speed, rad/s.
+    pub supervision_pump_speed_max_rad_s: f64,
+    /// Most encoder counts one sample may advance (≥ 1).
+    pub supervision_encoder_max_step_counts: u32,
+    /// How long a reading may stay bit-identical while it should move, s.
+    pub supervision_frozen_time_s: f64,
+    /// Time in which the commands ramp to the safe state after a fault, s.
+    pub supervision_ramp_to_neutral_s: f64,
+    /// Largest plausible |q̂_U|, m³/s.
+    pub supervision_leakage_max_m3_s: f64,
+    /// Largest plausible |τ̂_U|, N·m.
+    pub supervision_disturbance_torque_max_nm: f64,
+}
+
+/// What the ECU measures at a sample instant, SI.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct hst_measurements {
+    /// Pressure of line A (gauge), Pa.
+    pub p_a_pa: f64,
+    /// Pressure of line B (gauge), Pa.
+    pub p_b_pa: f64,
+    /// Motor encoder counter (may wrap: only differences are used), counts.
+    pub encoder_count: i32,
+    /// Measured normalised pump angle α̃_P, in [−1, 1].
+    pub alpha_p: f64,
+    /// Measured normalised motor angle α̃_M, in [motor_min_displacement, 1].
+    pub alpha_m: f64,
+    /// Pump (engine) speed ω_P, rad/s.
+    pub pump_speed_rad_s: f64,
+}
+
+/// The desired motor speed ω_Md and its first three time derivatives at this
+/// sample instant (a smooth trajectory: Δp_d needs ω⃛_Md).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct hst_reference {
+    /// ω_Md, rad/s.
+    pub omega_rad_s: f64,
+    /// ω̇_Md, rad/s².
+    pub omega_dot_rad_s2: f64,
+    /// ω̈_Md, rad/s³.
+    pub omega_ddot_rad_s3: f64,
+    /// ω⃛_Md, rad/s⁴.
+    pub omega_dddot_rad_s4: f64,
+}
+
+/// What one step computed. u_p and u_m are always finite. While a fault is
+/// latched (HST_STATUS_FAULT) the controller uses no measurement: the
+/// commands ramp from the tilt angles measured 64 samples before the fault
+/// (within their stops ± supervision_angle_tolerance) to u_p = 0, u_m = 1;
+/// dp_pa, omega_hat_rad_s, q_u_hat_m3_s and tau_u_hat_nm are NaN and
+/// dp_ref_*, s_p_pa_s, s_m_rad_s2 are 0.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct hst_output {
+    /// Pump valve command u_P in [−1, 1] (the normalised swashplate angle
+    /// it asks for); apply it now and hold it until the next step.
+    pub u_p: f64,
+    /// Motor valve command u_M in [motor_min_displacement, 1]; apply it now
+    /// and hold it until the next step.
+    pub u_m: f64,
+    /// HST_STATUS_* bits.
+    pub status: u32,
+    /// Sensors rejected at this sample (HST_SENSOR_* bits).
+    pub rejected: u8,
+    /// Sensors rejected since the last reset: non-zero while the fault is
+    /// latched (HST_SENSOR_* bits).
+    pub fault: u8,
+    /// Δp_d, the pressure reference, Pa.
+    pub dp_ref_pa: f64,
+    /// dΔp_d/dt, Pa/s.
+    pub dp_ref_dot_pa_s: f64,
+    /// d²Δp_d/dt², Pa/s².
+    pub dp_ref_ddot_pa_s2: f64,
+    /// Δp = p_A − p_B used by the law, Pa.
+    pub dp_pa: f64,
+    /// ω̂_M, the estimated motor speed, rad/s.
+    pub omega_hat_rad_s: f64,
+    /// q̂_U, the estimated lumped leakage flow, m³/s.
+    pub q_u_hat_m3_s: f64,
+    /// τ̂_U, the estimated lumped disturbance torque at the motor shaft, N·m.
+    pub tau_u_hat_nm: f64,
+    /// Sliding variable s_P, Pa/s (0 for HST_LAW_PI_SCHEDULED).
+    pub s_p_pa_s: f64,
+    /// Sliding variable s_M, rad/s² (0 for HST_LAW_PI_SCHEDULED).
+    pub s_m_rad_s2: f64,
+}
+
+// ---------------------------------------------------------------------------
+// Conversions (Rust API, used by the C functions and the tests)
+// ---------------------------------------------------------------------------
+
+/// Why an [`hst_config`] is rejected: the return code and the core's name of
+/// the field.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ConfigIssue {
+    /// An HST_ERR_CONFIG_* code.
+    pub code: hst_status,
+    /// The field, as the core names it.
+    pub field: &'static str,
+}
+
+impl From<ConfigError> for ConfigIssue {
+    fn from(e: ConfigError) -> Self {
+        match e {
+            ConfigError::NotPositive(field) => Self {
+                code: HST_ERR_CONFIG_NOT_POSITIVE,
+                field,
+            },
+            ConfigError::Negative(field) => Self {
+                code: HST_ERR_CONFIG_NEGATIVE,
+                field,
+            },
+            ConfigError::OutOfRange(field) => Self {
+                code: HST_ERR_CONFIG_OUT_OF_RANGE,
+                field,
+            },
+            _ => Self {
+                code: HST_ERR_CONFIG_INVALID,
+                field: "",
+            },
+        }
+    }
+}
+
+impl Default for hst_config {
+    /// The reference vehicle with the smc-observer gains: the `paper`
+    /// scenario's plant and controller (`hst show paper`), each converted to
+    /// SI exactly as `hst_sim::scenario::Scenario::controller_config` does.
+    fn default() -> Self {
+        use core::f64::consts::TAU;
+        // [plant], data-sheet units
+        let pump_displacement_cc = 56.0;
+        let motor_displacement_cc = 80.0;
+        let line_volume_l = 2.0;
+        let bulk_modulus_bar = 10000.0;
+        let charge_pressure_bar = 20.0;
+        let (ig, ia, r) = (2.5, 10.0, 0.6); // gearbox, axle ratio; wheel radius, m
+        let (motor_inertia, gearbox_inertia, axle_inertia) = (0.008, 0.5, 1.0); // kg·m²
+        let vehicle_mass_kg = 6000.0;
+        let shaft_damping_nm_s_per_rad = 5.0;
+        let rolling_resistance = 0.03;
+        let gravity_m_s2 = 9.81;
+        // [controller.smc] and [controller.super_twisting], bar-based
+        let bar = 1e5;
+        // [controller.supervision]
+        let sample_time_s = 0.001;
+        let encoder_counts_per_rev: u32 = 4096;
+        let motor_speed_max_rad_s = 400.0;
+        let encoder_max_step = libm::fmax(
+            libm::ceil(
+                motor_speed_max_rad_s * sample_time_s * f64::from(encoder_counts_per_rev) / TAU,
+            ),
+            1.0,
+        ) as u32;
+        Self {
+            pump_displacement_m3_per_rad: pump_displacement_cc * 1e-6 / TAU,
+            motor_displacement_m3_per_rad: motor_displacement_cc * 1e-6 / TAU,
+            capacitance_m3_per_pa: line_volume_l * 1e-3 / (bulk_modulus_bar * 1e5),
+            internal_leakage_m3_per_s_pa: 1.5e-12,
+            external_leakage_a_m3_per_s_pa: 5e-13,
+            external_leakage_b_m3_per_s_pa: 5e-13,
+            charge_pressure_pa: charge_pressure_bar * 1e5,
+            pump_time_constant_s: 0.1,
+            motor_time_constant_s: 0.1,
+            motor_min_displacement: 0.25,
+            inertia_kg_m2: motor_inertia
+                + gearbox_inertia / (ig * ig)
+                + (axle_inertia + vehicle_mass_kg * r * r) / (ia * ia * ig * ig),
+            damping_nm_s_per_rad: shaft_damping_nm_s_per_rad / (ig * ig),
+            motor_friction_nm: 10.0,
+            gearbox_friction_nm: 5.0,
+            gearbox_ratio: ig,
+            friction_smoothing_rad_s: 0.1,
+            load_torque_nm: rolling_resistance * vehicle_mass_kg * gravity_m_s2 * r / (ia * ig),
+            sample_time_s,
+            law: HST_LAW_SMC_OBSERVER,
+            switching: HST_SWITCHING_BOUNDARY_LAYER,
+            smc_lambda_p_per_s: 30.0,
+            smc_lambda_m_per_s: 20.0,
+            smc_eta_p_pa_per_s2: 20000.0 * bar,
+            smc_eta_m_rad_per_s3: 50.0,
+            smc_time_constant_ratio_min: 0.5,
+            smc_time_constant_ratio_max: 1.5,
+            smc_boundary_layer_p_pa_per_s: 200.0 * bar,
+            smc_boundary_layer_m_rad_per_s2: 5.0,
+            smc_motor_gain_dp_min_pa: 5.0 * bar,
+            super_twisting_alpha_p_pa_per_s2: 20000.0 * bar,
+            super_twisting_beta_p_pa_per_s3: 100000.0 * bar,
+            super_twisting_alpha_m_rad_per_s3: 50.0,
+            super_twisting_beta_m_rad_per_s4: 500.0,
+            pi_kp_low: 0.5,
+            pi_kp_high: 0.5,
+            pi_ki_low_per_s: 1.0,
+            pi_ki_high_per_s: 1.0,
+            pi_corner_fraction: 0.9,
+            pi_pressure_damping_per_pa: 0.002 * 1e-5,
+            pi_damping_filter_s: 1.0,
+            observer_s_b1_per_s: 300.0,
+            observer_s_b2_per_s: 20.0,
+            encoder_counts_per_rev,
+            speed_method: HST_SPEED_TRACKING_OBSERVER,
+            speed_estimator_bandwidth_rad_s: 60.0,
+            u_md: 0.8,
+            dp_ref_max_pa: 400.0 * 1e5,
+            reference_torque_filter_s: 0.05,
+            supervision_pressure_min_pa: -1e5,
+            supervision_pressure_max_pa: 600.0 * 1e5,
+            supervision_low_line_tolerance_pa: 10.0 * 1e5,
+            supervision_angle_tolerance: 0.05,
+            supervision_pump_speed_max_rad_s: 3500.0 * TAU / 60.0,
+            supervision_encoder_max_step_counts: encoder_max_step,
+            supervision_frozen_time_s: 0.05,
+            supervision_ramp_to_neutral_s: 3.0,
+            supervision_leakage_max_m3_s: 30.0 * 1e-3 / 60.0,
+            supervision_disturbance_torque_max_nm: 600.0,
+        }
+    }
+}
+
+impl hst_config {
+    /// The core's configuration (not yet validated: see
+    /// [`ControllerConfig::validate`]). Fails only on an unknown enum value.
+    pub fn to_controller_config(&self) -> Result<ControllerConfig, ConfigIssue> {
+        let c = self;
+        let unknown = |field| ConfigIssue {
+            code: HST_ERR_CONFIG_UNKNOWN_ENUM,
+            field,
+        };
+        let phi_p = c.smc_boundary_layer_p_pa_per_s;
+        let phi_m = c.smc_boundary_layer_m_rad_per_s2;
+        let smc = |switching: Switching, disturbance_compensation: bool| {
+            Law::SlidingMode(SmcConfig {
+                lambda_p_per_s: c.smc_lambda_p_per_s,
+                lambda_m_per_s: c.smc_lambda_m_per_s,
+                eta_p: c.smc_eta_p_pa_per_s2,
+                eta_m: c.smc_eta_m_rad_per_s3,
+                time_constant_ratio_min: c.smc_time_constant_ratio_min,
+                time_constant_ratio_max: c.smc_time_constant_ratio_max,
+                switching,
+                motor_gain_dp_min_pa: c.smc_motor_gain_dp_min_pa,
+                disturbance_compensation,
+            })
+        };
+        let configured = || match c.switching {
+            HST_SWITCHING_BOUNDARY_LAYER => Ok(Switching::BoundaryLayer { phi_p, phi_m }),
+            HST_SWITCHING_SIGN => Ok(Switching::Sign),
+            _ => Err(unknown("switching")),
+        };
+        let law = match c.law {
+            HST_LAW_SMC_OBSERVER => smc(configured()?, true),
+            HST_LAW_SMC => smc(configured()?, false),
+            HST_LAW_INVERSE_DYNAMICS => smc(Switching::Off, true),
+            HST_LAW_SUPER_TWISTING => smc(
+                Switching::SuperTwisting(SuperTwisting {
+                    phi_p,
+                    phi_m,
+                    alpha_p: c.super_twisting_alpha_p_pa_per_s2,
+                    beta_p: c.super_twisting_beta_p_pa_per_s3,
+                    alpha_m: c.super_twisting_alpha_m_rad_per_s3,
+                    beta_m: c.super_twisting_beta_m_rad_per_s4,
+                }),
+                true,
+            ),
+            HST_LAW_PI_SCHEDULED => Law::PiScheduled(PiConfig {
+                kp_low: c.pi_kp_low,
+                kp_high: c.pi_kp_high,
+                ki_low_per_s: c.pi_ki_low_per_s,
+                ki_high_per_s: c.pi_ki_high_per_s,
+                corner_fraction: c.pi_corner_fraction,
+                pressure_damping_per_pa: c.pi_pressure_damping_per_pa,
+                damping_filter_s: c.pi_damping_filter_s,
+            }),
+            _ => return Err(unknown("law")),
+        };
+        let speed_method = match c.speed_method {
+            HST_SPEED_TRACKING_OBSERVER => SpeedMethod::TrackingObserver,
+            HST_SPEED_DIFFERENCE => SpeedMethod::Difference,
+            _ => return Err(unknown("speed_method")),
+        };
+        Ok(ControllerConfig {
+            nominal: DriveParams {
+                pump_displacement_m3_per_rad: c.pump_displacement_m3_per_rad,
+                motor_displacement_m3_per_rad: c.motor_displacement_m3_per_rad,
+                capacitance_m3_per_pa: c.capacitance_m3_per_pa,
+                internal_leakage_m3_per_s_pa: c.internal_leakage_m3_per_s_pa,
+                external_leakage_a_m3_per_s_pa: c.external_leakage_a_m3_per_s_pa,
+                external_leakage_b_m3_per_s_pa: c.external_leakage_b_m3_per_s_pa,
+                charge_pressure_pa: c.charge_pressure_pa,
+                pump_time_constant_s: c.pump_time_constant_s,
+                motor_time_constant_s: c.motor_time_constant_s,
+                motor_min_displacement: c.motor_min_displacement,
+                inertia_kg_m2: c.inertia_kg_m2,
+                damping_nm_s_per_rad: c.damping_nm_s_per_rad,
+                motor_friction_nm: c.motor_friction_nm,
+                gearbox_friction_nm: c.gearbox_friction_nm,
+                gearbox_ratio: c.gearbox_ratio,
+                friction_smoothing_rad_s: c.friction_smoothing_rad_s,
+                load_torque_nm: c.load_torque_nm,
+            },
+            sample_time_s: c.sample_time_s,
+            law,
+            observer_s_b1_per_s: c.observer_s_b1_per_s,
+            observer_s_b2_per_s: c.observer_s_b2_per_s,
+            encoder_counts_per_rev: c.encoder_counts_per_rev,
+            speed_method,
+            speed_estimator_bandwidth_rad_s: c.speed_estimator_bandwidth_rad_s,
+            u_md: c.u_md,
+            dp_ref_max_pa: c.dp_ref_max_pa,
+            reference_torque_filter_s: c.reference_torque_filter_s,
+            supervision: SupervisionConfig {
+                pressure_min_pa: c.supervision_pressure_min_pa,
+                pressure_max_pa: c.supervision_pressure_max_pa,
+                charge_pressure_pa: c.charge_pressure_pa,
+                low_line_tolerance_pa: c.supervision_low_line_tolerance_pa,
+                angle_tolerance: c.supervision_angle_tolerance,
+                motor_min_displacement: c.motor_min_displacement,
+                pump_speed_max_rad_s: c.supervision_pump_speed_max_rad_s,
+                encoder_max_step: c.supervision_encoder_max_step_counts,
+                frozen_time_s: c.supervision_frozen_time_s,
+                ramp_to_neutral_s: c.supervision_ramp_to_neutral_s,
+                leakage_max_m3_s: c.supervision_leakage_max_m3_s,
+                disturbance_torque_max_nm: c.supervision_disturbance_torque_max_nm,
+            },
+        })
+    }
+
+    /// The core's configuration, validated.
+    pub fn to_valid_controller_config(&self) -> Result<ControllerConfig, ConfigIssue> {
+        let cfg = self.to_controller_config()?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+}
+
+impl From<&hst_measurements> for Measurements {
+    fn from(m: &hst_measurements) -> Self {
+        Self {
+            p_a_pa: m.p_a_pa,
+            p_b_pa: m.p_b_pa,
+            encoder_count: m.encoder_count,
+            alpha_p: m.alpha_p,
+            alpha_m: m.alpha_m,
+            pump_speed_rad_s: m.pump_speed_rad_s,
+        }
+    }
+}
+
+impl From<&hst_reference> for SpeedReference {
+    fn from(r: &hst_reference) -> Self {
+        Self {
+            omega_rad_s: r.omega_rad_s,
+            omega_dot: r.omega_dot_rad_s2,
+            omega_ddot: r.omega_ddot_rad_s3,
+            omega_dddot: r.omega_dddot_rad_s4,
+        }
+    }
+}
+
+impl hst_reference {
+    fn is_finite(&self) -> bool {
+        self.omega_rad_s.is_finite()
+            && self.omega_dot_rad_s2.is_finite()
+            && self.omega_ddot_rad_s3.is_finite()
+            && self.omega_dddot_rad_s4.is_finite()
+    }
+}
+
+/// The HST_STATUS_* bits of a step's status.
+pub fn status_bits(s: &Status) -> u32 {
+    let bit = |on: bool, b: u32| if on { b } else { 0 };
+    bit(s.pump_saturated, HST_STATUS_PUMP_SATURATED)
+        | bit(s.motor_saturated, HST_STATUS_MOTOR_SATURATED)
+        | bit(s.dp_ref_limited, HST_STATUS_DP_REF_LIMITED)
+        | bit(s.speed_valid, HST_STATUS_SPEED_VALID)
+        | bit(s.rejected != 0, HST_STATUS_REJECTED)
+        | bit(s.fault != 0, HST_STATUS_FAULT)
+}
+
+impl From<&StepOutput> for hst_output {
+    fn from(o: &StepOutput) -> Self {
+        Self {
+            u_p: o.u_p,
+            u_m: o.u_m,
+            status: status_bits(&o.status),
+            rejected: o.status.rejected,
+            fault: o.status.fault,
+            dp_ref_pa: o.dp_ref.dp_pa,
+            dp_ref_dot_pa_s: o.dp_ref.dp_dot,
+            dp_ref_ddot_pa_s2: o.dp_ref.dp_ddot,
+            dp_pa: o.dp_pa,
+            omega_hat_rad_s: o.omega_hat_rad_s,
+            q_u_hat_m3_s: o.disturbance.q_u_m3_s,
+            tau_u_hat_nm: o.disturbance.tau_u_nm,
+            s_p_pa_s: o.s_p,
+            s_m_rad_s2: o.s_m,
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------
+// The C functions
+// ---------------------------------------------------------------------------
+
+/// Fills `*out` with the reference vehicle and the smc-observer gains of the
+/// `paper` scenario (`hst show paper`, converted to SI). Does nothing if
+/// `out` is null.
+///
+/// # Safety
+///
+/// `out` is null or points to writable memory of an hst_config (any alignment).
+#[no_mangle]
+pub unsafe extern "C" fn hst_config_default(out: *mut hst_config) {
+    if !out.is_null() {
+        // SAFETY: non-null, and the caller guarantees it is writable.
+        unsafe { out.write_unaligned(hst_config::default()) };
+    }
+}
+
+/// Copies `name` into `buf` (capacity `size` bytes) NUL-terminated,
+/// truncated at a character boundary if need be. Nothing if `buf` is null
+/// or `size` is 0.
+///
+/// # Safety
+///
+/// `buf` is null or points to `size` writable bytes.
+unsafe fn copy_name(name: &str, buf: *mut c_char, size: usize) {
+    if buf.is_null() || size == 0 {
+        return;
+    }
+    let room = size.saturating_sub(1);
+    let mut n = 0;
+    for (i, ch) in name.char_indices() {
+        let end = i.saturating_add(ch.len_utf8());
+        if end > room {
+            break;
+        }
+        n = end;
+    }
+    let bytes = name.as_bytes().get(..n).unwrap_or_default();
+    // SAFETY: n ≤ size − 1 bytes plus the NUL fit into the caller's `size`
+    // bytes at `buf`; `name` does not overlap them (it is Rust's static data).
+    unsafe {
+        core::ptr::copy_nonoverlapping(bytes.as_ptr(), buf.cast::<u8>(), n);
+        buf.add(n).write(0);
+    }
+}
+
+/// Checks a configuration without making a controller: HST_OK, or the
+/// HST_ERR_CONFIG_* code of the first bad field (HST_ERR_NULL if `cfg` is
+/// null). If `field` is not null, the name of that field is copied into it
+/// (the core's name, e.g. "sample_time_s", "pump_displacement",
+/// "observer_s_b*_per_s × sample_time_s"; UTF-8, NUL-terminated, at most
+/// `field_size` bytes with the NUL; "" on success).
+///
+/// # Safety
+///
+/// `cfg` is null or points to a readable hst_config (any alignment); `field`
+/// is null or points to `field_size` writable bytes.
+#[no_mangle]
+pub unsafe extern "C" fn hst_config_check(
+    cfg: *const hst_config,
+    field: *mut c_char,
+    field_size: usize,
+) -> hst_status {
+    if cfg.is_null() {
+        // SAFETY: the caller's contract for `field`.
+        unsafe { copy_name("", field, field_size) };
+        return HST_ERR_NULL;
+    }
+    // SAFETY: non-null, readable by the caller's contract; read unaligned.
+    let cfg = unsafe { cfg.read_unaligned() };
+    let (code, name) = match cfg.to_valid_controller_config() {
+        Ok(_) => (HST_OK, ""),
+        Err(issue) => (issue.code, issue.field),
+    };
+    // SAFETY: the caller's contract for `field`.
+    unsafe { copy_name(name, field, field_size) };
+    code
+}
+
+/// Checks that `mem` can hold a controller: HST_OK or an error code.
+fn check_memory(mem: *const hst_controller, size: usize) -> hst_status {
+    if mem.is_null() {
+        HST_ERR_NULL
+    } else if !mem.addr().is_multiple_of(HST_CONTROLLER_ALIGN) {
+        HST_ERR_MISALIGNED
+    } else if size < size_of::<Slot>() {
+        HST_ERR_BUFFER_TOO_SMALL
+    } else {
+        HST_OK
+    }
+}
+
+/// The controller behind a handle, if `hst_controller_init` set it up.
+///
+/// # Safety
+///
+/// `c` is null or points to readable memory of at least
+/// `hst_controller_size()` bytes that nothing writes to during `'a`.
+unsafe fn slot<'a>(c: *const hst_controller) -> Result<&'a Slot, hst_status> {
+    match check_memory(c, size_of::<Slot>()) {
+        HST_OK => {}
+        e => return Err(e),
+    }
+    let slot = c.cast::<Slot>();
+    // SAFETY: non-null and aligned (checked), readable by the contract; the
+    // first field is a u64 at offset 0 (repr(C)).
+    let magic = unsafe { slot.cast::<u64>().read() };
+    if magic != MAGIC {
+        return Err(HST_ERR_NOT_INITIALISED);
+    }
+    // SAFETY: the magic says hst_controller_init wrote a Slot here.
+    Ok(unsafe { &*slot })
+}
+
+/// [`slot`], mutable.
+///
+/// # Safety
+///
+/// As [`slot`], and the memory is writable and not aliased during `'a`.
+unsafe fn slot_mut<'a>(c: *mut hst_controller) -> Result<&'a mut Slot, hst_status> {
+    // SAFETY: forwarded contract.
+    unsafe { slot(c) }?;
+    // SAFETY: `slot` checked pointer, alignment and the magic; the caller
+    // guarantees exclusive, writable access.
+    Ok(unsafe { &mut *c.cast::<Slot>() })
+}
+
+/// Sets up a controller in the caller's memory `mem` of `mem_size` bytes
+/// (at least hst_controller_size(), aligned to HST_CONTROLLER_ALIGN) from
+/// `*cfg`. Returns HST_OK, HST_ERR_NULL (`mem` or `cfg` null),
+/// HST_ERR_MISALIGNED, HST_ERR_BUFFER_TOO_SMALL (the memory is then not
+/// touched), or an HST_ERR_CONFIG_* code (see hst_config_check for the
+/// field): then `mem` is marked as not initialised, so that a controller that
+/// was there before is no longer usable. The controller starts as after
+/// hst_controller_reset. No allocation; `*cfg` is copied and not referenced
+/// afterwards.
+///
+/// # Safety
+///
+/// `mem` is null or points to `mem_size` writable bytes not otherwise in use;
+/// `cfg` is null or points to a readable hst_config (any alignment).
+#[no_mangle]
+pub unsafe extern "C" fn hst_controller_init(
+    mem: *mut hst_controller,
+    mem_size: usize,
+    cfg: *const hst_config,
+) -> hst_status {
+    match check_memory(mem, mem_size) {
+        HST_OK => {}
+        e => return e,
+    }
+    if cfg.is_null() {
+        return HST_ERR_NULL;
+    }
+    let slot = mem.cast::<Slot>();
+    // SAFETY: non-null, readable by the caller's contract; read unaligned.
+    let cfg = unsafe { cfg.read_unaligned() };
+    let made = cfg
+        .to_controller_config()
+        .and_then(|c| DriveController::new(c).map_err(ConfigIssue::from));
+    match made {
+        Ok(controller) => {
+            // SAFETY: aligned, large enough and writable (checked / contract).
+            unsafe {
+                slot.write(Slot {
+                    magic: MAGIC,
+                    status: 0,
+                    fault: 0,
+                    controller,
+                });
+            }
+            HST_OK
+        }
+        Err(issue) => {
+            // SAFETY: aligned, at least 8 bytes and writable (checked / contract).
+            unsafe { slot.cast::<u64>().write(0) };
+            issue.code
+        }
+    }
+}
+
+/// One controller sample: the measurements `*m` taken at this sample instant
+/// and the reference `*r` for it in, the commands and diagnostics out in
+/// `*out`. Call it exactly once every sample_time_s, at a fixed rate, and
+/// apply out->u_p and out->u_m at once; hold them until the next call (the
+/// controller's observer, estimator and integrals assume this zero-order
+/// hold). Returns HST_OK (`*out` written, also in the safe state: apply those
+/// commands too), HST_ERR_NULL, HST_ERR_MISALIGNED, HST_ERR_NOT_INITIALISED
+/// or HST_ERR_REFERENCE_NOT_FINITE (then nothing ran and `*out` is
+/// untouched). Measurements are never an error: implausible ones are
+/// rejected by the supervision (out->rejected, out->fault, HST_STATUS_*).
+/// Runs in bounded time: no allocation, no loop whose length depends on data.
+///
+/// # Safety
+///
+/// `c` is null or an hst_controller (see hst_controller_init) not in use
+/// elsewhere during the call; `m`, `r` are null or point to a readable
+/// hst_measurements, hst_reference; `out` is null or points to a writable
+/// hst_output (any alignment for the three).
+#[no_mangle]
+pub unsafe extern "C" fn hst_controller_step(
+    c: *mut hst_controller,
+    m: *const hst_measurements,
+    r: *const hst_reference,
+    out: *mut hst_output,
+) -> hst_status {
+    // SAFETY: the caller's contract for `c`.
+    let slot = match unsafe { slot_mut(c) } {
+        Ok(s) => s,
+        Err(e) => return e,
+    };
+    if m.is_null() || r.is_null() || out.is_null() {
+        return HST_ERR_NULL;
+    }
+    // SAFETY: non-null and readable by the contract; read unaligned.
+    let (m, r) = unsafe { (m.read_unaligned(), r.read_unaligned()) };
+    if !r.is_finite() {
+        return HST_ERR_REFERENCE_NOT_FINITE;
+    }
+    let step = slot
+        .controller
+        .step(&Measurements::from(&m), &SpeedReference::from(&r));
+    let o = hst_output::from(&step);
+    slot.status = o.status;
+    slot.fault = o.fault;
+    // SAFETY: non-null and writable by the contract; written unaligned.
+    unsafe { out.write_unaligned(o) };
+    HST_OK
+}
+
+/// Back to the state right after hst_controller_init (same configuration):
+/// clears the estimator, observer, integrals and a latched fault. Returns
+/// HST_OK, HST_ERR_NULL, HST_ERR_MISALIGNED or HST_ERR_NOT_INITIALISED.
+///
+/// # Safety
+///
+/// `c` is null or an hst_controller not in use elsewhere during the call.
+#[no_mangle]
+pub unsafe extern "C" fn hst_controller_reset(c: *mut hst_controller) -> hst_status {
+    // SAFETY: the caller's contract for `c`.
+    match unsafe { slot_mut(c) } {
+        Ok(slot) => {
+            slot.controller.reset();
+            slot.status = 0;
+            slot.fault = 0;
+            HST_OK
+        }
+        Err(e) => e,
+    }
+}
+
+/// The HST_STATUS_* bits of the last step (0 after init or reset);
+/// HST_STATUS_NOT_INITIALISED if `c` is null, misaligned or not initialised.
+///
+/// # Safety
+///
+/// `c` is null or an hst_controller not written elsewhere during the call.
+#[no_mangle]
+pub unsafe extern "C" fn hst_controller_status(c: *const hst_controller) -> u32 {
+    // SAFETY: the caller's contract for `c`.
+    match unsafe { slot(c) } {
+        Ok(slot) => slot.status,
+        Err(_) => HST_STATUS_NOT_INITIALISED,
+    }
+}
+
+/// The latched fault mask (HST_SENSOR_* bits) as of the last step: 0 while
+/// no fault is latched; HST_FAULT_INVALID_HANDLE if `c` is null, misaligned
+/// or not initialised.
+///
+/// # Safety
+///
+/// `c` is null or an hst_controller not written elsewhere during the call.
+#[no_mangle]
+pub unsafe extern "C" fn hst_controller_fault(c: *const hst_controller) -> u8 {
+    // SAFETY: the caller's contract for `c`.
+    match unsafe { slot(c) } {
+        Ok(slot) => slot.fault,
+        Err(_) => HST_FAULT_INVALID_HANDLE,
+    }
+}

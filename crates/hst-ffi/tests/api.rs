@@ -1,0 +1,562 @@
+//! The C API from Rust: the defaults against the `paper` scenario, every
+//! law against its scenario, the error paths, and the FFI step against the
+//! Rust controller.
+
+use std::ffi::CStr;
+use std::mem::MaybeUninit;
+
+use hst_core::controller::{ControllerConfig, DriveController, Measurements};
+use hst_core::trajectory::SpeedReference;
+use hst_ffi::hst_status::*;
+use hst_ffi::*;
+use hst_sim::scenario::Scenario;
+
+/// A change to a configuration.
+type Edit = fn(&mut hst_config);
+
+/// Controller memory as a C caller would provide it.
+#[repr(C, align(8))]
+struct Mem([u8; HST_CONTROLLER_SIZE]);
+
+impl Mem {
+    fn new() -> Box<Self> {
+        Box::new(Mem([0; HST_CONTROLLER_SIZE]))
+    }
+    fn ptr(&mut self) -> *mut hst_controller {
+        self.0.as_mut_ptr().cast()
+    }
+}
+
+fn default_config() -> hst_config {
+    let mut cfg = MaybeUninit::<hst_config>::uninit();
+    // SAFETY: a writable hst_config.
+    unsafe {
+        hst_config_default(cfg.as_mut_ptr());
+        cfg.assume_init()
+    }
+}
+
+fn scenario_config(sets: &[&str]) -> ControllerConfig {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    Scenario::builtin("paper", &sets)
+        .expect("built in")
+        .expect("valid")
+        .controller_config()
+}
+
+/// Field by field, and bit for bit (`{:?}` prints the shortest string that
+/// round-trips, so equal text is equal bits).
+fn assert_same(ffi: &ControllerConfig, sim: &ControllerConfig) {
+    let n = (&ffi.nominal, &sim.nominal);
+    macro_rules! fields {
+        ($a:expr, $b:expr; $($f:ident),* $(,)?) => {
+            $(assert_eq!(
+                format!("{:?}", $a.$f),
+                format!("{:?}", $b.$f),
+                concat!("field ", stringify!($f))
+            );)*
+        };
+    }
+    fields!(n.0, n.1;
+        pump_displacement_m3_per_rad, motor_displacement_m3_per_rad, capacitance_m3_per_pa,
+        internal_leakage_m3_per_s_pa, external_leakage_a_m3_per_s_pa,
+        external_leakage_b_m3_per_s_pa, charge_pressure_pa, pump_time_constant_s,
+        motor_time_constant_s, motor_min_displacement, inertia_kg_m2, damping_nm_s_per_rad,
+        motor_friction_nm, gearbox_friction_nm, gearbox_ratio, friction_smoothing_rad_s,
+        load_torque_nm);
+    fields!(ffi, sim;
+        sample_time_s, law, observer_s_b1_per_s, observer_s_b2_per_s, encoder_counts_per_rev,
+        speed_method, speed_estimator_bandwidth_rad_s, u_md, dp_ref_max_pa,
+        reference_torque_filter_s);
+    let s = (&ffi.supervision, &sim.supervision);
+    fields!(s.0, s.1;
+        pressure_min_pa, pressure_max_pa, charge_pressure_pa, low_line_tolerance_pa,
+        angle_tolerance, motor_min_displacement, pump_speed_max_rad_s, encoder_max_step,
+        frozen_time_s, ramp_to_neutral_s, leakage_max_m3_s, disturbance_torque_max_nm);
+    // and nothing else
+    assert_eq!(ffi, sim);
+}
+
+#[test]
+fn defaults_are_the_paper_scenario() {
+    let cfg = default_config();
+    assert_eq!(cfg, hst_config::default());
+    let ffi = cfg.to_valid_controller_config().expect("valid defaults");
+    assert_same(&ffi, &scenario_config(&[]));
+}
+
+#[test]
+fn every_law_and_option_is_its_scenario() {
+    let cases: [(&[&str], Edit); 7] = [
+        (&["controller.kind=smc"], |c| c.law = HST_LAW_SMC),
+        (&["controller.kind=inverse-dynamics"], |c| {
+            c.law = HST_LAW_INVERSE_DYNAMICS
+        }),
+        (&["controller.kind=super-twisting"], |c| {
+            c.law = HST_LAW_SUPER_TWISTING
+        }),
+        (&["controller.kind=pi-scheduled"], |c| {
+            c.law = HST_LAW_PI_SCHEDULED
+        }),
+        (&["controller.smc.switching=sign"], |c| {
+            c.switching = HST_SWITCHING_SIGN
+        }),
+        (
+            &["controller.kind=smc", "controller.smc.switching=sign"],
+            |c| {
+                c.law = HST_LAW_SMC;
+                c.switching = HST_SWITCHING_SIGN;
+            },
+        ),
+        (&["controller.speed_estimator.method=difference"], |c| {
+            c.speed_method = HST_SPEED_DIFFERENCE
+        }),
+    ];
+    for (sets, set) in cases {
+        let mut cfg = default_config();
+        set(&mut cfg);
+        let ffi = cfg.to_valid_controller_config().expect("valid");
+        assert_same(&ffi, &scenario_config(sets));
+    }
+}
+
+#[test]
+fn sizes_and_alignment() {
+    assert!(hst_controller_size() <= HST_CONTROLLER_SIZE);
+    assert!(hst_controller_size() > std::mem::size_of::<DriveController>());
+    assert_eq!(hst_controller_align(), HST_CONTROLLER_ALIGN);
+}
+
+fn name(code: i32) -> String {
+    // SAFETY: hst_error_name returns a static NUL-terminated string.
+    unsafe { CStr::from_ptr(hst_error_name(code)) }
+        .to_str()
+        .expect("ASCII")
+        .to_string()
+}
+
+#[test]
+fn every_code_has_its_name() {
+    for code in hst_status::ALL {
+        assert_eq!(name(code as i32), format!("{code:?}"));
+        assert_eq!(hst_status::from_code(code as i32), Some(code));
+    }
+    assert_eq!(name(1), "HST_ERR_UNKNOWN");
+    assert_eq!(name(-11), "HST_ERR_UNKNOWN");
+    assert_eq!(name(i32::MIN), "HST_ERR_UNKNOWN");
+}
+
+fn check(cfg: &hst_config) -> (hst_status, String) {
+    let mut field = [0 as std::ffi::c_char; 64];
+    // SAFETY: valid pointers, the buffer's real size.
+    let code = unsafe { hst_config_check(cfg, field.as_mut_ptr(), field.len()) };
+    // SAFETY: hst_config_check NUL-terminates within the buffer.
+    let field = unsafe { CStr::from_ptr(field.as_ptr()) };
+    (code, field.to_str().expect("UTF-8").to_string())
+}
+
+#[test]
+fn invalid_configurations_name_the_kind_and_the_field() {
+    assert_eq!(check(&default_config()), (HST_OK, String::new()));
+    let cases: [(Edit, hst_status, &str); 10] = [
+        (
+            |c| c.sample_time_s = 0.0,
+            HST_ERR_CONFIG_NOT_POSITIVE,
+            "sample_time_s",
+        ),
+        (
+            |c| c.sample_time_s = f64::NAN,
+            HST_ERR_CONFIG_NOT_POSITIVE,
+            "sample_time_s",
+        ),
+        (
+            |c| c.inertia_kg_m2 = -1.0,
+            HST_ERR_CONFIG_NOT_POSITIVE,
+            "inertia",
+        ),
+        (
+            |c| c.damping_nm_s_per_rad = -1.0,
+            HST_ERR_CONFIG_NEGATIVE,
+            "damping",
+        ),
+        (|c| c.u_md = 1.5, HST_ERR_CONFIG_OUT_OF_RANGE, "u_md"),
+        (
+            |c| c.motor_min_displacement = 1.0,
+            HST_ERR_CONFIG_OUT_OF_RANGE,
+            "motor_min_displacement",
+        ),
+        (
+            |c| c.encoder_counts_per_rev = 0,
+            HST_ERR_CONFIG_NOT_POSITIVE,
+            "encoder_counts_per_rev",
+        ),
+        (|c| c.law = 5, HST_ERR_CONFIG_UNKNOWN_ENUM, "law"),
+        (
+            |c| c.switching = -1,
+            HST_ERR_CONFIG_UNKNOWN_ENUM,
+            "switching",
+        ),
+        (
+            |c| c.speed_method = 2,
+            HST_ERR_CONFIG_UNKNOWN_ENUM,
+            "speed_method",
+        ),
+    ];
+    for (set, code, field) in cases {
+        let mut cfg = default_config();
+        set(&mut cfg);
+        assert_eq!(check(&cfg), (code, field.to_string()));
+        let mut mem = Mem::new();
+        // SAFETY: valid memory of the stated size, a valid config.
+        assert_eq!(
+            unsafe { hst_controller_init(mem.ptr(), HST_CONTROLLER_SIZE, &cfg) },
+            code
+        );
+    }
+    // switching is ignored by the laws without a switching choice
+    let mut cfg = default_config();
+    cfg.law = HST_LAW_PI_SCHEDULED;
+    cfg.switching = 99;
+    assert_eq!(check(&cfg).0, HST_OK);
+}
+
+#[test]
+fn the_field_name_is_truncated_to_the_buffer() {
+    let mut cfg = default_config();
+    cfg.observer_s_b1_per_s = 2000.0; // × 1 ms ≥ 1
+    let full = "observer_s_b*_per_s × sample_time_s";
+    assert_eq!(check(&cfg), (HST_ERR_CONFIG_OUT_OF_RANGE, full.to_string()));
+    for size in [1usize, 2, 20, 21, 22, 23, 24] {
+        let mut buf = vec![0x55 as std::ffi::c_char; size + 4];
+        // SAFETY: `size` writable bytes.
+        let code = unsafe { hst_config_check(&cfg, buf.as_mut_ptr(), size) };
+        assert_eq!(code, HST_ERR_CONFIG_OUT_OF_RANGE);
+        // SAFETY: NUL-terminated within `size` bytes (checked below).
+        let got = unsafe { CStr::from_ptr(buf.as_ptr()) }.to_bytes().len();
+        assert!(got < size, "size {size}: {got} bytes");
+        let text = std::str::from_utf8(&full.as_bytes()[..got]).expect("whole characters");
+        assert!(full.starts_with(text));
+        assert!(
+            buf[size..].iter().all(|b| *b == 0x55),
+            "wrote past {size} bytes"
+        );
+    }
+    // "×" is two bytes at 20..22: a 22-byte buffer holds 20 bytes and the NUL
+    let mut buf = [0 as std::ffi::c_char; 22];
+    // SAFETY: 22 writable bytes.
+    unsafe { hst_config_check(&cfg, buf.as_mut_ptr(), buf.len()) };
+    // SAFETY: NUL-terminated.
+    assert_eq!(
+        unsafe { CStr::from_ptr(buf.as_ptr()) }.to_bytes(),
+        &full.as_bytes()[..20]
+    );
+    // null or empty buffers are not written
+    // SAFETY: null buffer, zero size.
+    unsafe {
+        assert_eq!(
+            hst_config_check(&cfg, std::ptr::null_mut(), 64),
+            HST_ERR_CONFIG_OUT_OF_RANGE
+        );
+        assert_eq!(
+            hst_config_check(&cfg, buf.as_mut_ptr(), 0),
+            HST_ERR_CONFIG_OUT_OF_RANGE
+        );
+        assert_eq!(
+            hst_config_check(std::ptr::null(), std::ptr::null_mut(), 0),
+            HST_ERR_NULL
+        );
+    }
+}
+
+fn healthy(k: i32) -> (hst_measurements, hst_reference) {
+    let ripple = f64::from((k * 37) % 11 - 5) * 100.0;
+    (
+        hst_measurements {
+            p_a_pa: 2e6 + 4e6 + ripple + f64::from(k) * 1e3,
+            p_b_pa: 2e6 - ripple,
+            encoder_count: k * 3,
+            alpha_p: 0.01 + 1e-4 * f64::from(k),
+            alpha_m: 0.8 - 1e-5 * f64::from(k),
+            pump_speed_rad_s: 209.0,
+        },
+        hst_reference {
+            omega_rad_s: 0.1 * f64::from(k),
+            omega_dot_rad_s2: 10.0,
+            omega_ddot_rad_s3: 0.0,
+            omega_dddot_rad_s4: 0.0,
+        },
+    )
+}
+
+fn step(c: *mut hst_controller, k: i32) -> (hst_status, hst_output) {
+    let (m, r) = healthy(k);
+    let mut out = hst_output::default();
+    // SAFETY: valid pointers; `c` is the caller's.
+    let code = unsafe { hst_controller_step(c, &m, &r, &mut out) };
+    (code, out)
+}
+
+#[test]
+fn memory_errors_are_named() {
+    let cfg = default_config();
+    let null = std::ptr::null_mut::<hst_controller>();
+    let mut mem = Mem::new();
+    let size = hst_controller_size();
+    // SAFETY: every pointer is null or valid for the size stated.
+    unsafe {
+        assert_eq!(
+            hst_controller_init(null, HST_CONTROLLER_SIZE, &cfg),
+            HST_ERR_NULL
+        );
+        assert_eq!(
+            hst_controller_init(mem.ptr(), HST_CONTROLLER_SIZE, std::ptr::null()),
+            HST_ERR_NULL
+        );
+        assert_eq!(
+            hst_controller_init(mem.ptr(), size - 1, &cfg),
+            HST_ERR_BUFFER_TOO_SMALL
+        );
+        assert_eq!(
+            hst_controller_init(mem.ptr(), 0, &cfg),
+            HST_ERR_BUFFER_TOO_SMALL
+        );
+        for offset in [1, 2, 4] {
+            let odd = mem.0.as_mut_ptr().add(offset).cast::<hst_controller>();
+            assert_eq!(hst_controller_init(odd, size, &cfg), HST_ERR_MISALIGNED);
+            assert_eq!(hst_controller_reset(odd), HST_ERR_MISALIGNED);
+            assert_eq!(step(odd, 0).0, HST_ERR_MISALIGNED);
+        }
+        // none of that touched the memory
+        assert!(mem.0.iter().all(|b| *b == 0));
+        // exactly the size is enough
+        assert_eq!(hst_controller_init(mem.ptr(), size, &cfg), HST_OK);
+    }
+}
+
+#[test]
+fn an_uninitialised_or_null_controller_is_refused() {
+    let mut mem = Mem::new(); // zeroed, as static C memory is
+    let null = std::ptr::null_mut::<hst_controller>();
+    assert_eq!(step(mem.ptr(), 0).0, HST_ERR_NOT_INITIALISED);
+    assert_eq!(step(null, 0).0, HST_ERR_NULL);
+    // SAFETY: null or zeroed memory of HST_CONTROLLER_SIZE bytes.
+    unsafe {
+        assert_eq!(hst_controller_reset(mem.ptr()), HST_ERR_NOT_INITIALISED);
+        assert_eq!(hst_controller_reset(null), HST_ERR_NULL);
+        assert_eq!(hst_controller_status(mem.ptr()), HST_STATUS_NOT_INITIALISED);
+        assert_eq!(hst_controller_status(null), HST_STATUS_NOT_INITIALISED);
+        assert_eq!(hst_controller_fault(mem.ptr()), HST_FAULT_INVALID_HANDLE);
+        assert_eq!(hst_controller_fault(null), HST_FAULT_INVALID_HANDLE);
+    }
+    // garbage is not a controller either
+    mem.0.fill(0xa5);
+    assert_eq!(step(mem.ptr(), 0).0, HST_ERR_NOT_INITIALISED);
+}
+
+#[test]
+fn step_arguments_are_checked_before_anything_runs() {
+    let cfg = default_config();
+    let mut mem = Mem::new();
+    // SAFETY: valid memory and config.
+    assert_eq!(
+        unsafe { hst_controller_init(mem.ptr(), HST_CONTROLLER_SIZE, &cfg) },
+        HST_OK
+    );
+    let (m, r) = healthy(0);
+    let mut out = hst_output::default();
+    // SAFETY: each call has one null pointer, the others valid.
+    unsafe {
+        assert_eq!(
+            hst_controller_step(mem.ptr(), std::ptr::null(), &r, &mut out),
+            HST_ERR_NULL
+        );
+        assert_eq!(
+            hst_controller_step(mem.ptr(), &m, std::ptr::null(), &mut out),
+            HST_ERR_NULL
+        );
+        assert_eq!(
+            hst_controller_step(mem.ptr(), &m, &r, std::ptr::null_mut()),
+            HST_ERR_NULL
+        );
+    }
+    // a non-finite reference: refused, the controller does not advance
+    let mut twin = Mem::new();
+    // SAFETY: valid memory and config.
+    assert_eq!(
+        unsafe { hst_controller_init(twin.ptr(), HST_CONTROLLER_SIZE, &cfg) },
+        HST_OK
+    );
+    for k in 0..30 {
+        if k == 10 {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let (m, mut r) = healthy(k);
+                r.omega_dddot_rad_s4 = bad;
+                let mut out = hst_output {
+                    u_p: 7.0,
+                    ..hst_output::default()
+                };
+                // SAFETY: valid pointers.
+                let code = unsafe { hst_controller_step(mem.ptr(), &m, &r, &mut out) };
+                assert_eq!(code, HST_ERR_REFERENCE_NOT_FINITE);
+                assert_eq!(out.u_p, 7.0, "out untouched");
+            }
+        }
+        let (a, b) = (step(mem.ptr(), k), step(twin.ptr(), k));
+        assert_eq!(a.0, HST_OK);
+        assert_eq!(format!("{:?}", a.1), format!("{:?}", b.1), "sample {k}");
+    }
+}
+
+#[test]
+fn a_failed_init_invalidates_the_old_controller() {
+    let mut cfg = default_config();
+    let mut mem = Mem::new();
+    // SAFETY: valid memory and config.
+    unsafe {
+        assert_eq!(
+            hst_controller_init(mem.ptr(), HST_CONTROLLER_SIZE, &cfg),
+            HST_OK
+        );
+        assert_eq!(step(mem.ptr(), 0).0, HST_OK);
+        cfg.sample_time_s = -1.0;
+        assert_eq!(
+            hst_controller_init(mem.ptr(), HST_CONTROLLER_SIZE, &cfg),
+            HST_ERR_CONFIG_NOT_POSITIVE
+        );
+        assert_eq!(step(mem.ptr(), 1).0, HST_ERR_NOT_INITIALISED);
+    }
+}
+
+#[test]
+fn ffi_steps_are_the_rust_controller_s_and_faults_latch_until_reset() {
+    let cfg = default_config();
+    let mut rust = DriveController::new(cfg.to_valid_controller_config().unwrap()).unwrap();
+    let mut mem = Mem::new();
+    // SAFETY: valid memory and config.
+    assert_eq!(
+        unsafe { hst_controller_init(mem.ptr(), HST_CONTROLLER_SIZE, &cfg) },
+        HST_OK
+    );
+    // SAFETY: an initialised controller.
+    assert_eq!(unsafe { hst_controller_status(mem.ptr()) }, 0);
+    let mut saw = 0u32;
+    for pass in 0..2 {
+        for k in 0..200 {
+            let (mut m, r) = healthy(k);
+            if k == 150 {
+                m.alpha_m = 2.0; // the motor angle sensor fails
+            }
+            let want = rust.step(&Measurements::from(&m), &SpeedReference::from(&r));
+            let (code, out) = step_with(mem.ptr(), &m, &r);
+            assert_eq!(code, HST_OK);
+            assert_eq!(
+                format!("{:?}", out),
+                format!("{:?}", hst_output::from(&want))
+            );
+            assert_eq!(out.u_p.to_bits(), want.u_p.to_bits());
+            assert_eq!(out.u_m.to_bits(), want.u_m.to_bits());
+            // SAFETY: an initialised controller.
+            let (status, fault) = unsafe {
+                (
+                    hst_controller_status(mem.ptr()),
+                    hst_controller_fault(mem.ptr()),
+                )
+            };
+            assert_eq!(status, out.status);
+            assert_eq!(fault, out.fault);
+            saw |= out.status;
+            if k < 150 {
+                assert_eq!(
+                    out.status & (HST_STATUS_FAULT | HST_STATUS_REJECTED),
+                    0,
+                    "k {k}"
+                );
+                assert_eq!(out.status & HST_STATUS_SPEED_VALID != 0, k > 0, "k {k}");
+            } else {
+                assert_eq!(out.fault, HST_SENSOR_MOTOR_ANGLE);
+                assert_ne!(out.status & HST_STATUS_FAULT, 0);
+                assert_eq!(out.status & HST_STATUS_REJECTED != 0, k == 150, "k {k}");
+                assert!(out.dp_pa.is_nan() && out.omega_hat_rad_s.is_nan());
+                assert!(out.q_u_hat_m3_s.is_nan() && out.tau_u_hat_nm.is_nan());
+                assert_eq!(
+                    (out.dp_ref_pa, out.s_p_pa_s, out.s_m_rad_s2),
+                    (0.0, 0.0, 0.0)
+                );
+                assert!(out.u_p.is_finite() && out.u_m.is_finite());
+            }
+        }
+        // SAFETY: an initialised controller.
+        unsafe {
+            assert_eq!(hst_controller_reset(mem.ptr()), HST_OK);
+            assert_eq!(hst_controller_status(mem.ptr()), 0);
+            assert_eq!(hst_controller_fault(mem.ptr()), 0);
+        }
+        rust.reset();
+        let _ = pass;
+    }
+    assert_ne!(saw & HST_STATUS_SPEED_VALID, 0);
+}
+
+fn step_with(
+    c: *mut hst_controller,
+    m: &hst_measurements,
+    r: &hst_reference,
+) -> (hst_status, hst_output) {
+    let mut out = hst_output::default();
+    // SAFETY: valid pointers.
+    let code = unsafe { hst_controller_step(c, m, r, &mut out) };
+    (code, out)
+}
+
+#[test]
+fn a_copied_controller_carries_on_identically() {
+    let cfg = default_config();
+    let mut a = Mem::new();
+    // SAFETY: valid memory and config.
+    assert_eq!(
+        unsafe { hst_controller_init(a.ptr(), HST_CONTROLLER_SIZE, &cfg) },
+        HST_OK
+    );
+    for k in 0..50 {
+        assert_eq!(step(a.ptr(), k).0, HST_OK);
+    }
+    let mut b = Mem::new();
+    b.0.copy_from_slice(&a.0); // memcpy, as C would
+    for k in 50..100 {
+        let (x, y) = (step(a.ptr(), k), step(b.ptr(), k));
+        assert_eq!(format!("{x:?}"), format!("{y:?}"));
+    }
+}
+
+#[test]
+fn unaligned_inputs_and_outputs_are_fine() {
+    let cfg = default_config();
+    let mut mem = Mem::new();
+    // an hst_config at an odd address
+    let mut raw = vec![0u8; std::mem::size_of::<hst_config>() + 1];
+    let odd_cfg = raw[1..].as_mut_ptr().cast::<hst_config>();
+    // SAFETY: odd_cfg has size_of::<hst_config>() writable bytes; the API
+    // reads and writes unaligned.
+    unsafe {
+        hst_config_default(odd_cfg);
+        assert_eq!(odd_cfg.read_unaligned(), cfg);
+        assert_eq!(
+            hst_controller_init(mem.ptr(), HST_CONTROLLER_SIZE, odd_cfg),
+            HST_OK
+        );
+    }
+    let (m, r) = healthy(0);
+    let mut m_raw = vec![0u8; std::mem::size_of::<hst_measurements>() + 3];
+    let mut r_raw = vec![0u8; std::mem::size_of::<hst_reference>() + 5];
+    let mut o_raw = vec![0u8; std::mem::size_of::<hst_output>() + 7];
+    // SAFETY: each buffer has room for its struct at the odd offset.
+    unsafe {
+        let mp = m_raw[3..].as_mut_ptr().cast::<hst_measurements>();
+        let rp = r_raw[5..].as_mut_ptr().cast::<hst_reference>();
+        let op = o_raw[7..].as_mut_ptr().cast::<hst_output>();
+        mp.write_unaligned(m);
+        rp.write_unaligned(r);
+        assert_eq!(hst_controller_step(mem.ptr(), mp, rp, op), HST_OK);
+        assert!(op.read_unaligned().u_m.is_finite());
+    }
+}
