@@ -20,7 +20,8 @@
 //!   q_ck = min(G_cv (p_c − p_k), Q_c) for p_k < p_c, else 0.
 //! * Flushing valve (on the motor, as on most closed-circuit motors): the
 //!   low-pressure line drains to the case when it is above p_c,
-//!   q_fk = G_f (p_k − p_c) for the lower line k while p_k > p_c; with the
+//!   q_fk = G_f (p_k − p_c) for the lower line k while p_k > p_c (its
+//!   shuttle moves between the lines over ±1 bar of Δp); with the
 //!   check valves it holds the low line at the charge pressure both ways
 //!   (G_f = 0: no flushing valve, the low line floats above p_c).
 //! * Cross-over relief valves: q_rAB = (Q_r/Δp_o) (p_A − p_B − p_r) for
@@ -40,6 +41,9 @@ use crate::params::DriveParams;
 
 /// Atmospheric pressure, Pa (line pressures here are gauge).
 pub const ATMOSPHERE_PA: f64 = 1.0e5;
+/// Pressure difference over which the flushing valve's shuttle moves from
+/// one line to the other, Pa.
+pub const SHUTTLE_BAND_PA: f64 = 1e5;
 /// Polytropic exponent of the entrained air.
 pub const AIR_POLYTROPIC: f64 = 1.4;
 
@@ -204,14 +208,14 @@ impl TwoLineParams {
     ) -> LineFlows {
         let p = &self.base;
         let dp = x.p_a_pa - x.p_b_pa;
-        let flush = |p_low: f64| {
-            self.flushing_conductance_m3_per_s_pa * libm::fmax(p_low - p.charge_pressure_pa, 0.0)
+        // the shuttle of the flushing valve connects the low line; it moves
+        // over a band of SHUTTLE_BAND_PA around Δp = 0 (smoothly, so that no
+        // flow jumps when the lines cross)
+        let flush = |p_line: f64| {
+            self.flushing_conductance_m3_per_s_pa * libm::fmax(p_line - p.charge_pressure_pa, 0.0)
         };
-        let (flushing_a, flushing_b) = if dp < 0.0 {
-            (flush(x.p_a_pa), 0.0)
-        } else {
-            (0.0, flush(x.p_b_pa))
-        };
+        let to_a = 0.5 * (1.0 - libm::tanh(dp / SHUTTLE_BAND_PA));
+        let (flushing_a, flushing_b) = (to_a * flush(x.p_a_pa), (1.0 - to_a) * flush(x.p_b_pa));
         LineFlows {
             flushing_a,
             flushing_b,
