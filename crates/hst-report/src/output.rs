@@ -130,19 +130,11 @@ pub const COMPARISON_COLUMNS: [&str; 13] = [
     "status",
 ];
 
+/// The compared metrics: the first ten of [`hst_sim::metrics::METRIC_NAMES`]
+/// (the columns after `scenario, controller`).
 fn comparison_values(m: &Metrics) -> [f64; 10] {
-    [
-        m.omega_err_max_rad_s,
-        m.omega_err_rms_rad_s,
-        m.omega_iae,
-        m.dp_err_max_bar,
-        m.dp_err_rms_bar,
-        m.dp_iae,
-        m.chatter_u_p_per_s,
-        m.chatter_u_m_per_s,
-        m.effort_u_p,
-        m.effort_u_m,
-    ]
+    let all = hst_sim::metrics::metric_values(m);
+    core::array::from_fn(|i| all[i])
 }
 
 /// `comparison.csv`: one row per (scenario, controller).

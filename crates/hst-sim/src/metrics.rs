@@ -40,6 +40,44 @@ pub struct Metrics {
     pub tau_u_err_rms_nm: f64,
 }
 
+/// The metrics of a run as `runs.csv` and `summary.json` name them: the
+/// fields of [`Metrics`] except `from_s`, in its order.
+pub const METRIC_NAMES: [&str; 12] = [
+    "omega_err_max_rad_s",
+    "omega_err_rms_rad_s",
+    "omega_iae",
+    "dp_err_max_bar",
+    "dp_err_rms_bar",
+    "dp_iae",
+    "chatter_u_p_per_s",
+    "chatter_u_m_per_s",
+    "effort_u_p",
+    "effort_u_m",
+    "q_u_err_rms_m3_s",
+    "tau_u_err_rms_nm",
+];
+
+/// Number of metrics per run.
+pub const N_METRICS: usize = METRIC_NAMES.len();
+
+/// The values of [`METRIC_NAMES`], in that order.
+pub fn metric_values(m: &Metrics) -> [f64; N_METRICS] {
+    [
+        m.omega_err_max_rad_s,
+        m.omega_err_rms_rad_s,
+        m.omega_iae,
+        m.dp_err_max_bar,
+        m.dp_err_rms_bar,
+        m.dp_iae,
+        m.chatter_u_p_per_s,
+        m.chatter_u_m_per_s,
+        m.effort_u_p,
+        m.effort_u_m,
+        m.q_u_err_rms_m3_s,
+        m.tau_u_err_rms_nm,
+    ]
+}
+
 /// Streaming accumulator of [`Metrics`].
 #[derive(Clone, Debug, Default)]
 pub struct MetricsAccumulator {

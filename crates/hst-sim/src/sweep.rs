@@ -106,7 +106,7 @@
 //! there, each once and complete, and writes the folder an unsharded run
 //! would have written, byte for byte.
 
-use crate::metrics::{Metrics, MetricsAccumulator};
+use crate::metrics::MetricsAccumulator;
 use crate::runner::{run_with, RunError};
 use crate::scenario::{ControllerKind, Scenario, ScenarioError, ScenarioSource, BUILTIN};
 use rand::{RngCore, SeedableRng};
@@ -122,43 +122,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 
-/// The metrics of a run as `runs.csv` and `summary.json` name them: the
-/// fields of [`Metrics`] except `from_s`, in its order.
-pub const METRIC_NAMES: [&str; 12] = [
-    "omega_err_max_rad_s",
-    "omega_err_rms_rad_s",
-    "omega_iae",
-    "dp_err_max_bar",
-    "dp_err_rms_bar",
-    "dp_iae",
-    "chatter_u_p_per_s",
-    "chatter_u_m_per_s",
-    "effort_u_p",
-    "effort_u_m",
-    "q_u_err_rms_m3_s",
-    "tau_u_err_rms_nm",
-];
-
-/// Number of metrics per run.
-pub const N_METRICS: usize = METRIC_NAMES.len();
-
-/// The values of [`METRIC_NAMES`], in that order.
-pub fn metric_values(m: &Metrics) -> [f64; N_METRICS] {
-    [
-        m.omega_err_max_rad_s,
-        m.omega_err_rms_rad_s,
-        m.omega_iae,
-        m.dp_err_max_bar,
-        m.dp_err_rms_bar,
-        m.dp_iae,
-        m.chatter_u_p_per_s,
-        m.chatter_u_m_per_s,
-        m.effort_u_p,
-        m.effort_u_m,
-        m.q_u_err_rms_m3_s,
-        m.tau_u_err_rms_nm,
-    ]
-}
+pub use crate::metrics::{metric_values, METRIC_NAMES, N_METRICS};
 
 /// The position of a metric in [`METRIC_NAMES`].
 pub fn metric_index(name: &str) -> Option<usize> {
@@ -2081,6 +2045,7 @@ impl Summary {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::metrics::Metrics;
 
     #[test]
     fn metric_names_are_the_fields_of_metrics_json_but_from_s() {
