@@ -632,7 +632,7 @@ fn run_cli() -> anyhow::Result<()> {
             println!("scenarios:");
             for (name, text) in BUILTIN {
                 let sc = Scenario::from_toml(text, name, &[])?;
-                println!("  {name:<12} {}", sc.description);
+                println!("  {name:<16} {}", sc.description);
             }
             println!("controllers (controller.kind):");
             for k in ControllerKind::CLOSED_LOOP
