@@ -273,7 +273,7 @@ fn cmd_tune(
         std::fs::create_dir_all(parent)
             .with_context(|| format!("cannot create {}", parent.display()))?;
     }
-    hst_report::atomic::write_atomic(&path, fragment.as_bytes())
+    hst_sim::atomic::write_atomic(&path, fragment.as_bytes())
         .with_context(|| format!("cannot write {}", path.display()))?;
     println!(
         "tuned {} on {}: J {:.4} -> {:.4} in {} gain sets ({:.1} s); wrote {}",
@@ -376,7 +376,7 @@ fn cmd_compare(
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let write = |file: &str, bytes: &[u8]| {
         let path = out.join(file);
-        hst_report::atomic::write_atomic(&path, bytes)
+        hst_sim::atomic::write_atomic(&path, bytes)
             .with_context(|| format!("cannot write {}", path.display()))
     };
     write(

@@ -45,7 +45,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{register_font, FontStyle};
 
-use crate::atomic::write_atomic;
+use hst_sim::atomic::write_atomic;
 
 /// File stems of the paper's figures, in order (Fig. 5 … Fig. 9).
 pub const PAPER_FIGURE_STEMS: [&str; 5] = [

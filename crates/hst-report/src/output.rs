@@ -2,9 +2,9 @@
 //! resolved scenario, every key, to rerun it exactly), the paper's figures,
 //! and the summary table for the terminal. Every file is written atomically.
 
-use crate::atomic::write_atomic;
 use crate::figures::{write_paper_figures, FigureError};
 use crate::report::RunRecord;
+use hst_sim::atomic::write_atomic;
 use hst_sim::metrics::Metrics;
 use hst_sim::scenario::{Disturbance, Scenario};
 use hst_sim::trace::{TraceRow, TRACE_COLUMNS};

@@ -19,8 +19,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use crate::atomic::write_atomic;
 use crate::figures::{create_dir, encode_png, ensure_font, FigureError, FONT};
+use hst_sim::atomic::write_atomic;
 
 /// The metrics of the histogram panels, in order.
 pub const HISTOGRAM_METRICS: [&str; 6] = [

@@ -4,6 +4,7 @@
 //! scenarios as TOML ([`scenario`], [`vehicle`]), the sensors ([`sensors`]),
 //! the sampled-data loop ([`runner`]) and the figures of merit ([`metrics`]).
 
+pub mod atomic;
 pub mod metrics;
 pub mod runner;
 pub mod scenario;

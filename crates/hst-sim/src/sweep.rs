@@ -116,7 +116,7 @@ use serde::de::{self, Deserializer, IgnoredAny, MapAccess, SeqAccess, Visitor};
 use serde::{Deserialize, Serialize, Serializer};
 use std::collections::BTreeMap;
 use std::fmt;
-use std::fs::{self, File, OpenOptions};
+use std::fs::{self, OpenOptions};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -1263,25 +1263,9 @@ pub const SCENARIO_FILE: &str = "scenario.toml";
 /// See the module documentation.
 pub const CAMPAIGN_FILE: &str = "campaign.json";
 
-/// Writes `bytes` to `path` through a temporary file in the same folder,
-/// synced, then renamed: the file appears complete or not at all.
+/// [`crate::atomic::write_atomic`], the error naming the file.
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
-    let tmp = path.with_file_name(format!(
-        ".{}.tmp-{}",
-        name.unwrap_or_default(),
-        std::process::id()
-    ));
-    let result = (|| {
-        let mut f = File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    result.map_err(io_err("write", path))
+    crate::atomic::write_atomic(path, bytes).map_err(io_err("write", path))
 }
 
 fn dir_entries(dir: &Path) -> Result<Vec<String>, SweepError> {
