@@ -1,18 +1,10 @@
 //! The `hst` binary end to end: outputs, listing, showing, exit statuses.
 
+mod common;
+
+use common::{assert_input_error, hst, stderr};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn hst(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hst"))
-        .args(args)
-        .output()
-        .expect("hst runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use std::process::{Command, Stdio};
 
 #[test]
 fn run_writes_trace_metrics_scenario_and_figures() {
@@ -129,14 +121,6 @@ fn list_and_show() {
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("duration_s = 3.5"));
     assert!(text.contains("[truth.scale]") && text.contains("vehicle_mass_kg = 1.1"));
-}
-
-fn assert_input_error(args: &[&str], needle: &str) {
-    let o = hst(args);
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
-    let e = stderr(&o);
-    assert!(e.contains(needle), "{args:?}: {e}");
-    assert!(!e.contains("panicked"), "{e}");
 }
 
 #[test]
@@ -305,4 +289,22 @@ fn tune_writes_a_fragment_that_a_scenario_includes() {
         ],
         "too small",
     );
+}
+
+/// `hst list | head -1` and the like: the reader closes the pipe before hst
+/// has written; hst ends quietly with status 0 instead of panicking.
+#[test]
+fn a_closed_stdout_ends_quietly() {
+    for args in [&["list"][..], &["show", "paper"], &["sweep", "--list"]] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_hst"))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("hst starts");
+        drop(child.stdout.take()); // the reader is gone before hst writes
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
+        assert!(o.stderr.is_empty(), "{args:?}: {}", stderr(&o));
+    }
 }

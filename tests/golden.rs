@@ -9,24 +9,12 @@
 //! `tests/golden/*-scenario.toml` are `scenario.toml` files written by an
 //! earlier release: they must still run and reproduce their trace.
 
+mod common;
+
+use common::hst_ok as hst;
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn hst(args: &[&str]) -> Vec<u8> {
-    let o = Command::new(env!("CARGO_BIN_EXE_hst"))
-        .args(args)
-        .output()
-        .expect("hst runs");
-    assert!(
-        o.status.success(),
-        "hst {}: {}",
-        args.join(" "),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o.stdout
-}
 
 fn hex(bytes: &[u8]) -> String {
     Sha256::digest(bytes)

@@ -2,24 +2,12 @@
 //! resumed equals an uninterrupted one, Ctrl-C stops cleanly, shards merge
 //! into the unsharded campaign, bad input is exit status 2.
 
+mod common;
+
+use common::{hst, p, stderr};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn hst(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hst"))
-        .args(args)
-        .output()
-        .expect("hst runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn p(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
 
 /// 600 runs of 2 s (about 0.3 s on two cores in release).
 const LONG: &str = r#"

@@ -1,4 +1,4 @@
-//! Each claim of `shared/design/paper-notes.md` §1–3, checked.
+//! Each claim of `docs/paper-notes.md` §1–3, checked.
 
 use approx::assert_relative_eq;
 use hst_core::controller::{ControllerConfig, DriveController, Law, Measurements};

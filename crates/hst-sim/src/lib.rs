@@ -5,6 +5,7 @@
 //! the sampled-data loop ([`runner`]) and the figures of merit ([`metrics`]).
 
 pub mod atomic;
+pub mod compare;
 pub mod metrics;
 pub mod runner;
 pub mod scenario;

@@ -5,15 +5,19 @@
 //! `hst compare` fair:
 //!
 //! * the gains are searched in log space (all are positive), starting from
-//!   the kind's current gains with a simplex of factor-2 steps, restarted
-//!   from the best point whenever the simplex has converged, until the
-//!   budget is spent;
+//!   the kind's shipped tuned gains or from the scenarios' own gains
+//!   ([`TuneStart`]) with a simplex of factor-2 steps, restarted from the
+//!   best point whenever the simplex has converged, until the budget is
+//!   spent;
 //! * the cost of a gain set is the mean over the scenarios of
 //!   J = IAE_ω/0.1 rad + IAE_Δp/(1 bar·s) + w_c (chatter_P + chatter_M),
 //!   w_c = 0.002 s by default ([`CostWeights`]); a run that diverges at t
 //!   costs 1000 (2 − t/T), so that the search still sees which way is better;
 //! * the budget is the number of gain sets evaluated (each one run per
-//!   scenario), the same for every kind.
+//!   scenario), the same for every kind;
+//! * the result is rounded to four significant digits (a gain is not known
+//!   better than that) and its cost evaluated once more: the J that
+//!   [`gains_fragment`] writes in its header is the J of the gains below it.
 //!
 //! The front end every controller shares (encoder speed estimator) is not
 //! tuned; the observer gains are tuned for the kinds whose law uses the
@@ -50,6 +54,17 @@ impl Default for CostWeights {
 
 /// The cost of a failed run.
 pub const FAILED_RUN_COST: f64 = 1000.0;
+
+impl std::fmt::Display for CostWeights {
+    /// The cost as a formula, for the header of a gains fragment.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "J = mean over scenarios of IAE_w/{} rad + IAE_dp/({} bar s) + {} s (chatter_u_p + chatter_u_m)",
+            self.omega_iae_scale_rad, self.dp_iae_scale_bar_s, self.chatter_weight_s
+        )
+    }
+}
 
 impl CostWeights {
     /// J of one run's metrics.
@@ -133,7 +148,7 @@ pub enum TuneError {
     #[error("controller kind `{0}` has no gains to tune")]
     NotTunable(&'static str),
     /// The budget is too small for the number of gains.
-    #[error("--budget {budget} is too small: {needed} evaluations are needed to start the simplex for {keys} gains")]
+    #[error("a budget of {budget} gain sets is too small: {needed} are needed to start the simplex for {keys} gains")]
     BudgetTooSmall {
         /// Given.
         budget: usize,
@@ -145,9 +160,44 @@ pub enum TuneError {
     /// A scenario key to tune is not a positive number.
     #[error("`{0}` is not a positive number in the scenario; it cannot be tuned in log space")]
     BadStart(String),
+    /// The chattering weight is negative or not finite.
+    #[error("chattering weight {0}: must be a finite number of at least 0 (s)")]
+    BadWeight(f64),
     /// The optimiser failed.
     #[error("optimiser: {0}")]
     Optimiser(String),
+}
+
+impl TuneError {
+    /// Whether the error is the user's input (exit status 2) rather than a
+    /// failure of the search.
+    pub fn is_input(&self) -> bool {
+        !matches!(self, Self::Optimiser(_))
+    }
+}
+
+/// Where the search starts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TuneStart {
+    /// The kind's shipped tuned gains (`gains/<kind>.toml`) on the scenarios.
+    #[default]
+    Shipped,
+    /// The scenarios' own gains: for the built-in scenarios the defaults of
+    /// `hst show`. The shipped gains in `gains/` are tuned from here.
+    Scenario,
+}
+
+impl TuneStart {
+    /// Every start, in order.
+    pub const ALL: [TuneStart; 2] = [TuneStart::Shipped, TuneStart::Scenario];
+
+    /// The name (`shipped`, `scenario`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Shipped => "shipped",
+            Self::Scenario => "scenario",
+        }
+    }
 }
 
 /// What to tune.
@@ -157,6 +207,8 @@ pub struct TuneSpec {
     pub scenarios: Vec<ScenarioSource>,
     /// The kind whose gains are tuned.
     pub kind: ControllerKind,
+    /// Where the search starts.
+    pub start: TuneStart,
     /// Number of gain sets to evaluate.
     pub budget: usize,
     /// Overrides applied to every scenario (e.g. the noise seed).
@@ -168,14 +220,65 @@ pub struct TuneSpec {
 /// The outcome of a tuning run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TuneResult {
-    /// The tuned keys and their best values.
+    /// The tuned keys and their best values, rounded to four significant digits.
     pub gains: Vec<(String, f64)>,
     /// Cost at the start.
     pub initial_cost: f64,
-    /// Best cost found.
+    /// Best cost the search found (unrounded gains).
     pub best_cost: f64,
-    /// Gain sets evaluated.
+    /// Cost of [`Self::gains`] as rounded: what a scenario including them gets.
+    pub cost: f64,
+    /// Gain sets evaluated by the search (the evaluation of the rounded gains not counted).
     pub evaluations: usize,
+}
+
+impl TuneSpec {
+    /// A scenario of the spec with the start's gains, then the overrides.
+    fn scenario(
+        &self,
+        src: &ScenarioSource,
+        overrides: &[String],
+    ) -> Result<Scenario, ScenarioError> {
+        match self.start {
+            TuneStart::Shipped => src.with_tuned_gains(self.kind)?.build(overrides),
+            TuneStart::Scenario => {
+                let mut all = vec![format!("controller.kind={}", self.kind.name())];
+                all.extend_from_slice(overrides);
+                src.build(&all)
+            }
+        }
+    }
+
+    /// The cost of gains (`key`, value) on the spec's scenarios: the mean of
+    /// J over them, with the spec's overrides below the gains.
+    pub fn cost(&self, gains: &[(String, f64)]) -> f64 {
+        let mut overrides = self.overrides.clone();
+        overrides.extend(gains.iter().map(|(key, v)| format!("{key}={v:e}")));
+        let costs: Vec<f64> = self
+            .scenarios
+            .par_iter()
+            .map(|src| {
+                let Ok(sc) = self.scenario(src, &overrides) else {
+                    return FAILED_RUN_COST;
+                };
+                let mut acc = MetricsAccumulator::new(sc.metrics.from_s);
+                match run_with(&sc, |r| acc.push(r)) {
+                    Ok(_) => self.weights.cost(&acc.finish()),
+                    // the earlier a run fails, the worse: the search can still tell
+                    Err(RunError::Diverged { t_s, .. }) => {
+                        FAILED_RUN_COST * (2.0 - t_s / sc.duration_s)
+                    }
+                    Err(_) => 2.0 * FAILED_RUN_COST,
+                }
+            })
+            .collect();
+        costs.iter().sum::<f64>() / costs.len().max(1) as f64
+    }
+}
+
+/// `value` to four significant digits, as a gains fragment writes it.
+pub fn round_gain(value: f64) -> f64 {
+    format!("{value:.3e}").parse().unwrap_or(value)
 }
 
 struct Evaluation<'a> {
@@ -194,39 +297,13 @@ struct Record {
 }
 
 impl Evaluation<'_> {
-    fn overrides(&self, x: &[f64]) -> Vec<String> {
-        let mut o = self.spec.overrides.clone();
-        for ((key, x0), xi) in self.keys.iter().zip(&self.start).zip(x) {
-            o.push(format!("{key}={:e}", x0 * xi.exp()));
-        }
-        o
-    }
-
-    fn cost_of(&self, x: &[f64]) -> f64 {
-        let overrides = self.overrides(x);
-        let costs: Vec<f64> = self
-            .spec
-            .scenarios
-            .par_iter()
-            .map(|src| {
-                let Ok(sc) = src
-                    .with_tuned_gains(self.spec.kind)
-                    .and_then(|s| s.build(&overrides))
-                else {
-                    return FAILED_RUN_COST;
-                };
-                let mut acc = MetricsAccumulator::new(sc.metrics.from_s);
-                match run_with(&sc, |r| acc.push(r)) {
-                    Ok(_) => self.spec.weights.cost(&acc.finish()),
-                    // the earlier a run fails, the worse: the search can still tell
-                    Err(RunError::Diverged { t_s, .. }) => {
-                        FAILED_RUN_COST * (2.0 - t_s / sc.duration_s)
-                    }
-                    Err(_) => 2.0 * FAILED_RUN_COST,
-                }
-            })
-            .collect();
-        costs.iter().sum::<f64>() / costs.len().max(1) as f64
+    fn gains(&self, x: &[f64]) -> Vec<(String, f64)> {
+        self.keys
+            .iter()
+            .zip(&self.start)
+            .zip(x)
+            .map(|((key, x0), xi)| (key.to_string(), x0 * xi.exp()))
+            .collect()
     }
 }
 
@@ -241,7 +318,7 @@ impl CostFunction for Evaluation<'_> {
                 return Err(Error::msg("budget exhausted"));
             }
         }
-        let j = self.cost_of(x);
+        let j = self.spec.cost(&self.gains(x));
         let mut rec = self.record.lock().map_err(|_| Error::msg("poisoned"))?;
         rec.evaluations += 1;
         rec.first_cost.get_or_insert(j);
@@ -273,12 +350,16 @@ pub fn tune(
             keys: keys.len(),
         });
     }
-    let first = spec
-        .scenarios
-        .first()
-        .ok_or_else(|| TuneError::Optimiser("no scenario".into()))?
-        .with_tuned_gains(spec.kind)?
-        .build(&spec.overrides)?;
+    if !(spec.weights.chatter_weight_s.is_finite() && spec.weights.chatter_weight_s >= 0.0) {
+        return Err(TuneError::BadWeight(spec.weights.chatter_weight_s));
+    }
+    // every scenario is checked now, so that bad input is reported before the search
+    let mut first = None;
+    for src in &spec.scenarios {
+        let sc = spec.scenario(src, &spec.overrides)?;
+        first.get_or_insert(sc);
+    }
+    let first = first.ok_or_else(|| TuneError::Optimiser("no scenario".into()))?;
     let mut start = Vec::with_capacity(keys.len());
     for key in keys {
         match value_of(&first, key) {
@@ -341,22 +422,31 @@ pub fn tune(
     let (x, best_cost) = rec
         .best
         .ok_or_else(|| TuneError::Optimiser("nothing evaluated".into()))?;
+    let gains: Vec<(String, f64)> = keys
+        .iter()
+        .zip(&start)
+        .zip(&x)
+        .map(|((k, x0), xi)| (k.to_string(), round_gain(x0 * xi.exp())))
+        .collect();
     Ok(TuneResult {
-        gains: keys
-            .iter()
-            .zip(&start)
-            .zip(&x)
-            .map(|((k, x0), xi)| (k.to_string(), x0 * xi.exp()))
-            .collect(),
+        cost: spec.cost(&gains),
+        gains,
         initial_cost: rec.first_cost.unwrap_or(best_cost),
         best_cost,
         evaluations: rec.evaluations,
     })
 }
 
+/// The header line that states the cost of the gains below it, as
+/// [`gains_fragment`] writes it and [`stated_costs`] reads it back.
+const COST_LINE: &str = "J at the start -> with the gains below:";
+
 /// The tuned gains as a TOML fragment a scenario can include
-/// (`include = ["file.toml"]`), with a header saying how they were obtained.
-pub fn gains_fragment(kind: ControllerKind, result: &TuneResult, header: &str) -> String {
+/// (`include = ["file.toml"]`), with a header saying how they were obtained:
+/// `command` (how to repeat it), the start, the cost formula, the cost at
+/// the start and with the gains as written, the tuned keys.
+pub fn gains_fragment(spec: &TuneSpec, result: &TuneResult, command: &str) -> String {
+    let kind = spec.kind;
     let mut root = toml::Table::new();
     let mut controller = toml::Table::new();
     controller.insert("kind".into(), toml::Value::String(kind.name().into()));
@@ -368,14 +458,31 @@ pub fn gains_fragment(kind: ControllerKind, result: &TuneResult, header: &str) -
                 .entry(section.to_string())
                 .or_insert_with(|| toml::Value::Table(toml::Table::new()));
             if let toml::Value::Table(t) = entry {
-                // four significant digits: a gain is not known better than that
-                let rounded: f64 = format!("{value:.3e}").parse().unwrap_or(*value);
-                t.insert(name.to_string(), toml::Value::Float(rounded));
+                t.insert(name.to_string(), toml::Value::Float(*value));
             }
         }
     }
     root.insert("controller".into(), toml::Value::Table(controller));
     let body = toml::to_string(&root).unwrap_or_default();
+    let start = match spec.start {
+        TuneStart::Shipped => "the shipped tuned gains",
+        TuneStart::Scenario => "the scenarios' own gains",
+    };
+    let header = format!(
+        "Tuned gains of `{}`, written by `hst tune`:\n\
+         {command}\n\
+         Nelder-Mead in log space from {start}, {} gain sets, each run on every scenario.\n\
+         {}\n\
+         {COST_LINE} {:.4} -> {:.4} (search best {:.4}; gains rounded to 4 digits).\n\
+         Tuned keys: {}",
+        kind.name(),
+        result.evaluations,
+        spec.weights,
+        result.initial_cost,
+        result.cost,
+        result.best_cost,
+        tuned_keys(kind).join(", "),
+    );
     let mut out = String::new();
     for line in header.lines() {
         out.push_str("# ");
@@ -384,4 +491,24 @@ pub fn gains_fragment(kind: ControllerKind, result: &TuneResult, header: &str) -
     }
     out.push_str(&body);
     out
+}
+
+/// The costs a gains fragment's header states: (at the start, with its gains).
+pub fn stated_costs(fragment: &str) -> Option<(f64, f64)> {
+    let line = fragment
+        .lines()
+        .find_map(|l| l.strip_prefix("# ")?.strip_prefix(COST_LINE))?;
+    let mut words = line.split_whitespace();
+    let start = words.next()?.parse().ok()?;
+    words.next().filter(|w| *w == "->")?;
+    let with_gains = words.next()?.parse().ok()?;
+    Some((start, with_gains))
+}
+
+/// Writes a gains fragment to `path` atomically, creating its folder.
+pub fn write_fragment(path: &std::path::Path, fragment: &str) -> std::io::Result<()> {
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)?;
+    }
+    crate::atomic::write_atomic(path, fragment.as_bytes())
 }

@@ -4,12 +4,13 @@
 use hst_sim::metrics::metrics;
 use hst_sim::runner::run;
 use hst_sim::scenario::{ControllerKind, ScenarioSource};
-use hst_sim::tune::{tune, tuned_keys, CostWeights, TuneError, TuneSpec};
+use hst_sim::tune::{tune, tuned_keys, CostWeights, TuneError, TuneSpec, TuneStart};
 
 fn spec(kind: ControllerKind, budget: usize) -> TuneSpec {
     TuneSpec {
         scenarios: vec![ScenarioSource::builtin("paper").unwrap().unwrap()],
         kind,
+        start: TuneStart::Shipped,
         budget,
         overrides: vec!["duration_s=3.0".into(), "sensors.seed=2".into()],
         weights: CostWeights::default(),

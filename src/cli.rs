@@ -1,0 +1,163 @@
+//! The command line: one `#[derive(Args)]` struct per command. Parsing here
+//! only checks what the user typed; the work is done by the library crates.
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use hst_sim::tune::{CostWeights, TuneStart};
+use std::path::PathBuf;
+
+/// `hst`: simulation and robust control of hydrostatic drive trains.
+#[derive(Parser)]
+#[command(
+    name = "hst",
+    version,
+    about = "Simulation and robust control of hydrostatic drive trains"
+)]
+pub struct Cli {
+    /// The command.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The commands.
+#[derive(Subcommand)]
+pub enum Command {
+    /// Run a scenario (a built-in name or a TOML file) and write its outputs.
+    Run(RunArgs),
+    /// List the built-in scenarios and controller kinds.
+    List,
+    /// Print a scenario as complete TOML with every key, ready to copy and edit.
+    Show(ShowArgs),
+    /// Tune a controller's gains (Nelder–Mead) against the cost over one or more scenarios.
+    Tune(TuneArgs),
+    /// Run controllers on scenarios with the same seed and compare them.
+    Compare(CompareArgs),
+    /// Run a campaign: Monte Carlo draws and grids over scenario keys, metrics of every run.
+    Sweep(SweepArgs),
+    /// Combine the folders of `hst sweep --shard K/N`, K = 1..N, into one campaign.
+    Merge(MergeArgs),
+}
+
+/// `--set KEY=VALUE`, repeatable: scenario keys overridden on top of the file.
+#[derive(Args)]
+pub struct Overrides {
+    /// Override a key: --set controller.sample_time_s=0.002 (value parsed as TOML, a bare word as a string).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// `hst run`.
+#[derive(Args)]
+pub struct RunArgs {
+    /// Built-in scenario name or path to a TOML file.
+    #[arg(default_value = "paper")]
+    pub scenario: String,
+    #[command(flatten)]
+    pub overrides: Overrides,
+    /// Output directory (default: out/<name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `hst show`.
+#[derive(Args)]
+pub struct ShowArgs {
+    /// Built-in scenario name or path to a TOML file.
+    pub scenario: String,
+    #[command(flatten)]
+    pub overrides: Overrides,
+}
+
+/// Where `hst tune` starts its search.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum StartArg {
+    /// The kind's shipped tuned gains (gains/<kind>.toml).
+    Shipped,
+    /// The scenarios' own gains (for the built-ins: the defaults of `hst show`); the shipped gains are tuned from here.
+    Scenario,
+}
+
+impl From<StartArg> for TuneStart {
+    fn from(s: StartArg) -> Self {
+        match s {
+            StartArg::Shipped => TuneStart::Shipped,
+            StartArg::Scenario => TuneStart::Scenario,
+        }
+    }
+}
+
+/// `hst tune`.
+#[derive(Args)]
+pub struct TuneArgs {
+    /// Scenarios the cost is averaged over (built-in names or files).
+    #[arg(required = true)]
+    pub scenarios: Vec<String>,
+    /// Controller kind to tune.
+    #[arg(long)]
+    pub controller: String,
+    /// Where the search starts.
+    #[arg(long, value_enum, default_value = "shipped")]
+    pub start: StartArg,
+    /// Gain sets to evaluate (each runs every scenario once).
+    #[arg(long, default_value_t = 400)]
+    pub budget: usize,
+    /// Weight of the chattering indices in the cost, s.
+    #[arg(long, default_value_t = CostWeights::default().chatter_weight_s)]
+    pub chatter_weight: f64,
+    #[command(flatten)]
+    pub overrides: Overrides,
+    /// Where to write the TOML fragment (default: out/tune/<kind>.toml).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `hst compare`.
+#[derive(Args)]
+pub struct CompareArgs {
+    /// Scenarios (default: every built-in closed-loop study).
+    pub scenarios: Vec<String>,
+    /// Comma-separated controller kinds (default: every closed-loop kind).
+    #[arg(long, value_delimiter = ',')]
+    pub controllers: Vec<String>,
+    #[command(flatten)]
+    pub overrides: Overrides,
+    /// Output directory.
+    #[arg(long, default_value = "out/compare")]
+    pub out: PathBuf,
+}
+
+/// `hst sweep`.
+#[derive(Args)]
+pub struct SweepArgs {
+    /// A built-in sweep (see --list) or a sweep spec file (TOML).
+    #[arg(required_unless_present = "list")]
+    pub spec: Option<String>,
+    /// Output directory (default: out/sweep/<name>, or out/sweep/<name>.shard-K-of-N).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Continue the campaign in --out where it stopped (starts it if --out is new or empty).
+    #[arg(long)]
+    pub resume: bool,
+    /// Run only the runs i with i mod N = K-1 (K = 1..N); `hst merge` combines the N folders.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// List the built-in sweeps.
+    #[arg(long)]
+    pub list: bool,
+    /// Print the scenario of run INDEX as complete TOML (for `hst run`) and run nothing.
+    #[arg(long, value_name = "INDEX")]
+    pub show_run: Option<u64>,
+}
+
+/// `hst merge`.
+#[derive(Args)]
+pub struct MergeArgs {
+    /// Output directory (new or empty).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The shard folders, all N of them, in any order.
+    #[arg(required = true)]
+    pub shards: Vec<PathBuf>,
+}

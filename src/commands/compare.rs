@@ -1,0 +1,37 @@
+//! `hst compare`: [`hst_sim::compare`] runs, [`hst_report::comparison`] writes.
+
+use super::{kind_arg, out, scenario_arg};
+use crate::cli::CompareArgs;
+use hst_sim::compare::{default_scenarios, Comparison};
+use hst_sim::scenario::ControllerKind;
+
+/// Compares, writes the folder, prints the table.
+pub fn compare(args: &CompareArgs) -> anyhow::Result<()> {
+    let names: Vec<String> = if args.scenarios.is_empty() {
+        default_scenarios().into_iter().map(String::from).collect()
+    } else {
+        args.scenarios.clone()
+    };
+    let kinds: Vec<ControllerKind> = if args.controllers.is_empty() {
+        ControllerKind::CLOSED_LOOP.to_vec()
+    } else {
+        args.controllers
+            .iter()
+            .map(|c| kind_arg(c))
+            .collect::<anyhow::Result<_>>()?
+    };
+    let scenarios = names
+        .iter()
+        .map(|n| scenario_arg(n))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let comparison = Comparison::new(&scenarios, &kinds, &args.overrides.set)?;
+    let runs = comparison.run();
+    hst_report::comparison::write_comparison(&args.out, &runs, comparison.kinds())?;
+    let records: Vec<_> = runs.iter().map(hst_report::comparison::record).collect();
+    out!("{}", hst_report::output::comparison_table(&records));
+    out!(
+        "wrote comparison.csv, comparison.json, overlay figures and report.html to {}\n",
+        args.out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,128 @@
+//! The commands: each resolves its arguments, calls the library crate that
+//! owns the work, and prints the outcome. Everything printed to stdout goes
+//! through [`out!`], so that a closed pipe ends the program quietly.
+
+pub mod compare;
+pub mod run;
+pub mod sweep;
+pub mod tune;
+
+use crate::cli::ShowArgs;
+use hst_sim::compare::CompareError;
+use hst_sim::scenario::{ControllerKind, Scenario, ScenarioError, ScenarioSource, BUILTIN};
+use hst_sim::sweep::SweepError;
+use hst_sim::tune::TuneError;
+use std::path::PathBuf;
+
+/// `write!` to stdout, returning from the command with the error if stdout
+/// is closed.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout().lock(), $($arg)*)?
+    }};
+}
+pub(crate) use out;
+
+/// An error in what the user typed, found by the binary itself: exit status 2.
+#[derive(Debug)]
+pub struct InputError(pub String);
+
+impl std::fmt::Display for InputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for InputError {}
+
+/// An [`InputError`] as an `anyhow::Error`.
+pub fn input(message: impl Into<String>) -> anyhow::Error {
+    anyhow::Error::new(InputError(message.into()))
+}
+
+/// 2 if anything in the chain is the user's input, else 1.
+pub fn exit_status(e: &anyhow::Error) -> u8 {
+    let input = e.chain().any(|c| {
+        c.is::<InputError>()
+            || c.is::<ScenarioError>()
+            || c.downcast_ref::<SweepError>()
+                .is_some_and(SweepError::is_input)
+            || c.downcast_ref::<TuneError>()
+                .is_some_and(TuneError::is_input)
+            || c.downcast_ref::<CompareError>()
+                .is_some_and(CompareError::is_input)
+    });
+    if input {
+        2
+    } else {
+        1
+    }
+}
+
+/// Whether the error is stdout closed by the reader (`hst … | head`).
+pub fn is_closed_stdout(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
+/// Resolves a scenario argument: a built-in name, else a file path. Returns
+/// the short name (for output directories and tables) and the source.
+pub fn scenario_arg(arg: &str) -> anyhow::Result<(String, ScenarioSource)> {
+    if let Some(result) = ScenarioSource::builtin(arg) {
+        return Ok((arg.to_string(), result?));
+    }
+    let path = PathBuf::from(arg);
+    if !path.exists() {
+        let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
+        return Err(input(format!(
+            "`{arg}` is neither a built-in scenario ({}) nor a file",
+            names.join(", ")
+        )));
+    }
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "scenario".into());
+    Ok((name, ScenarioSource::file(&path)?))
+}
+
+/// A controller kind by name.
+pub fn kind_arg(name: &str) -> anyhow::Result<ControllerKind> {
+    ControllerKind::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = ControllerKind::CLOSED_LOOP
+            .iter()
+            .map(|k| k.name())
+            .collect();
+        input(format!(
+            "unknown controller `{name}` (one of {})",
+            names.join(", ")
+        ))
+    })
+}
+
+/// `hst list`.
+pub fn list() -> anyhow::Result<()> {
+    out!("scenarios:\n");
+    for (name, text) in BUILTIN {
+        let sc = Scenario::from_toml(text, name, &[])?;
+        out!("  {name:<16} {}\n", sc.description);
+    }
+    out!("controllers (controller.kind):\n");
+    for k in ControllerKind::CLOSED_LOOP
+        .into_iter()
+        .chain([ControllerKind::OpenLoop])
+    {
+        out!("  {}\n", k.name());
+    }
+    Ok(())
+}
+
+/// `hst show`.
+pub fn show(args: &ShowArgs) -> anyhow::Result<()> {
+    let (_, src) = scenario_arg(&args.scenario)?;
+    out!("{}", src.build(&args.overrides.set)?.to_toml());
+    Ok(())
+}

@@ -1,0 +1,205 @@
+//! `hst sweep` and `hst merge`: worker threads, Ctrl-C and a progress bar
+//! around [`hst_sim::sweep`], figures by [`hst_report::sweep_figures`].
+
+use super::{input, out};
+use crate::cli::{MergeArgs, SweepArgs};
+use anyhow::Context;
+use hst_sim::sweep::{
+    run_sweep, Shard, Sweep, SweepOptions, SweepOutcome, SweepProgress, BUILTIN_SWEEPS,
+};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+/// Set by Ctrl-C: the sweep starts no more runs.
+static SWEEP_CANCEL: AtomicBool = AtomicBool::new(false);
+
+/// Resolves a sweep argument: a built-in sweep, else a spec file.
+fn sweep_arg(arg: &str) -> anyhow::Result<(String, Sweep)> {
+    if let Some(result) = Sweep::builtin(arg) {
+        return Ok((arg.to_string(), result?));
+    }
+    let path = PathBuf::from(arg);
+    if !path.is_file() {
+        let names: Vec<&str> = BUILTIN_SWEEPS.iter().map(|(n, _)| *n).collect();
+        return Err(input(format!(
+            "`{arg}` is neither a built-in sweep ({}) nor a file",
+            names.join(", ")
+        )));
+    }
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "sweep".into());
+    Ok((name, Sweep::file(&path)?))
+}
+
+/// `hst sweep --list`.
+fn list() -> anyhow::Result<()> {
+    out!("sweeps (hst sweep NAME; the spec: sweeps/NAME.toml):\n");
+    for (name, _) in BUILTIN_SWEEPS {
+        let (_, sweep) = sweep_arg(name)?;
+        out!(
+            "  {name:<28} {:>6} runs  {}\n",
+            sweep.total_runs(),
+            sweep.spec().description
+        );
+    }
+    Ok(())
+}
+
+/// `hst sweep`: lists, shows one run's scenario, or runs the campaign.
+pub fn sweep(args: &SweepArgs) -> anyhow::Result<()> {
+    if args.list {
+        return list();
+    }
+    let Some(arg) = args.spec.as_deref() else {
+        return Err(input(
+            "a sweep spec is needed: a file, or a built-in (hst sweep --list)",
+        ));
+    };
+    let (name, sweep) = sweep_arg(arg)?;
+    if let Some(index) = args.show_run {
+        if index >= sweep.total_runs() {
+            return Err(input(format!(
+                "--show-run {index}: the campaign has runs 0 to {}",
+                sweep.total_runs().saturating_sub(1)
+            )));
+        }
+        let sc = sweep.scenario_of(index)?;
+        out!(
+            "# run {index} of the sweep {name} (hst sweep {arg} --show-run {index})\n{}",
+            sc.to_toml()
+        );
+        return Ok(());
+    }
+    let shard = match args.shard.as_deref() {
+        Some(s) => Shard::parse(s).map_err(input)?,
+        None => Shard::WHOLE,
+    };
+    let dir = args.out.clone().unwrap_or_else(|| {
+        let base = PathBuf::from("out/sweep");
+        if shard == Shard::WHOLE {
+            base.join(&name)
+        } else {
+            base.join(format!("{name}.shard-{}-of-{}", shard.index, shard.count))
+        }
+    });
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = args.threads {
+        if n == 0 {
+            return Err(input("--threads 0: needs at least 1"));
+        }
+        pool = pool.num_threads(n);
+    }
+    let pool = pool.build().context("cannot start the worker threads")?;
+    // Ctrl-C: finish and write the runs in progress, then stop; twice: at once.
+    let _ = ctrlc::set_handler(|| {
+        if SWEEP_CANCEL.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\nstopping: writing the runs in progress (Ctrl-C again to stop at once)");
+    });
+    let shard_runs = shard.len(sweep.total_runs());
+    out!(
+        "sweep {name}: {} runs ({} grid points x {} draws){}, {} threads, in {}\n",
+        sweep.total_runs(),
+        sweep.grid_points(),
+        sweep.draws(),
+        if shard == Shard::WHOLE {
+            String::new()
+        } else {
+            format!("; shard {shard}: {shard_runs} of them")
+        },
+        pool.current_num_threads(),
+        dir.display()
+    );
+    let bar = indicatif::ProgressBar::new(shard_runs);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} sweep {msg}[{bar:30}] {pos}/{len} runs, {per_sec}, eta {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let shown = AtomicU64::new(u64::MAX);
+    let progress = |p: SweepProgress| {
+        // the first call: the runs found on resume; the rate counts from here
+        if shown.load(Ordering::Relaxed) == u64::MAX {
+            shown.store(p.done, Ordering::Relaxed);
+            bar.set_position(p.done);
+            bar.reset_eta();
+            return;
+        }
+        if shown.fetch_max(p.done, Ordering::Relaxed) < p.done {
+            bar.set_position(p.done);
+        }
+        if p.failed > 0 {
+            bar.set_message(format!("({} failed) ", p.failed));
+        }
+    };
+    let started = std::time::Instant::now();
+    let outcome = pool.install(|| {
+        run_sweep(
+            &sweep,
+            &SweepOptions {
+                out: &dir,
+                resume: args.resume,
+                shard,
+                cancel: Some(&SWEEP_CANCEL),
+                progress: Some(&progress),
+            },
+        )
+    });
+    bar.finish_and_clear();
+    let shard_flag = if shard == Shard::WHOLE {
+        String::new()
+    } else {
+        format!(" --shard {shard}")
+    };
+    match outcome? {
+        SweepOutcome::Interrupted { done, total } => {
+            eprintln!(
+                "interrupted: {done} of {total} runs are in {}; continue with:\n  hst sweep {arg} --out {}{shard_flag} --resume",
+                dir.join(hst_sim::sweep::RUNS_FILE).display(),
+                dir.display(),
+            );
+            std::process::exit(130);
+        }
+        SweepOutcome::Complete { runs, summary, ran } => {
+            let secs = started.elapsed().as_secs_f64();
+            let figures = if shard == Shard::WHOLE {
+                hst_report::sweep_figures::write_sweep_figures(&dir, &runs, &summary)?.len()
+            } else {
+                0
+            };
+            out!("{}", summary.table());
+            out!(
+                "ran {ran} runs in {secs:.1} s ({:.0} runs/s); wrote runs.csv, summary.json{} to {}\n",
+                ran as f64 / secs.max(1e-9),
+                if figures > 0 {
+                    format!(" and {figures} figure files")
+                } else if shard != Shard::WHOLE {
+                    format!(" (shard {shard}: hst merge the {} shard folders for the figures)", shard.count)
+                } else {
+                    String::new()
+                },
+                dir.display()
+            );
+            Ok(())
+        }
+    }
+}
+
+/// `hst merge`.
+pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
+    let (runs, summary) = hst_sim::sweep::merge(&args.out, &args.shards)?;
+    let figures = hst_report::sweep_figures::write_sweep_figures(&args.out, &runs, &summary)?;
+    out!("{}", summary.table());
+    out!(
+        "merged {} shards ({} runs) into {}: runs.csv, summary.json and {} figure files\n",
+        args.shards.len(),
+        runs.rows.len(),
+        args.out.display(),
+        figures.len()
+    );
+    Ok(())
+}
