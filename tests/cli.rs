@@ -3,6 +3,7 @@
 mod common;
 
 use common::{assert_input_error, hst, stderr};
+use hst_sim::scenario::ControllerKind;
 use std::path::Path;
 use std::process::{Command, Stdio};
 
@@ -20,27 +21,7 @@ fn run_writes_trace_metrics_scenario_and_figures() {
     let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
     let mut lines = trace.lines();
     let header = lines.next().unwrap();
-    for col in [
-        "t_s",
-        "omega_ref_rad_s",
-        "omega_rad_s",
-        "omega_meas_rad_s",
-        "dp_ref_bar",
-        "dp_bar",
-        "dp_meas_bar",
-        "alpha_p",
-        "alpha_m",
-        "u_p",
-        "u_m",
-        "s_p",
-        "s_m",
-        "q_u_true_m3_s",
-        "q_u_hat_m3_s",
-        "tau_u_true_nm",
-        "tau_u_hat_nm",
-    ] {
-        assert!(header.split(',').any(|h| h == col), "missing column {col}");
-    }
+    assert_eq!(header, hst_sim::trace::TRACE_COLUMNS.join(","));
     assert_eq!(lines.count(), 10_001);
     let metrics = std::fs::read_to_string(out.join("metrics.json")).unwrap();
     for key in [
@@ -103,14 +84,10 @@ fn list_and_show() {
             "{text}"
         );
     }
-    for kind in [
-        "smc-observer",
-        "smc",
-        "inverse-dynamics",
-        "super-twisting",
-        "pi-scheduled",
-        "open-loop",
-    ] {
+    let kinds = ControllerKind::CLOSED_LOOP
+        .into_iter()
+        .chain([ControllerKind::OpenLoop]);
+    for kind in kinds.map(ControllerKind::name) {
         assert!(
             text.lines().any(|l| l.trim() == kind),
             "{kind} missing in {text}"

@@ -5,6 +5,7 @@
 mod common;
 
 use common::{hst, p, stderr};
+use hst_sim::scenario::ControllerKind;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -272,13 +273,7 @@ fn list_and_show_run() {
     let o = hst(&["sweep", "--list"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    for kind in [
-        "smc-observer",
-        "smc",
-        "inverse-dynamics",
-        "super-twisting",
-        "pi-scheduled",
-    ] {
+    for kind in ControllerKind::CLOSED_LOOP.map(ControllerKind::name) {
         assert!(out.contains(&format!("paper-box-{kind} ")), "{out}");
     }
     let o = hst(&["sweep", "paper-box-super-twisting", "--show-run", "17"]);

@@ -2,28 +2,12 @@
 //! `comparison.json`, one overlay figure per scenario (PNG and SVG) and a
 //! self-contained `report.html`, every file written atomically.
 
-use crate::figures::FigureError;
+use crate::output::OutputError;
 use crate::report::RunRecord;
 use hst_sim::atomic::write_atomic;
 use hst_sim::compare::ComparedRun;
 use hst_sim::scenario::{tuned_gains, ControllerKind};
 use std::path::{Path, PathBuf};
-
-/// Why a comparison's folder could not be written.
-#[derive(Debug, thiserror::Error)]
-pub enum ComparisonError {
-    /// A file or the folder could not be written.
-    #[error("cannot write {path}: {source}")]
-    Io {
-        /// The file or folder.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// A figure could not be drawn.
-    #[error(transparent)]
-    Figure(#[from] FigureError),
-}
 
 /// The run as the reports take it.
 pub fn record(run: &ComparedRun) -> RunRecord<'_> {
@@ -43,21 +27,21 @@ pub fn write_comparison(
     dir: &Path,
     runs: &[ComparedRun],
     kinds: &[ControllerKind],
-) -> Result<Vec<PathBuf>, ComparisonError> {
+) -> Result<Vec<PathBuf>, OutputError> {
     let records: Vec<RunRecord> = runs.iter().map(record).collect();
-    std::fs::create_dir_all(dir).map_err(|source| ComparisonError::Io {
+    std::fs::create_dir_all(dir).map_err(|source| OutputError::Io {
         path: dir.to_path_buf(),
         source,
     })?;
     let mut written = Vec::new();
     let mut write = |file: &str, bytes: &[u8]| {
         let path = dir.join(file);
-        write_atomic(&path, bytes).map_err(|source| ComparisonError::Io {
+        write_atomic(&path, bytes).map_err(|source| OutputError::Io {
             path: path.clone(),
             source,
         })?;
         written.push(path);
-        Ok::<_, ComparisonError>(())
+        Ok::<_, OutputError>(())
     };
     write("comparison.csv", &crate::output::comparison_csv(&records))?;
     write(
