@@ -5,126 +5,30 @@
 //! only URL in a page is the SVG namespace `http://www.w3.org/2000/svg`, an
 //! identifier, never fetched; the only links are `#` anchors within the
 //! page). Figures are embedded as inline `<svg>` markup, as
-//! [`crate::figures::paper_figures_svg`] and [`crate::overlay::overlay_svg`]
-//! return it; an XML prolog, doctype or leading comment is stripped. The
-//! SVG markup is trusted (plotters escapes the text in it); every other piece
-//! of text — names, TOML, labels — is escaped with [`escape_html`].
+//! [`crate::paper_figures::paper_figures_svg`] and
+//! [`crate::overlay::overlay_svg`] return it; an XML prolog, doctype or
+//! leading comment is stripped. The SVG markup is trusted (plotters escapes
+//! the text in it); every other piece of text — names, TOML, labels — is
+//! escaped with [`escape_html`].
 //!
 //! Numbers have 4 significant digits ([`format_sig4`]).
 //!
-//! - [`run_report_html`]: title, the metrics table (metric, unit, value), the
-//!   figures, the resolved scenario TOML.
-//! - [`comparison_report_html`]: one table row per run with the tracking,
-//!   chattering and effort metrics, the best value of each column within a
-//!   scenario in bold; then each scenario's overlay figure, the gains of each
-//!   controller, and the resolved scenario of each run, collapsed.
+//! Metrics are labelled as [`METRIC_TABLE`] says.
+//!
+//! - [`run_report_html`]: title, the metrics table (metric, unit, value,
+//!   key: the evaluation window `from_s`, then every metric of the table),
+//!   the figures, the resolved scenario TOML.
+//! - [`comparison_report_html`]: one table row per run with the compared
+//!   metrics (tracking, chattering, effort), the best value of each column
+//!   within a scenario in bold; then each scenario's overlay figure, the
+//!   gains of each controller, and the resolved scenario of each run,
+//!   collapsed.
 
 use std::fmt::Write as _;
 
-use hst_sim::metrics::Metrics;
+use hst_sim::metrics::{MetricInfo, METRIC_TABLE};
 
-use crate::report::RunRecord;
-
-/// A metric as the reports show it.
-struct MetricInfo {
-    /// Field name in [`Metrics`] and key in `metrics.json`.
-    key: &'static str,
-    /// What it is, in symbols.
-    label: &'static str,
-    /// A column heading for the comparison table.
-    short: &'static str,
-    unit: &'static str,
-    value: fn(&Metrics) -> f64,
-}
-
-const fn metric(
-    key: &'static str,
-    (label, short): (&'static str, &'static str),
-    unit: &'static str,
-    value: fn(&Metrics) -> f64,
-) -> MetricInfo {
-    MetricInfo {
-        key,
-        label,
-        short,
-        unit,
-        value,
-    }
-}
-
-/// Every field of [`Metrics`], in the order of `metrics.json`.
-const ALL_METRICS: [MetricInfo; 13] = [
-    metric("from_s", ("evaluated from t =", "from t ="), "s", |m| {
-        m.from_s
-    }),
-    metric(
-        "omega_err_max_rad_s",
-        ("max |e_ω|", "max |e_ω|"),
-        "rad/s",
-        |m| m.omega_err_max_rad_s,
-    ),
-    metric(
-        "omega_err_rms_rad_s",
-        ("RMS e_ω", "RMS e_ω"),
-        "rad/s",
-        |m| m.omega_err_rms_rad_s,
-    ),
-    metric(
-        "omega_iae",
-        ("IAE ∫|e_ω| dt", "∫|e_ω| dt"),
-        "rad",
-        |m| m.omega_iae,
-    ),
-    metric(
-        "dp_err_max_bar",
-        ("max |e_Δp|", "max |e_Δp|"),
-        "bar",
-        |m| m.dp_err_max_bar,
-    ),
-    metric("dp_err_rms_bar", ("RMS e_Δp", "RMS e_Δp"), "bar", |m| {
-        m.dp_err_rms_bar
-    }),
-    metric(
-        "dp_iae",
-        ("IAE ∫|e_Δp| dt", "∫|e_Δp| dt"),
-        "bar·s",
-        |m| m.dp_iae,
-    ),
-    metric(
-        "chatter_u_p_per_s",
-        ("chattering Σ|Δu_P|/T", "chatter u_P"),
-        "1/s",
-        |m| m.chatter_u_p_per_s,
-    ),
-    metric(
-        "chatter_u_m_per_s",
-        ("chattering Σ|Δu_M|/T", "chatter u_M"),
-        "1/s",
-        |m| m.chatter_u_m_per_s,
-    ),
-    metric("effort_u_p", ("effort RMS u_P", "RMS u_P"), "–", |m| {
-        m.effort_u_p
-    }),
-    metric("effort_u_m", ("effort RMS u_M", "RMS u_M"), "–", |m| {
-        m.effort_u_m
-    }),
-    metric(
-        "q_u_err_rms_m3_s",
-        ("RMS q̂_U − q_U", "RMS q̂_U − q_U"),
-        "m³/s",
-        |m| m.q_u_err_rms_m3_s,
-    ),
-    metric(
-        "tau_u_err_rms_nm",
-        ("RMS τ̂_U − τ_U", "RMS τ̂_U − τ_U"),
-        "N·m",
-        |m| m.tau_u_err_rms_nm,
-    ),
-];
-
-/// Columns of the comparison table after scenario and controller: indices
-/// into [`ALL_METRICS`]. Smaller is better in each.
-const COMPARED: [usize; 10] = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10];
+use crate::report::{compared_metrics, RunRecord, N_COMPARED};
 
 const STYLE: &str = r#"td.failed { color: #a00; font-style: italic; } 
 :root { color-scheme: light; }
@@ -252,8 +156,8 @@ fn push_pre(out: &mut String, text: &str) {
 
 /// The report of one run: `name` as the title, the run's metrics (metric,
 /// unit, value), `figures_svg` (`(stem, SVG markup)`, e.g. from
-/// [`crate::figures::paper_figures_svg`]) in order, and the resolved scenario
-/// TOML.
+/// [`crate::paper_figures::paper_figures_svg`]) in order, and the resolved
+/// scenario TOML.
 pub fn run_report_html(name: &str, record: &RunRecord, figures_svg: &[(&str, String)]) -> String {
     let mut out = String::new();
     page_start(&mut out, &format!("{name} – hst run"));
@@ -277,15 +181,10 @@ pub fn run_report_html(name: &str, record: &RunRecord, figures_svg: &[(&str, Str
         "<table class=\"metrics\">\n<thead><tr><th>metric</th><th>unit</th><th>value</th>\
          <th>key</th></tr></thead>\n<tbody>\n",
     );
-    for m in &ALL_METRICS {
-        let _ = writeln!(
-            out,
-            "<tr><td>{}</td><td>{}</td><td class=\"num\">{}</td><td><code>{}</code></td></tr>",
-            escape_html(m.label),
-            escape_html(m.unit),
-            escape_html(&format_sig4((m.value)(record.metrics))),
-            escape_html(m.key)
-        );
+    let from_s = record.metrics.from_s;
+    push_metric_row(&mut out, "evaluated from t =", "s", from_s, "from_s");
+    for m in &METRIC_TABLE {
+        push_metric_row(&mut out, m.label, m.unit, (m.value)(record.metrics), m.name);
     }
     out.push_str("</tbody>\n</table>\n");
 
@@ -306,15 +205,32 @@ pub fn run_report_html(name: &str, record: &RunRecord, figures_svg: &[(&str, Str
     out
 }
 
-/// Whether each value of `values` is the best (smallest) of its column,
-/// compared as displayed. Only when there are at least two finite values to
-/// compare; non-finite values are never best.
-fn best_flags(values: &[f64]) -> Vec<bool> {
-    let finite: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
-    if finite.len() < 2 {
+/// One row of a run's metrics table.
+fn push_metric_row(out: &mut String, label: &str, unit: &str, value: f64, key: &str) {
+    let _ = writeln!(
+        out,
+        "<tr><td>{}</td><td>{}</td><td class=\"num\">{}</td><td><code>{}</code></td></tr>",
+        escape_html(label),
+        escape_html(unit),
+        escape_html(&format_sig4(value)),
+        escape_html(key)
+    );
+}
+
+/// Whether each value of `values` is the best of its column of `metric`
+/// (the smallest, or the largest where larger is better), compared as
+/// displayed. Only when there are at least two finite values to compare;
+/// non-finite values are never best.
+fn best_flags(metric: &MetricInfo, values: &[f64]) -> Vec<bool> {
+    let finite = values.iter().copied().filter(|v| v.is_finite());
+    if finite.clone().count() < 2 {
         return vec![false; values.len()];
     }
-    let best = format_sig4(finite.iter().copied().fold(f64::INFINITY, f64::min));
+    let best = format_sig4(if metric.smaller_is_better {
+        finite.fold(f64::INFINITY, f64::min)
+    } else {
+        finite.fold(f64::NEG_INFINITY, f64::max)
+    });
     values
         .iter()
         .map(|v| v.is_finite() && format_sig4(*v) == best)
@@ -323,11 +239,11 @@ fn best_flags(values: &[f64]) -> Vec<bool> {
 
 /// The comparison of several controllers on one or more scenarios.
 ///
-/// - A table with one row per run — scenario, controller and the metrics
-///   `omega_err_max_rad_s` … `effort_u_m` — grouped by scenario (scenarios in
-///   order of first appearance, runs in their given order). In each scenario
-///   and column the best (smallest) value is bold, when there are at least
-///   two runs to compare.
+/// - A table with one row per run — scenario, controller and the compared
+///   metrics of [`METRIC_TABLE`] (`omega_err_max_rad_s` … `effort_u_m`) —
+///   grouped by scenario (scenarios in order of first appearance, runs in
+///   their given order). In each scenario and column the best (smallest)
+///   value is bold, when there are at least two runs to compare.
 /// - `overlays_svg`: `(scenario, SVG markup)`, e.g. from
 ///   [`crate::overlay::overlay_svg`], each under its scenario's heading.
 /// - `gains_toml`: `(controller, TOML fragment)`, the gains used, each in a
@@ -381,31 +297,29 @@ pub fn comparison_report_html(
         escape_html(&from.join(", "))
     );
     out.push_str("<div class=\"wide\">\n<table class=\"compare\">\n<thead><tr><th>scenario</th><th>controller</th>");
-    for &i in &COMPARED {
-        let m = &ALL_METRICS[i];
+    for m in compared_metrics() {
         let _ = write!(
             out,
             "<th title=\"{}\"><span>{}</span><small>{}</small><code>{}</code></th>",
             escape_html(m.label),
-            escape_html(m.short),
+            escape_html(m.short_label),
             escape_html(m.unit),
             // Let the long keys wrap at their underscores.
-            escape_html(m.key).replace('_', "_<wbr>")
+            escape_html(m.name).replace('_', "_<wbr>")
         );
     }
     out.push_str("</tr></thead>\n<tbody>\n");
     for (g, (scenario, group)) in groups.iter().enumerate() {
-        let best: Vec<Vec<bool>> = COMPARED
-            .iter()
-            .map(|&i| {
+        let best: Vec<Vec<bool>> = compared_metrics()
+            .map(|m| {
                 let values: Vec<f64> = group
                     .iter()
                     .map(|r| match r.failure {
-                        None => (ALL_METRICS[i].value)(r.metrics),
+                        None => (m.value)(r.metrics),
                         Some(_) => f64::NAN,
                     })
                     .collect();
-                best_flags(&values)
+                best_flags(m, &values)
             })
             .collect();
         let anchor = overlays_svg
@@ -439,13 +353,13 @@ pub fn comparison_report_html(
                 let _ = writeln!(
                     out,
                     "<td class=\"failed\" colspan=\"{}\">failed: {}</td></tr>",
-                    COMPARED.len(),
+                    N_COMPARED,
                     escape_html(failure)
                 );
                 continue;
             }
-            for (c, &i) in COMPARED.iter().enumerate() {
-                let text = escape_html(&format_sig4((ALL_METRICS[i].value)(run.metrics)));
+            for (c, m) in compared_metrics().enumerate() {
+                let text = escape_html(&format_sig4((m.value)(run.metrics)));
                 if best[c][k] {
                     let _ = write!(out, "<td class=\"num\"><strong>{text}</strong></td>");
                 } else {
@@ -508,6 +422,7 @@ pub fn comparison_report_html(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use hst_sim::metrics::Metrics;
     use hst_sim::trace::TraceRow;
 
     const SVG_NS: &str = "xmlns=\"http://www.w3.org/2000/svg\"";
@@ -588,7 +503,7 @@ mod tests {
         assert!(html.contains("paper&lt;1&gt;"));
         assert!(html.contains("description = &quot;a &lt; b &amp;&amp; c &gt; d&quot;"));
         assert!(!html.contains("a < b"));
-        assert_eq!(tbody_rows(&html), ALL_METRICS.len());
+        assert_eq!(tbody_rows(&html), 1 + METRIC_TABLE.len());
         assert!(html.contains("<td class=\"num\">0.08200</td>"));
         assert!(html.contains("<td class=\"num\">2.500e-6</td>"));
         assert!(html.contains("m³/s") && html.contains("bar·s"));
@@ -613,7 +528,7 @@ mod tests {
             scenario_toml: TOML,
             failure: None,
         };
-        let figures = crate::figures::paper_figures_svg(&rows, Some(0.1)).unwrap();
+        let figures = crate::paper_figures::paper_figures_svg(&rows, Some(0.1)).unwrap();
         let figures: Vec<(&str, String)> = figures.into_iter().collect();
         let html = run_report_html("paper", &record, &figures);
         assert_self_contained(&html);
@@ -712,6 +627,26 @@ mod tests {
     }
 
     #[test]
+    fn the_best_is_the_smallest_or_the_largest_as_displayed() {
+        let smaller = METRIC_TABLE[0];
+        assert!(smaller.smaller_is_better);
+        let larger = MetricInfo {
+            smaller_is_better: false,
+            ..smaller
+        };
+        let values = [2.0, 1.00001, 1.0, f64::NAN, 3.0];
+        assert_eq!(
+            best_flags(&smaller, &values),
+            [false, true, true, false, false]
+        );
+        assert_eq!(
+            best_flags(&larger, &values),
+            [false, false, false, false, true]
+        );
+        assert_eq!(best_flags(&smaller, &[1.0, f64::NAN]), [false, false]);
+    }
+
+    #[test]
     fn four_significant_digits() {
         let cases = [
             (0.13, "0.1300"),
@@ -745,24 +680,5 @@ mod tests {
             escape_html("<a href=\"x\">&'"),
             "&lt;a href=&quot;x&quot;&gt;&amp;&#39;"
         );
-    }
-
-    #[test]
-    fn the_metric_table_names_every_field_of_metrics() {
-        let m = metrics(1.0);
-        let json = serde_json::to_value(m).unwrap();
-        let fields = json.as_object().unwrap();
-        assert_eq!(fields.len(), ALL_METRICS.len());
-        for info in &ALL_METRICS {
-            assert_eq!(
-                fields[info.key].as_f64(),
-                Some((info.value)(&m)),
-                "{}",
-                info.key
-            );
-        }
-        for &i in &COMPARED {
-            assert!(ALL_METRICS[i].key != "from_s");
-        }
     }
 }

@@ -2,10 +2,11 @@
 //! resolved scenario, every key, to rerun it exactly), the paper's figures,
 //! and the summary table for the terminal. Every file is written atomically.
 
-use crate::figures::{write_paper_figures, FigureError};
-use crate::report::RunRecord;
+use crate::paper_figures::{write_paper_figures, PAPER_FIGURE_STEMS};
+use crate::plot::FigureError;
+use crate::report::{compared_metrics, RunRecord, N_COMPARED};
 use hst_sim::atomic::write_atomic;
-use hst_sim::metrics::Metrics;
+use hst_sim::metrics::{MetricInfo, Metrics, TerminalColumn, METRIC_TABLE};
 use hst_sim::scenario::{Disturbance, Scenario};
 use hst_sim::trace::{TraceRow, TRACE_COLUMNS};
 use std::path::{Path, PathBuf};
@@ -87,7 +88,7 @@ pub fn write_run(
             path: path.clone(),
             source,
         })?;
-        let stem = crate::figures::PAPER_FIGURE_STEMS
+        let stem = PAPER_FIGURE_STEMS
             .iter()
             .find(|s| path.file_stem().is_some_and(|f| f == **s))
             .copied()
@@ -112,30 +113,25 @@ pub fn write_run(
 }
 
 /// The columns of `comparison.csv` (and the keys of each `comparison.json`
-/// row). `status` is `ok`, or the error of a run that failed; its metric
-/// fields are then empty (CSV) or null (JSON).
-pub const COMPARISON_COLUMNS: [&str; 13] = [
-    "scenario",
-    "controller",
-    "omega_err_max_rad_s",
-    "omega_err_rms_rad_s",
-    "omega_iae",
-    "dp_err_max_bar",
-    "dp_err_rms_bar",
-    "dp_iae",
-    "chatter_u_p_per_s",
-    "chatter_u_m_per_s",
-    "effort_u_p",
-    "effort_u_m",
-    "status",
-];
-
-/// The compared metrics: the first ten of [`hst_sim::metrics::METRIC_NAMES`]
-/// (the columns after `scenario, controller`).
-fn comparison_values(m: &Metrics) -> [f64; 10] {
-    let all = hst_sim::metrics::metric_values(m);
-    core::array::from_fn(|i| all[i])
-}
+/// row): `scenario`, `controller`, the names of the compared metrics of
+/// [`METRIC_TABLE`] in its order, `status`. `status` is `ok`, or the error
+/// of a run that failed; its metric fields are then empty (CSV) or null
+/// (JSON).
+pub const COMPARISON_COLUMNS: [&str; N_COMPARED + 3] = {
+    let mut columns = [""; N_COMPARED + 3];
+    columns[0] = "scenario";
+    columns[1] = "controller";
+    let (mut i, mut k) = (0, 2);
+    while i < METRIC_TABLE.len() {
+        if METRIC_TABLE[i].compared {
+            columns[k] = METRIC_TABLE[i].name;
+            k += 1;
+        }
+        i += 1;
+    }
+    columns[k] = "status";
+    columns
+};
 
 /// `comparison.csv`: one row per (scenario, controller).
 pub fn comparison_csv(runs: &[RunRecord]) -> Vec<u8> {
@@ -145,11 +141,11 @@ pub fn comparison_csv(runs: &[RunRecord]) -> Vec<u8> {
         let mut rec = vec![r.scenario.to_string(), r.controller.to_string()];
         match r.failure {
             None => {
-                rec.extend(comparison_values(r.metrics).iter().map(|v| v.to_string()));
+                rec.extend(compared_metrics().map(|m| (m.value)(r.metrics).to_string()));
                 rec.push("ok".into());
             }
             Some(e) => {
-                rec.extend(std::iter::repeat_n(String::new(), 10));
+                rec.extend(std::iter::repeat_n(String::new(), N_COMPARED));
                 rec.push(e.to_string());
             }
         }
@@ -166,15 +162,12 @@ pub fn comparison_json(runs: &[RunRecord]) -> String {
             let mut obj = serde_json::Map::new();
             obj.insert("scenario".into(), r.scenario.into());
             obj.insert("controller".into(), r.controller.into());
-            for (k, v) in COMPARISON_COLUMNS[2..12]
-                .iter()
-                .zip(comparison_values(r.metrics))
-            {
+            for m in compared_metrics() {
                 let value = match r.failure {
-                    None => serde_json::Value::from(v),
+                    None => serde_json::Value::from((m.value)(r.metrics)),
                     Some(_) => serde_json::Value::Null,
                 };
-                obj.insert(k.to_string(), value);
+                obj.insert(m.name.to_string(), value);
             }
             obj.insert("status".into(), r.failure.unwrap_or("ok").into());
             serde_json::Value::Object(obj)
@@ -183,47 +176,33 @@ pub fn comparison_json(runs: &[RunRecord]) -> String {
     serde_json::to_string_pretty(&rows).unwrap_or_default() + "\n"
 }
 
-/// The comparison as a table for the terminal.
+/// The comparison as a table for the terminal: scenario, controller and
+/// the metrics of [`METRIC_TABLE`] that have a terminal column.
 pub fn comparison_table(runs: &[RunRecord]) -> String {
-    let mut s = format!(
-        "{:<12} {:<17} {:>10} {:>10} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}\n",
-        "scenario",
-        "controller",
-        "max|e_w|",
-        "RMS e_w",
-        "IAE_w",
-        "max|e_dp|",
-        "RMS e_dp",
-        "IAE_dp",
-        "chat u_P",
-        "chat u_M"
-    );
-    s.push_str(&format!(
-        "{:<12} {:<17} {:>10} {:>10} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}\n",
-        "", "", "rad/s", "rad/s", "rad", "bar", "bar", "bar*s", "1/s", "1/s"
-    ));
+    let columns: Vec<(&MetricInfo, TerminalColumn)> = METRIC_TABLE
+        .iter()
+        .filter_map(|m| Some((m, m.terminal?)))
+        .collect();
+    let mut s = format!("{:<12} {:<17}", "scenario", "controller");
+    for (_, c) in &columns {
+        s.push_str(&format!(" {:>w$}", c.heading, w = c.width));
+    }
+    s.push_str(&format!("\n{:<12} {:<17}", "", ""));
+    for (_, c) in &columns {
+        s.push_str(&format!(" {:>w$}", c.unit, w = c.width));
+    }
+    s.push('\n');
     for r in runs {
-        let m = r.metrics;
+        s.push_str(&format!("{:<12} {:<17}", r.scenario, r.controller));
         if let Some(e) = r.failure {
-            s.push_str(&format!(
-                "{:<12} {:<17} FAILED: {e}\n",
-                r.scenario, r.controller
-            ));
+            s.push_str(&format!(" FAILED: {e}\n"));
             continue;
         }
-        s.push_str(&format!(
-            "{:<12} {:<17} {:>10.4} {:>10.4} {:>9.4} {:>9.3} {:>9.3} {:>9.3} {:>9.1} {:>9.1}\n",
-            r.scenario,
-            r.controller,
-            m.omega_err_max_rad_s,
-            m.omega_err_rms_rad_s,
-            m.omega_iae,
-            m.dp_err_max_bar,
-            m.dp_err_rms_bar,
-            m.dp_iae,
-            m.chatter_u_p_per_s,
-            m.chatter_u_m_per_s
-        ));
+        for (m, c) in &columns {
+            let v = (m.value)(r.metrics);
+            s.push_str(&format!(" {v:>w$.d$}", w = c.width, d = c.decimals));
+        }
+        s.push('\n');
     }
     s
 }
@@ -322,6 +301,42 @@ mod tests {
         let json: serde_json::Value = serde_json::from_str(&comparison_json(&failed)).unwrap();
         assert!(json[0]["omega_iae"].is_null());
         assert!(comparison_table(&runs).contains("pi-scheduled"));
+    }
+
+    #[test]
+    fn the_terminal_table_keeps_its_columns() {
+        let m = Metrics {
+            omega_err_max_rad_s: 0.07281,
+            omega_err_rms_rad_s: 0.01262,
+            omega_iae: 0.06081,
+            dp_err_max_bar: 0.4274,
+            dp_err_rms_bar: 0.0681,
+            dp_iae: 0.4812,
+            chatter_u_p_per_s: 63.31,
+            chatter_u_m_per_s: 31.44,
+            effort_u_p: 0.5,
+            ..Default::default()
+        };
+        let ok = RunRecord {
+            scenario: "paper-two-line",
+            controller: "smc-observer",
+            rows: &[],
+            metrics: &m,
+            scenario_toml: "",
+            failure: None,
+        };
+        let failed = RunRecord {
+            scenario: "paper",
+            failure: Some("diverged at t = 1 s"),
+            ..ok
+        };
+        assert_eq!(
+            comparison_table(&[ok, failed]),
+            "scenario     controller          max|e_w|    RMS e_w     IAE_w max|e_dp|  RMS e_dp    IAE_dp  chat u_P  chat u_M\n\
+             \x20                                   rad/s      rad/s       rad       bar       bar     bar*s       1/s       1/s\n\
+             paper-two-line smc-observer          0.0728     0.0126    0.0608     0.427     0.068     0.481      63.3      31.4\n\
+             paper        smc-observer      FAILED: diverged at t = 1 s\n"
+        );
     }
 
     #[test]

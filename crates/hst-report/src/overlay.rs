@@ -20,22 +20,27 @@
 //! the common colour-vision deficiencies) for up to six runs and repeat from
 //! the seventh on.
 //!
-//! Like the paper's figures, each series keeps the minimum and maximum of
-//! each time bucket, so chattering shows as its envelope; non-finite samples
-//! are skipped. The y-ranges cover all runs in full (errors symmetric about
+//! Like the paper's figures, it is a multi-panel line figure (module
+//! `line_figure`) drawn by [`crate::plot`]: each series keeps the minimum and maximum of each time
+//! bucket, so chattering shows as its envelope; non-finite samples are
+//! skipped. The y-ranges cover all runs in full (errors symmetric about
 //! zero): a controller whose error is far larger than the others' still
 //! shows completely, at the price of flattening the others — the metrics
 //! table of the comparison report gives their numbers.
 
 use std::path::{Path, PathBuf};
 
-use hst_sim::trace::TraceRow;
 use plotters::style::RGBColor;
 
-use crate::figures::{
-    create_dir, ensure_font, panel, render_svg, series, time_range, write_png_and_svg, Figure,
-    FigureError, LineStyle, Panel, Series, YRange,
+use crate::line_figure::{
+    line_figure, signal_panel, LineFigure, Panel, Signal, PRESSURE_ERROR, SPEED_ERROR,
 };
+use crate::plot::axes::{time_range, YRange};
+use crate::plot::files::{create_dir, write_png_and_svg};
+use crate::plot::series::{series, Series};
+use crate::plot::style::LineStyle;
+use crate::plot::target::render_svg;
+use crate::plot::FigureError;
 use crate::report::RunRecord;
 
 /// Size of the overlay PNG in pixels (the SVG uses the same user units).
@@ -89,23 +94,16 @@ pub fn write_overlay_figures(
     scenario: &str,
     runs: &[RunRecord],
 ) -> Result<Vec<PathBuf>, FigureError> {
-    ensure_font()?;
     create_dir(dir)?;
     let figure = overlay_figure(scenario, runs);
-    let paths = write_png_and_svg(
-        dir,
-        &overlay_file_stem(scenario),
-        &figure,
-        overlay_time_range(runs),
-    )?;
+    let paths = write_png_and_svg(dir, &overlay_file_stem(scenario), &figure)?;
     Ok(paths.to_vec())
 }
 
 /// The overlay figure of [`write_overlay_figures`] as SVG markup (starting
 /// with `<svg`, no XML prolog), without writing files.
 pub fn overlay_svg(scenario: &str, runs: &[RunRecord]) -> Result<String, FigureError> {
-    ensure_font()?;
-    render_svg(&overlay_figure(scenario, runs), overlay_time_range(runs))
+    render_svg(&overlay_figure(scenario, runs))
 }
 
 /// The runs grouped by their `scenario` field, scenarios in order of first
@@ -121,14 +119,10 @@ pub fn group_by_scenario<'a>(runs: &[RunRecord<'a>]) -> Vec<(&'a str, Vec<RunRec
     groups
 }
 
-fn overlay_time_range(runs: &[RunRecord]) -> (f64, f64) {
-    time_range(runs.iter().flat_map(|run| run.rows.iter().map(|r| r.t_s)))
-}
-
 fn run_style(index: usize) -> LineStyle {
     LineStyle {
         color: PALETTE[index % PALETTE.len()],
-        width: 1,
+        width_px: 1,
     }
 }
 
@@ -141,63 +135,54 @@ fn total_variation(series: &Series) -> f64 {
         .sum()
 }
 
-fn overlay_figure(scenario: &str, runs: &[RunRecord]) -> Figure {
-    let overlaid =
-        |caption: &str, y_desc: &str, y_range: YRange, y: fn(&TraceRow) -> f64| -> Panel {
-            let mut lines: Vec<Series> = runs
-                .iter()
-                .enumerate()
-                .map(|(i, run)| series(run.rows, run.controller, run_style(i), y))
-                .collect();
-            // The busiest line at the bottom, so that a chattering envelope
-            // never hides a smoother controller's line.
-            lines.sort_by(|a, b| total_variation(b).total_cmp(&total_variation(a)));
-            panel(caption, y_desc, y_range, lines)
-        };
-    Figure {
-        stem: FIGURE_NAME,
-        title: format!("Scenario {scenario}: tracking errors and valve commands by controller"),
-        size: OVERLAY_SIZE_PX,
-        legend: runs
+fn overlay_figure(scenario: &str, runs: &[RunRecord]) -> LineFigure {
+    let overlaid = |signal: &Signal| -> Panel {
+        let mut lines: Vec<Series> = runs
             .iter()
             .enumerate()
-            .map(|(i, run)| (run.controller.to_string(), run_style(i)))
-            .collect(),
-        rows: 4,
-        cols: 1,
-        panels: vec![
-            overlaid(
-                "speed tracking error e_ω = ω_Md − ω_M",
-                "e_ω in rad/s",
-                YRange::Symmetric,
-                |r| r.omega_ref_rad_s - r.omega_rad_s,
-            ),
-            overlaid(
-                "pressure tracking error e_Δp = Δp_d − Δp",
-                "e_Δp in bar",
-                YRange::Symmetric,
-                |r| r.dp_ref_bar - r.dp_bar,
-            ),
-            overlaid(
-                "pump valve command u_P",
-                "u_P in –",
-                YRange::Padded,
-                |r| r.u_p,
-            ),
-            overlaid(
-                "motor valve command u_M",
-                "u_M in –",
-                YRange::Padded,
-                |r| r.u_m,
-            ),
+            .map(|(i, run)| series(run.rows, run.controller, run_style(i), signal.value))
+            .collect();
+        // The busiest line at the bottom, so that a chattering envelope
+        // never hides a smoother controller's line.
+        lines.sort_by(|a, b| total_variation(b).total_cmp(&total_variation(a)));
+        signal_panel(signal, lines)
+    };
+    let mut figure = line_figure(
+        FIGURE_NAME,
+        format!("Scenario {scenario}: tracking errors and valve commands by controller"),
+        OVERLAY_SIZE_PX,
+        time_range(runs.iter().flat_map(|run| run.rows.iter().map(|r| r.t_s))),
+        (4, 1),
+        vec![
+            overlaid(&SPEED_ERROR),
+            overlaid(&PRESSURE_ERROR),
+            overlaid(&Signal {
+                caption: "pump valve command u_P",
+                y_desc: "u_P in –",
+                y_range: YRange::Padded,
+                value: |r| r.u_p,
+            }),
+            overlaid(&Signal {
+                caption: "motor valve command u_M",
+                y_desc: "u_M in –",
+                y_range: YRange::Padded,
+                value: |r| r.u_m,
+            }),
         ],
-    }
+    );
+    figure.content.legend = runs
+        .iter()
+        .enumerate()
+        .map(|(i, run)| (run.controller.to_string(), run_style(i)))
+        .collect();
+    figure
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use hst_sim::metrics::Metrics;
+    use hst_sim::trace::TraceRow;
     use std::f64::consts::TAU;
 
     /// A run of 10 s at 1 kHz whose errors and chattering grow with `k`.
@@ -248,11 +233,8 @@ mod tests {
     }
 
     fn decode_png_size(path: &Path) -> (u32, u32) {
-        let decoder = png::Decoder::new(std::fs::File::open(path).unwrap());
-        let mut reader = decoder.read_info().unwrap();
-        let mut buf = vec![0; reader.output_buffer_size()];
-        let info = reader.next_frame(&mut buf).unwrap();
-        (info.width, info.height)
+        let (w, h, _) = crate::plot::target::tests::decode_png(path);
+        (w, h)
     }
 
     #[test]
@@ -262,12 +244,8 @@ mod tests {
         let runs = records(&traces, &metrics);
         let dir = tempfile::tempdir().unwrap();
         let paths = write_overlay_figures(&dir.path().join("cmp"), "paper leak/2", &runs).unwrap();
-        let names: Vec<_> = paths
-            .iter()
-            .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
-            .collect();
         assert_eq!(
-            names,
+            crate::plot::files::tests::file_names(&paths),
             ["overlay_paper_leak_2.png", "overlay_paper_leak_2.svg"]
         );
         assert_eq!(decode_png_size(&paths[0]), OVERLAY_SIZE_PX);
@@ -341,7 +319,7 @@ mod tests {
         }
         let metrics = Metrics::default();
         let figure = overlay_figure("paper", &records(&traces, &metrics));
-        let (lo, hi) = crate::figures::panel_y_range(&figure.panels[0]);
+        let (lo, hi) = crate::line_figure::panel_y_range(&figure.content.panels[0]);
         let max = traces[2]
             .iter()
             .map(|r| (r.omega_ref_rad_s - r.omega_rad_s).abs())
@@ -355,14 +333,19 @@ mod tests {
         let metrics = Metrics::default();
         let runs = records(&traces, &metrics);
         let figure = overlay_figure("paper", &runs);
-        let order: Vec<&str> = figure.panels[2]
+        let order: Vec<&str> = figure.content.panels[2]
             .series
             .iter()
             .map(|s| s.label.as_str())
             .collect();
         // Chattering of u_P grows with k: runs 1 (k = 2), 2 (k = 1), 0 (k = 0).
         assert_eq!(order, ["smc", "inverse-dynamics", "smc-observer"]);
-        let legend: Vec<&str> = figure.legend.iter().map(|(l, _)| l.as_str()).collect();
+        let legend: Vec<&str> = figure
+            .content
+            .legend
+            .iter()
+            .map(|(l, _)| l.as_str())
+            .collect();
         assert_eq!(legend, ["smc-observer", "smc", "inverse-dynamics"]);
     }
 

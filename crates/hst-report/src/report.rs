@@ -1,6 +1,6 @@
 //! Records of finished runs, as the comparison and the HTML report take them.
 
-use hst_sim::metrics::Metrics;
+use hst_sim::metrics::{MetricInfo, Metrics, METRIC_TABLE};
 use hst_sim::trace::TraceRow;
 
 /// One finished run: which scenario, which controller, its trace and metrics,
@@ -21,3 +21,22 @@ pub struct RunRecord<'a> {
     /// rows and metrics then cover the time up to the failure).
     pub failure: Option<&'a str>,
 }
+
+/// The metrics that a comparison shows, in the order of [`METRIC_TABLE`]:
+/// the columns of `comparison.csv`, `comparison.json` and the comparison
+/// report.
+pub(crate) fn compared_metrics() -> impl Iterator<Item = &'static MetricInfo> {
+    METRIC_TABLE.iter().filter(|m| m.compared)
+}
+
+/// How many metrics a comparison shows.
+pub(crate) const N_COMPARED: usize = {
+    let (mut i, mut n) = (0, 0);
+    while i < METRIC_TABLE.len() {
+        if METRIC_TABLE[i].compared {
+            n += 1;
+        }
+        i += 1;
+    }
+    n
+};

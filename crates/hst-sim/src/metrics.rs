@@ -5,6 +5,10 @@
 //! of a command is Σ|u_k − u_{k−1}| / T (total variation per second). The
 //! effort of a command is its RMS value. Observer errors are RMS of
 //! q̂_U − q_U and τ̂_U − τ_U (both as the nominal model sees them).
+//!
+//! [`METRIC_TABLE`] is the one list of the metrics: per metric its key, its
+//! labels and unit, how it compares and how it is read from [`Metrics`].
+//! [`METRIC_NAMES`] and [`metric_values`] are derived from it.
 
 use crate::trace::TraceRow;
 use serde::{Deserialize, Serialize};
@@ -40,42 +44,246 @@ pub struct Metrics {
     pub tau_u_err_rms_nm: f64,
 }
 
-/// The metrics of a run as `runs.csv` and `summary.json` name them: the
-/// fields of [`Metrics`] except `from_s`, in its order.
-pub const METRIC_NAMES: [&str; 12] = [
-    "omega_err_max_rad_s",
-    "omega_err_rms_rad_s",
-    "omega_iae",
-    "dp_err_max_bar",
-    "dp_err_rms_bar",
-    "dp_iae",
-    "chatter_u_p_per_s",
-    "chatter_u_m_per_s",
-    "effort_u_p",
-    "effort_u_m",
-    "q_u_err_rms_m3_s",
-    "tau_u_err_rms_nm",
+/// One metric of a run as every output names, labels and reads it.
+///
+/// [`METRIC_TABLE`] holds one per metric; `runs.csv`, `summary.json`, the
+/// comparison files, the HTML reports, the terminal table and the campaign
+/// figures all take their names, labels and units from it.
+#[derive(Clone, Copy, Debug)]
+pub struct MetricInfo {
+    /// Key in `metrics.json`, `runs.csv` and `comparison.csv`: the field of
+    /// [`Metrics`].
+    pub name: &'static str,
+    /// What it is, in symbols (`IAE ∫|e_ω| dt`): the metrics table of the
+    /// run report, the tooltip of the comparison report's column.
+    pub label: &'static str,
+    /// The heading of its column in the comparison report (`∫|e_ω| dt`).
+    pub short_label: &'static str,
+    /// The quantity as a figure axis names it (`IAE_ω`); the axis reads
+    /// `{axis_label} in {unit}`.
+    pub axis_label: &'static str,
+    /// Unit, `–` for a dimensionless one.
+    pub unit: &'static str,
+    /// Whether a smaller value is better (the comparison report marks the
+    /// best value of each column).
+    pub smaller_is_better: bool,
+    /// Whether the comparison (`comparison.csv`, `.json`, the report's
+    /// table) shows it.
+    pub compared: bool,
+    /// Its column in the terminal table of a comparison, if it has one.
+    pub terminal: Option<TerminalColumn>,
+    /// Its value in a run's metrics.
+    pub value: fn(&Metrics) -> f64,
+}
+
+/// A metric's column in a plain-text (ASCII) terminal table.
+#[derive(Clone, Copy, Debug)]
+pub struct TerminalColumn {
+    /// Heading (`max|e_w|`).
+    pub heading: &'static str,
+    /// Unit (`bar*s`).
+    pub unit: &'static str,
+    /// Width in characters, values right-aligned.
+    pub width: usize,
+    /// Decimals of the value.
+    pub decimals: usize,
+}
+
+/// Every metric of a run: the fields of [`Metrics`] except `from_s` (the
+/// evaluation window, not a figure of merit), in its order.
+pub const METRIC_TABLE: [MetricInfo; 12] = [
+    MetricInfo {
+        name: "omega_err_max_rad_s",
+        label: "max |e_ω|",
+        short_label: "max |e_ω|",
+        axis_label: "max |e_ω|",
+        unit: "rad/s",
+        smaller_is_better: true,
+        compared: true,
+        terminal: Some(TerminalColumn {
+            heading: "max|e_w|",
+            unit: "rad/s",
+            width: 10,
+            decimals: 4,
+        }),
+        value: |m| m.omega_err_max_rad_s,
+    },
+    MetricInfo {
+        name: "omega_err_rms_rad_s",
+        label: "RMS e_ω",
+        short_label: "RMS e_ω",
+        axis_label: "RMS e_ω",
+        unit: "rad/s",
+        smaller_is_better: true,
+        compared: true,
+        terminal: Some(TerminalColumn {
+            heading: "RMS e_w",
+            unit: "rad/s",
+            width: 10,
+            decimals: 4,
+        }),
+        value: |m| m.omega_err_rms_rad_s,
+    },
+    MetricInfo {
+        name: "omega_iae",
+        label: "IAE ∫|e_ω| dt",
+        short_label: "∫|e_ω| dt",
+        axis_label: "IAE_ω",
+        unit: "rad",
+        smaller_is_better: true,
+        compared: true,
+        terminal: Some(TerminalColumn {
+            heading: "IAE_w",
+            unit: "rad",
+            width: 9,
+            decimals: 4,
+        }),
+        value: |m| m.omega_iae,
+    },
+    MetricInfo {
+        name: "dp_err_max_bar",
+        label: "max |e_Δp|",
+        short_label: "max |e_Δp|",
+        axis_label: "max |e_Δp|",
+        unit: "bar",
+        smaller_is_better: true,
+        compared: true,
+        terminal: Some(TerminalColumn {
+            heading: "max|e_dp|",
+            unit: "bar",
+            width: 9,
+            decimals: 3,
+        }),
+        value: |m| m.dp_err_max_bar,
+    },
+    MetricInfo {
+        name: "dp_err_rms_bar",
+        label: "RMS e_Δp",
+        short_label: "RMS e_Δp",
+        axis_label: "RMS e_Δp",
+        unit: "bar",
+        smaller_is_better: true,
+        compared: true,
+        terminal: Some(TerminalColumn {
+            heading: "RMS e_dp",
+            unit: "bar",
+            width: 9,
+            decimals: 3,
+        }),
+        value: |m| m.dp_err_rms_bar,
+    },
+    MetricInfo {
+        name: "dp_iae",
+        label: "IAE ∫|e_Δp| dt",
+        short_label: "∫|e_Δp| dt",
+        axis_label: "IAE_Δp",
+        unit: "bar·s",
+        smaller_is_better: true,
+        compared: true,
+        terminal: Some(TerminalColumn {
+            heading: "IAE_dp",
+            unit: "bar*s",
+            width: 9,
+            decimals: 3,
+        }),
+        value: |m| m.dp_iae,
+    },
+    MetricInfo {
+        name: "chatter_u_p_per_s",
+        label: "chattering Σ|Δu_P|/T",
+        short_label: "chatter u_P",
+        axis_label: "chattering of u_P",
+        unit: "1/s",
+        smaller_is_better: true,
+        compared: true,
+        terminal: Some(TerminalColumn {
+            heading: "chat u_P",
+            unit: "1/s",
+            width: 9,
+            decimals: 1,
+        }),
+        value: |m| m.chatter_u_p_per_s,
+    },
+    MetricInfo {
+        name: "chatter_u_m_per_s",
+        label: "chattering Σ|Δu_M|/T",
+        short_label: "chatter u_M",
+        axis_label: "chattering of u_M",
+        unit: "1/s",
+        smaller_is_better: true,
+        compared: true,
+        terminal: Some(TerminalColumn {
+            heading: "chat u_M",
+            unit: "1/s",
+            width: 9,
+            decimals: 1,
+        }),
+        value: |m| m.chatter_u_m_per_s,
+    },
+    MetricInfo {
+        name: "effort_u_p",
+        label: "effort RMS u_P",
+        short_label: "RMS u_P",
+        axis_label: "RMS u_P",
+        unit: "–",
+        smaller_is_better: true,
+        compared: true,
+        terminal: None,
+        value: |m| m.effort_u_p,
+    },
+    MetricInfo {
+        name: "effort_u_m",
+        label: "effort RMS u_M",
+        short_label: "RMS u_M",
+        axis_label: "RMS u_M",
+        unit: "–",
+        smaller_is_better: true,
+        compared: true,
+        terminal: None,
+        value: |m| m.effort_u_m,
+    },
+    MetricInfo {
+        name: "q_u_err_rms_m3_s",
+        label: "RMS q̂_U − q_U",
+        short_label: "RMS q̂_U − q_U",
+        axis_label: "RMS error of q_U",
+        unit: "m³/s",
+        smaller_is_better: true,
+        compared: false,
+        terminal: None,
+        value: |m| m.q_u_err_rms_m3_s,
+    },
+    MetricInfo {
+        name: "tau_u_err_rms_nm",
+        label: "RMS τ̂_U − τ_U",
+        short_label: "RMS τ̂_U − τ_U",
+        axis_label: "RMS error of τ_U",
+        unit: "N·m",
+        smaller_is_better: true,
+        compared: false,
+        terminal: None,
+        value: |m| m.tau_u_err_rms_nm,
+    },
 ];
 
 /// Number of metrics per run.
-pub const N_METRICS: usize = METRIC_NAMES.len();
+pub const N_METRICS: usize = METRIC_TABLE.len();
 
-/// The values of [`METRIC_NAMES`], in that order.
+/// The metrics of a run as `runs.csv` and `summary.json` name them: the
+/// names of [`METRIC_TABLE`], in its order.
+pub const METRIC_NAMES: [&str; N_METRICS] = {
+    let mut names = [""; N_METRICS];
+    let mut i = 0;
+    while i < N_METRICS {
+        names[i] = METRIC_TABLE[i].name;
+        i += 1;
+    }
+    names
+};
+
+/// The values of [`METRIC_TABLE`] (and [`METRIC_NAMES`]), in that order.
 pub fn metric_values(m: &Metrics) -> [f64; N_METRICS] {
-    [
-        m.omega_err_max_rad_s,
-        m.omega_err_rms_rad_s,
-        m.omega_iae,
-        m.dp_err_max_bar,
-        m.dp_err_rms_bar,
-        m.dp_iae,
-        m.chatter_u_p_per_s,
-        m.chatter_u_m_per_s,
-        m.effort_u_p,
-        m.effort_u_m,
-        m.q_u_err_rms_m3_s,
-        m.tau_u_err_rms_nm,
-    ]
+    core::array::from_fn(|i| (METRIC_TABLE[i].value)(m))
 }
 
 /// Streaming accumulator of [`Metrics`].
@@ -195,5 +403,29 @@ mod tests {
         assert_relative_eq!(m.effort_u_m, 0.8, epsilon = 1e-12);
         let late = metrics(&rows, 0.5);
         assert_relative_eq!(late.omega_iae, 0.5, epsilon = 1e-9);
+    }
+
+    #[test]
+    fn the_table_names_the_fields_of_metrics_json_but_from_s_in_order() {
+        // Every field a different value, so that each accessor is checked.
+        let mut fields = serde_json::to_value(Metrics::default()).unwrap();
+        for (k, v) in fields.as_object_mut().unwrap().values_mut().enumerate() {
+            *v = serde_json::Value::from(k as f64 + 0.5);
+        }
+        let m: Metrics = serde_json::from_value(fields.clone()).unwrap();
+        // The keys in the order serde writes them (`Map` sorts its keys).
+        let text = serde_json::to_string(&m).unwrap();
+        let keys: Vec<&str> = text.split('"').skip(1).step_by(2).collect();
+        assert_eq!(keys[0], "from_s");
+        assert_eq!(keys[1..], METRIC_NAMES);
+        for info in &METRIC_TABLE {
+            assert_eq!(
+                fields[info.name].as_f64(),
+                Some((info.value)(&m)),
+                "{}",
+                info.name
+            );
+        }
+        assert_eq!(metric_values(&m)[2], m.omega_iae);
     }
 }
