@@ -435,6 +435,28 @@ fn sweep_source(arg: &str) -> anyhow::Result<(String, hst_sim::sweep::Sweep)> {
 }
 
 fn sweep_error(e: hst_sim::sweep::SweepError) -> anyhow::Error {
+    use hst_sim::sweep::{Remedy, Shard, SweepError};
+    // The library's remedy, said with the flags that apply it.
+    if let SweepError::Campaign {
+        dir,
+        message,
+        remedy: Some(remedy),
+    } = &e
+    {
+        let flags = match remedy {
+            Remedy::ResumeOrNewFolder => "to continue the campaign there, add --resume; to start a new one, choose another --out".to_string(),
+            Remedy::NewFolder => "choose another --out".to_string(),
+            Remedy::Resume(shard) => format!(
+                "continue it with `hst sweep SPEC --out {dir}{} --resume`",
+                if *shard == Shard::WHOLE {
+                    String::new()
+                } else {
+                    format!(" --shard {shard}")
+                }
+            ),
+        };
+        return input(anyhow::anyhow!("{dir}: {message}; {flags}"));
+    }
     if e.is_input() {
         input(e)
     } else {
@@ -492,7 +514,7 @@ fn cmd_sweep(
         return Ok(());
     }
     let shard = match shard {
-        Some(s) => Shard::parse(s).map_err(|m| input(anyhow::anyhow!(m)))?,
+        Some(s) => Shard::parse(s).map_err(|m| input(anyhow::anyhow!("--shard {m}")))?,
         None => Shard::WHOLE,
     };
     let dir = out.unwrap_or_else(|| {
@@ -611,7 +633,7 @@ fn cmd_sweep(
 }
 
 fn cmd_merge(out: &Path, shards: &[PathBuf]) -> anyhow::Result<()> {
-    let (runs, summary) = hst_sim::sweep::merge(out, shards).map_err(sweep_error)?;
+    let (runs, summary) = hst_sim::sweep::merge_shards(out, shards).map_err(sweep_error)?;
     let figures = hst_report::sweep_figures::write_sweep_figures(out, &runs, &summary)?;
     print!("{}", summary.table());
     println!(

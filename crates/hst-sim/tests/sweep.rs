@@ -6,9 +6,9 @@
 use hst_sim::metrics::MetricsAccumulator;
 use hst_sim::runner::run_with;
 use hst_sim::sweep::{
-    merge, metric_values, run_sweep, RunStatus, Shard, Sweep, SweepError, SweepOptions,
-    SweepOutcome, SweepRuns, BUILTIN_SWEEPS, CAMPAIGN_FILE, RUNS_FILE, SCENARIO_FILE, SPEC_FILE,
-    SUMMARY_FILE,
+    merge_shards, metric_values, run_sweep, Remedy, RunStatus, Shard, Sweep, SweepError,
+    SweepOptions, SweepOutcome, SweepRuns, BUILTIN_SWEEPS, CAMPAIGN_FILE, RUNS_FILE, SCENARIO_FILE,
+    SPEC_FILE, SUMMARY_FILE,
 };
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -279,7 +279,15 @@ fn resume_after_an_interruption_gives_the_uninterrupted_campaign() {
     // without --resume the folder is refused
     let e = run_sweep(&s, &opts(&b, false, Shard::WHOLE)).unwrap_err();
     assert!(
-        matches!(e, SweepError::Campaign { .. }) && e.to_string().contains("--resume"),
+        matches!(
+            e,
+            SweepError::Campaign {
+                remedy: Some(Remedy::ResumeOrNewFolder),
+                ..
+            }
+        ) && e
+            .to_string()
+            .contains("is not empty; to continue the campaign there, resume it"),
         "{e}"
     );
     let done_before = text.iter().filter(|&&c| c == b'\n').count() as u64 - 1;
@@ -364,14 +372,14 @@ fn shards_merged_are_the_unsharded_campaign() {
         })
         .collect();
     // every shard is needed, once
-    let e = merge(&dir.path().join("m1"), &shard_dirs[..2]).unwrap_err();
+    let e = merge_shards(&dir.path().join("m1"), &shard_dirs[..2]).unwrap_err();
     assert!(e.is_input() && e.to_string().contains("3/3"), "{e}");
     let dup = [
         shard_dirs[0].clone(),
         shard_dirs[1].clone(),
         shard_dirs[0].clone(),
     ];
-    let e = merge(&dir.path().join("m2"), &dup).unwrap_err();
+    let e = merge_shards(&dir.path().join("m2"), &dup).unwrap_err();
     assert!(e.is_input() && e.to_string().contains("1/3"), "{e}");
     // an incomplete shard is refused
     let cut = dir.path().join("cut");
@@ -382,17 +390,28 @@ fn shards_merged_are_the_unsharded_campaign() {
     let text = String::from_utf8(read(&shard_dirs[2], RUNS_FILE)).unwrap();
     let kept: Vec<&str> = text.lines().take(3).collect();
     std::fs::write(cut.join(RUNS_FILE), kept.join("\n") + "\n").unwrap();
-    let e = merge(
+    let e = merge_shards(
         &dir.path().join("m3"),
         &[shard_dirs[0].clone(), shard_dirs[1].clone(), cut],
     )
     .unwrap_err();
-    assert!(e.is_input() && e.to_string().contains("--resume"), "{e}");
+    assert!(
+        matches!(
+            e,
+            SweepError::Campaign {
+                remedy: Some(Remedy::Resume(Shard { index: 3, count: 3 })),
+                ..
+            }
+        ) && e
+            .to_string()
+            .contains("is not complete: 2 of the 4 runs of shard 3/3"),
+        "{e}"
+    );
     // a shard of another campaign is refused
     let other = sweep(&MIXED.replace("seed = 11", "seed = 12"));
     let foreign = dir.path().join("foreign");
     complete(run_sweep(&other, &opts(&foreign, false, Shard { index: 3, count: 3 })).unwrap());
-    let e = merge(
+    let e = merge_shards(
         &dir.path().join("m4"),
         &[shard_dirs[0].clone(), shard_dirs[1].clone(), foreign],
     )
@@ -404,7 +423,7 @@ fn shards_merged_are_the_unsharded_campaign() {
 
     let merged = dir.path().join("merged");
     let reversed: Vec<PathBuf> = shard_dirs.iter().rev().cloned().collect();
-    merge(&merged, &reversed).unwrap();
+    merge_shards(&merged, &reversed).unwrap();
     assert_same_campaign(&whole, &merged);
 }
 
@@ -413,7 +432,7 @@ fn bad_specs_are_errors_naming_the_key() {
     let cases: [(&str, &str); 13] = [
         (
             "[vary]\n\"truth.scale.vehicle_mass_kg\" = { unifrom = [0.8, 1.5] }\n",
-            "unknown distribution `unifrom`",
+            "unknown variant `unifrom`, expected one of `uniform`, `log_uniform`, `normal`, `grid`",
         ),
         (
             "[vary]\n\"truth.scale.vehicle_mass_kg\" = { uniform = [1.5, 0.8] }\n",
