@@ -5,7 +5,8 @@ use super::{input, out};
 use crate::cli::{MergeArgs, SweepArgs};
 use anyhow::Context;
 use hst_sim::sweep::{
-    run_sweep, Shard, Sweep, SweepOptions, SweepOutcome, SweepProgress, BUILTIN_SWEEPS,
+    run_sweep, Remedy, Shard, Sweep, SweepError, SweepOptions, SweepOutcome, SweepProgress,
+    BUILTIN_SWEEPS,
 };
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -31,6 +32,35 @@ fn sweep_arg(arg: &str) -> anyhow::Result<(String, Sweep)> {
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "sweep".into());
     Ok((name, Sweep::file(&path)?))
+}
+
+/// A campaign error with the library's remedy said as the flags that apply
+/// it; `spec` is the spec argument where the command knows it.
+fn with_flags(e: SweepError, spec: &str) -> anyhow::Error {
+    let SweepError::Campaign {
+        dir,
+        message,
+        remedy: Some(remedy),
+    } = &e
+    else {
+        return e.into();
+    };
+    let flags = match remedy {
+        Remedy::ResumeOrNewFolder => {
+            "to continue the campaign there, add --resume; to start a new one, choose another --out"
+                .to_string()
+        }
+        Remedy::NewFolder => "choose another --out".to_string(),
+        Remedy::Resume(shard) => format!(
+            "continue it with `hst sweep {spec} --out {dir}{} --resume`",
+            if *shard == Shard::WHOLE {
+                String::new()
+            } else {
+                format!(" --shard {shard}")
+            }
+        ),
+    };
+    input(format!("{dir}: {message}; {flags}"))
 }
 
 /// `hst sweep --list`.
@@ -73,7 +103,7 @@ pub fn sweep(args: &SweepArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let shard = match args.shard.as_deref() {
-        Some(s) => Shard::parse(s).map_err(input)?,
+        Some(s) => Shard::parse(s).map_err(|m| input(format!("--shard {m}")))?,
         None => Shard::WHOLE,
     };
     let dir = args.out.clone().unwrap_or_else(|| {
@@ -155,7 +185,7 @@ pub fn sweep(args: &SweepArgs) -> anyhow::Result<()> {
     } else {
         format!(" --shard {shard}")
     };
-    match outcome? {
+    match outcome.map_err(|e| with_flags(e, arg))? {
         SweepOutcome::Interrupted { done, total } => {
             eprintln!(
                 "interrupted: {done} of {total} runs are in {}; continue with:\n  hst sweep {arg} --out {}{shard_flag} --resume",
@@ -191,7 +221,8 @@ pub fn sweep(args: &SweepArgs) -> anyhow::Result<()> {
 
 /// `hst merge`.
 pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
-    let (runs, summary) = hst_sim::sweep::merge(&args.out, &args.shards)?;
+    let (runs, summary) = hst_sim::sweep::merge_shards(&args.out, &args.shards)
+        .map_err(|e| with_flags(e, "SPEC"))?;
     let figures = hst_report::sweep_figures::write_sweep_figures(&args.out, &runs, &summary)?;
     out!("{}", summary.table());
     out!(
