@@ -14,26 +14,6 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 /// Set by Ctrl-C: the sweep starts no more runs.
 static SWEEP_CANCEL: AtomicBool = AtomicBool::new(false);
 
-/// Resolves a sweep argument: a built-in sweep, else a spec file.
-fn sweep_arg(arg: &str) -> anyhow::Result<(String, Sweep)> {
-    if let Some(result) = Sweep::builtin(arg) {
-        return Ok((arg.to_string(), result?));
-    }
-    let path = PathBuf::from(arg);
-    if !path.is_file() {
-        let names: Vec<&str> = BUILTIN_SWEEPS.iter().map(|(n, _)| *n).collect();
-        return Err(input(format!(
-            "`{arg}` is neither a built-in sweep ({}) nor a file",
-            names.join(", ")
-        )));
-    }
-    let name = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "sweep".into());
-    Ok((name, Sweep::file(&path)?))
-}
-
 /// A campaign error with the library's remedy said as the flags that apply
 /// it; `spec` is the spec argument where the command knows it.
 fn with_flags(e: SweepError, spec: &str) -> anyhow::Error {
@@ -67,7 +47,7 @@ fn with_flags(e: SweepError, spec: &str) -> anyhow::Error {
 fn list() -> anyhow::Result<()> {
     out!("sweeps (hst sweep NAME; the spec: sweeps/NAME.toml):\n");
     for (name, _) in BUILTIN_SWEEPS {
-        let (_, sweep) = sweep_arg(name)?;
+        let (_, sweep) = Sweep::from_arg(name)?;
         out!(
             "  {name:<28} {:>6} runs  {}\n",
             sweep.total_runs(),
@@ -87,7 +67,7 @@ pub fn sweep(args: &SweepArgs) -> anyhow::Result<()> {
             "a sweep spec is needed: a file, or a built-in (hst sweep --list)",
         ));
     };
-    let (name, sweep) = sweep_arg(arg)?;
+    let (name, sweep) = Sweep::from_arg(arg)?;
     if let Some(index) = args.show_run {
         if index >= sweep.total_runs() {
             return Err(input(format!(
@@ -221,8 +201,8 @@ pub fn sweep(args: &SweepArgs) -> anyhow::Result<()> {
 
 /// `hst merge`.
 pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
-    let (runs, summary) = hst_sim::sweep::merge_shards(&args.out, &args.shards)
-        .map_err(|e| with_flags(e, "SPEC"))?;
+    let (runs, summary) =
+        hst_sim::sweep::merge_shards(&args.out, &args.shards).map_err(|e| with_flags(e, "SPEC"))?;
     let figures = hst_report::sweep_figures::write_sweep_figures(&args.out, &runs, &summary)?;
     out!("{}", summary.table());
     out!(

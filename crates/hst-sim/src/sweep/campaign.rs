@@ -10,7 +10,8 @@ use std::path::{Path, PathBuf};
 use super::plan::{Key, Plan};
 use super::runs_csv::value_text;
 use super::{
-    builtin_sweep, metric_index, Layout, RunInputs, SweepError, SweepSpec, Variation, METRIC_NAMES,
+    builtin_sweep, metric_index, Layout, RunInputs, SweepError, SweepSpec, Variation,
+    BUILTIN_SWEEPS, METRIC_NAMES,
 };
 use crate::scenario::{ControllerKind, Scenario, ScenarioError, ScenarioSource, BUILTIN};
 
@@ -42,6 +43,27 @@ impl Sweep {
             message: format!("cannot read the spec: {e}"),
         })?;
         Self::from_toml(&text, &path.display().to_string(), path.parent())
+    }
+
+    /// A sweep as a user names it: a built-in sweep, else a spec file.
+    /// Returns the short name (the built-in's, or the file's stem: for output
+    /// folders) and the sweep.
+    pub fn from_arg(arg: &str) -> Result<(String, Self), SweepError> {
+        if let Some(result) = Self::builtin(arg) {
+            return Ok((arg.to_string(), result?));
+        }
+        let path = Path::new(arg);
+        if !path.is_file() {
+            let names: Vec<&str> = BUILTIN_SWEEPS.iter().map(|(n, _)| *n).collect();
+            return Err(SweepError::Spec {
+                source_name: arg.to_string(),
+                message: format!("neither a built-in sweep ({}) nor a file", names.join(", ")),
+            });
+        }
+        let name = path
+            .file_stem()
+            .map_or_else(|| "sweep".into(), |s| s.to_string_lossy().into_owned());
+        Ok((name, Self::file(path)?))
     }
 
     /// Parses and validates a spec; `dir` is where a scenario file is looked up.
