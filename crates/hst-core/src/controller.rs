@@ -21,6 +21,8 @@ use crate::smc::{sliding_mode_law, LawInput, SmcConfig, Switching};
 use crate::supervisor::{SupervisionConfig, Supervisor};
 use crate::trajectory::{pressure_reference, PressureReference, SpeedReference};
 
+pub use crate::config_check::{ConfigError, ConfigField, Requirement};
+
 /// Samples of tilt-angle history the safe state starts its ramps from
 /// (64 ms at 1 kHz: longer than the default `frozen_time_s` plus detection).
 pub const COMMAND_HISTORY: usize = 64;
@@ -62,18 +64,6 @@ pub struct ControllerConfig {
     pub reference_torque_filter_s: f64,
     /// Plausibility checks and the safe reaction ([`crate::supervisor`]).
     pub supervision: SupervisionConfig,
-}
-
-/// Why a configuration cannot make a controller. Each names the field.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[non_exhaustive]
-pub enum ConfigError {
-    /// A value must be finite and > 0.
-    NotPositive(&'static str),
-    /// A value must be finite and ≥ 0.
-    Negative(&'static str),
-    /// A value lies outside its range.
-    OutOfRange(&'static str),
 }
 
 /// What the ECU measures at a sample instant.
@@ -166,124 +156,6 @@ pub struct DriveController {
     pump_speed_prev: f64,
     tau_ref: f64,
     started: bool,
-}
-
-fn positive(x: f64, name: &'static str) -> Result<(), ConfigError> {
-    if x.is_finite() && x > 0.0 {
-        Ok(())
-    } else {
-        Err(ConfigError::NotPositive(name))
-    }
-}
-
-fn non_negative(x: f64, name: &'static str) -> Result<(), ConfigError> {
-    if x.is_finite() && x >= 0.0 {
-        Ok(())
-    } else {
-        Err(ConfigError::Negative(name))
-    }
-}
-
-impl SmcConfig {
-    fn validate(&self) -> Result<(), ConfigError> {
-        positive(self.lambda_p_per_s, "lambda_p_per_s")?;
-        positive(self.lambda_m_per_s, "lambda_m_per_s")?;
-        non_negative(self.eta_p, "eta_p")?;
-        non_negative(self.eta_m, "eta_m")?;
-        positive(self.time_constant_ratio_min, "time_constant_ratio_min")?;
-        positive(self.time_constant_ratio_max, "time_constant_ratio_max")?;
-        if self.time_constant_ratio_min > 1.0 || self.time_constant_ratio_max < 1.0 {
-            return Err(ConfigError::OutOfRange("time_constant_ratio_min/max"));
-        }
-        match self.switching {
-            Switching::BoundaryLayer { phi_p, phi_m } => {
-                positive(phi_p, "boundary_layer_p")?;
-                positive(phi_m, "boundary_layer_m")?;
-            }
-            Switching::SuperTwisting(st) => {
-                positive(st.phi_p, "boundary_layer_p")?;
-                positive(st.phi_m, "boundary_layer_m")?;
-                non_negative(st.alpha_p, "super_twisting alpha_p")?;
-                non_negative(st.beta_p, "super_twisting beta_p")?;
-                non_negative(st.alpha_m, "super_twisting alpha_m")?;
-                non_negative(st.beta_m, "super_twisting beta_m")?;
-            }
-            Switching::Sign | Switching::Off => {}
-        }
-        positive(self.motor_gain_dp_min_pa, "motor_gain_dp_min")
-    }
-}
-
-impl PiConfig {
-    fn validate(&self) -> Result<(), ConfigError> {
-        non_negative(self.kp_low, "kp_low")?;
-        non_negative(self.kp_high, "kp_high")?;
-        non_negative(self.ki_low_per_s, "ki_low_per_s")?;
-        non_negative(self.ki_high_per_s, "ki_high_per_s")?;
-        non_negative(self.pressure_damping_per_pa, "pressure_damping")?;
-        positive(self.damping_filter_s, "damping_filter_s")?;
-        positive(self.corner_fraction, "corner_fraction")
-    }
-}
-
-impl ControllerConfig {
-    /// Checks every field; the error names the first bad one.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        let n = &self.nominal;
-        positive(n.pump_displacement_m3_per_rad, "pump_displacement")?;
-        positive(n.motor_displacement_m3_per_rad, "motor_displacement")?;
-        positive(n.capacitance_m3_per_pa, "capacitance")?;
-        positive(n.inertia_kg_m2, "inertia")?;
-        non_negative(n.damping_nm_s_per_rad, "damping")?;
-        positive(n.pump_time_constant_s, "pump_time_constant")?;
-        positive(n.motor_time_constant_s, "motor_time_constant")?;
-        if !(n.motor_min_displacement > 0.0 && n.motor_min_displacement < 1.0) {
-            return Err(ConfigError::OutOfRange("motor_min_displacement"));
-        }
-        positive(self.sample_time_s, "sample_time_s")?;
-        match &self.law {
-            Law::SlidingMode(smc) => smc.validate()?,
-            Law::PiScheduled(pi) => pi.validate()?,
-        }
-        positive(self.observer_s_b1_per_s, "observer_s_b1_per_s")?;
-        positive(self.observer_s_b2_per_s, "observer_s_b2_per_s")?;
-        if self.observer_s_b1_per_s * self.sample_time_s >= 1.0
-            || self.observer_s_b2_per_s * self.sample_time_s >= 1.0
-        {
-            // forward Euler of the observer needs s_B T_s < 1
-            return Err(ConfigError::OutOfRange(
-                "observer_s_b*_per_s × sample_time_s",
-            ));
-        }
-        if self.encoder_counts_per_rev == 0 {
-            return Err(ConfigError::NotPositive("encoder_counts_per_rev"));
-        }
-        positive(
-            self.speed_estimator_bandwidth_rad_s,
-            "speed_estimator_bandwidth_rad_s",
-        )?;
-        if !(self.u_md > 0.0 && self.u_md <= 1.0 && self.u_md >= n.motor_min_displacement) {
-            return Err(ConfigError::OutOfRange("u_md"));
-        }
-        positive(self.dp_ref_max_pa, "dp_ref_max")?;
-        non_negative(self.reference_torque_filter_s, "reference_torque_filter_s")?;
-        let sv = &self.supervision;
-        if !(sv.pressure_min_pa.is_finite()
-            && sv.pressure_max_pa.is_finite()
-            && sv.pressure_min_pa < sv.pressure_max_pa)
-        {
-            return Err(ConfigError::OutOfRange("supervision pressure_min/max"));
-        }
-        positive(sv.low_line_tolerance_pa, "supervision low_line_tolerance")?;
-        non_negative(sv.angle_tolerance, "supervision angle_tolerance")?;
-        positive(sv.pump_speed_max_rad_s, "supervision pump_speed_max")?;
-        positive(sv.frozen_time_s, "supervision frozen_time_s")?;
-        non_negative(sv.ramp_to_neutral_s, "supervision ramp_to_neutral_s")?;
-        if sv.encoder_max_step == 0 {
-            return Err(ConfigError::NotPositive("supervision encoder_max_step"));
-        }
-        Ok(())
-    }
 }
 
 impl DriveController {

@@ -87,6 +87,18 @@ pub enum IntegrateError {
     },
 }
 
+impl core::fmt::Display for IntegrateError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::StepSizeTooSmall { t_s } => write!(f, "step size too small at {t_s:.6} s"),
+            Self::NonFinite { t_s } => write!(f, "met a non-finite state at {t_s:.6} s"),
+            Self::TooManySteps { t_s } => write!(f, "took too many steps at {t_s:.6} s"),
+        }
+    }
+}
+
+impl core::error::Error for IntegrateError {}
+
 /// Counters of one adaptive interval.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StepStats {

@@ -15,6 +15,7 @@
 #![warn(missing_docs)]
 
 pub mod actuator;
+pub mod config_check;
 pub mod controller;
 pub mod engine;
 pub mod estimator;

@@ -57,9 +57,9 @@ pub struct SpeedTrajectory<'a> {
     pub segments: &'a [Segment],
 }
 
-/// Why a list of segments is not a trajectory.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[non_exhaustive]
+/// Why a list of segments is not a trajectory. Not `#[non_exhaustive]`: the
+/// scenario layer translates each case into its key.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum TrajectoryError {
     /// Segment `index` does not end after it starts, or a time is not finite.
     EndsBeforeStart {
@@ -77,6 +77,25 @@ pub enum TrajectoryError {
         index: usize,
     },
 }
+
+impl core::fmt::Display for TrajectoryError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::EndsBeforeStart { index } => write!(
+                f,
+                "segment {index}: from_s and to_s must be finite and to_s after from_s"
+            ),
+            Self::Overlaps { index } => {
+                write!(f, "segment {index} starts before the previous segment ends")
+            }
+            Self::NonFiniteSpeed { index } => {
+                write!(f, "segment {index}: omega_rad_s must be finite")
+            }
+        }
+    }
+}
+
+impl core::error::Error for TrajectoryError {}
 
 impl<'a> SpeedTrajectory<'a> {
     /// A trajectory from `initial_omega_rad_s` through `segments`, checked.

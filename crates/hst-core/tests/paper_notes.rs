@@ -1,7 +1,9 @@
 //! Each claim of `shared/design/paper-notes.md` §1–3, checked.
 
 use approx::assert_relative_eq;
-use hst_core::controller::{ControllerConfig, DriveController, Law, Measurements};
+use hst_core::controller::{
+    ConfigError, ConfigField, ControllerConfig, DriveController, Law, Measurements, Requirement,
+};
 use hst_core::model;
 use hst_core::observer::{DisturbanceEstimate, DisturbanceObserver, ObserverInput};
 use hst_core::params::DriveParams;
@@ -477,9 +479,30 @@ fn bad_configuration_names_the_field() {
     cfg.sample_time_s = 0.0;
     assert_eq!(
         DriveController::new(cfg).unwrap_err(),
-        hst_core::controller::ConfigError::NotPositive("sample_time_s")
+        ConfigError {
+            field: ConfigField::SampleTime,
+            requirement: Requirement::Positive,
+        }
+    );
+    assert_eq!(
+        DriveController::new(cfg).unwrap_err().to_string(),
+        "`sample_time_s` must be a finite number greater than 0"
+    );
+    let mut cfg = config(Switching::Sign);
+    cfg.observer_s_b1_per_s = 2000.0;
+    let e = DriveController::new(cfg).unwrap_err();
+    assert_eq!(
+        e.requirement,
+        Requirement::TimesBelowOne(ConfigField::SampleTime)
+    );
+    assert_eq!(
+        e.to_string(),
+        "`observer_s_b1_per_s` times sample_time_s must be below 1 (the discrete observer would be unstable)"
     );
     let mut cfg = config(Switching::Sign);
     cfg.nominal.motor_min_displacement = 1.0;
-    assert!(DriveController::new(cfg).is_err());
+    assert_eq!(
+        DriveController::new(cfg).unwrap_err().field,
+        ConfigField::NominalMotorMinDisplacement
+    );
 }

@@ -173,7 +173,8 @@ enum hst_status
     // Configuration: `law`, `switching` or `speed_method` is not one of its
     // HST_LAW_*, HST_SWITCHING_*, HST_SPEED_* values.
     HST_ERR_CONFIG_UNKNOWN_ENUM = -8,
-    // Configuration: rejected for another reason.
+    // Configuration: rejected for a reason without a code of its own (no
+    // rule of this version gives it; kept so that the codes stay as they are).
     HST_ERR_CONFIG_INVALID = -9,
     // hst_controller_step: a value of the speed reference is NaN or
     // infinite. The controller has not run (its state is unchanged, `out`
@@ -428,9 +429,9 @@ void hst_config_default(hst_config *out);
 
 // Checks a configuration without making a controller: HST_OK, or the
 // HST_ERR_CONFIG_* code of the first bad field (HST_ERR_NULL if `cfg` is
-// null). If `field` is not null, the name of that field is copied into it
-// (the core's name, e.g. "sample_time_s", "pump_displacement",
-// "observer_s_b*_per_s × sample_time_s"; UTF-8, NUL-terminated, at most
+// null). If `field` is not null, the name of that hst_config field is
+// copied into it (e.g. "sample_time_s", "inertia_kg_m2",
+// "smc_lambda_p_per_s", "observer_s_b1_per_s"; NUL-terminated, at most
 // `field_size` bytes with the NUL; "" on success).
 //
 // # Safety

@@ -54,7 +54,8 @@ use core::ffi::c_char;
 use core::mem::{align_of, size_of};
 
 use hst_core::controller::{
-    ConfigError, ControllerConfig, DriveController, Law, Measurements, Status, StepOutput,
+    ConfigError, ConfigField, ControllerConfig, DriveController, Law, Measurements, Requirement,
+    Status, StepOutput,
 };
 use hst_core::estimator::SpeedMethod;
 use hst_core::params::DriveParams;
@@ -172,7 +173,8 @@ pub enum hst_status {
     /// Configuration: `law`, `switching` or `speed_method` is not one of its
     /// HST_LAW_*, HST_SWITCHING_*, HST_SPEED_* values.
     HST_ERR_CONFIG_UNKNOWN_ENUM = -8,
-    /// Configuration: rejected for another reason.
+    /// Configuration: rejected for a reason without a code of its own (no
+    /// rule of this version gives it; kept so that the codes stay as they are).
     HST_ERR_CONFIG_INVALID = -9,
     /// hst_controller_step: a value of the speed reference is NaN or
     /// infinite. The controller has not run (its state is unchanged, `out`
@@ -549,36 +551,88 @@ pub struct hst_output {
 // Conversions (Rust API, used by the C functions and the tests)
 // ---------------------------------------------------------------------------
 
-/// Why an [`hst_config`] is rejected: the return code and the core's name of
-/// the field.
+/// Why an [`hst_config`] is rejected: the return code and the name of the
+/// [`hst_config`] field.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ConfigIssue {
     /// An HST_ERR_CONFIG_* code.
     pub code: hst_status,
-    /// The field, as the core names it.
+    /// The field of [`hst_config`], e.g. `smc_lambda_p_per_s`.
     pub field: &'static str,
 }
 
 impl From<ConfigError> for ConfigIssue {
+    /// The code of the requirement, and the C field the core's field is
+    /// copied from ([`hst_config::to_controller_config`]).
     fn from(e: ConfigError) -> Self {
-        match e {
-            ConfigError::NotPositive(field) => Self {
-                code: HST_ERR_CONFIG_NOT_POSITIVE,
-                field,
+        Self {
+            code: match e.requirement {
+                Requirement::Positive | Requirement::NonZero => HST_ERR_CONFIG_NOT_POSITIVE,
+                Requirement::NonNegative => HST_ERR_CONFIG_NEGATIVE,
+                Requirement::Finite
+                | Requirement::BetweenZeroAndOne
+                | Requirement::AtMostOne
+                | Requirement::AtLeastOne
+                | Requirement::TimesBelowOne(_)
+                | Requirement::WithinFieldToOne(_)
+                | Requirement::Above(_) => HST_ERR_CONFIG_OUT_OF_RANGE,
             },
-            ConfigError::Negative(field) => Self {
-                code: HST_ERR_CONFIG_NEGATIVE,
-                field,
-            },
-            ConfigError::OutOfRange(field) => Self {
-                code: HST_ERR_CONFIG_OUT_OF_RANGE,
-                field,
-            },
-            _ => Self {
-                code: HST_ERR_CONFIG_INVALID,
-                field: "",
-            },
+            field: c_field(e.field),
         }
+    }
+}
+
+/// The [`hst_config`] field a [`ControllerConfig`] field is copied from: the
+/// inverse of [`hst_config::to_controller_config`].
+fn c_field(field: ConfigField) -> &'static str {
+    use ConfigField as F;
+    match field {
+        F::NominalPumpDisplacement => "pump_displacement_m3_per_rad",
+        F::NominalMotorDisplacement => "motor_displacement_m3_per_rad",
+        F::NominalCapacitance => "capacitance_m3_per_pa",
+        F::NominalInertia => "inertia_kg_m2",
+        F::NominalDamping => "damping_nm_s_per_rad",
+        F::NominalPumpTimeConstant => "pump_time_constant_s",
+        F::NominalMotorTimeConstant => "motor_time_constant_s",
+        F::NominalMotorMinDisplacement => "motor_min_displacement",
+        F::SampleTime => "sample_time_s",
+        F::LawLambdaP => "smc_lambda_p_per_s",
+        F::LawLambdaM => "smc_lambda_m_per_s",
+        F::LawEtaP => "smc_eta_p_pa_per_s2",
+        F::LawEtaM => "smc_eta_m_rad_per_s3",
+        F::LawTimeConstantRatioMin => "smc_time_constant_ratio_min",
+        F::LawTimeConstantRatioMax => "smc_time_constant_ratio_max",
+        F::LawSwitchingPhiP => "smc_boundary_layer_p_pa_per_s",
+        F::LawSwitchingPhiM => "smc_boundary_layer_m_rad_per_s2",
+        F::LawSwitchingAlphaP => "super_twisting_alpha_p_pa_per_s2",
+        F::LawSwitchingBetaP => "super_twisting_beta_p_pa_per_s3",
+        F::LawSwitchingAlphaM => "super_twisting_alpha_m_rad_per_s3",
+        F::LawSwitchingBetaM => "super_twisting_beta_m_rad_per_s4",
+        F::LawMotorGainDpMin => "smc_motor_gain_dp_min_pa",
+        F::LawKpLow => "pi_kp_low",
+        F::LawKpHigh => "pi_kp_high",
+        F::LawKiLow => "pi_ki_low_per_s",
+        F::LawKiHigh => "pi_ki_high_per_s",
+        F::LawCornerFraction => "pi_corner_fraction",
+        F::LawPressureDamping => "pi_pressure_damping_per_pa",
+        F::LawDampingFilter => "pi_damping_filter_s",
+        F::ObserverSB1 => "observer_s_b1_per_s",
+        F::ObserverSB2 => "observer_s_b2_per_s",
+        F::EncoderCountsPerRev => "encoder_counts_per_rev",
+        F::SpeedEstimatorBandwidth => "speed_estimator_bandwidth_rad_s",
+        F::UMd => "u_md",
+        F::DpRefMax => "dp_ref_max_pa",
+        F::ReferenceTorqueFilter => "reference_torque_filter_s",
+        F::SupervisionPressureMin => "supervision_pressure_min_pa",
+        F::SupervisionPressureMax => "supervision_pressure_max_pa",
+        F::SupervisionLowLineTolerance => "supervision_low_line_tolerance_pa",
+        F::SupervisionAngleTolerance => "supervision_angle_tolerance",
+        F::SupervisionPumpSpeedMax => "supervision_pump_speed_max_rad_s",
+        F::SupervisionEncoderMaxStep => "supervision_encoder_max_step_counts",
+        F::SupervisionFrozenTime => "supervision_frozen_time_s",
+        F::SupervisionRampToNeutral => "supervision_ramp_to_neutral_s",
+        F::SupervisionLeakageMax => "supervision_leakage_max_m3_s",
+        F::SupervisionDisturbanceTorqueMax => "supervision_disturbance_torque_max_nm",
     }
 }
 
@@ -907,9 +961,9 @@ unsafe fn copy_name(name: &str, buf: *mut c_char, size: usize) {
 
 /// Checks a configuration without making a controller: HST_OK, or the
 /// HST_ERR_CONFIG_* code of the first bad field (HST_ERR_NULL if `cfg` is
-/// null). If `field` is not null, the name of that field is copied into it
-/// (the core's name, e.g. "sample_time_s", "pump_displacement",
-/// "observer_s_b*_per_s × sample_time_s"; UTF-8, NUL-terminated, at most
+/// null). If `field` is not null, the name of that hst_config field is
+/// copied into it (e.g. "sample_time_s", "inertia_kg_m2",
+/// "smc_lambda_p_per_s", "observer_s_b1_per_s"; NUL-terminated, at most
 /// `field_size` bytes with the NUL; "" on success).
 ///
 /// # Safety
@@ -1138,5 +1192,20 @@ pub unsafe extern "C" fn hst_controller_fault(c: *const hst_controller) -> u8 {
     match unsafe { slot(c) } {
         Ok(slot) => slot.fault,
         Err(_) => HST_FAULT_INVALID_HANDLE,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::copy_name;
+    use core::ffi::c_char;
+
+    #[test]
+    fn names_are_cut_at_a_character_boundary() {
+        let mut buf = [0x55 as c_char; 4];
+        // SAFETY: 4 writable bytes; 3 are offered.
+        unsafe { copy_name("a×b", buf.as_mut_ptr(), 3) };
+        // "×" is two bytes: with room for two, only "a" fits whole
+        assert_eq!(buf, [b'a' as c_char, 0, 0x55, 0x55]);
     }
 }

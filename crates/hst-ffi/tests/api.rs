@@ -158,7 +158,13 @@ fn check(cfg: &hst_config) -> (hst_status, String) {
 #[test]
 fn invalid_configurations_name_the_kind_and_the_field() {
     assert_eq!(check(&default_config()), (HST_OK, String::new()));
-    let cases: [(Edit, hst_status, &str); 10] = [
+    fn pi(c: &mut hst_config) {
+        c.law = HST_LAW_PI_SCHEDULED;
+    }
+    fn twisting(c: &mut hst_config) {
+        c.law = HST_LAW_SUPER_TWISTING;
+    }
+    let cases: [(Edit, hst_status, &str); 24] = [
         (
             |c| c.sample_time_s = 0.0,
             HST_ERR_CONFIG_NOT_POSITIVE,
@@ -172,12 +178,17 @@ fn invalid_configurations_name_the_kind_and_the_field() {
         (
             |c| c.inertia_kg_m2 = -1.0,
             HST_ERR_CONFIG_NOT_POSITIVE,
-            "inertia",
+            "inertia_kg_m2",
         ),
         (
             |c| c.damping_nm_s_per_rad = -1.0,
             HST_ERR_CONFIG_NEGATIVE,
-            "damping",
+            "damping_nm_s_per_rad",
+        ),
+        (
+            |c| c.capacitance_m3_per_pa = 0.0,
+            HST_ERR_CONFIG_NOT_POSITIVE,
+            "capacitance_m3_per_pa",
         ),
         (|c| c.u_md = 1.5, HST_ERR_CONFIG_OUT_OF_RANGE, "u_md"),
         (
@@ -189,6 +200,80 @@ fn invalid_configurations_name_the_kind_and_the_field() {
             |c| c.encoder_counts_per_rev = 0,
             HST_ERR_CONFIG_NOT_POSITIVE,
             "encoder_counts_per_rev",
+        ),
+        (
+            |c| c.smc_lambda_p_per_s = 0.0,
+            HST_ERR_CONFIG_NOT_POSITIVE,
+            "smc_lambda_p_per_s",
+        ),
+        (
+            |c| c.smc_eta_p_pa_per_s2 = -1.0,
+            HST_ERR_CONFIG_NEGATIVE,
+            "smc_eta_p_pa_per_s2",
+        ),
+        (
+            |c| c.smc_time_constant_ratio_min = 1.2,
+            HST_ERR_CONFIG_OUT_OF_RANGE,
+            "smc_time_constant_ratio_min",
+        ),
+        (
+            |c| c.smc_time_constant_ratio_max = 0.9,
+            HST_ERR_CONFIG_OUT_OF_RANGE,
+            "smc_time_constant_ratio_max",
+        ),
+        (
+            |c| c.smc_boundary_layer_m_rad_per_s2 = 0.0,
+            HST_ERR_CONFIG_NOT_POSITIVE,
+            "smc_boundary_layer_m_rad_per_s2",
+        ),
+        (
+            |c| {
+                twisting(c);
+                c.super_twisting_beta_m_rad_per_s4 = -1.0;
+            },
+            HST_ERR_CONFIG_NEGATIVE,
+            "super_twisting_beta_m_rad_per_s4",
+        ),
+        (
+            |c| {
+                pi(c);
+                c.pi_ki_high_per_s = f64::INFINITY;
+            },
+            HST_ERR_CONFIG_NEGATIVE,
+            "pi_ki_high_per_s",
+        ),
+        (
+            |c| {
+                pi(c);
+                c.pi_corner_fraction = 0.0;
+            },
+            HST_ERR_CONFIG_NOT_POSITIVE,
+            "pi_corner_fraction",
+        ),
+        (
+            |c| c.observer_s_b2_per_s = 1000.0,
+            HST_ERR_CONFIG_OUT_OF_RANGE,
+            "observer_s_b2_per_s",
+        ),
+        (
+            |c| c.supervision_pressure_max_pa = -2e5,
+            HST_ERR_CONFIG_OUT_OF_RANGE,
+            "supervision_pressure_max_pa",
+        ),
+        (
+            |c| c.supervision_encoder_max_step_counts = 0,
+            HST_ERR_CONFIG_NOT_POSITIVE,
+            "supervision_encoder_max_step_counts",
+        ),
+        (
+            |c| c.supervision_leakage_max_m3_s = f64::NAN,
+            HST_ERR_CONFIG_NOT_POSITIVE,
+            "supervision_leakage_max_m3_s",
+        ),
+        (
+            |c| c.supervision_disturbance_torque_max_nm = 0.0,
+            HST_ERR_CONFIG_NOT_POSITIVE,
+            "supervision_disturbance_torque_max_nm",
         ),
         (|c| c.law = 5, HST_ERR_CONFIG_UNKNOWN_ENUM, "law"),
         (
@@ -224,32 +309,26 @@ fn invalid_configurations_name_the_kind_and_the_field() {
 fn the_field_name_is_truncated_to_the_buffer() {
     let mut cfg = default_config();
     cfg.observer_s_b1_per_s = 2000.0; // × 1 ms ≥ 1
-    let full = "observer_s_b*_per_s × sample_time_s";
+    let full = "observer_s_b1_per_s";
     assert_eq!(check(&cfg), (HST_ERR_CONFIG_OUT_OF_RANGE, full.to_string()));
-    for size in [1usize, 2, 20, 21, 22, 23, 24] {
+    for size in [1usize, 2, 10, 19, 20, 21, 64] {
         let mut buf = vec![0x55 as std::ffi::c_char; size + 4];
         // SAFETY: `size` writable bytes.
         let code = unsafe { hst_config_check(&cfg, buf.as_mut_ptr(), size) };
         assert_eq!(code, HST_ERR_CONFIG_OUT_OF_RANGE);
         // SAFETY: NUL-terminated within `size` bytes (checked below).
-        let got = unsafe { CStr::from_ptr(buf.as_ptr()) }.to_bytes().len();
-        assert!(got < size, "size {size}: {got} bytes");
-        let text = std::str::from_utf8(&full.as_bytes()[..got]).expect("whole characters");
-        assert!(full.starts_with(text));
+        let got = unsafe { CStr::from_ptr(buf.as_ptr()) }.to_bytes();
+        assert_eq!(
+            got,
+            &full.as_bytes()[..full.len().min(size - 1)],
+            "size {size}"
+        );
         assert!(
             buf[size..].iter().all(|b| *b == 0x55),
             "wrote past {size} bytes"
         );
     }
-    // "×" is two bytes at 20..22: a 22-byte buffer holds 20 bytes and the NUL
     let mut buf = [0 as std::ffi::c_char; 22];
-    // SAFETY: 22 writable bytes.
-    unsafe { hst_config_check(&cfg, buf.as_mut_ptr(), buf.len()) };
-    // SAFETY: NUL-terminated.
-    assert_eq!(
-        unsafe { CStr::from_ptr(buf.as_ptr()) }.to_bytes(),
-        &full.as_bytes()[..20]
-    );
     // null or empty buffers are not written
     // SAFETY: null buffer, zero size.
     unsafe {

@@ -16,7 +16,7 @@ use crate::vehicle::{PlantModel, VehicleParams};
 use hst_core::actuator::ActuatorPath;
 use hst_core::controller::{ConfigError, DriveController};
 use hst_core::engine::EngineParams;
-use hst_core::integrate::{Dopri5, IntegrateError, Rk4};
+use hst_core::integrate::{Dopri5, Rk4};
 use hst_core::model::{self, line_pressures};
 use hst_core::trajectory::{pressure_reference, SpeedTrajectory};
 
@@ -24,7 +24,7 @@ use hst_core::trajectory::{pressure_reference, SpeedTrajectory};
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
     /// The controller configuration was rejected by the core.
-    #[error("controller configuration: {0:?}")]
+    #[error("controller configuration: {0}")]
     Config(ConfigError),
     /// The simulation left the physically meaningful region.
     #[error("simulation diverged at t = {t_s:.4} s: {reason} (Δp = {dp_bar:.3} bar, ω_M = {omega_rad_s:.4} rad/s, α̃_P = {alpha_p:.4}, α̃_M = {alpha_m:.4})")]
@@ -313,20 +313,9 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
                 rk4.advance_from(&sys, t, &x, &rate0, ts)
             }
             IntegratorMethod::Dopri5 => {
-                let (xn, s) = dp5.advance(&sys, t, &x, ts).map_err(|e| {
-                    diverged(match e {
-                        IntegrateError::StepSizeTooSmall { t_s } => {
-                            format!("DP5 step size too small at {t_s:.6} s")
-                        }
-                        IntegrateError::NonFinite { t_s } => {
-                            format!("DP5 met a non-finite state at {t_s:.6} s")
-                        }
-                        IntegrateError::TooManySteps { t_s } => {
-                            format!("DP5 took too many steps at {t_s:.6} s")
-                        }
-                        _ => "DP5 failed".to_string(),
-                    })
-                })?;
+                let (xn, s) = dp5
+                    .advance(&sys, t, &x, ts)
+                    .map_err(|e| diverged(format!("DP5 {e}")))?;
                 stats.rate_evaluations += u64::from(s.evaluations);
                 stats.rejected_steps += u64::from(s.rejected);
                 xn

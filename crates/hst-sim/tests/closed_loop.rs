@@ -1,29 +1,11 @@
 //! Closed-loop behaviour of the built-in scenarios and the robustness cases
 //! of the issue, on the deployable controller.
 
-use hst_sim::metrics::{metrics, Metrics};
+mod common;
+
+use common::{all_finite, run_metrics, scenario};
 use hst_sim::runner::{run, RunError};
-use hst_sim::scenario::Scenario;
 use hst_sim::trace::TraceRow;
-
-fn scenario(name: &str, sets: &[&str]) -> Scenario {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    Scenario::builtin(name, &sets)
-        .expect("built-in")
-        .expect("valid")
-}
-
-fn run_metrics(name: &str, sets: &[&str]) -> (Vec<TraceRow>, Metrics) {
-    let sc = scenario(name, sets);
-    let (rows, _) = run(&sc).unwrap_or_else(|e| panic!("{name} {sets:?}: {e}"));
-    let m = metrics(&rows, sc.metrics.from_s);
-    (rows, m)
-}
-
-fn all_finite(rows: &[TraceRow]) -> bool {
-    rows.iter()
-        .all(|r| r.values().iter().all(|v| v.is_finite()))
-}
 
 #[test]
 fn paper_and_paper_leak_stay_within_the_issue_bounds() {

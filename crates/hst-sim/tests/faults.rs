@@ -1,20 +1,14 @@
 //! Sensor faults: each is caught, and the vehicle comes to a controlled stop
 //! without a pressure spike beyond the relief setting.
 
+mod common;
+
+use common::rows;
 use hst_core::supervisor::sensor;
-use hst_sim::runner::run;
-use hst_sim::scenario::Scenario;
 use hst_sim::trace::TraceRow;
 
 fn with_fault(name: &str, fault: &str) -> Vec<TraceRow> {
-    let sets = vec![
-        "duration_s=12.0".to_string(),
-        format!("fault=[{{{fault}}}]"),
-    ];
-    let sc = Scenario::builtin(name, &sets).unwrap().unwrap();
-    run(&sc)
-        .unwrap_or_else(|e| panic!("{name}, {fault}: {e}"))
-        .0
+    rows(name, &["duration_s=12.0", &format!("fault=[{{{fault}}}]")])
 }
 
 /// Checks a faulted run; returns the time the fault was latched and its mask.
@@ -98,30 +92,11 @@ fn no_fault_is_raised_on_healthy_runs() {
             "super-twisting",
             "pi-scheduled",
         ] {
-            let sc = Scenario::builtin(name, &[format!("controller.kind={kind}")])
-                .unwrap()
-                .unwrap();
-            let rows = run(&sc).unwrap().0;
+            let rows = rows(name, &[&format!("controller.kind={kind}")]);
             assert!(
                 rows.iter().all(|r| r.fault == 0.0),
                 "{name}, {kind}: false alarm"
             );
         }
     }
-}
-
-#[test]
-fn fault_entries_are_validated() {
-    let bad = Scenario::builtin(
-        "paper",
-        &["fault=[{kind=\"sensor-stuck\",sensor=\"gyro\",at_s=1.0}]".into()],
-    )
-    .unwrap();
-    assert!(bad.unwrap_err().to_string().contains("gyro"));
-    let bad = Scenario::builtin(
-        "paper",
-        &["fault=[{kind=\"sensor-stuck\",sensor=\"encoder\",at_s=1.0,offset=2.0}]".into()],
-    )
-    .unwrap();
-    assert!(bad.unwrap_err().to_string().contains("offset"));
 }

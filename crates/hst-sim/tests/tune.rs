@@ -1,8 +1,10 @@
 //! Tuning: deterministic, within its budget, never worse than its start,
 //! independent of the thread count; and the shipped tuned gains.
 
+mod common;
+
+use common::{all_finite, run_rows, with_tuned_gains};
 use hst_sim::metrics::metrics;
-use hst_sim::runner::run;
 use hst_sim::scenario::{ControllerKind, ScenarioSource};
 use hst_sim::tune::{tune, tuned_keys, CostWeights, TuneError, TuneSpec};
 
@@ -60,18 +62,12 @@ fn too_small_a_budget_is_an_error() {
 fn every_kind_runs_finite_with_its_shipped_gains() {
     for kind in ControllerKind::CLOSED_LOOP {
         for name in ["paper", "paper-leak", "nominal"] {
-            let sc = ScenarioSource::builtin(name)
-                .unwrap()
-                .unwrap()
-                .with_tuned_gains(kind)
-                .unwrap()
-                .build(&[])
-                .unwrap();
+            let sc = with_tuned_gains(name, kind);
             assert_eq!(sc.controller.kind, kind);
-            let (rows, _) = run(&sc).unwrap_or_else(|e| panic!("{name}, {}: {e}", kind.name()));
-            assert!(rows
-                .iter()
-                .all(|r| r.values().iter().all(|v| v.is_finite())));
+            assert!(all_finite(&run_rows(
+                &sc,
+                &format!("{name}, {}", kind.name())
+            )));
         }
     }
 }
@@ -81,14 +77,8 @@ fn every_kind_runs_finite_with_its_shipped_gains() {
 #[test]
 fn smc_observer_beats_the_scheduled_pi_on_the_papers_scenarios() {
     let m = |name: &str, kind: ControllerKind| {
-        let sc = ScenarioSource::builtin(name)
-            .unwrap()
-            .unwrap()
-            .with_tuned_gains(kind)
-            .unwrap()
-            .build(&[])
-            .unwrap();
-        metrics(&run(&sc).unwrap().0, sc.metrics.from_s)
+        let sc = with_tuned_gains(name, kind);
+        metrics(&run_rows(&sc, name), sc.metrics.from_s)
     };
     for name in ["paper", "paper-leak"] {
         let smc = m(name, ControllerKind::SmcObserver);

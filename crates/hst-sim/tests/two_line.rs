@@ -1,21 +1,13 @@
 //! The two-line plant: agreement with the control-oriented model where it
 //! should agree, the relief valve in a stall, mass balance, the engine.
 
+mod common;
+
+use common::rows;
 use hst_core::actuator::ActuatorPath;
 use hst_core::integrate::{OdeSystem, Rk4};
 use hst_core::two_line::{TwoLineParams, TwoLineState};
-use hst_sim::runner::run;
-use hst_sim::scenario::Scenario;
-use hst_sim::trace::TraceRow;
 use hst_sim::vehicle::VehicleParams;
-
-fn rows(name: &str, sets: &[&str]) -> Vec<TraceRow> {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    let sc = Scenario::builtin(name, &sets).unwrap().unwrap();
-    run(&sc)
-        .unwrap_or_else(|e| panic!("{name} {sets:?}: {e}"))
-        .0
-}
 
 /// Both models side by side under the same held inputs: x = [Δp, ω, θ] of
 /// the control-oriented model and [p_A, p_B, ω, θ] of the two-line one.

@@ -1,0 +1,122 @@
+//! What is wrong with a scenario ([`ScenarioError`]), and [`Check`], which
+//! builds the errors of a value that breaks a rule.
+
+use hst_core::controller::Requirement;
+use std::fmt::Display;
+
+/// What is wrong with a scenario.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// Not valid TOML (the message carries line and column).
+    #[error("{source_name}: {message}")]
+    Syntax {
+        /// File or scenario name.
+        source_name: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// A key that does not exist or a value of the wrong type.
+    #[error("{source_name}: key `{key}`: {message}")]
+    Schema {
+        /// File or scenario name.
+        source_name: String,
+        /// Dotted key.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A value that is not physical or not usable.
+    #[error("{source_name}: `{key}` = {value}: {reason}")]
+    Invalid {
+        /// File or scenario name.
+        source_name: String,
+        /// Dotted key.
+        key: String,
+        /// The value as given.
+        value: String,
+        /// Why it is rejected.
+        reason: String,
+    },
+    /// An override that is not `key=value` (the command line's `--set`).
+    #[error("override `{arg}`: {reason}")]
+    Override {
+        /// The argument.
+        arg: String,
+        /// Why it is rejected.
+        reason: String,
+    },
+    /// A scenario file cannot be read.
+    #[error("cannot read scenario file {path}: {reason}")]
+    Read {
+        /// The file.
+        path: String,
+        /// Why.
+        reason: String,
+    },
+    /// An `include` cannot be resolved.
+    #[error("{source_name}: include `{include}`: {reason}")]
+    Include {
+        /// File or scenario name.
+        source_name: String,
+        /// The include as resolved.
+        include: String,
+        /// Why.
+        reason: String,
+    },
+    /// `base = "..."` names no built-in scenario.
+    #[error(
+        "{source_name}: `base` = \"{base}\": no built-in scenario of that name (try `hst list`)"
+    )]
+    UnknownBase {
+        /// File or scenario name.
+        source_name: String,
+        /// The name given.
+        base: String,
+    },
+}
+
+/// Builds the [`ScenarioError::Invalid`] of one source: the file or scenario
+/// name, the key, the value as given, and why.
+pub(super) struct Check<'a> {
+    source_name: &'a str,
+}
+
+impl<'a> Check<'a> {
+    /// Errors prefixed with `source_name`.
+    pub(super) fn new(source_name: &'a str) -> Self {
+        Self { source_name }
+    }
+
+    /// `key` = `value` breaks a rule, for `reason`.
+    pub(super) fn invalid(&self, key: &str, value: &dyn Display, reason: &str) -> ScenarioError {
+        ScenarioError::Invalid {
+            source_name: self.source_name.to_string(),
+            key: key.to_string(),
+            value: value.to_string(),
+            reason: reason.to_string(),
+        }
+    }
+
+    fn require(&self, ok: bool, key: &str, v: f64, rule: Requirement) -> Result<(), ScenarioError> {
+        if ok {
+            Ok(())
+        } else {
+            Err(self.invalid(key, &v, &rule.to_string()))
+        }
+    }
+
+    /// `v` finite and > 0 (worded as the core's [`Requirement::Positive`]).
+    pub(super) fn positive(&self, key: &str, v: f64) -> Result<(), ScenarioError> {
+        self.require(v.is_finite() && v > 0.0, key, v, Requirement::Positive)
+    }
+
+    /// `v` finite and ≥ 0.
+    pub(super) fn non_negative(&self, key: &str, v: f64) -> Result<(), ScenarioError> {
+        self.require(v.is_finite() && v >= 0.0, key, v, Requirement::NonNegative)
+    }
+
+    /// `v` finite.
+    pub(super) fn finite(&self, key: &str, v: f64) -> Result<(), ScenarioError> {
+        self.require(v.is_finite(), key, v, Requirement::Finite)
+    }
+}

@@ -1,0 +1,185 @@
+//! The sections that act on the simulated plant only: `[truth]` (the scale
+//! factors of the truth), `[engine]` (what drives the pump) and
+//! `[[disturbance]]` (events), with their own rules.
+
+use super::error::Check;
+use super::ScenarioError;
+use crate::vehicle::{VehicleParams, VehicleScale};
+use serde::{Deserialize, Serialize};
+
+/// The `[truth]` section: how the simulated truth deviates from the nominal
+/// parameters (named apart from the trait [`crate::truth::Truth`], the plants).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TruthSettings {
+    /// Truth = nominal × these factors, per key.
+    pub scale: VehicleScale,
+}
+
+impl TruthSettings {
+    /// Every factor finite and > 0, and the truth they give from `plant`
+    /// (`[plant]`, checked before) within the rules of `[plant]`.
+    pub(super) fn validate(&self, plant: &VehicleParams, at: &Check) -> Result<(), ScenarioError> {
+        self.scale
+            .check()
+            .map_err(|(k, v, why)| at.invalid(&format!("truth.scale.{k}"), &v, why))?;
+        plant.scaled(&self.scale).check().map_err(|(k, v, why)| {
+            at.invalid(
+                &format!("truth.scale.{k}"),
+                &v,
+                &format!("gives a truth value that {why}"),
+            )
+        })
+    }
+}
+
+/// An event acting on the simulated plant from `at_s` on.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Disturbance {
+    /// An extra cross-port flow k·Δp from the high- to the low-pressure line
+    /// (a relief valve that does not close).
+    ExtraLeakage {
+        /// Start, s.
+        at_s: f64,
+        /// k, m³/(s·Pa).
+        coefficient_m3_per_s_pa: f64,
+    },
+    /// An extra load torque at the motor shaft.
+    LoadTorqueStep {
+        /// Start, s.
+        at_s: f64,
+        /// Torque, N·m (positive opposes forward motion).
+        torque_nm: f64,
+    },
+    /// The motor shaft is blocked from `at_s` on (the vehicle against a wall):
+    /// ω_M is set to 0 at the first sample instant from then and held.
+    ShaftLocked {
+        /// Start, s.
+        at_s: f64,
+    },
+}
+
+impl Disturbance {
+    /// When the event starts, s.
+    pub fn at_s(&self) -> f64 {
+        match self {
+            Disturbance::ExtraLeakage { at_s, .. }
+            | Disturbance::LoadTorqueStep { at_s, .. }
+            | Disturbance::ShaftLocked { at_s } => *at_s,
+        }
+    }
+
+    /// `[[disturbance]]` entry `index`: a start at or after 0, a leakage
+    /// coefficient ≥ 0, a finite torque.
+    pub(super) fn validate(&self, index: usize, at: &Check) -> Result<(), ScenarioError> {
+        let key = format!("disturbance[{index}]");
+        at.non_negative(&format!("{key}.at_s"), self.at_s())?;
+        match self {
+            Disturbance::ExtraLeakage {
+                coefficient_m3_per_s_pa,
+                ..
+            } => at.non_negative(
+                &format!("{key}.coefficient_m3_per_s_pa"),
+                *coefficient_m3_per_s_pa,
+            ),
+            Disturbance::LoadTorqueStep { torque_nm, .. } => {
+                at.finite(&format!("{key}.torque_nm"), *torque_nm)
+            }
+            Disturbance::ShaftLocked { .. } => Ok(()),
+        }
+    }
+}
+
+/// `constant` (the pump turns at `plant.pump_speed_rpm`) or `governed`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EngineModel {
+    /// Fixed pump speed.
+    Constant,
+    /// A diesel engine with a droop governor and a full-load curve (`hst_core::engine`).
+    Governed,
+}
+
+/// The engine driving the pump.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Engine {
+    /// `constant` or `governed`.
+    pub model: EngineModel,
+    /// Inertia of engine, flywheel and pump at the pump shaft, kg·m².
+    pub inertia_kg_m2: f64,
+    /// Governor high-idle speed, rpm.
+    pub high_idle_rpm: f64,
+    /// Governor droop: full-load torque is asked for at high idle × (1 − droop).
+    pub droop: f64,
+    /// Drag torque of the engine without fuel (above high idle), N·m.
+    pub drag_torque_nm: f64,
+    /// Full-load torque curve `[[rpm, N·m], ...]`, ascending in speed.
+    pub full_load_torque: Vec<[f64; 2]>,
+}
+
+impl Default for Engine {
+    /// A 75 kW class diesel: 420 N·m at 1400 rpm, 375 N·m at 1900 rpm.
+    fn default() -> Self {
+        Self {
+            model: EngineModel::Constant,
+            inertia_kg_m2: 1.5,
+            high_idle_rpm: 2100.0,
+            droop: 0.1,
+            drag_torque_nm: 40.0,
+            full_load_torque: vec![
+                [1000.0, 300.0],
+                [1400.0, 420.0],
+                [1800.0, 400.0],
+                [2200.0, 330.0],
+            ],
+        }
+    }
+}
+
+impl Engine {
+    /// Inertia, high idle > 0, drag ≥ 0, droop in (0, 1), and 1 to
+    /// [`hst_core::engine::MAX_CURVE_POINTS`] full-load points of speed > 0
+    /// and torque ≥ 0, in ascending speed.
+    pub(super) fn validate(&self, at: &Check) -> Result<(), ScenarioError> {
+        at.positive("engine.inertia_kg_m2", self.inertia_kg_m2)?;
+        at.positive("engine.high_idle_rpm", self.high_idle_rpm)?;
+        at.non_negative("engine.drag_torque_nm", self.drag_torque_nm)?;
+        if !(self.droop > 0.0 && self.droop < 1.0) {
+            return Err(at.invalid(
+                "engine.droop",
+                &self.droop,
+                "must lie strictly between 0 and 1",
+            ));
+        }
+        let curve = &self.full_load_torque;
+        if curve.is_empty() || curve.len() > hst_core::engine::MAX_CURVE_POINTS {
+            return Err(at.invalid(
+                "engine.full_load_torque",
+                &curve.len(),
+                &format!(
+                    "needs 1 to {} [rpm, N*m] points",
+                    hst_core::engine::MAX_CURVE_POINTS
+                ),
+            ));
+        }
+        for (i, p) in curve.iter().enumerate() {
+            if !(p[0].is_finite() && p[1].is_finite() && p[0] > 0.0 && p[1] >= 0.0) {
+                return Err(at.invalid(
+                    &format!("engine.full_load_torque[{i}]"),
+                    &format!("{p:?}"),
+                    "needs a speed > 0 and a torque >= 0",
+                ));
+            }
+            if i > 0 && p[0] <= curve[i - 1][0] {
+                return Err(at.invalid(
+                    &format!("engine.full_load_torque[{i}]"),
+                    &p[0],
+                    "speeds must increase",
+                ));
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,237 @@
+//! Where a scenario's TOML comes from and how its layers combine: a text
+//! or file, `base = "..."` (a built-in) and `include = [...]` (files, or the
+//! shipped `"gains:<kind>"`) resolved into one table, further layers on top
+//! ([`ScenarioSource::with_tuned_gains`]), then `key=value` overrides; the
+//! result deserialised and validated ([`ScenarioSource::build`]).
+
+use super::builtin::{builtin, tuned_gains, TUNED_GAINS};
+use super::{ControllerKind, Scenario, ScenarioError};
+use std::path::{Path, PathBuf};
+
+/// The error of a key of the TOML table that cannot be read (`base`, `include`).
+fn schema_error(source_name: &str, key: &str, message: &str) -> ScenarioError {
+    ScenarioError::Schema {
+        source_name: source_name.to_string(),
+        key: key.to_string(),
+        message: message.to_string(),
+    }
+}
+
+/// Layers `from` onto `into`: tables merge key by key (recursively), any
+/// other value of `from` replaces the one in `into`.
+fn merge_tables(into: &mut toml::Table, from: toml::Table) {
+    for (k, v) in from {
+        match (into.get_mut(&k), v) {
+            (Some(toml::Value::Table(a)), toml::Value::Table(b)) => merge_tables(a, b),
+            (_, v) => {
+                into.insert(k, v);
+            }
+        }
+    }
+}
+
+fn parse_table(text: &str, source_name: &str) -> Result<toml::Table, ScenarioError> {
+    text.parse::<toml::Table>()
+        .map_err(|e| ScenarioError::Syntax {
+            source_name: source_name.to_string(),
+            message: e.to_string().trim_end().to_string(),
+        })
+}
+
+/// Resolves `base = "..."` (a built-in) and `include = [...]` (files
+/// relative to `dir`, or `"gains:<kind>"`) into one table: base first, then
+/// the includes in order, then the table's own keys.
+fn resolve(
+    mut table: toml::Table,
+    source_name: &str,
+    dir: Option<&Path>,
+    depth: usize,
+) -> Result<toml::Table, ScenarioError> {
+    if depth > 8 {
+        return Err(schema_error(
+            source_name,
+            "base/include",
+            "nested more than 8 deep (a cycle?)",
+        ));
+    }
+    let mut resolved = toml::Table::new();
+    if let Some(base) = table.remove("base") {
+        let toml::Value::String(base) = base else {
+            return Err(schema_error(
+                source_name,
+                "base",
+                "must be the name of a built-in scenario (a string)",
+            ));
+        };
+        let text = builtin(&base).ok_or_else(|| ScenarioError::UnknownBase {
+            source_name: source_name.to_string(),
+            base: base.clone(),
+        })?;
+        resolved = resolve(parse_table(text, &base)?, &base, None, depth + 1)?;
+    }
+    if let Some(include) = table.remove("include") {
+        let list = match include {
+            toml::Value::Array(a) => a,
+            _ => {
+                return Err(schema_error(
+                    source_name,
+                    "include",
+                    "must be a list of file paths or \"gains:<kind>\"",
+                ))
+            }
+        };
+        for item in list {
+            let toml::Value::String(item) = item else {
+                return Err(schema_error(
+                    source_name,
+                    "include",
+                    "every entry must be a string",
+                ));
+            };
+            let (text, name, sub_dir) = if let Some(kind) = item.strip_prefix("gains:") {
+                let text = tuned_gains(kind).ok_or_else(|| ScenarioError::Include {
+                    source_name: source_name.to_string(),
+                    include: item.clone(),
+                    reason: format!(
+                        "no shipped gains for `{kind}` (one of {})",
+                        TUNED_GAINS.map(|(k, _)| k).join(", ")
+                    ),
+                })?;
+                (text.to_string(), item.clone(), None)
+            } else {
+                let path = dir
+                    .map(|d| d.join(&item))
+                    .unwrap_or_else(|| PathBuf::from(&item));
+                let text = std::fs::read_to_string(&path).map_err(|e| ScenarioError::Include {
+                    source_name: source_name.to_string(),
+                    include: path.display().to_string(),
+                    reason: e.to_string(),
+                })?;
+                let parent = path.parent().map(Path::to_path_buf);
+                (text, path.display().to_string(), parent)
+            };
+            let t = resolve(
+                parse_table(&text, &name)?,
+                &name,
+                sub_dir.as_deref(),
+                depth + 1,
+            )?;
+            merge_tables(&mut resolved, t);
+        }
+    }
+    merge_tables(&mut resolved, table);
+    Ok(resolved)
+}
+
+/// A scenario's TOML with `base` and `include` resolved, before overrides
+/// and validation: further layers (tuned gains) can go on top.
+#[derive(Clone, Debug)]
+pub struct ScenarioSource {
+    name: String,
+    table: toml::Table,
+}
+
+impl ScenarioSource {
+    /// From TOML text; `dir` is where relative includes are looked up.
+    pub fn from_toml(text: &str, name: &str, dir: Option<&Path>) -> Result<Self, ScenarioError> {
+        let table = resolve(parse_table(text, name)?, name, dir, 0)?;
+        Ok(Self {
+            name: name.to_string(),
+            table,
+        })
+    }
+
+    /// A built-in scenario by name.
+    pub fn builtin(name: &str) -> Option<Result<Self, ScenarioError>> {
+        builtin(name).map(|text| Self::from_toml(text, name, None))
+    }
+
+    /// A scenario file.
+    pub fn file(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Read {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        Self::from_toml(&text, &path.display().to_string(), path.parent())
+    }
+
+    /// The name errors are prefixed with.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Puts the shipped tuned gains of `kind` on top (what `hst compare` runs).
+    pub fn with_tuned_gains(&self, kind: ControllerKind) -> Result<Self, ScenarioError> {
+        let mut out = self.clone();
+        let mut layer = toml::Table::new();
+        layer.insert("kind".into(), toml::Value::String(kind.name().into()));
+        let mut controller = toml::Table::new();
+        controller.insert("controller".into(), toml::Value::Table(layer));
+        if let Some(text) = tuned_gains(kind.name()) {
+            let name = format!("gains:{}", kind.name());
+            let gains = resolve(parse_table(text, &name)?, &name, None, 1)?;
+            merge_tables(&mut out.table, gains);
+        }
+        merge_tables(&mut out.table, controller);
+        Ok(out)
+    }
+
+    /// Applies the overrides (`key=value`: a dotted key, the value parsed as
+    /// TOML, a bare word as a string), deserialises and validates.
+    pub fn build(&self, overrides: &[String]) -> Result<Scenario, ScenarioError> {
+        let mut table = self.table.clone();
+        for o in overrides {
+            apply_override(&mut table, o)?;
+        }
+        let source_name = &self.name;
+        let scenario: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table))
+            .map_err(|e| ScenarioError::Schema {
+                source_name: source_name.to_string(),
+                key: e.path().to_string(),
+                message: e
+                    .inner()
+                    .to_string()
+                    .lines()
+                    .filter(|l| !l.starts_with("in `"))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+                    .trim_end()
+                    .to_string(),
+            })?;
+        scenario.validate(source_name)?;
+        Ok(scenario)
+    }
+}
+
+/// Applies one `key=value` override to the table.
+fn apply_override(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
+    let bad = |reason: &str| ScenarioError::Override {
+        arg: arg.to_string(),
+        reason: reason.to_string(),
+    };
+    let (key, raw) = arg
+        .split_once('=')
+        .ok_or_else(|| bad("expected key=value"))?;
+    let key = key.trim();
+    if key.is_empty() || key.split('.').any(|p| p.is_empty()) {
+        return Err(bad("the key is empty"));
+    }
+    // The value parsed as TOML; a bare word that is not TOML is a string.
+    let value = match format!("v = {}", raw.trim()).parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").ok_or_else(|| bad("no value"))?,
+        Err(_) => toml::Value::String(raw.trim().to_string()),
+    };
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut cur = table;
+    for p in &parts[..parts.len() - 1] {
+        let entry = cur
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        cur = match entry {
+            toml::Value::Table(t) => t,
+            _ => return Err(bad(&format!("`{p}` is not a table"))),
+        };
+    }
+    cur.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(())
+}
