@@ -126,6 +126,8 @@ const INVALID: &[(Bad, &str)] = {
         (Toml("[plant]\nmotor_min_displacement = 1.0\n"), "plant.motor_min_displacement"),
         (Toml("[plant]\nmotor_min_displacement = 0.0\n"), "plant.motor_min_displacement"),
         (Set("plant.charge_pressure_bar=500.0"), "plant.charge_pressure_bar"),
+        // the core's rule on what the keys give: C_H = V/β underflows to 0
+        (Set("plant.line_volume_l=1e-320"), "plant.line_volume_l"),
         // [truth]
         (Toml("[truth.scale]\nvehicle_mass_kg = 0.0\n"), "truth.scale.vehicle_mass_kg"),
         (Set("truth.scale.motor_min_displacement=5.0"), "truth.scale.motor_min_displacement"),
@@ -287,6 +289,14 @@ fn the_cores_rules_are_worded_in_the_scenarios_keys_and_units() {
         reason(&["controller.supervision.pressure_max_bar=-5.0"]),
         "test.toml: `controller.supervision.pressure_max_bar` = -5: must be finite and above \
          controller.supervision.pressure_min_bar"
+    );
+    assert!(
+        reason(&["plant.line_volume_l=1e-320"]).ends_with(
+            ": gives the controller's `nominal.capacitance_m3_per_pa`, which must be a finite \
+             number greater than 0"
+        ),
+        "{}",
+        reason(&["plant.line_volume_l=1e-320"])
     );
     // bar as given, not the core's Pa
     assert_eq!(
