@@ -1,9 +1,9 @@
 //! `hst compare`: [`hst_sim::compare`] runs, [`hst_report::comparison`] writes.
 
-use super::{kind_arg, out, scenario_arg};
+use super::out;
 use crate::cli::CompareArgs;
 use hst_sim::compare::{default_scenarios, Comparison};
-use hst_sim::scenario::ControllerKind;
+use hst_sim::scenario::{ControllerKind, ScenarioSource};
 
 /// Compares, writes the folder, prints the table.
 pub fn compare(args: &CompareArgs) -> anyhow::Result<()> {
@@ -17,13 +17,13 @@ pub fn compare(args: &CompareArgs) -> anyhow::Result<()> {
     } else {
         args.controllers
             .iter()
-            .map(|c| kind_arg(c))
-            .collect::<anyhow::Result<_>>()?
+            .map(|c| ControllerKind::parse(c))
+            .collect::<Result<_, _>>()?
     };
     let scenarios = names
         .iter()
-        .map(|n| scenario_arg(n))
-        .collect::<anyhow::Result<Vec<_>>>()?;
+        .map(|n| ScenarioSource::from_arg(n))
+        .collect::<Result<Vec<_>, _>>()?;
     let comparison = Comparison::new(&scenarios, &kinds, &args.overrides.set)?;
     let runs = comparison.run();
     hst_report::comparison::write_comparison(&args.out, &runs, comparison.kinds())?;

@@ -12,7 +12,6 @@ use hst_sim::compare::CompareError;
 use hst_sim::scenario::{ControllerKind, Scenario, ScenarioError, ScenarioSource, BUILTIN};
 use hst_sim::sweep::SweepError;
 use hst_sim::tune::TuneError;
-use std::path::PathBuf;
 
 /// `write!` to stdout, returning from the command with the error if stdout
 /// is closed.
@@ -45,7 +44,8 @@ pub fn input(message: impl Into<String>) -> anyhow::Error {
 pub fn exit_status(e: &anyhow::Error) -> u8 {
     let input = e.chain().any(|c| {
         c.is::<InputError>()
-            || c.is::<ScenarioError>()
+            || c.downcast_ref::<ScenarioError>()
+                .is_some_and(ScenarioError::is_input)
             || c.downcast_ref::<SweepError>()
                 .is_some_and(SweepError::is_input)
             || c.downcast_ref::<TuneError>()
@@ -68,41 +68,6 @@ pub fn is_closed_stdout(e: &anyhow::Error) -> bool {
     })
 }
 
-/// Resolves a scenario argument: a built-in name, else a file path. Returns
-/// the short name (for output directories and tables) and the source.
-pub fn scenario_arg(arg: &str) -> anyhow::Result<(String, ScenarioSource)> {
-    if let Some(result) = ScenarioSource::builtin(arg) {
-        return Ok((arg.to_string(), result?));
-    }
-    let path = PathBuf::from(arg);
-    if !path.exists() {
-        let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
-        return Err(input(format!(
-            "`{arg}` is neither a built-in scenario ({}) nor a file",
-            names.join(", ")
-        )));
-    }
-    let name = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "scenario".into());
-    Ok((name, ScenarioSource::file(&path)?))
-}
-
-/// A controller kind by name.
-pub fn kind_arg(name: &str) -> anyhow::Result<ControllerKind> {
-    ControllerKind::from_name(name).ok_or_else(|| {
-        let names: Vec<&str> = ControllerKind::CLOSED_LOOP
-            .iter()
-            .map(|k| k.name())
-            .collect();
-        input(format!(
-            "unknown controller `{name}` (one of {})",
-            names.join(", ")
-        ))
-    })
-}
-
 /// `hst list`.
 pub fn list() -> anyhow::Result<()> {
     out!("scenarios:\n");
@@ -122,7 +87,7 @@ pub fn list() -> anyhow::Result<()> {
 
 /// `hst show`.
 pub fn show(args: &ShowArgs) -> anyhow::Result<()> {
-    let (_, src) = scenario_arg(&args.scenario)?;
+    let (_, src) = ScenarioSource::from_arg(&args.scenario)?;
     out!("{}", src.build(&args.overrides.set)?.to_toml());
     Ok(())
 }

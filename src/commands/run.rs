@@ -1,14 +1,15 @@
 //! `hst run`: one scenario, its files and its summary table.
 
-use super::{out, scenario_arg};
+use super::out;
 use crate::cli::RunArgs;
 use anyhow::Context;
 use hst_sim::metrics::metrics;
+use hst_sim::scenario::ScenarioSource;
 use std::path::PathBuf;
 
 /// Runs the scenario, writes its outputs, prints the summary.
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
-    let (name, src) = scenario_arg(&args.scenario)?;
+    let (name, src) = ScenarioSource::from_arg(&args.scenario)?;
     let sc = src.build(&args.overrides.set)?;
     let dir = args
         .out

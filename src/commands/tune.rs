@@ -1,22 +1,22 @@
 //! `hst tune`: a progress bar around [`hst_sim::tune::tune`].
 
-use super::{input, kind_arg, out, scenario_arg};
+use super::{input, out};
 use crate::cli::TuneArgs;
 use anyhow::Context;
-use hst_sim::scenario::ControllerKind;
+use hst_sim::scenario::{ControllerKind, ScenarioSource};
 use hst_sim::tune::{gains_fragment, tune as search, CostWeights, TuneSpec, TuneStart};
 use std::path::PathBuf;
 
 /// Tunes, writes the gains fragment, prints the result.
 pub fn tune(args: &TuneArgs) -> anyhow::Result<()> {
-    let kind = kind_arg(&args.controller)?;
+    let kind = ControllerKind::parse(&args.controller)?;
     if kind == ControllerKind::OpenLoop {
         return Err(input("open-loop has no gains to tune"));
     }
     let mut names = Vec::new();
     let mut scenarios = Vec::new();
     for s in &args.scenarios {
-        let (name, src) = scenario_arg(s)?;
+        let (name, src) = ScenarioSource::from_arg(s)?;
         names.push(name);
         scenarios.push(src);
     }

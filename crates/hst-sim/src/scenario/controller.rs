@@ -57,6 +57,13 @@ impl ControllerKind {
             .chain([ControllerKind::OpenLoop])
             .find(|k| k.name() == name)
     }
+
+    /// The kind of a name, or an error listing the names.
+    pub fn parse(name: &str) -> Result<Self, ScenarioError> {
+        Self::from_name(name).ok_or_else(|| ScenarioError::UnknownController {
+            name: name.to_string(),
+        })
+    }
 }
 
 /// The controller section.

@@ -63,6 +63,21 @@ pub enum ScenarioError {
         /// Why.
         reason: String,
     },
+    /// A scenario named by the user is neither a built-in nor a file.
+    #[error(
+        "`{arg}` is neither a built-in scenario ({}) nor a file",
+        builtin_names()
+    )]
+    NotFound {
+        /// The name or path given.
+        arg: String,
+    },
+    /// No controller kind has this name.
+    #[error("unknown controller `{name}` (one of {})", kind_names())]
+    UnknownController {
+        /// The name given.
+        name: String,
+    },
     /// `base = "..."` names no built-in scenario.
     #[error(
         "{source_name}: `base` = \"{base}\": no built-in scenario of that name (try `hst list`)"
@@ -73,6 +88,27 @@ pub enum ScenarioError {
         /// The name given.
         base: String,
     },
+}
+
+impl ScenarioError {
+    /// Whether the error is the user's input (exit status 2): every
+    /// scenario error is, a file that cannot be read included.
+    pub fn is_input(&self) -> bool {
+        true
+    }
+}
+
+fn builtin_names() -> String {
+    super::BUILTIN.map(|(n, _)| n).join(", ")
+}
+
+fn kind_names() -> String {
+    super::ControllerKind::CLOSED_LOOP
+        .into_iter()
+        .chain([super::ControllerKind::OpenLoop])
+        .map(super::ControllerKind::name)
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Builds the [`ScenarioError::Invalid`] of one source: the file or scenario

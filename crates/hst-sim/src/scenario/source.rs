@@ -155,6 +155,25 @@ impl ScenarioSource {
         Self::from_toml(&text, &path.display().to_string(), path.parent())
     }
 
+    /// A scenario as a user names it: a built-in name, else a file path.
+    /// Returns the short name (the built-in's, or the file's stem: for output
+    /// folders and tables) and the source.
+    pub fn from_arg(arg: &str) -> Result<(String, Self), ScenarioError> {
+        if let Some(result) = Self::builtin(arg) {
+            return Ok((arg.to_string(), result?));
+        }
+        let path = Path::new(arg);
+        if !path.exists() {
+            return Err(ScenarioError::NotFound {
+                arg: arg.to_string(),
+            });
+        }
+        let name = path
+            .file_stem()
+            .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned());
+        Ok((name, Self::file(path)?))
+    }
+
     /// The name errors are prefixed with.
     pub fn name(&self) -> &str {
         &self.name
