@@ -2,7 +2,7 @@
 //! feed-forward, "primary then secondary control".
 //!
 //! This is how hydrostatic drives are controlled on machines today (the
-//! paper's ref. [5]; Manring & Fales, *Hydraulic Control Systems*, 2nd ed.,
+//! paper's ref. \[5\]; Manring & Fales, *Hydraulic Control Systems*, 2nd ed.,
 //! Wiley 2019, ch. on hydrostatic transmissions; the automotive/ECU drive
 //! functions of pump and motor suppliers work the same way):
 //!

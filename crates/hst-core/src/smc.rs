@@ -1,6 +1,6 @@
 //! The sliding-mode law of the paper (eq. 17–36) and its variants: without
 //! disturbance compensation (plain SMC), without switching (inverse dynamics,
-//! the approach of the paper's refs. [6], [7]), and with a super-twisting
+//! the approach of the paper's refs. \[6\], \[7\]), and with a super-twisting
 //! (second-order sliding-mode) term on the same sliding variables.
 //!
 //! # The law (paper-notes §1–2)

@@ -2,7 +2,11 @@
 //!
 //! Everything around the `no_std` core that a simulation study needs:
 //! scenarios as TOML ([`scenario`], [`vehicle`]), the sensors ([`sensors`]),
-//! the sampled-data loop ([`runner`]) and the figures of merit ([`metrics`]).
+//! the simulated plants ([`truth`]), the sampled-data loop ([`runner`]), its
+//! rows ([`trace`]) and figures of merit ([`metrics`]); and the studies made
+//! of many runs: comparing controllers ([`compare`]), tuning their gains
+//! ([`tune`]) and campaigns over uncertain plants ([`sweep`]). Every finished
+//! file is written through [`atomic`].
 
 pub mod atomic;
 pub mod compare;
