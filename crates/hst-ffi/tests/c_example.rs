@@ -314,4 +314,11 @@ fn c_bench_builds_and_runs() {
     let out = run(&compile("bench"), &["2"]);
     assert!(out.contains("ns per hst_controller_step"), "{out}");
     assert!(out.contains("faults 0"), "{out}");
+    assert!(
+        out.contains(&format!(
+            "controller state: {} bytes (hst_controller_size), {HST_CONTROLLER_SIZE} provided",
+            hst_controller_size()
+        )),
+        "{out}"
+    );
 }

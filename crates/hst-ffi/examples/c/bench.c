@@ -7,7 +7,8 @@
  * replays the recorded measurements and references through a reset
  * controller PASSES times (argument 1, default 20) and prints the mean
  * time per step. The measurements are plausible, so every step runs the
- * full law (no fault: the line says "faults 0").
+ * full law (no fault: the line says "faults 0"). A second line gives the
+ * bytes of controller state (hst_controller_size) and those provided.
  *
  * Build (host, optimised library):
  *   cargo build -p hst-ffi --release
@@ -122,5 +123,7 @@ int main(int argc, char **argv) {
     printf("%d samples x %d passes: %.1f ns per hst_controller_step, faults %ld, "
            "omega at 10 s %.2f rad/s (checksum %.6g)\n",
            SAMPLES, passes, elapsed / ((double)SAMPLES * passes) * 1e9, faults, omega, sink);
+    printf("controller state: %zu bytes (hst_controller_size), %d provided (HST_CONTROLLER_SIZE)\n",
+           hst_controller_size(), HST_CONTROLLER_SIZE);
     return 0;
 }
