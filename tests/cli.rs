@@ -110,6 +110,15 @@ fn bad_input_exits_with_status_2_and_says_why() {
     };
     let syntax = write("syntax.toml", "duration_s = 10.0\n[plant\n");
     assert_input_error(&["run", &syntax, "--out", "/nonexistent"], "line 2, column");
+    let zero = write("zero.toml", "include = [\"/dev/zero\"]\n");
+    assert_input_error(
+        &["run", &zero],
+        "include `/dev/zero`: not a regular file (a character device)",
+    );
+    write("secret", "s3cret line\n");
+    let includer = write("includer.toml", "include = [\"secret\"]\n");
+    assert_input_error(&["run", &includer], "secret: line 1, column 8: expected");
+    assert!(!stderr(&hst(&["run", &includer])).contains("s3cret"));
     let unknown = write("unknown.toml", "[plant]\nvehicle_mas_kg = 1.0\n");
     assert_input_error(&["run", &unknown], "vehicle_mas_kg");
     let mass = write("mass.toml", "[plant]\nvehicle_mass_kg = -1.0\n");

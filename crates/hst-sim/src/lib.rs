@@ -6,10 +6,12 @@
 //! rows ([`trace`]) and figures of merit ([`metrics`]); and the studies made
 //! of many runs: comparing controllers ([`compare`]), tuning their gains
 //! ([`tune`]) and campaigns over uncertain plants ([`sweep`]). Every finished
-//! file is written through [`atomic`].
+//! file is written through [`atomic`], every input file read through
+//! [`input`].
 
 pub mod atomic;
 pub mod compare;
+pub mod input;
 pub mod metrics;
 pub mod runner;
 pub mod scenario;

@@ -76,9 +76,11 @@ fn malformed_toml_reports_line_and_column() {
     let e = err("duration_s = 10.0\n[plant\nvehicle_mass_kg = 1\n", &[]);
     let text = e.to_string();
     assert!(matches!(e, ScenarioError::Syntax { .. }), "{text}");
-    assert!(text.starts_with("test.toml:"), "{text}");
-    assert!(text.contains("line 2"), "{text}");
-    assert!(text.contains("column"), "{text}");
+    // the file, the line, the column and the parser's message; not the line
+    assert_eq!(
+        text,
+        "test.toml: line 2, column 7: invalid table header; expected `.`, `]`"
+    );
 }
 
 #[test]

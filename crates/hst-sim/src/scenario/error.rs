@@ -1,22 +1,25 @@
 //! What is wrong with a scenario ([`ScenarioError`]), and [`Check`], which
 //! builds the errors of a value that breaks a rule.
 
+use crate::input::{printable, TomlError};
 use hst_core::controller::Requirement;
 use std::fmt::Display;
 
-/// What is wrong with a scenario.
+/// What is wrong with a scenario. Its message is one line: the names and
+/// values it quotes are shown [`printable`].
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
-    /// Not valid TOML (the message carries line and column).
-    #[error("{source_name}: {message}")]
+    /// Not valid TOML: the line, the column and the parser's message,
+    /// never the source line.
+    #[error("{}: {error}", printable(.source_name))]
     Syntax {
         /// File or scenario name.
         source_name: String,
-        /// The parser's message.
-        message: String,
+        /// Where and why.
+        error: TomlError,
     },
     /// A key that does not exist or a value of the wrong type.
-    #[error("{source_name}: key `{key}`: {message}")]
+    #[error("{}: key `{}`: {}", printable(.source_name), printable(.key), printable(.message))]
     Schema {
         /// File or scenario name.
         source_name: String,
@@ -26,7 +29,12 @@ pub enum ScenarioError {
         message: String,
     },
     /// A value that is not physical or not usable.
-    #[error("{source_name}: `{key}` = {value}: {reason}")]
+    #[error(
+        "{}: `{}` = {}: {reason}",
+        printable(.source_name),
+        printable(.key),
+        printable(.value)
+    )]
     Invalid {
         /// File or scenario name.
         source_name: String,
@@ -38,7 +46,7 @@ pub enum ScenarioError {
         reason: String,
     },
     /// An override that is not `key=value` (the command line's `--set`).
-    #[error("override `{arg}`: {reason}")]
+    #[error("override `{}`: {reason}", printable(.arg))]
     Override {
         /// The argument.
         arg: String,
@@ -46,7 +54,7 @@ pub enum ScenarioError {
         reason: String,
     },
     /// A scenario file cannot be read.
-    #[error("cannot read scenario file {path}: {reason}")]
+    #[error("cannot read scenario file {}: {reason}", printable(.path))]
     Read {
         /// The file.
         path: String,
@@ -54,7 +62,7 @@ pub enum ScenarioError {
         reason: String,
     },
     /// An `include` cannot be resolved.
-    #[error("{source_name}: include `{include}`: {reason}")]
+    #[error("{}: include `{}`: {}", printable(.source_name), printable(.include), printable(.reason))]
     Include {
         /// File or scenario name.
         source_name: String,
@@ -65,7 +73,8 @@ pub enum ScenarioError {
     },
     /// A scenario named by the user is neither a built-in nor a file.
     #[error(
-        "`{arg}` is neither a built-in scenario ({}) nor a file",
+        "`{}` is neither a built-in scenario ({}) nor a file",
+        printable(.arg),
         builtin_names()
     )]
     NotFound {
@@ -73,14 +82,16 @@ pub enum ScenarioError {
         arg: String,
     },
     /// No controller kind has this name.
-    #[error("unknown controller `{name}` (one of {})", kind_names())]
+    #[error("unknown controller `{}` (one of {})", printable(.name), kind_names())]
     UnknownController {
         /// The name given.
         name: String,
     },
     /// `base = "..."` names no built-in scenario.
     #[error(
-        "{source_name}: `base` = \"{base}\": no built-in scenario of that name (try `hst list`)"
+        "{}: `base` = \"{}\": no built-in scenario of that name (try `hst list`)",
+        printable(.source_name),
+        printable(.base)
     )]
     UnknownBase {
         /// File or scenario name.

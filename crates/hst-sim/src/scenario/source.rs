@@ -3,10 +3,24 @@
 //! shipped `"gains:<kind>"`) resolved into one table, further layers on top
 //! ([`ScenarioSource::with_tuned_gains`]), then `key=value` overrides; the
 //! result deserialised and validated ([`ScenarioSource::build`]).
+//!
+//! Files are read through [`crate::input`]: regular files only, of at most
+//! [`MAX_FILE_BYTES`](crate::input::MAX_FILE_BYTES), never echoed when they
+//! are not TOML. An include is a path relative to the folder of the file
+//! that names it, or absolute; it may leave that folder (`../shared.toml`,
+//! gains kept for several projects). One scenario is made of at most
+//! [`MAX_SCENARIO_LAYERS`] layers (itself, every `base` and `include`,
+//! nested, in all), nested at most [`MAX_INCLUDE_DEPTH`] deep.
 
 use super::builtin::{builtin, tuned_gains, TUNED_GAINS};
 use super::{ControllerKind, Scenario, ScenarioError};
+use crate::input::{read_text, toml_message, TomlError, MAX_INCLUDE_DEPTH, MAX_SCENARIO_LAYERS};
 use std::path::{Path, PathBuf};
+
+/// The most parts of an override's dotted key: no scenario key is nearly
+/// as deep, and a table nested deeper than the TOML parser allows would
+/// only be built (and dropped) recursively.
+const MAX_KEY_PARTS: usize = 16;
 
 /// The error of a key of the TOML table that cannot be read (`base`, `include`).
 fn schema_error(source_name: &str, key: &str, message: &str) -> ScenarioError {
@@ -14,6 +28,15 @@ fn schema_error(source_name: &str, key: &str, message: &str) -> ScenarioError {
         source_name: source_name.to_string(),
         key: key.to_string(),
         message: message.to_string(),
+    }
+}
+
+/// The error of an include (`include` as resolved) that cannot be read.
+fn include_error(source_name: &str, include: &str, reason: String) -> ScenarioError {
+    ScenarioError::Include {
+        source_name: source_name.to_string(),
+        include: include.to_string(),
+        reason,
     }
 }
 
@@ -34,24 +57,39 @@ fn parse_table(text: &str, source_name: &str) -> Result<toml::Table, ScenarioErr
     text.parse::<toml::Table>()
         .map_err(|e| ScenarioError::Syntax {
             source_name: source_name.to_string(),
-            message: e.to_string().trim_end().to_string(),
+            error: TomlError::new(&e, text),
         })
+}
+
+/// Counts one more layer of a scenario; the error's reason past
+/// [`MAX_SCENARIO_LAYERS`].
+fn count_layer(layers: &mut usize) -> Result<(), String> {
+    *layers += 1;
+    if *layers > MAX_SCENARIO_LAYERS {
+        return Err(format!(
+            "more than {MAX_SCENARIO_LAYERS} files and built-ins in one scenario \
+             (itself, base and include, nested, in all)"
+        ));
+    }
+    Ok(())
 }
 
 /// Resolves `base = "..."` (a built-in) and `include = [...]` (files
 /// relative to `dir`, or `"gains:<kind>"`) into one table: base first, then
-/// the includes in order, then the table's own keys.
+/// the includes in order, then the table's own keys. `layers` counts the
+/// layers of the scenario read so far.
 fn resolve(
     mut table: toml::Table,
     source_name: &str,
     dir: Option<&Path>,
     depth: usize,
+    layers: &mut usize,
 ) -> Result<toml::Table, ScenarioError> {
-    if depth > 8 {
+    if depth > MAX_INCLUDE_DEPTH {
         return Err(schema_error(
             source_name,
             "base/include",
-            "nested more than 8 deep (a cycle?)",
+            &format!("nested more than {MAX_INCLUDE_DEPTH} deep (a cycle?)"),
         ));
     }
     let mut resolved = toml::Table::new();
@@ -67,7 +105,8 @@ fn resolve(
             source_name: source_name.to_string(),
             base: base.clone(),
         })?;
-        resolved = resolve(parse_table(text, &base)?, &base, None, depth + 1)?;
+        count_layer(layers).map_err(|m| schema_error(source_name, "base", &m))?;
+        resolved = resolve(parse_table(text, &base)?, &base, None, depth + 1, layers)?;
     }
     if let Some(include) = table.remove("include") {
         let list = match include {
@@ -89,32 +128,32 @@ fn resolve(
                 ));
             };
             let (text, name, sub_dir) = if let Some(kind) = item.strip_prefix("gains:") {
-                let text = tuned_gains(kind).ok_or_else(|| ScenarioError::Include {
-                    source_name: source_name.to_string(),
-                    include: item.clone(),
-                    reason: format!(
+                let fail = |reason| include_error(source_name, &item, reason);
+                count_layer(layers).map_err(fail)?;
+                let text = tuned_gains(kind).ok_or_else(|| {
+                    fail(format!(
                         "no shipped gains for `{kind}` (one of {})",
                         TUNED_GAINS.map(|(k, _)| k).join(", ")
-                    ),
+                    ))
                 })?;
                 (text.to_string(), item.clone(), None)
             } else {
                 let path = dir
                     .map(|d| d.join(&item))
                     .unwrap_or_else(|| PathBuf::from(&item));
-                let text = std::fs::read_to_string(&path).map_err(|e| ScenarioError::Include {
-                    source_name: source_name.to_string(),
-                    include: path.display().to_string(),
-                    reason: e.to_string(),
-                })?;
+                let name = path.display().to_string();
+                let fail = |reason| include_error(source_name, &name, reason);
+                count_layer(layers).map_err(fail)?;
+                let text = read_text(&path).map_err(|e| fail(e.to_string()))?;
                 let parent = path.parent().map(Path::to_path_buf);
-                (text, path.display().to_string(), parent)
+                (text, name, parent)
             };
             let t = resolve(
                 parse_table(&text, &name)?,
                 &name,
                 sub_dir.as_deref(),
                 depth + 1,
+                layers,
             )?;
             merge_tables(&mut resolved, t);
         }
@@ -133,8 +172,10 @@ pub struct ScenarioSource {
 
 impl ScenarioSource {
     /// From TOML text; `dir` is where relative includes are looked up.
+    /// The text is the first of the scenario's layers (see the module
+    /// documentation for the limits).
     pub fn from_toml(text: &str, name: &str, dir: Option<&Path>) -> Result<Self, ScenarioError> {
-        let table = resolve(parse_table(text, name)?, name, dir, 0)?;
+        let table = resolve(parse_table(text, name)?, name, dir, 0, &mut 1)?;
         Ok(Self {
             name: name.to_string(),
             table,
@@ -146,13 +187,20 @@ impl ScenarioSource {
         builtin(name).map(|text| Self::from_toml(text, name, None))
     }
 
-    /// A scenario file.
+    /// A scenario file (a regular file of at most
+    /// [`MAX_FILE_BYTES`](crate::input::MAX_FILE_BYTES)).
     pub fn file(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Read {
+        Self::file_named(path, &path.display().to_string())
+    }
+
+    /// A scenario file whose errors name it `name` (as another file wrote
+    /// its path, say), not by its path.
+    pub fn file_named(path: &Path, name: &str) -> Result<Self, ScenarioError> {
+        let text = read_text(path).map_err(|e| ScenarioError::Read {
             path: path.display().to_string(),
             reason: e.to_string(),
         })?;
-        Self::from_toml(&text, &path.display().to_string(), path.parent())
+        Self::from_toml(&text, name, path.parent())
     }
 
     /// A scenario as a user names it: a built-in name, else a file path.
@@ -188,7 +236,7 @@ impl ScenarioSource {
         controller.insert("controller".into(), toml::Value::Table(layer));
         if let Some(text) = tuned_gains(kind.name()) {
             let name = format!("gains:{}", kind.name());
-            let gains = resolve(parse_table(text, &name)?, &name, None, 1)?;
+            let gains = resolve(parse_table(text, &name)?, &name, None, 1, &mut 1)?;
             merge_tables(&mut out.table, gains);
         }
         merge_tables(&mut out.table, controller);
@@ -207,15 +255,7 @@ impl ScenarioSource {
             .map_err(|e| ScenarioError::Schema {
                 source_name: source_name.to_string(),
                 key: e.path().to_string(),
-                message: e
-                    .inner()
-                    .to_string()
-                    .lines()
-                    .filter(|l| !l.starts_with("in `"))
-                    .collect::<Vec<_>>()
-                    .join(" ")
-                    .trim_end()
-                    .to_string(),
+                message: toml_message(e.inner()),
             })?;
         scenario.validate(source_name)?;
         Ok(scenario)
@@ -234,6 +274,11 @@ fn apply_override(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioErro
     let key = key.trim();
     if key.is_empty() || key.split('.').any(|p| p.is_empty()) {
         return Err(bad("the key is empty"));
+    }
+    if key.split('.').count() > MAX_KEY_PARTS {
+        return Err(bad(&format!(
+            "the key has more than {MAX_KEY_PARTS} parts (no scenario key is that deep)"
+        )));
     }
     // The value parsed as TOML; a bare word that is not TOML is a string.
     let value = match format!("v = {}", raw.trim()).parse::<toml::Table>() {

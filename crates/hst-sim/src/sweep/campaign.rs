@@ -4,7 +4,6 @@
 //! the centre of the box (`scenario.toml`). What is checked is described in
 //! `docs/campaigns.md`.
 
-use std::fs;
 use std::path::{Path, PathBuf};
 
 use super::plan::{Key, Plan};
@@ -13,6 +12,7 @@ use super::{
     builtin_sweep, metric_index, Layout, RunInputs, SweepError, SweepSpec, Variation,
     BUILTIN_SWEEPS, METRIC_NAMES,
 };
+use crate::input::read_text;
 use crate::scenario::{ControllerKind, Scenario, ScenarioError, ScenarioSource, BUILTIN};
 
 /// Campaigns larger than this are refused (a typo in `runs`, most likely).
@@ -36,9 +36,11 @@ impl Sweep {
         builtin_sweep(name).map(|text| Self::from_toml(text, name, None))
     }
 
-    /// A spec file; its `scenario`, if a file, is looked up beside it.
+    /// A spec file (a regular file of at most
+    /// [`MAX_FILE_BYTES`](crate::input::MAX_FILE_BYTES)); its `scenario`,
+    /// if a file, is looked up beside it.
     pub fn file(path: &Path) -> Result<Self, SweepError> {
-        let text = fs::read_to_string(path).map_err(|e| SweepError::Spec {
+        let text = read_text(path).map_err(|e| SweepError::Spec {
             source_name: path.display().to_string(),
             message: format!("cannot read the spec: {e}"),
         })?;
@@ -53,7 +55,7 @@ impl Sweep {
             return Ok((arg.to_string(), result?));
         }
         let path = Path::new(arg);
-        if !path.is_file() {
+        if !path.exists() {
             let names: Vec<&str> = BUILTIN_SWEEPS.iter().map(|(n, _)| *n).collect();
             return Err(SweepError::Spec {
                 source_name: arg.to_string(),
@@ -234,7 +236,7 @@ fn resolve_scenario(spec: &SweepSpec, dir: Option<&Path>) -> Result<ScenarioSour
                 Some(d) if !Path::new(&spec.scenario).is_absolute() => d.join(&spec.scenario),
                 _ => PathBuf::from(&spec.scenario),
             };
-            if !path.is_file() {
+            if !path.exists() {
                 let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
                 return Err(format!(
                     "`scenario` = \"{}\": neither a built-in scenario ({}) nor a file ({})",
@@ -245,9 +247,7 @@ fn resolve_scenario(spec: &SweepSpec, dir: Option<&Path>) -> Result<ScenarioSour
             }
             // Named as written in the spec, so that the rows' error
             // messages do not depend on the folder hst runs in.
-            let text = fs::read_to_string(&path)
-                .map_err(|e| format!("`scenario`: cannot read {}: {e}", path.display()))?;
-            ScenarioSource::from_toml(&text, &spec.scenario, path.parent())
+            ScenarioSource::file_named(&path, &spec.scenario)
                 .map_err(|e| format!("`scenario`: {e}"))?
         }
     };

@@ -59,8 +59,13 @@ pub fn metric_index(name: &str) -> Option<usize> {
 /// Why a campaign could not be run or merged.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
-    /// The spec is wrong (bad input: exit status 2).
-    #[error("{source_name}: {message}")]
+    /// The spec is wrong (bad input: exit status 2). One line: what it
+    /// quotes is shown [`printable`](crate::input::printable).
+    #[error(
+        "{}: {}",
+        crate::input::printable(.source_name),
+        crate::input::printable(.message)
+    )]
     Spec {
         /// The spec file or built-in name.
         source_name: String,

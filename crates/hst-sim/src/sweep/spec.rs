@@ -1,6 +1,7 @@
 //! The spec of a campaign as written: [`SweepSpec`], its `[vary]` table
 //! ([`Vary`]) and the distributions ([`Variation`]), parsed with serde; a
-//! malformed spec is an error naming the spec, the line and the key. The
+//! malformed spec is an error naming the spec, the line, the column and the
+//! key (worded as [`TomlError`], never quoting the line). The
 //! format is described in `docs/campaigns.md`.
 //!
 //! A distribution is serde's externally tagged enum: a table with exactly
@@ -19,6 +20,7 @@ use std::collections::BTreeMap;
 use std::fmt;
 
 use super::SweepError;
+use crate::input::{toml_message, TomlError};
 
 /// The built-in sweeps (`sweeps/*.toml`, embedded): name, spec text.
 pub const BUILTIN_SWEEPS: [(&str, &str); 5] = [
@@ -86,34 +88,17 @@ fn default_seed() -> u64 {
 }
 
 impl SweepSpec {
-    /// Parses a spec; errors name `source_name`, the line and the key.
+    /// Parses a spec; errors name `source_name`, the line, the column and
+    /// the key.
     pub fn from_toml(text: &str, source_name: &str) -> Result<Self, SweepError> {
         serde_path_to_error::deserialize(toml::Deserializer::new(text)).map_err(|e| {
-            let path = e.path().to_string();
-            let inner = e.into_inner();
-            let mut message = String::new();
-            if let Some(span) = inner.span() {
-                message.push_str(&format!("line {}: ", line_of(text, span.start)));
-            }
-            if path != "." && !path.is_empty() {
-                message.push_str(&format!("key `{path}`: "));
-            }
-            message.push_str(inner.message().trim_end());
+            let key = e.path().to_string();
             SweepError::Spec {
                 source_name: source_name.to_string(),
-                message,
+                message: TomlError::new(e.inner(), text).with_key(&key).to_string(),
             }
         })
     }
-}
-
-/// The 1-based line of byte offset `byte` in `text`.
-fn line_of(text: &str, byte: usize) -> usize {
-    text.as_bytes()[..byte.min(text.len())]
-        .iter()
-        .filter(|&&b| b == b'\n')
-        .count()
-        + 1
 }
 
 /// How a varied key takes its values: a table with one key, the name of
@@ -182,7 +167,7 @@ impl Variation {
         let table = toml::Table::from_iter([(name.to_string(), arg)]);
         let variation: Variation = toml::Value::Table(table.clone())
             .try_into()
-            .map_err(|e: toml::de::Error| format!("{written}: {}", e.message().trim_end()))?;
+            .map_err(|e| format!("{written}: {}", toml_message(&e)))?;
         if let (Variation::Grid(_), Some(toml::Value::Array(values))) =
             (&variation, table.get(name))
         {
@@ -462,42 +447,42 @@ inline = { v = { grid = [5] } }
     }
 
     #[test]
-    fn bad_input_names_the_line_the_key_and_the_reason() {
+    fn bad_input_names_the_line_the_column_the_key_and_the_reason() {
         let m = "key `vary.truth.scale.vehicle_mass_kg`";
         let k = "[vary]\n\"truth.scale.vehicle_mass_kg\"";
         let cases: Vec<(String, &str)> = vec![
-            (format!("{k} = {{ unifrom = [0.8, 1.5] }}"), "line 3: KEY: unifrom = [0.8, 1.5]: unknown variant `unifrom`, expected one of `uniform`, `log_uniform`, `normal`, `grid`"),
-            (format!("{k} = {{ uniform = [1.5, 0.8] }}"), "line 3: KEY: uniform = [1.5, 0.8]: needs finite lo ≤ hi"),
-            (format!("{k} = {{ uniform = [inf, 1.1] }}"), "line 3: KEY: uniform = [inf, 1.1]: needs finite lo ≤ hi"),
-            (format!("{k} = {{ log_uniform = [0.0, 2.0] }}"), "line 3: KEY: log_uniform = [0.0, 2.0]: needs finite 0 < lo ≤ hi"),
-            (format!("{k} = {{ normal = [0.1, -0.1] }}"), "line 3: KEY: normal = [0.1, -0.1]: needs a finite mean and std ≥ 0"),
-            (format!("{k} = {{ uniform = [0.8] }}"), "line 3: KEY: uniform = [0.8]: invalid length 1, expected an array of length 2"),
-            (format!("{k} = {{ uniform = [0.8, 1.5, 2.0] }}"), "line 3: KEY: uniform = [0.8, 1.5, 2.0]: invalid length 3"),
-            (format!("{k} = {{ uniform = 0.8 }}"), "line 3: KEY: uniform = 0.8: invalid type: floating point `0.8`, expected an array of length 2"),
-            (format!("{k} = {{ uniform = [\"a\", \"b\"] }}"), "line 3: KEY: uniform = [\"a\", \"b\"]: invalid type: string \"a\", expected f64"),
-            (format!("{k} = {{ uniform = {{ lo = 0.8, hi = 1.5 }} }}"), "line 3: KEY: uniform = { hi = 1.5, lo = 0.8 }: invalid type: map, expected an array of length 2"),
-            (format!("{k} = {{ uniform = [0.8, 1.5], grid = [1.0] }}"), "line 3: KEY: a distribution is a table with exactly one key: { uniform = [lo, hi] }, { log_uniform = [lo, hi] }, { normal = [mean, std] } or { grid = [v, ...] }"),
-            (format!("{k} = {{}}"), "line 3: KEY: an empty table: expected { uniform"),
-            (format!("{k} = 1.1"), "line 2: key `vary`: `truth.scale.vehicle_mass_kg` = 1.1: expected a distribution, { uniform = [lo, hi] }, { log_uniform = [lo, hi] }, { normal = [mean, std] } or { grid = [v, ...] }"),
-            (format!("{k} = \"x\""), "line 2: key `vary`: `truth.scale.vehicle_mass_kg` = \"x\": expected a distribution"),
-            (format!("{k} = {{ grid = [] }}"), "line 3: KEY: grid = []: needs at least one value"),
-            (format!("{k} = {{ grid = 0.001 }}"), "line 3: KEY: grid = 0.001: invalid type: floating point `0.001`, expected a sequence"),
-            (format!("{k} = {{ grid = [[0.001]] }}"), "line 3: KEY: grid = [[0.001]]: grid value [0.001]: must be a number, string or boolean"),
-            (format!("{k} = {{ grid = [{{ a = 1 }}] }}"), "line 3: KEY: grid = [{ a = 1 }]: grid value { a = 1 }: must be a number, string or boolean"),
-            (format!("{k} = {{ grid = [1979-05-27] }}"), "line 3: KEY: grid = [1979-05-27]: grid value"),
-            (format!("{k} = {{ grid = [nan] }}"), "line 3: KEY: grid = [nan]: grid value NaN: must be finite"),
-            ("[vary.truth.scale]\nvehicle_mass_kg = { unifrom = [0.8, 1.5] }".into(), "line 3: KEY: unifrom = [0.8, 1.5]: unknown variant `unifrom`"),
-            ("[vary.truth.scale]\nvehicle_mass_kg = 1.0".into(), "line 2: key `vary.truth.scale`: `vehicle_mass_kg` = 1.0: expected a distribution"),
-            ("[vary.truth]\nscale = { vehicle_mass_kg = { uniform = [0.9, 1.1] }, uniform = [1, 2] }".into(), "line 3: key `vary.truth.scale`: a distribution is a table with exactly one key"),
-            ("[vary.truth]".into(), "line 2: key `vary.truth`: an empty table"),
-            (format!("{k} = {{ uniform = [0.9, 1.1] }}\n[vary.truth.scale]\nvehicle_mass_kg = {{ grid = [1.0] }}"), "line 2: key `vary`: `truth.scale.vehicle_mass_kg` is given twice"),
-            ("[vary]".into(), "line 2: key `vary`: an empty table"),
-            ("vary = { uniform = [0.8, 1.5] }".into(), "line 2: key `vary`: [vary] holds scenario keys, e.g. \"truth.scale.vehicle_mass_kg\" = { uniform = [0.9, 1.3] }"),
-            ("vary = 3".into(), "line 2: key `vary`: is 3, not a table"),
-            ("runz = 10".into(), "line 2: key `runz`: unknown field `runz`, expected one of `description`, `scenario`, `controller`, `runs`, `seed`, `set`, `vary`, `bounds`"),
-            ("[bounds]\nomega_err_max_rad_s = \"x\"".into(), "line 3: key `bounds.omega_err_max_rad_s`: invalid type: string \"x\", expected f64"),
-            ("seed = -1".into(), "line 2: key `seed`: invalid value: integer `-1`, expected u64"),
-            ("[vary".into(), "line 2: invalid table header"),
+            (format!("{k} = {{ unifrom = [0.8, 1.5] }}"), "line 3, column 33: KEY: unifrom = [0.8, 1.5]: unknown variant `unifrom`, expected one of `uniform`, `log_uniform`, `normal`, `grid`"),
+            (format!("{k} = {{ uniform = [1.5, 0.8] }}"), "line 3, column 33: KEY: uniform = [1.5, 0.8]: needs finite lo ≤ hi"),
+            (format!("{k} = {{ uniform = [inf, 1.1] }}"), "line 3, column 33: KEY: uniform = [inf, 1.1]: needs finite lo ≤ hi"),
+            (format!("{k} = {{ log_uniform = [0.0, 2.0] }}"), "line 3, column 33: KEY: log_uniform = [0.0, 2.0]: needs finite 0 < lo ≤ hi"),
+            (format!("{k} = {{ normal = [0.1, -0.1] }}"), "line 3, column 33: KEY: normal = [0.1, -0.1]: needs a finite mean and std ≥ 0"),
+            (format!("{k} = {{ uniform = [0.8] }}"), "line 3, column 33: KEY: uniform = [0.8]: invalid length 1, expected an array of length 2"),
+            (format!("{k} = {{ uniform = [0.8, 1.5, 2.0] }}"), "line 3, column 33: KEY: uniform = [0.8, 1.5, 2.0]: invalid length 3"),
+            (format!("{k} = {{ uniform = 0.8 }}"), "line 3, column 33: KEY: uniform = 0.8: invalid type: floating point `0.8`, expected an array of length 2"),
+            (format!("{k} = {{ uniform = [\"a\", \"b\"] }}"), "line 3, column 33: KEY: uniform = [\"a\", \"b\"]: invalid type: string \"a\", expected f64"),
+            (format!("{k} = {{ uniform = {{ lo = 0.8, hi = 1.5 }} }}"), "line 3, column 33: KEY: uniform = { hi = 1.5, lo = 0.8 }: invalid type: map, expected an array of length 2"),
+            (format!("{k} = {{ uniform = [0.8, 1.5], grid = [1.0] }}"), "line 3, column 33: KEY: a distribution is a table with exactly one key: { uniform = [lo, hi] }, { log_uniform = [lo, hi] }, { normal = [mean, std] } or { grid = [v, ...] }"),
+            (format!("{k} = {{}}"), "line 3, column 33: KEY: an empty table: expected { uniform"),
+            (format!("{k} = 1.1"), "line 2, column 1: key `vary`: `truth.scale.vehicle_mass_kg` = 1.1: expected a distribution, { uniform = [lo, hi] }, { log_uniform = [lo, hi] }, { normal = [mean, std] } or { grid = [v, ...] }"),
+            (format!("{k} = \"x\""), "line 2, column 1: key `vary`: `truth.scale.vehicle_mass_kg` = \"x\": expected a distribution"),
+            (format!("{k} = {{ grid = [] }}"), "line 3, column 33: KEY: grid = []: needs at least one value"),
+            (format!("{k} = {{ grid = 0.001 }}"), "line 3, column 33: KEY: grid = 0.001: invalid type: floating point `0.001`, expected a sequence"),
+            (format!("{k} = {{ grid = [[0.001]] }}"), "line 3, column 33: KEY: grid = [[0.001]]: grid value [0.001]: must be a number, string or boolean"),
+            (format!("{k} = {{ grid = [{{ a = 1 }}] }}"), "line 3, column 33: KEY: grid = [{ a = 1 }]: grid value { a = 1 }: must be a number, string or boolean"),
+            (format!("{k} = {{ grid = [1979-05-27] }}"), "line 3, column 33: KEY: grid = [1979-05-27]: grid value"),
+            (format!("{k} = {{ grid = [nan] }}"), "line 3, column 33: KEY: grid = [nan]: grid value NaN: must be finite"),
+            ("[vary.truth.scale]\nvehicle_mass_kg = { unifrom = [0.8, 1.5] }".into(), "line 3, column 19: KEY: unifrom = [0.8, 1.5]: unknown variant `unifrom`"),
+            ("[vary.truth.scale]\nvehicle_mass_kg = 1.0".into(), "line 2, column 1: key `vary.truth.scale`: `vehicle_mass_kg` = 1.0: expected a distribution"),
+            ("[vary.truth]\nscale = { vehicle_mass_kg = { uniform = [0.9, 1.1] }, uniform = [1, 2] }".into(), "line 3, column 9: key `vary.truth.scale`: a distribution is a table with exactly one key"),
+            ("[vary.truth]".into(), "line 2, column 1: key `vary.truth`: an empty table"),
+            (format!("{k} = {{ uniform = [0.9, 1.1] }}\n[vary.truth.scale]\nvehicle_mass_kg = {{ grid = [1.0] }}"), "line 2, column 1: key `vary`: `truth.scale.vehicle_mass_kg` is given twice"),
+            ("[vary]".into(), "line 2, column 1: key `vary`: an empty table"),
+            ("vary = { uniform = [0.8, 1.5] }".into(), "line 2, column 8: key `vary`: [vary] holds scenario keys, e.g. \"truth.scale.vehicle_mass_kg\" = { uniform = [0.9, 1.3] }"),
+            ("vary = 3".into(), "line 2, column 8: key `vary`: is 3, not a table"),
+            ("runz = 10".into(), "line 2, column 1: key `runz`: unknown field `runz`, expected one of `description`, `scenario`, `controller`, `runs`, `seed`, `set`, `vary`, `bounds`"),
+            ("[bounds]\nomega_err_max_rad_s = \"x\"".into(), "line 3, column 23: key `bounds.omega_err_max_rad_s`: invalid type: string \"x\", expected f64"),
+            ("seed = -1".into(), "line 2, column 8: key `seed`: invalid value: integer `-1`, expected u64"),
+            ("[vary".into(), "line 2, column 6: invalid table header"),
         ];
         for (body, expected) in &cases {
             let msg = parse(body).expect_err(body);
