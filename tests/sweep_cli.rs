@@ -4,10 +4,10 @@
 
 mod common;
 
-use common::{hst, p, stderr};
+use common::{hst, p, spawn, stderr};
 use hst_sim::scenario::ControllerKind;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
 /// 600 runs of 2 s (about 0.3 s on two cores in release).
@@ -28,15 +28,6 @@ fn write_spec(dir: &Path, text: &str) -> PathBuf {
     let path = dir.join("spec.toml");
     std::fs::write(&path, text).unwrap();
     path
-}
-
-fn spawn(args: &[&str]) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_hst"))
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("hst starts")
 }
 
 /// Waits until `runs.csv` holds at least `lines` lines.

@@ -25,8 +25,7 @@ pub fn compare(args: &CompareArgs) -> anyhow::Result<()> {
         .map(|n| ScenarioSource::from_arg(n))
         .collect::<Result<Vec<_>, _>>()?;
     let comparison = Comparison::new(&scenarios, &kinds, &args.overrides.set)?;
-    let runs = comparison.run();
-    hst_report::comparison::write_comparison(&args.out, &runs, comparison.kinds())?;
+    let runs = hst_report::comparison::write_comparison(&args.out, &comparison)?;
     let records: Vec<_> = runs.iter().map(hst_report::comparison::record).collect();
     out!("{}", hst_report::output::comparison_table(&records));
     out!(

@@ -8,6 +8,7 @@ pub mod sweep;
 pub mod tune;
 
 use crate::cli::ShowArgs;
+use hst_report::output::OutputError;
 use hst_sim::compare::CompareError;
 use hst_sim::scenario::{ControllerKind, Scenario, ScenarioError, ScenarioSource, BUILTIN};
 use hst_sim::sweep::SweepError;
@@ -52,6 +53,8 @@ pub fn exit_status(e: &anyhow::Error) -> u8 {
                 .is_some_and(TuneError::is_input)
             || c.downcast_ref::<CompareError>()
                 .is_some_and(CompareError::is_input)
+            || c.downcast_ref::<OutputError>()
+                .is_some_and(OutputError::is_input)
     });
     if input {
         2

@@ -1,13 +1,11 @@
-//! `hst run`: one scenario, its files and its summary table.
+//! `hst run`: one scenario, its folder and its summary table.
 
 use super::out;
 use crate::cli::RunArgs;
-use anyhow::Context;
-use hst_sim::metrics::metrics;
 use hst_sim::scenario::ScenarioSource;
 use std::path::PathBuf;
 
-/// Runs the scenario, writes its outputs, prints the summary.
+/// Runs the scenario into its folder, prints the summary.
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let (name, src) = ScenarioSource::from_arg(&args.scenario)?;
     let sc = src.build(&args.overrides.set)?;
@@ -16,19 +14,17 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&name));
     let started = std::time::Instant::now();
-    let (rows, stats) = hst_sim::runner::run(&sc).with_context(|| format!("scenario {name}"))?;
+    let run = hst_report::output::write_run(&dir, &name, &sc)?;
     let elapsed = started.elapsed();
-    let m = metrics(&rows, sc.metrics.from_s);
-    let files = hst_report::output::write_run(&dir, &name, &sc, &rows, &m)?;
-    out!("{}", hst_report::output::summary_table(&name, &m));
+    out!("{}", hst_report::output::summary_table(&name, &run.metrics));
     out!(
-        "simulated {} s in {} samples ({} plant evaluations) in {:.1} ms; wrote {} files to {}\n",
+        "simulated {} s in {} samples ({} plant evaluations); wrote {} files to {} in {:.1} ms\n",
         sc.duration_s,
-        stats.samples,
-        stats.rate_evaluations,
+        run.stats.samples,
+        run.stats.rate_evaluations,
+        run.files.len(),
+        dir.display(),
         elapsed.as_secs_f64() * 1e3,
-        files.len(),
-        dir.display()
     );
     Ok(())
 }

@@ -2,7 +2,7 @@
 #![allow(dead_code)] // each test file uses a part
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output, Stdio};
 
 /// Runs `hst` with `args` to completion.
 pub fn hst(args: &[&str]) -> Output {
@@ -10,6 +10,16 @@ pub fn hst(args: &[&str]) -> Output {
         .args(args)
         .output()
         .expect("hst runs")
+}
+
+/// `hst` with `args` started, stdout discarded, stderr piped.
+pub fn spawn(args: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_hst"))
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("hst starts")
 }
 
 /// `hst` with `args`, which must succeed; its stdout.

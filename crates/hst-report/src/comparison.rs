@@ -1,47 +1,66 @@
 //! The folder of a comparison (`hst compare`): `comparison.csv`,
 //! `comparison.json`, one overlay figure per scenario (PNG and SVG) and a
-//! self-contained `report.html`, every file written atomically.
+//! self-contained `report.html`. [`write_comparison`] runs the comparison
+//! and writes the folder, which appears whole
+//! ([`hst_sim::atomic::write_folder`]).
 
 use crate::output::OutputError;
+use crate::plot::TraceSeries;
 use crate::report::RunRecord;
-use hst_sim::atomic::write_atomic;
-use hst_sim::compare::ComparedRun;
-use hst_sim::scenario::{tuned_gains, ControllerKind};
-use std::path::{Path, PathBuf};
+use hst_sim::atomic::{write_atomic, write_folder, FolderKind};
+use hst_sim::compare::{ComparedRun, Comparison};
+use hst_sim::scenario::tuned_gains;
+use std::path::Path;
+
+/// A comparison's folder: [`write_comparison`] replaces only one that is
+/// empty or holds nothing but the files a comparison writes.
+pub const COMPARISON_FOLDER: FolderKind = FolderKind {
+    writer: "hst compare",
+    owns: |name| {
+        matches!(name, "comparison.csv" | "comparison.json" | "report.html")
+            || name
+                .strip_prefix("overlay_")
+                .is_some_and(|n| n.ends_with(".png") || n.ends_with(".svg"))
+    },
+};
 
 /// The run as the reports take it.
-pub fn record(run: &ComparedRun) -> RunRecord<'_> {
+pub fn record(run: &ComparedRun<TraceSeries>) -> RunRecord<'_> {
     RunRecord {
         scenario: &run.scenario,
         controller: run.kind.name(),
-        rows: &run.rows,
+        trace: &run.trace,
         metrics: &run.metrics,
         scenario_toml: &run.scenario_toml,
         failure: run.failure.as_deref(),
     }
 }
 
-/// Writes the comparison of `runs` (the controllers `kinds`, in order) into
-/// `dir` (created if missing); returns the paths written.
+/// Runs `comparison`, each run kept as the figures draw it (bounded
+/// memory, whatever the runs' length), and writes its folder `dir`, which
+/// appears whole; the folder's rules are [`write_folder`]'s, with
+/// [`COMPARISON_FOLDER`]. Returns the runs.
 pub fn write_comparison(
     dir: &Path,
-    runs: &[ComparedRun],
-    kinds: &[ControllerKind],
-) -> Result<Vec<PathBuf>, OutputError> {
+    comparison: &Comparison,
+) -> Result<Vec<ComparedRun<TraceSeries>>, OutputError> {
+    write_folder(dir, &COMPARISON_FOLDER, |tmp| {
+        let runs = comparison.run(|sc| TraceSeries::new(sc.samples()));
+        write_files(tmp, &runs, comparison)?;
+        Ok(runs)
+    })
+}
+
+/// Writes the files of the comparison into `dir`.
+fn write_files(
+    dir: &Path,
+    runs: &[ComparedRun<TraceSeries>],
+    comparison: &Comparison,
+) -> Result<(), OutputError> {
     let records: Vec<RunRecord> = runs.iter().map(record).collect();
-    std::fs::create_dir_all(dir).map_err(|source| OutputError::Io {
-        path: dir.to_path_buf(),
-        source,
-    })?;
-    let mut written = Vec::new();
-    let mut write = |file: &str, bytes: &[u8]| {
+    let write = |file: &str, bytes: &[u8]| {
         let path = dir.join(file);
-        write_atomic(&path, bytes).map_err(|source| OutputError::Io {
-            path: path.clone(),
-            source,
-        })?;
-        written.push(path);
-        Ok::<_, OutputError>(())
+        write_atomic(&path, bytes).map_err(|source| OutputError::Io { path, source })
     };
     write("comparison.csv", &crate::output::comparison_csv(&records))?;
     write(
@@ -49,17 +68,15 @@ pub fn write_comparison(
         crate::output::comparison_json(&records).as_bytes(),
     )?;
     let mut overlays = Vec::new();
-    let mut figures = Vec::new();
     for (scenario, group) in crate::overlay::group_by_scenario(&records) {
-        figures.extend(crate::overlay::write_overlay_figures(
-            dir, scenario, &group,
-        )?);
+        crate::overlay::write_overlay_figures(dir, scenario, &group)?;
         overlays.push((
             scenario.to_string(),
             crate::overlay::overlay_svg(scenario, &group)?,
         ));
     }
-    let gains: Vec<(String, String)> = kinds
+    let gains: Vec<(String, String)> = comparison
+        .kinds()
         .iter()
         .map(|k| {
             let text = tuned_gains(k.name()).unwrap_or("# no shipped gains: the defaults\n");
@@ -67,7 +84,58 @@ pub fn write_comparison(
         })
         .collect();
     let html = crate::html::comparison_report_html("hst compare", &records, &overlays, &gains);
-    write("report.html", html.as_bytes())?;
-    written.extend(figures);
-    Ok(written)
+    write("report.html", html.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::output::RUN_FOLDER;
+
+    #[test]
+    fn each_folder_kind_owns_the_files_its_writer_writes() {
+        let cases = [
+            (
+                RUN_FOLDER,
+                &[
+                    "trace.csv",
+                    "metrics.json",
+                    "scenario.toml",
+                    "report.html",
+                    "fig5_references.png",
+                    "fig9_extra_leakage.svg",
+                ][..],
+                &[
+                    "notes.txt",
+                    "fig5_references.pdf",
+                    "trace.csv.bak",
+                    "fig10.png",
+                ][..],
+            ),
+            (
+                COMPARISON_FOLDER,
+                &[
+                    "comparison.csv",
+                    "comparison.json",
+                    "report.html",
+                    "overlay_paper-leak.png",
+                    "overlay_x.svg",
+                ][..],
+                &[
+                    "trace.csv",
+                    "overlay_paper.pdf",
+                    "notes.txt",
+                    "fig5_references.png",
+                ][..],
+            ),
+        ];
+        for (kind, owned, foreign) in cases {
+            for name in owned {
+                assert!((kind.owns)(name), "{}: {name}", kind.writer);
+            }
+            for name in foreign {
+                assert!(!(kind.owns)(name), "{}: {name}", kind.writer);
+            }
+        }
+    }
 }

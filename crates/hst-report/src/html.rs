@@ -167,7 +167,7 @@ pub fn run_report_html(name: &str, record: &RunRecord, figures_svg: &[(&str, Str
         escape_html(name),
         escape_html(record.scenario),
         escape_html(record.controller),
-        record.rows.len()
+        record.trace.rows()
     );
 
     out.push_str("<h2>Metrics</h2>\n");
@@ -422,6 +422,7 @@ pub fn comparison_report_html(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plot::TraceSeries;
     use hst_sim::metrics::Metrics;
     use hst_sim::trace::TraceRow;
 
@@ -482,12 +483,12 @@ mod tests {
 
     #[test]
     fn run_report_is_self_contained_and_escapes() {
-        let rows = vec![TraceRow::default(); 3];
+        let trace = TraceSeries::from_rows(&[TraceRow::default(); 3]);
         let m = metrics(1.0);
         let record = RunRecord {
             scenario: "paper<1>",
             controller: "smc-observer",
-            rows: &rows,
+            trace: &trace,
             metrics: &m,
             scenario_toml: TOML,
             failure: None,
@@ -500,6 +501,7 @@ mod tests {
         assert_self_contained(&html);
         assert_eq!(html.matches("<svg").count(), 2);
         assert!(html.contains("<title>paper &amp; co – hst run</title>"));
+        assert!(html.contains("3 samples"));
         assert!(html.contains("paper&lt;1&gt;"));
         assert!(html.contains("description = &quot;a &lt; b &amp;&amp; c &gt; d&quot;"));
         assert!(!html.contains("a < b"));
@@ -519,16 +521,17 @@ mod tests {
                 ..TraceRow::default()
             })
             .collect();
+        let trace = TraceSeries::from_rows(&rows);
         let m = metrics(1.0);
         let record = RunRecord {
             scenario: "paper",
             controller: "smc-observer",
-            rows: &rows,
+            trace: &trace,
             metrics: &m,
             scenario_toml: TOML,
             failure: None,
         };
-        let figures = crate::paper_figures::paper_figures_svg(&rows, Some(0.1)).unwrap();
+        let figures = crate::paper_figures::paper_figures_svg(&trace, Some(0.1)).unwrap();
         let figures: Vec<(&str, String)> = figures.into_iter().collect();
         let html = run_report_html("paper", &record, &figures);
         assert_self_contained(&html);
@@ -538,9 +541,9 @@ mod tests {
     #[test]
     fn comparison_report_has_a_row_per_run_and_bolds_the_best() {
         let (m1, m2, m3) = (metrics(1.0), metrics(2.0), metrics(0.5));
-        let traces: Vec<Vec<TraceRow>> = (0..3)
+        let traces: Vec<TraceSeries> = (0..3)
             .map(|k| {
-                (0..200)
+                let rows: Vec<TraceRow> = (0..200)
                     .map(|i| TraceRow {
                         t_s: i as f64 * 1e-2,
                         omega_ref_rad_s: 10.0,
@@ -548,22 +551,23 @@ mod tests {
                         u_p: 0.1 * k as f64,
                         ..TraceRow::default()
                     })
-                    .collect()
+                    .collect();
+                TraceSeries::from_rows(&rows)
             })
             .collect();
-        let rec = |scenario, controller, rows, metrics| RunRecord {
+        let rec = |scenario, controller, trace, metrics| RunRecord {
             scenario,
             controller,
-            rows,
+            trace,
             metrics,
             scenario_toml: TOML,
             failure: None,
         };
         let runs = [
-            rec("paper", "smc-observer", &traces[0][..], &m1),
-            rec("paper", "pi-scheduled", &traces[1][..], &m2),
-            rec("leak<&>", "smc-observer", &traces[2][..], &m3),
-            rec("paper", "super-twisting", &traces[2][..], &m3),
+            rec("paper", "smc-observer", &traces[0], &m1),
+            rec("paper", "pi-scheduled", &traces[1], &m2),
+            rec("leak<&>", "smc-observer", &traces[2], &m3),
+            rec("paper", "super-twisting", &traces[2], &m3),
         ];
         let overlays: Vec<(String, String)> = crate::overlay::group_by_scenario(&runs)
             .into_iter()

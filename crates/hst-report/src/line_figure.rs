@@ -13,7 +13,6 @@
 
 use std::borrow::Cow;
 
-use hst_sim::trace::TraceRow;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
@@ -21,7 +20,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::plot::axes::{finite_bounds, style_mesh, y_range, Grid, TickFormat, YRange};
 use crate::plot::font::FONT;
-use crate::plot::series::Series;
+use crate::plot::series::{Quantity, Series};
 use crate::plot::style::LineStyle;
 use crate::plot::target::Target;
 use crate::plot::{Content, Figure, Frame};
@@ -89,7 +88,7 @@ pub(crate) struct Signal {
     /// The y-axis description, with the unit.
     pub(crate) y_desc: &'static str,
     pub(crate) y_range: YRange,
-    pub(crate) value: fn(&TraceRow) -> f64,
+    pub(crate) quantity: Quantity,
 }
 
 /// The speed tracking error, true against reference.
@@ -97,7 +96,7 @@ pub(crate) const SPEED_ERROR: Signal = Signal {
     caption: "speed tracking error e_ω = ω_Md − ω_M",
     y_desc: "e_ω in rad/s",
     y_range: YRange::Symmetric,
-    value: |r| r.omega_ref_rad_s - r.omega_rad_s,
+    quantity: Quantity::SpeedError,
 };
 
 /// The pressure tracking error, true against reference.
@@ -105,7 +104,7 @@ pub(crate) const PRESSURE_ERROR: Signal = Signal {
     caption: "pressure tracking error e_Δp = Δp_d − Δp",
     y_desc: "e_Δp in bar",
     y_range: YRange::Symmetric,
-    value: |r| r.dp_ref_bar - r.dp_bar,
+    quantity: Quantity::PressureError,
 };
 
 /// A panel without a marker.

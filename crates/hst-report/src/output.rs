@@ -1,14 +1,18 @@
 //! The files of a run: `trace.csv`, `metrics.json`, `scenario.toml` (the
 //! resolved scenario, every key, to rerun it exactly), the paper's figures,
-//! and the summary table for the terminal. Every file is written atomically.
+//! `report.html`, and the summary table for the terminal. [`write_run`]
+//! runs the scenario and writes them as it goes, into a folder that appears
+//! whole ([`hst_sim::atomic::write_folder`]).
 
 use crate::paper_figures::{write_paper_figures, PAPER_FIGURE_STEMS};
-use crate::plot::FigureError;
+use crate::plot::{FigureError, TraceSeries};
 use crate::report::{compared_metrics, RunRecord, N_COMPARED};
-use hst_sim::atomic::write_atomic;
-use hst_sim::metrics::{MetricInfo, Metrics, TerminalColumn, METRIC_TABLE};
+use hst_sim::atomic::{write_atomic, write_folder, FolderError, FolderKind};
+use hst_sim::metrics::{MetricInfo, Metrics, MetricsAccumulator, TerminalColumn, METRIC_TABLE};
+use hst_sim::runner::{run_with, RunError, RunStats};
 use hst_sim::scenario::{Disturbance, Scenario};
-use hst_sim::trace::{TraceRow, TRACE_COLUMNS};
+use hst_sim::trace::{TraceRow, TraceSink, TRACE_COLUMNS};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Why output could not be written.
@@ -25,22 +29,68 @@ pub enum OutputError {
     /// A figure could not be drawn.
     #[error(transparent)]
     Figure(#[from] FigureError),
+    /// The output folder is not one that may be replaced, or cannot be.
+    #[error(transparent)]
+    Folder(#[from] FolderError),
+    /// The run stopped (it diverged, say): nothing was written.
+    #[error("scenario {scenario}: {source}")]
+    Run {
+        /// The scenario's name.
+        scenario: String,
+        /// Why it stopped.
+        source: RunError,
+    },
 }
 
-/// `trace.csv` as bytes: a header with units, one row per sample.
-pub fn trace_csv(rows: &[TraceRow]) -> Vec<u8> {
-    let mut w = csv::Writer::from_writer(Vec::with_capacity(rows.len() * 300));
-    // Writing into a Vec cannot fail.
-    let _ = w.write_record(TRACE_COLUMNS);
-    let mut buf: Vec<String> = Vec::with_capacity(TRACE_COLUMNS.len());
-    for r in rows {
-        buf.clear();
-        for v in r.values() {
-            buf.push(v.to_string());
-        }
-        let _ = w.write_record(&buf);
+impl OutputError {
+    /// Whether the error is the user's input (exit status 2): an output
+    /// folder that is not to be replaced.
+    pub fn is_input(&self) -> bool {
+        matches!(self, Self::Folder(e) if e.is_input())
     }
-    w.into_inner().unwrap_or_default()
+}
+
+/// `trace.csv` as the rows come: a header with units, one line per row.
+///
+/// Write errors are kept, and the first is returned by [`TraceCsv::finish`];
+/// rows after it are dropped.
+pub struct TraceCsv<W: Write> {
+    csv: csv::Writer<W>,
+    fields: Vec<String>,
+    error: Option<csv::Error>,
+}
+
+impl<W: Write> TraceCsv<W> {
+    /// Writes the header to `out`.
+    pub fn new(out: W) -> Self {
+        let mut csv = csv::Writer::from_writer(out);
+        let error = csv.write_record(TRACE_COLUMNS).err();
+        Self {
+            csv,
+            fields: Vec::with_capacity(TRACE_COLUMNS.len()),
+            error,
+        }
+    }
+
+    /// Flushes every row; the writer, or the first write error.
+    pub fn finish(mut self) -> std::io::Result<W> {
+        if let Some(e) = self.error {
+            return Err(e.into());
+        }
+        self.csv.flush()?;
+        self.csv.into_inner().map_err(|e| e.into_error())
+    }
+}
+
+impl<W: Write> TraceSink for TraceCsv<W> {
+    fn push(&mut self, r: &TraceRow) {
+        if self.error.is_some() {
+            return;
+        }
+        self.fields.clear();
+        self.fields.extend(r.values().iter().map(f64::to_string));
+        self.error = self.csv.write_record(&self.fields).err();
+    }
 }
 
 /// `metrics.json` as text.
@@ -48,68 +98,110 @@ pub fn metrics_json(m: &Metrics) -> String {
     serde_json::to_string_pretty(m).unwrap_or_default() + "\n"
 }
 
-fn write(path: PathBuf, bytes: &[u8]) -> Result<PathBuf, OutputError> {
-    write_atomic(&path, bytes).map_err(|source| OutputError::Io {
-        path: path.clone(),
-        source,
-    })?;
-    Ok(path)
+/// Writes `bytes` to `dir/name`; returns the name.
+fn write(dir: &Path, name: &'static str, bytes: &[u8]) -> Result<&'static str, OutputError> {
+    let path = dir.join(name);
+    write_atomic(&path, bytes).map_err(|source| OutputError::Io { path, source })?;
+    Ok(name)
 }
 
-/// Writes every output of a run into `dir` (created if missing); returns the paths.
-pub fn write_run(
-    dir: &Path,
-    name: &str,
-    scenario: &Scenario,
-    rows: &[TraceRow],
-    m: &Metrics,
-) -> Result<Vec<PathBuf>, OutputError> {
-    std::fs::create_dir_all(dir).map_err(|source| OutputError::Io {
-        path: dir.to_path_buf(),
-        source,
-    })?;
-    let mut written = vec![
-        write(dir.join("trace.csv"), &trace_csv(rows))?,
-        write(dir.join("metrics.json"), metrics_json(m).as_bytes())?,
-        write(dir.join("scenario.toml"), scenario.to_toml().as_bytes())?,
-    ];
-    let leak_at = scenario.disturbance.iter().find_map(|d| match d {
-        Disturbance::ExtraLeakage { at_s, .. } => Some(*at_s),
-        _ => None,
-    });
-    let figures = write_paper_figures(dir, rows, leak_at)?;
-    // report.html inlines the SVGs just written
-    let mut svgs: Vec<(&str, String)> = Vec::new();
-    for path in figures
-        .iter()
-        .filter(|p| p.extension().is_some_and(|e| e == "svg"))
-    {
-        let svg = std::fs::read_to_string(path).map_err(|source| OutputError::Io {
+/// The data files of a run, beside the figures.
+const RUN_FILES: [&str; 4] = ["trace.csv", "metrics.json", "scenario.toml", "report.html"];
+
+/// A run's folder: [`write_run`] replaces only one that is empty or holds
+/// nothing but the files a run writes.
+pub const RUN_FOLDER: FolderKind = FolderKind {
+    writer: "an hst run",
+    owns: |name| {
+        RUN_FILES.contains(&name)
+            || name.rsplit_once('.').is_some_and(|(stem, ext)| {
+                matches!(ext, "png" | "svg") && PAPER_FIGURE_STEMS.contains(&stem)
+            })
+    },
+};
+
+/// What [`write_run`] did.
+#[derive(Debug)]
+pub struct WrittenRun {
+    /// The run's counters.
+    pub stats: RunStats,
+    /// Its metrics.
+    pub metrics: Metrics,
+    /// The files of the folder.
+    pub files: Vec<PathBuf>,
+}
+
+/// Runs the validated `scenario` (named `name`) and writes every output of
+/// the run into the folder `dir`, which appears whole: `trace.csv` is
+/// written row by row as the run goes, the metrics are accumulated and the
+/// figures keep their decimated series ([`TraceSeries`]), so that memory
+/// does not grow with the run. The folder's rules (what it may replace,
+/// what an error leaves) are [`write_folder`]'s, with [`RUN_FOLDER`]; a run
+/// that stops ([`OutputError::Run`]) leaves `dir` as it was.
+pub fn write_run(dir: &Path, name: &str, scenario: &Scenario) -> Result<WrittenRun, OutputError> {
+    let (stats, metrics, names) = write_folder(dir, &RUN_FOLDER, |tmp| {
+        let path = tmp.join(RUN_FILES[0]);
+        let io = |source| OutputError::Io {
             path: path.clone(),
             source,
+        };
+        let mut csv = TraceCsv::new(std::fs::File::create(&path).map_err(io)?);
+        let mut acc = MetricsAccumulator::new(scenario.metrics.from_s);
+        let mut trace = TraceSeries::new(scenario.samples());
+        let stats = run_with(scenario, |r| {
+            csv.push(r);
+            acc.push(r);
+            trace.push(r);
+        })
+        .map_err(|source| OutputError::Run {
+            scenario: name.to_string(),
+            source,
         })?;
-        let stem = PAPER_FIGURE_STEMS
-            .iter()
-            .find(|s| path.file_stem().is_some_and(|f| f == **s))
-            .copied()
-            .unwrap_or("figure");
-        svgs.push((stem, svg));
-    }
-    written.extend(figures);
-    let toml = scenario.to_toml();
-    let record = RunRecord {
-        scenario: name,
-        controller: scenario.controller.kind.name(),
-        rows,
-        metrics: m,
-        scenario_toml: &toml,
-        failure: None,
-    };
-    written.push(write(
-        dir.join("report.html"),
-        crate::html::run_report_html(name, &record, &svgs).as_bytes(),
-    )?);
-    Ok(written)
+        csv.finish().and_then(|f| f.sync_all()).map_err(io)?;
+        let m = acc.finish();
+        let toml = scenario.to_toml();
+        let mut names = vec![
+            RUN_FILES[0].to_string(),
+            write(tmp, RUN_FILES[1], metrics_json(&m).as_bytes())?.to_string(),
+            write(tmp, RUN_FILES[2], toml.as_bytes())?.to_string(),
+        ];
+        let leak_at = scenario.disturbance.iter().find_map(|d| match d {
+            Disturbance::ExtraLeakage { at_s, .. } => Some(*at_s),
+            _ => None,
+        });
+        let figures = write_paper_figures(tmp, &trace, leak_at)?;
+        // report.html inlines the SVGs just written: PNG then SVG per figure
+        let mut svgs: Vec<(&str, String)> = Vec::new();
+        for (pair, stem) in figures.chunks_exact(2).zip(PAPER_FIGURE_STEMS) {
+            let svg = std::fs::read_to_string(&pair[1]).map_err(|source| OutputError::Io {
+                path: pair[1].clone(),
+                source,
+            })?;
+            svgs.push((stem, svg));
+        }
+        names.extend(
+            figures
+                .iter()
+                .filter_map(|p| p.file_name())
+                .map(|n| n.to_string_lossy().into_owned()),
+        );
+        let record = RunRecord {
+            scenario: name,
+            controller: scenario.controller.kind.name(),
+            trace: &trace,
+            metrics: &m,
+            scenario_toml: &toml,
+            failure: None,
+        };
+        let html = crate::html::run_report_html(name, &record, &svgs);
+        names.push(write(tmp, RUN_FILES[3], html.as_bytes())?.to_string());
+        Ok::<_, OutputError>((stats, m, names))
+    })?;
+    Ok(WrittenRun {
+        stats,
+        metrics,
+        files: names.iter().map(|n| dir.join(n)).collect(),
+    })
 }
 
 /// The columns of `comparison.csv` (and the keys of each `comparison.json`
@@ -236,7 +328,7 @@ mod tests {
 
     #[test]
     fn trace_csv_has_the_header_and_one_line_per_row() {
-        let rows = vec![
+        let rows = [
             TraceRow {
                 t_s: 0.0,
                 dp_bar: 1.5,
@@ -247,12 +339,37 @@ mod tests {
                 ..Default::default()
             },
         ];
-        let text = String::from_utf8(trace_csv(&rows)).unwrap();
+        let mut csv = TraceCsv::new(Vec::new());
+        rows.iter().for_each(|r| csv.push(r));
+        let text = String::from_utf8(csv.finish().unwrap()).unwrap();
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines.len(), 3);
         assert!(lines[0].starts_with("t_s,omega_ref_rad_s,"));
         assert_eq!(lines[0].split(',').count(), TRACE_COLUMNS.len());
         assert_eq!(lines[1].split(',').nth(10), Some("1.5"));
+        assert_eq!(lines[2].split(',').next(), Some("0.001"));
+    }
+
+    #[test]
+    fn a_write_error_of_the_trace_is_kept_and_returned() {
+        /// Takes 100 bytes, then fails.
+        struct Full(usize);
+        impl Write for Full {
+            fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+                if self.0 + buf.len() > 100 {
+                    return Err(std::io::Error::other("disk full"));
+                }
+                self.0 += buf.len();
+                Ok(buf.len())
+            }
+            fn flush(&mut self) -> std::io::Result<()> {
+                Ok(())
+            }
+        }
+        let mut csv = TraceCsv::new(Full(0));
+        (0..1000).for_each(|_| csv.push(&TraceRow::default()));
+        let e = csv.finish().err().unwrap();
+        assert!(e.to_string().contains("disk full"), "{e}");
     }
 
     #[test]
@@ -261,12 +378,12 @@ mod tests {
             omega_iae: 0.5,
             ..Default::default()
         };
-        let rows = [TraceRow::default()];
+        let trace = TraceSeries::from_rows(&[TraceRow::default()]);
         let runs = [
             RunRecord {
                 scenario: "paper",
                 controller: "smc",
-                rows: &rows,
+                trace: &trace,
                 metrics: &m,
                 scenario_toml: "",
                 failure: None,
@@ -274,7 +391,7 @@ mod tests {
             RunRecord {
                 scenario: "paper",
                 controller: "pi-scheduled",
-                rows: &rows,
+                trace: &trace,
                 metrics: &m,
                 scenario_toml: "",
                 failure: None,
@@ -320,7 +437,7 @@ mod tests {
         let ok = RunRecord {
             scenario: "paper-two-line",
             controller: "smc-observer",
-            rows: &[],
+            trace: &TraceSeries::new(0),
             metrics: &m,
             scenario_toml: "",
             failure: None,

@@ -35,9 +35,9 @@ use plotters::style::RGBColor;
 use crate::line_figure::{
     line_figure, signal_panel, LineFigure, Panel, Signal, PRESSURE_ERROR, SPEED_ERROR,
 };
-use crate::plot::axes::{time_range, YRange};
+use crate::plot::axes::YRange;
 use crate::plot::files::{create_dir, write_png_and_svg};
-use crate::plot::series::{series, Series};
+use crate::plot::series::{series, time_range_of, Quantity, Series};
 use crate::plot::style::LineStyle;
 use crate::plot::target::render_svg;
 use crate::plot::FigureError;
@@ -140,7 +140,7 @@ fn overlay_figure(scenario: &str, runs: &[RunRecord]) -> LineFigure {
         let mut lines: Vec<Series> = runs
             .iter()
             .enumerate()
-            .map(|(i, run)| series(run.rows, run.controller, run_style(i), signal.value))
+            .map(|(i, run)| series(run.trace, run.controller, run_style(i), signal.quantity))
             .collect();
         // The busiest line at the bottom, so that a chattering envelope
         // never hides a smoother controller's line.
@@ -151,7 +151,7 @@ fn overlay_figure(scenario: &str, runs: &[RunRecord]) -> LineFigure {
         FIGURE_NAME,
         format!("Scenario {scenario}: tracking errors and valve commands by controller"),
         OVERLAY_SIZE_PX,
-        time_range(runs.iter().flat_map(|run| run.rows.iter().map(|r| r.t_s))),
+        time_range_of(runs.iter().map(|run| run.trace)),
         (4, 1),
         vec![
             overlaid(&SPEED_ERROR),
@@ -160,13 +160,13 @@ fn overlay_figure(scenario: &str, runs: &[RunRecord]) -> LineFigure {
                 caption: "pump valve command u_P",
                 y_desc: "u_P in –",
                 y_range: YRange::Padded,
-                value: |r| r.u_p,
+                quantity: Quantity::UP,
             }),
             overlaid(&Signal {
                 caption: "motor valve command u_M",
                 y_desc: "u_M in –",
                 y_range: YRange::Padded,
-                value: |r| r.u_m,
+                quantity: Quantity::UM,
             }),
         ],
     );
@@ -181,6 +181,7 @@ fn overlay_figure(scenario: &str, runs: &[RunRecord]) -> LineFigure {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plot::TraceSeries;
     use hst_sim::metrics::Metrics;
     use hst_sim::trace::TraceRow;
     use std::f64::consts::TAU;
@@ -217,14 +218,18 @@ mod tests {
         "open-loop",
     ];
 
-    fn records<'a>(traces: &'a [Vec<TraceRow>], metrics: &'a Metrics) -> Vec<RunRecord<'a>> {
+    fn traces_of(traces: &[Vec<TraceRow>]) -> Vec<TraceSeries> {
+        traces.iter().map(|t| TraceSeries::from_rows(t)).collect()
+    }
+
+    fn records<'a>(traces: &'a [TraceSeries], metrics: &'a Metrics) -> Vec<RunRecord<'a>> {
         traces
             .iter()
             .enumerate()
-            .map(|(i, rows)| RunRecord {
+            .map(|(i, trace)| RunRecord {
                 scenario: "paper",
                 controller: CONTROLLERS[i % CONTROLLERS.len()],
-                rows,
+                trace,
                 metrics,
                 scenario_toml: "",
                 failure: None,
@@ -240,6 +245,7 @@ mod tests {
     #[test]
     fn writes_png_and_svg_for_three_runs() {
         let traces: Vec<_> = (0..3).map(|k| rows(k, 1001)).collect();
+        let traces = traces_of(&traces);
         let metrics = Metrics::default();
         let runs = records(&traces, &metrics);
         let dir = tempfile::tempdir().unwrap();
@@ -300,7 +306,7 @@ mod tests {
             };
             10
         ];
-        let traces = vec![Vec::new(), bad, all_nan, vec![TraceRow::default()]];
+        let traces = traces_of(&[Vec::new(), bad, all_nan, vec![TraceRow::default()]]);
         let metrics = Metrics::default();
         let runs = records(&traces, &metrics);
         let paths = write_overlay_figures(dir.path(), "x", &runs).unwrap();
@@ -318,7 +324,7 @@ mod tests {
             r.omega_rad_s = r.omega_ref_rad_s - 100.0 * (r.t_s).sin();
         }
         let metrics = Metrics::default();
-        let figure = overlay_figure("paper", &records(&traces, &metrics));
+        let figure = overlay_figure("paper", &records(&traces_of(&traces), &metrics));
         let (lo, hi) = crate::line_figure::panel_y_range(&figure.content.panels[0]);
         let max = traces[2]
             .iter()
@@ -330,6 +336,7 @@ mod tests {
     #[test]
     fn the_busiest_line_is_drawn_first() {
         let traces: Vec<_> = [0, 2, 1].iter().map(|&k| rows(k, 1000)).collect();
+        let traces = traces_of(&traces);
         let metrics = Metrics::default();
         let runs = records(&traces, &metrics);
         let figure = overlay_figure("paper", &runs);
@@ -360,10 +367,11 @@ mod tests {
             .collect();
         assert_eq!(distinct.len(), 6);
         let metrics = Metrics::default();
+        let empty = TraceSeries::new(0);
         let rec = |scenario, controller| RunRecord {
             scenario,
             controller,
-            rows: &[],
+            trace: &empty,
             metrics: &metrics,
             scenario_toml: "",
             failure: None,

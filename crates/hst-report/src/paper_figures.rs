@@ -1,7 +1,8 @@
 //! The paper's Fig. 5–9 drawn from an hst run, as PNG and SVG.
 //!
-//! [`write_paper_figures`] takes the [`TraceRow`]s of one run and writes one
-//! PNG (1200×800 px) and one SVG per figure into a directory:
+//! [`write_paper_figures`] takes the [`TraceSeries`] of one run (what the
+//! figures keep of its rows, in bounded memory) and writes one PNG
+//! (1200×800 px) and one SVG per figure into a directory:
 //!
 //! | file stem | paper | panels |
 //! |---|---|---|
@@ -32,15 +33,14 @@
 
 use std::path::{Path, PathBuf};
 
-use hst_sim::trace::TraceRow;
 use plotters::style::RGBColor;
 
 use crate::line_figure::{
     line_figure, panel, signal_panel, LineFigure, Panel, PRESSURE_ERROR, SPEED_ERROR,
 };
-use crate::plot::axes::{time_range, YRange};
+use crate::plot::axes::YRange;
 use crate::plot::files::write_figures;
-use crate::plot::series::series;
+use crate::plot::series::{series, time_range_of, Quantity, TraceSeries};
 use crate::plot::style::{LineStyle, BLUE, VERMILLION};
 use crate::plot::target::figures_svg;
 use crate::plot::FigureError;
@@ -56,9 +56,6 @@ pub const PAPER_FIGURE_STEMS: [&str; 5] = [
 
 /// Size of the PNG figures in pixels (the SVGs use the same user units).
 pub const FIGURE_SIZE_PX: (u32, u32) = (1200, 800);
-
-/// Cubic metres per second to litres per minute.
-const M3_S_TO_L_MIN: f64 = 60_000.0;
 
 /// Desired trajectory: wide and light, drawn underneath what tracks it.
 const REFERENCE: LineStyle = LineStyle {
@@ -96,10 +93,10 @@ const COMMAND: LineStyle = LineStyle {
 /// data give valid (if uninformative) figures rather than a panic.
 pub fn write_paper_figures(
     dir: &Path,
-    rows: &[TraceRow],
+    trace: &TraceSeries,
     extra_leakage_at_s: Option<f64>,
 ) -> Result<Vec<PathBuf>, FigureError> {
-    write_figures(dir, &paper_figures(rows, extra_leakage_at_s))
+    write_figures(dir, &paper_figures(trace, extra_leakage_at_s))
 }
 
 /// The same figures as [`write_paper_figures`], as `(stem, SVG markup)` in
@@ -107,34 +104,34 @@ pub fn write_paper_figures(
 /// HTML report. The markup is exactly what `{stem}.svg` would contain (it
 /// starts with `<svg`, no XML prolog).
 pub fn paper_figures_svg(
-    rows: &[TraceRow],
+    trace: &TraceSeries,
     extra_leakage_at_s: Option<f64>,
 ) -> Result<Vec<(&'static str, String)>, FigureError> {
-    figures_svg(&paper_figures(rows, extra_leakage_at_s))
+    figures_svg(&paper_figures(trace, extra_leakage_at_s))
 }
 
 /// Fig. 5–8, and Fig. 9 when `extra_leakage_at_s` is `Some`.
-fn paper_figures(rows: &[TraceRow], extra_leakage_at_s: Option<f64>) -> Vec<LineFigure> {
-    let t_range_s = time_range(rows.iter().map(|r| r.t_s));
+fn paper_figures(trace: &TraceSeries, extra_leakage_at_s: Option<f64>) -> Vec<LineFigure> {
+    let t_range_s = time_range_of([trace]);
     let mut figures = vec![
-        fig5(rows, t_range_s),
-        fig6(rows, t_range_s),
-        fig7(rows, t_range_s),
-        fig8(rows, t_range_s),
+        fig5(trace, t_range_s),
+        fig6(trace, t_range_s),
+        fig7(trace, t_range_s),
+        fig8(trace, t_range_s),
     ];
     if let Some(t_s) = extra_leakage_at_s {
-        figures.push(fig9(rows, t_range_s, t_s));
+        figures.push(fig9(trace, t_range_s, t_s));
     }
     figures
 }
 
-fn fig5(rows: &[TraceRow], t_range_s: (f64, f64)) -> LineFigure {
-    let one = |caption: &str, y_desc: &str, label: &str, y: fn(&TraceRow) -> f64| {
+fn fig5(trace: &TraceSeries, t_range_s: (f64, f64)) -> LineFigure {
+    let one = |caption: &str, y_desc: &str, label: &str, y: Quantity| {
         panel(
             caption,
             y_desc,
             YRange::Padded,
-            vec![series(rows, label, TRUE, y)],
+            vec![series(trace, label, TRUE, y)],
         )
     };
     line_figure(
@@ -148,57 +145,55 @@ fn fig5(rows: &[TraceRow], t_range_s: (f64, f64)) -> LineFigure {
                 "desired motor speed ω_Md",
                 "ω_Md in rad/s",
                 "ω_Md",
-                |r| r.omega_ref_rad_s,
+                Quantity::OmegaRef,
             ),
             one(
                 "desired pressure difference Δp_d",
                 "Δp_d in bar",
                 "Δp_d",
-                |r| r.dp_ref_bar,
+                Quantity::DpRef,
             ),
             one(
                 "first derivative of ω_Md",
                 "dω_Md/dt in rad/s²",
                 "dω_Md/dt",
-                |r| r.omega_ref_dot_rad_s2,
+                Quantity::OmegaRefDot,
             ),
             one(
                 "first derivative of Δp_d",
                 "dΔp_d/dt in bar/s",
                 "dΔp_d/dt",
-                |r| r.dp_ref_dot_bar_s,
+                Quantity::DpRefDot,
             ),
             one(
                 "second derivative of ω_Md",
                 "d²ω_Md/dt² in rad/s³",
                 "d²ω_Md/dt²",
-                |r| r.omega_ref_ddot_rad_s3,
+                Quantity::OmegaRefDdot,
             ),
             one(
                 "second derivative of Δp_d",
                 "d²Δp_d/dt² in bar/s²",
                 "d²Δp_d/dt²",
-                |r| r.dp_ref_ddot_bar_s2,
+                Quantity::DpRefDdot,
             ),
         ],
     )
 }
 
-fn leakage_panel(rows: &[TraceRow]) -> Panel {
+fn leakage_panel(trace: &TraceSeries) -> Panel {
     panel(
         "leakage volume flow q_U",
         "q_U in L/min",
         YRange::Padded,
         vec![
-            series(rows, "true q_U", TRUE, |r| r.q_u_true_m3_s * M3_S_TO_L_MIN),
-            series(rows, "estimated q_U", ESTIMATE, |r| {
-                r.q_u_hat_m3_s * M3_S_TO_L_MIN
-            }),
+            series(trace, "true q_U", TRUE, Quantity::QUTrueLMin),
+            series(trace, "estimated q_U", ESTIMATE, Quantity::QUHatLMin),
         ],
     )
 }
 
-fn fig6(rows: &[TraceRow], t_range_s: (f64, f64)) -> LineFigure {
+fn fig6(trace: &TraceSeries, t_range_s: (f64, f64)) -> LineFigure {
     line_figure(
         PAPER_FIGURE_STEMS[1],
         "Fig. 6 – Disturbance estimation".into(),
@@ -211,30 +206,30 @@ fn fig6(rows: &[TraceRow], t_range_s: (f64, f64)) -> LineFigure {
                 "τ_U in N·m",
                 YRange::Padded,
                 vec![
-                    series(rows, "true τ_U", TRUE, |r| r.tau_u_true_nm),
-                    series(rows, "estimated τ_U", ESTIMATE, |r| r.tau_u_hat_nm),
+                    series(trace, "true τ_U", TRUE, Quantity::TauUTrue),
+                    series(trace, "estimated τ_U", ESTIMATE, Quantity::TauUHat),
                 ],
             ),
-            leakage_panel(rows),
+            leakage_panel(trace),
         ],
     )
 }
 
-fn speed_error_panel(rows: &[TraceRow]) -> Panel {
+fn speed_error_panel(trace: &TraceSeries) -> Panel {
     signal_panel(
         &SPEED_ERROR,
-        vec![series(rows, "e_ω", ACTUAL, SPEED_ERROR.value)],
+        vec![series(trace, "e_ω", ACTUAL, SPEED_ERROR.quantity)],
     )
 }
 
-fn pressure_error_panel(rows: &[TraceRow]) -> Panel {
+fn pressure_error_panel(trace: &TraceSeries) -> Panel {
     signal_panel(
         &PRESSURE_ERROR,
-        vec![series(rows, "e_Δp", ACTUAL, PRESSURE_ERROR.value)],
+        vec![series(trace, "e_Δp", ACTUAL, PRESSURE_ERROR.quantity)],
     )
 }
 
-fn fig7(rows: &[TraceRow], t_range_s: (f64, f64)) -> LineFigure {
+fn fig7(trace: &TraceSeries, t_range_s: (f64, f64)) -> LineFigure {
     line_figure(
         PAPER_FIGURE_STEMS[2],
         "Fig. 7 – Tracking of pressure difference and motor speed".into(),
@@ -247,8 +242,8 @@ fn fig7(rows: &[TraceRow], t_range_s: (f64, f64)) -> LineFigure {
                 "Δp in bar",
                 YRange::Padded,
                 vec![
-                    series(rows, "desired Δp_d", REFERENCE, |r| r.dp_ref_bar),
-                    series(rows, "Δp", ACTUAL, |r| r.dp_bar),
+                    series(trace, "desired Δp_d", REFERENCE, Quantity::DpRef),
+                    series(trace, "Δp", ACTUAL, Quantity::Dp),
                 ],
             ),
             panel(
@@ -256,17 +251,17 @@ fn fig7(rows: &[TraceRow], t_range_s: (f64, f64)) -> LineFigure {
                 "ω_M in rad/s",
                 YRange::Padded,
                 vec![
-                    series(rows, "desired ω_Md", REFERENCE, |r| r.omega_ref_rad_s),
-                    series(rows, "ω_M", ACTUAL, |r| r.omega_rad_s),
+                    series(trace, "desired ω_Md", REFERENCE, Quantity::OmegaRef),
+                    series(trace, "ω_M", ACTUAL, Quantity::Omega),
                 ],
             ),
-            pressure_error_panel(rows),
-            speed_error_panel(rows),
+            pressure_error_panel(trace),
+            speed_error_panel(trace),
         ],
     )
 }
 
-fn fig8(rows: &[TraceRow], t_range_s: (f64, f64)) -> LineFigure {
+fn fig8(trace: &TraceSeries, t_range_s: (f64, f64)) -> LineFigure {
     line_figure(
         PAPER_FIGURE_STEMS[3],
         "Fig. 8 – Normalised tilt angles of pump and motor".into(),
@@ -279,8 +274,8 @@ fn fig8(rows: &[TraceRow], t_range_s: (f64, f64)) -> LineFigure {
                 "α_P, u_P in –",
                 YRange::Padded,
                 vec![
-                    series(rows, "command u_P", COMMAND, |r| r.u_p),
-                    series(rows, "tilt angle α_P", TRUE, |r| r.alpha_p),
+                    series(trace, "command u_P", COMMAND, Quantity::UP),
+                    series(trace, "tilt angle α_P", TRUE, Quantity::AlphaP),
                 ],
             ),
             panel(
@@ -288,15 +283,15 @@ fn fig8(rows: &[TraceRow], t_range_s: (f64, f64)) -> LineFigure {
                 "α_M, u_M in –",
                 YRange::Padded,
                 vec![
-                    series(rows, "command u_M", COMMAND, |r| r.u_m),
-                    series(rows, "tilt angle α_M", TRUE, |r| r.alpha_m),
+                    series(trace, "command u_M", COMMAND, Quantity::UM),
+                    series(trace, "tilt angle α_M", TRUE, Quantity::AlphaM),
                 ],
             ),
         ],
     )
 }
 
-fn fig9(rows: &[TraceRow], t_range_s: (f64, f64), extra_leakage_at_s: f64) -> LineFigure {
+fn fig9(trace: &TraceSeries, t_range_s: (f64, f64), extra_leakage_at_s: f64) -> LineFigure {
     let marker = extra_leakage_at_s.is_finite().then(|| {
         (
             extra_leakage_at_s,
@@ -304,9 +299,9 @@ fn fig9(rows: &[TraceRow], t_range_s: (f64, f64), extra_leakage_at_s: f64) -> Li
         )
     });
     let mut panels = vec![
-        leakage_panel(rows),
-        speed_error_panel(rows),
-        pressure_error_panel(rows),
+        leakage_panel(trace),
+        speed_error_panel(trace),
+        pressure_error_panel(trace),
     ];
     for p in &mut panels {
         p.marker = marker.clone();
@@ -330,8 +325,14 @@ fn fig9(rows: &[TraceRow], t_range_s: (f64, f64), extra_leakage_at_s: f64) -> Li
 mod tests {
     use super::*;
     use crate::plot::files::tests::file_names;
+    use hst_sim::trace::TraceRow;
     use std::collections::HashSet;
     use std::f64::consts::TAU;
+
+    /// The series of [`synthetic_rows`].
+    fn synthetic(n: usize) -> TraceSeries {
+        TraceSeries::from_rows(&synthetic_rows(n))
+    }
 
     /// 2001 rows over 2 s with smooth signals, a small chattering error and
     /// switching valve commands.
@@ -404,7 +405,7 @@ mod tests {
     #[test]
     fn writes_png_and_svg_of_fig5_to_fig8_without_extra_leakage() {
         let dir = tempfile::tempdir().unwrap();
-        let paths = write_paper_figures(dir.path(), &synthetic_rows(2001), None).unwrap();
+        let paths = write_paper_figures(dir.path(), &synthetic(2001), None).unwrap();
         assert_eq!(
             file_names(&paths),
             [
@@ -426,7 +427,7 @@ mod tests {
     #[test]
     fn writes_fig9_with_marker_when_extra_leakage_is_given() {
         let dir = tempfile::tempdir().unwrap();
-        let paths = write_paper_figures(dir.path(), &synthetic_rows(2001), Some(1.0)).unwrap();
+        let paths = write_paper_figures(dir.path(), &synthetic(2001), Some(1.0)).unwrap();
         assert_eq!(paths.len(), 10);
         assert_eq!(
             file_names(&paths[8..]),
@@ -440,22 +441,25 @@ mod tests {
 
     #[test]
     fn svg_strings_are_the_files_contents() {
-        let rows = synthetic_rows(501);
+        let trace = synthetic(501);
         let dir = tempfile::tempdir().unwrap();
-        let paths = write_paper_figures(dir.path(), &rows, Some(0.3)).unwrap();
-        let svgs = paper_figures_svg(&rows, Some(0.3)).unwrap();
+        let paths = write_paper_figures(dir.path(), &trace, Some(0.3)).unwrap();
+        let svgs = paper_figures_svg(&trace, Some(0.3)).unwrap();
         let stems: Vec<&str> = svgs.iter().map(|(stem, _)| *stem).collect();
         assert_eq!(stems, PAPER_FIGURE_STEMS);
         for ((_, svg), path) in svgs.iter().zip(paths.iter().skip(1).step_by(2)) {
             assert_eq!(*svg, std::fs::read_to_string(path).unwrap());
         }
-        assert_eq!(paper_figures_svg(&[], None).unwrap().len(), 4);
+        assert_eq!(
+            paper_figures_svg(&TraceSeries::new(0), None).unwrap().len(),
+            4
+        );
     }
 
     #[test]
     fn svg_labels_carry_units() {
         let dir = tempfile::tempdir().unwrap();
-        let paths = write_paper_figures(dir.path(), &synthetic_rows(201), None).unwrap();
+        let paths = write_paper_figures(dir.path(), &synthetic(201), None).unwrap();
         let fig7 = std::fs::read_to_string(&paths[5]).unwrap();
         for label in ["Δp in bar", "ω_M in rad/s", "e_Δp in bar", "e_ω in rad/s"] {
             assert!(fig7.contains(label), "fig7 lacks {label}");
@@ -471,17 +475,23 @@ mod tests {
                 ..TraceRow::default()
             })
             .collect();
-        let paths = write_paper_figures(dir.path(), &rows, Some(0.5)).unwrap();
+        let paths =
+            write_paper_figures(dir.path(), &TraceSeries::from_rows(&rows), Some(0.5)).unwrap();
         check_outputs(&paths);
     }
 
     #[test]
     fn empty_single_and_non_finite_data_do_not_panic() {
         let dir = tempfile::tempdir().unwrap();
-        assert_eq!(write_paper_figures(dir.path(), &[], None).unwrap().len(), 8);
+        assert_eq!(
+            write_paper_figures(dir.path(), &TraceSeries::new(0), None)
+                .unwrap()
+                .len(),
+            8
+        );
         let one = [TraceRow::default()];
         assert_eq!(
-            write_paper_figures(dir.path(), &one, Some(f64::NAN))
+            write_paper_figures(dir.path(), &TraceSeries::from_rows(&one), Some(f64::NAN))
                 .unwrap()
                 .len(),
             10
@@ -491,7 +501,8 @@ mod tests {
         rows[20].omega_rad_s = f64::INFINITY;
         rows[30].t_s = f64::NAN;
         rows[40].q_u_hat_m3_s = f64::NEG_INFINITY;
-        let paths = write_paper_figures(dir.path(), &rows, Some(50.0)).unwrap();
+        let paths =
+            write_paper_figures(dir.path(), &TraceSeries::from_rows(&rows), Some(50.0)).unwrap();
         check_outputs(&paths);
     }
 }

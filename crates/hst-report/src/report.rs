@@ -1,18 +1,19 @@
 //! Records of finished runs, as the comparison and the HTML report take them.
 
+use crate::plot::TraceSeries;
 use hst_sim::metrics::{MetricInfo, Metrics, METRIC_TABLE};
-use hst_sim::trace::TraceRow;
 
-/// One finished run: which scenario, which controller, its trace and metrics,
-/// and the resolved scenario (with the gains used) as TOML.
+/// One finished run: which scenario, which controller, what the figures keep
+/// of its trace, its metrics, and the resolved scenario (with the gains
+/// used) as TOML.
 #[derive(Clone, Copy, Debug)]
 pub struct RunRecord<'a> {
     /// Scenario name (built-in name or file stem).
     pub scenario: &'a str,
     /// Controller kind (`smc-observer`, `smc`, `inverse-dynamics`, `super-twisting`, `pi-scheduled`, `open-loop`).
     pub controller: &'a str,
-    /// One row per controller sample.
-    pub rows: &'a [TraceRow],
+    /// Its rows as the figures draw them (and how many there were).
+    pub trace: &'a TraceSeries,
     /// The run's metrics.
     pub metrics: &'a Metrics,
     /// The resolved scenario, every key, as TOML (what `hst show` prints).

@@ -6,12 +6,13 @@
 //! in parallel (rayon) and returns them in the fixed order scenario-major,
 //! controller-minor, whatever the thread count. A run that fails is a
 //! [`ComparedRun`] with its error and its trace up to the failure, not an
-//! error of the comparison.
+//! error of the comparison. What is kept of each run's rows is the caller's
+//! [`TraceSink`] (the figures' series, say): never the rows themselves.
 
-use crate::metrics::{metrics, Metrics};
+use crate::metrics::{Metrics, MetricsAccumulator};
 use crate::runner::run_with;
 use crate::scenario::{ControllerKind, Scenario, ScenarioError, ScenarioSource, BUILTIN};
-use crate::trace::TraceRow;
+use crate::trace::TraceSink;
 use rayon::prelude::*;
 
 /// Why a comparison cannot start. Every variant is bad input.
@@ -37,13 +38,13 @@ impl CompareError {
 
 /// One finished run of a comparison.
 #[derive(Clone, Debug)]
-pub struct ComparedRun {
+pub struct ComparedRun<T> {
     /// Scenario name (built-in name or file stem).
     pub scenario: String,
     /// The controller.
     pub kind: ControllerKind,
-    /// One row per controller sample (up to the failure, if it failed).
-    pub rows: Vec<TraceRow>,
+    /// What the sink kept of its rows (up to the failure, if it failed).
+    pub trace: T,
     /// Its metrics over those rows.
     pub metrics: Metrics,
     /// The resolved scenario with the controller's gains, every key, as TOML.
@@ -108,19 +109,26 @@ impl Comparison {
         &self.kinds
     }
 
-    /// Runs every pair in parallel; the results in the fixed order.
-    pub fn run(&self) -> Vec<ComparedRun> {
+    /// Runs every pair in parallel, each into the sink `sink_for` makes for
+    /// its scenario; the results in the fixed order.
+    pub fn run<T: TraceSink + Send>(
+        &self,
+        sink_for: impl Fn(&Scenario) -> T + Sync,
+    ) -> Vec<ComparedRun<T>> {
         self.jobs
             .par_iter()
             .map(|(scenario, kind, sc)| {
-                let mut rows = Vec::new();
-                let outcome = run_with(sc, |r| rows.push(*r));
-                let metrics = metrics(&rows, sc.metrics.from_s);
+                let mut trace = sink_for(sc);
+                let mut acc = MetricsAccumulator::new(sc.metrics.from_s);
+                let outcome = run_with(sc, |r| {
+                    trace.push(r);
+                    acc.push(r);
+                });
                 ComparedRun {
                     scenario: scenario.clone(),
                     kind: *kind,
-                    rows,
-                    metrics,
+                    trace,
+                    metrics: acc.finish(),
                     scenario_toml: sc.to_toml(),
                     failure: outcome.err().map(|e| e.to_string()),
                 }

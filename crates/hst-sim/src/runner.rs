@@ -16,7 +16,7 @@ use crate::vehicle::{PlantModel, VehicleParams};
 use hst_core::actuator::ActuatorPath;
 use hst_core::controller::{ConfigError, DriveController};
 use hst_core::engine::EngineParams;
-use hst_core::integrate::{Dopri5, Rk4};
+use hst_core::integrate::{Dopri5, IntegrateError, Rk4};
 use hst_core::model::{self, line_pressures};
 use hst_core::trajectory::{pressure_reference, SpeedTrajectory};
 
@@ -70,6 +70,11 @@ pub fn table_value(table: &[[f64; 2]], t: f64) -> f64 {
 }
 
 /// Runs a validated scenario; calls `sink` with each sample's row.
+///
+/// Validation has held the samples and (for RK4, exactly) the plant
+/// evaluations to the scenario's `[limits]`; DP5's adaptive steps are held
+/// to `limits.max_plant_evaluations` here, as they go: beyond it the run
+/// stops with [`RunError::Diverged`], naming the time and the state.
 pub fn run_with<F: FnMut(&TraceRow)>(scenario: &Scenario, sink: F) -> Result<RunStats, RunError> {
     let truth_v = scenario.truth_params();
     let engine = match scenario.engine.model {
@@ -166,7 +171,7 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
     let nominal = scenario.plant.to_drive_params();
     let truth_params = scenario.truth_params().to_drive_params();
     let ts = scenario.controller.sample_time_s;
-    let n_samples = (scenario.duration_s / ts).round() as u64;
+    let n_samples = scenario.sample_intervals();
     let mut controller =
         DriveController::new(scenario.controller_config()).map_err(RunError::Config)?;
     let segments = scenario.reference.core_segments();
@@ -193,6 +198,8 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
         substeps: it.substeps,
     };
     let mut dp5 = Dopri5::new(it.rel_tol, abs_tol);
+    let dp5_max_steps = dp5.max_steps;
+    let max_evaluations = scenario.limits.max_plant_evaluations;
     let mut stats = RunStats::default();
     let events = &scenario.disturbance;
     let open_loop = scenario.controller.kind == ControllerKind::OpenLoop;
@@ -309,13 +316,25 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
         );
         x = match it.method {
             IntegratorMethod::Rk4 => {
-                stats.rate_evaluations += 4 * u64::from(rk4.substeps);
+                stats.rate_evaluations += it.evaluations_per_interval();
                 rk4.advance_from(&sys, t, &x, &rate0, ts)
             }
             IntegratorMethod::Dopri5 => {
-                let (xn, s) = dp5
-                    .advance(&sys, t, &x, ts)
-                    .map_err(|e| diverged(format!("DP5 {e}")))?;
+                // The steps left within the limit: an interval takes one
+                // evaluation for its first stage and 6 per step.
+                let left = max_evaluations.saturating_sub(stats.rate_evaluations);
+                let budget = u32::try_from(left.saturating_sub(1) / 6).unwrap_or(u32::MAX);
+                dp5.max_steps = dp5_max_steps.min(budget);
+                let (xn, s) = dp5.advance(&sys, t, &x, ts).map_err(|e| match e {
+                    IntegrateError::TooManySteps { .. } if budget < dp5_max_steps => {
+                        diverged(format!(
+                            "DP5's adaptive steps need more plant evaluations than \
+                             limits.max_plant_evaluations = {max_evaluations} (raise it \
+                             for a run that takes that many)"
+                        ))
+                    }
+                    e => diverged(format!("DP5 {e}")),
+                })?;
                 stats.rate_evaluations += u64::from(s.evaluations);
                 stats.rejected_steps += u64::from(s.rejected);
                 xn
@@ -326,10 +345,17 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
     Ok(stats)
 }
 
-/// Runs a validated scenario and keeps every row.
+/// Runs a validated scenario and keeps every row: at most
+/// `limits.max_samples` of them (208 B each), which validation holds it to.
+/// The rows are reserved up front where the memory can be had, never at the
+/// risk of aborting; a run that does not need them all in memory streams
+/// them with [`run_with`].
 pub fn run(scenario: &Scenario) -> Result<(Vec<TraceRow>, RunStats), RunError> {
-    let mut rows =
-        Vec::with_capacity((scenario.duration_s / scenario.controller.sample_time_s) as usize + 2);
+    let mut rows = Vec::new();
+    if let Ok(n) = usize::try_from(scenario.samples()) {
+        // A failed reservation only means that the rows grow as they come.
+        let _ = rows.try_reserve_exact(n);
+    }
     let stats = run_with(scenario, |r| rows.push(*r))?;
     Ok((rows, stats))
 }

@@ -111,3 +111,10 @@ impl TraceRow {
         ]
     }
 }
+
+/// What takes the rows of a run as they come, in time order (the figures'
+/// series of a comparison's runs, in [`crate::compare::Comparison::run`]).
+pub trait TraceSink {
+    /// Takes the next row.
+    fn push(&mut self, row: &TraceRow);
+}

@@ -20,7 +20,8 @@
 //! - `axes`: axis ranges that are never empty or non-finite (padded,
 //!   symmetric about zero, widened), tick labels, the shared mesh styles;
 //! - `style`: the shared colours and line styles;
-//! - `series`: a trace signal as the points of one line, non-finite
+//! - `series`: what the figures keep of a run's rows as they come
+//!   ([`TraceSeries`]), each quantity as the points of one line, non-finite
 //!   samples skipped, min/max decimated.
 
 use std::path::PathBuf;
@@ -35,7 +36,7 @@ pub(crate) mod series;
 pub(crate) mod style;
 pub(crate) mod target;
 
-pub use series::MAX_POINTS_PER_SERIES;
+pub use series::{TraceSeries, MAX_POINTS_PER_SERIES};
 
 use target::Target;
 

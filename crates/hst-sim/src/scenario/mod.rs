@@ -12,15 +12,17 @@
 //! One concern per file: the sections' schemas and their own rules
 //! (`plant.rs`: `[truth]`, `[engine]`, `[[disturbance]]`; `sensors.rs`;
 //! `controller.rs`; `reference.rs`; `simulation.rs`: `[integrator]`,
-//! `[initial]`, `[metrics]`), the errors (`error.rs`), where the TOML comes
-//! from and how it is layered (`source.rs`), the embedded tables
-//! (`builtin.rs`), the conversion to the core's types and back
-//! (`conversion.rs`), and the validation of the whole (`validate.rs`).
+//! `[initial]`, `[metrics]`; `limits.rs`: `[limits]`, the size of a run),
+//! the errors (`error.rs`), where the TOML comes from and how it is layered
+//! (`source.rs`), the embedded tables (`builtin.rs`), the conversion to the
+//! core's types and back (`conversion.rs`), and the validation of the whole
+//! (`validate.rs`).
 
 mod builtin;
 mod controller;
 mod conversion;
 mod error;
+mod limits;
 mod plant;
 mod reference;
 mod sensors;
@@ -35,10 +37,11 @@ pub use controller::{
     SwitchingKind,
 };
 pub use error::ScenarioError;
+pub use limits::Limits;
 pub use plant::{Disturbance, Engine, EngineModel, TruthSettings};
 pub use reference::{Reference, SegmentConfig};
 pub use sensors::{Fault, FaultKind, SensorName, Sensors};
-pub use simulation::{Initial, Integrator, IntegratorMethod, MetricsSettings};
+pub use simulation::{Initial, Integrator, IntegratorMethod, MetricsSettings, MAX_SUBSTEPS};
 pub use source::ScenarioSource;
 
 use crate::vehicle::VehicleParams;
@@ -74,6 +77,8 @@ pub struct Scenario {
     pub initial: Initial,
     /// How the run is evaluated.
     pub metrics: MetricsSettings,
+    /// The largest run it may ask for.
+    pub limits: Limits,
 }
 
 impl Default for Scenario {
@@ -92,6 +97,7 @@ impl Default for Scenario {
             integrator: Integrator::default(),
             initial: Initial::default(),
             metrics: MetricsSettings::default(),
+            limits: Limits::default(),
         }
     }
 }

@@ -44,15 +44,36 @@ impl Default for Integrator {
     }
 }
 
+/// Most RK4 substeps per sample: 0.1 µs steps at the default 1 ms sample
+/// time, already far below what the convergence study needs (1 substep).
+pub const MAX_SUBSTEPS: u32 = 10_000;
+
 impl Integrator {
-    /// At least one RK4 substep, and DP5 tolerances > 0.
+    /// 1 to [`MAX_SUBSTEPS`] RK4 substeps, and DP5 tolerances > 0.
     pub(super) fn validate(&self, at: &Check) -> Result<(), ScenarioError> {
         if self.substeps == 0 {
             return Err(at.invalid("integrator.substeps", &0, "must be at least 1"));
         }
+        if self.substeps > MAX_SUBSTEPS {
+            return Err(at.invalid(
+                "integrator.substeps",
+                &self.substeps,
+                &format!("must be at most {MAX_SUBSTEPS} per sample"),
+            ));
+        }
         at.positive("integrator.rel_tol", self.rel_tol)?;
         at.positive("integrator.abs_tol_dp_bar", self.abs_tol_dp_bar)?;
         at.positive("integrator.abs_tol_omega_rad_s", self.abs_tol_omega_rad_s)
+    }
+
+    /// Plant evaluations over one sample interval: RK4's 4 per substep; for
+    /// DP5 the fewest it can take (the first stage and one step of 6), its
+    /// adaptive steps add more.
+    pub fn evaluations_per_interval(&self) -> u64 {
+        match self.method {
+            IntegratorMethod::Rk4 => 4 * u64::from(self.substeps),
+            IntegratorMethod::Dopri5 => 7,
+        }
     }
 }
 

@@ -1,7 +1,8 @@
 //! [`Scenario::validate`]: each section's own rules (its `validate`), the
-//! rules that relate sections, and the core's rules of the controller
+//! rules that relate sections, the core's rules of the controller
 //! configuration, whose errors are translated to the scenario key
-//! ([`Scenario::origin`]) instead of being checked here again.
+//! ([`Scenario::origin`]) instead of being checked here again, and the size
+//! of the run against `[limits]`.
 
 use super::error::Check;
 use super::{ControllerKind, Scenario, ScenarioError};
@@ -33,7 +34,8 @@ impl Scenario {
     /// configuration of every closed-loop kind, whichever kind the scenario
     /// runs: every gain of `[controller]` is valid, so a kind switched by an
     /// override or a tuned-gains layer (`hst compare`, a campaign) cannot
-    /// meet an invalid one later.
+    /// meet an invalid one later. Last, the size of the run is checked
+    /// against `[limits]` (the samples, the plant evaluations).
     pub fn validate(&self, source_name: &str) -> Result<(), ScenarioError> {
         let at = Check::new(source_name);
         at.positive("duration_s", self.duration_s)?;
@@ -93,7 +95,7 @@ impl Scenario {
                 "must be finite and below plant.relief_pressure_bar",
             ));
         }
-        Ok(())
+        self.validate_limits(&at)
     }
 
     /// The core's error as the scenario's: the key and value the field comes
