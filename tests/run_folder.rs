@@ -234,8 +234,12 @@ fn a_run_replaces_its_folder_whole() {
     );
 }
 
+/// A run that diverges, and one that cannot write: a file size limit makes
+/// every write beyond it fail (EFBIG) as a full disk would, and the trace
+/// of `paper` (3 MB) does not fit in 1000 blocks.
+#[cfg(unix)]
 #[test]
-fn a_run_that_fails_leaves_the_folder_as_it_was() {
+fn a_run_that_fails_or_cannot_write_leaves_the_folder_as_it_was() {
     let dir = tempfile::tempdir().unwrap();
     let (out, before) = old_run(dir.path());
     let mut args = vec!["run", "paper", "--out", p(&out)];
@@ -244,15 +248,7 @@ fn a_run_that_fails_leaves_the_folder_as_it_was() {
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(stderr(&o).contains("diverged at t = "), "{}", stderr(&o));
     assert!(snapshot(&out) == before, "the old run was changed");
-    assert_eq!(names(dir.path()), ["run"]);
-}
 
-/// A file size limit makes every write beyond it fail (EFBIG), as a full
-/// disk would: the trace of `paper` (3 MB) does not fit in 1000 blocks.
-#[cfg(unix)]
-#[test]
-fn a_run_that_cannot_write_leaves_no_folder_and_the_old_one_as_it_was() {
-    let dir = tempfile::tempdir().unwrap();
     let limited = |out: &Path| {
         Command::new("sh")
             .arg("-c")
@@ -264,25 +260,15 @@ fn a_run_that_cannot_write_leaves_no_folder_and_the_old_one_as_it_was() {
             .output()
             .unwrap()
     };
+    let o = limited(&out);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("trace.csv"), "{}", stderr(&o));
+    assert!(snapshot(&out) == before, "the old run was changed");
     let new = dir.path().join("new");
     let o = limited(&new);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(stderr(&o).contains("trace.csv"), "{}", stderr(&o));
     assert!(!new.exists(), "a folder with part of a run");
-    let old = dir.path().join("old");
-    hst_ok(&[
-        "run",
-        "nominal",
-        "--set",
-        "duration_s=1.0",
-        "--out",
-        p(&old),
-    ]);
-    let before = snapshot(&old);
-    let o = limited(&old);
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(snapshot(&old) == before, "the old run was changed");
-    assert_eq!(names(dir.path()), ["old"], "leftovers beside it");
+    assert_eq!(names(dir.path()), ["run"], "leftovers beside it");
 }
 
 #[test]

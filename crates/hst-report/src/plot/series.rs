@@ -118,9 +118,9 @@ pub(crate) fn series(
 }
 
 /// What the figures draw of one run, taken row by row: the time span, the
-/// row count, and each [`Quantity`] with at most [`MAX_POINTS_PER_SERIES`]
-/// points. Its memory is bounded whatever the run's length, as long as the
-/// run has the rows it was created for.
+/// row count, and each quantity a figure draws, with at most
+/// [`MAX_POINTS_PER_SERIES`] points. Its memory is bounded whatever the
+/// run's length, as long as the run has the rows it was created for.
 #[derive(Clone, Debug)]
 pub struct TraceSeries {
     rows: u64,
