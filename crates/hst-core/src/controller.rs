@@ -3,22 +3,22 @@
 //! pump speed) and the desired speed, and returns the valve commands. The
 //! simulation calls exactly this; there is no second implementation.
 //!
-//! Every law shares the same front end: the encoder speed estimator
-//! ([`crate::estimator`]), the disturbance observer (eq. 37–42,
-//! [`crate::observer`]) and the pressure reference Δp_d (eq. 43–45) from a
-//! low-passed τ̂_U. The law is the paper's sliding-mode family
+//! Every law shares the same front end: the encoder speed estimator and the
+//! pump-speed estimator (ω̂_P, ω̇̂_P; [`crate::estimator`]), the disturbance
+//! observer (eq. 37–42, [`crate::observer`]) and the pressure reference Δp_d
+//! (eq. 43–45) from a low-passed τ̂_U. The law is the paper's sliding-mode family
 //! ([`crate::smc`]: with or without disturbance compensation, sgn, boundary
 //! layer, no switching, super-twisting) or the industrial scheduled PI
 //! ([`crate::pi`]).
 
-use crate::estimator::{SpeedEstimator, SpeedMethod};
+use crate::estimator::{PumpSpeedEstimator, SpeedEstimator, SpeedMethod};
 use crate::math::sgn;
 use crate::model;
 use crate::observer::{DisturbanceEstimate, DisturbanceObserver, ObserverInput};
 use crate::params::DriveParams;
 use crate::pi::{pi_scheduled_law, PiConfig, PiInput};
-use crate::smc::{sliding_mode_law, LawInput, SmcConfig, Switching};
-use crate::supervisor::{SupervisionConfig, Supervisor};
+use crate::smc::{sliding_mode_law, LawInput, MismatchBound, SmcConfig, Switching};
+use crate::supervisor::{sensor, SupervisionConfig, Supervisor};
 use crate::trajectory::{pressure_reference, PressureReference, SpeedReference};
 
 pub use crate::config_check::{ConfigError, ConfigField, Requirement};
@@ -55,6 +55,9 @@ pub struct ControllerConfig {
     pub speed_method: SpeedMethod,
     /// Bandwidth ω_b of the speed estimator, rad/s.
     pub speed_estimator_bandwidth_rad_s: f64,
+    /// Bandwidth ω_f of the pump-speed estimator (ω̂_P and ω̇̂_P from the
+    /// engine-speed reading, [`PumpSpeedEstimator`]), rad/s.
+    pub pump_speed_estimator_bandwidth_rad_s: f64,
     /// u_Md: the desired motor input of the pressure reference (eq. 43–45).
     pub u_md: f64,
     /// Largest |Δp_d|, Pa (below the relief setting).
@@ -129,8 +132,11 @@ pub struct StepOutput {
 #[derive(Clone, Debug)]
 pub struct DriveController {
     cfg: ControllerConfig,
-    kappa: f64,
+    /// The switching gains' worst case over the time-constant box (SMC;
+    /// the PI has none: a box of one point).
+    bound: MismatchBound,
     estimator: SpeedEstimator,
+    pump_speed: PumpSpeedEstimator,
     observer: DisturbanceObserver,
     /// ∫e_P dt (SMC), Pa·s.
     integral_p: f64,
@@ -153,7 +159,6 @@ pub struct DriveController {
     history_next: usize,
     history_filled: bool,
     accel_prev: f64,
-    pump_speed_prev: f64,
     tau_ref: f64,
     started: bool,
 }
@@ -162,17 +167,21 @@ impl DriveController {
     /// A controller from a checked configuration.
     pub fn new(cfg: ControllerConfig) -> Result<Self, ConfigError> {
         cfg.validate()?;
-        let kappa = match &cfg.law {
-            Law::SlidingMode(smc) => smc.kappa(),
-            Law::PiScheduled(_) => 0.0,
+        let bound = match &cfg.law {
+            Law::SlidingMode(smc) => smc.mismatch_bound(),
+            Law::PiScheduled(_) => MismatchBound::new(1.0, 1.0),
         };
         Ok(Self {
-            kappa,
+            bound,
             estimator: SpeedEstimator::with_method(
                 cfg.speed_method,
                 cfg.encoder_counts_per_rev,
                 cfg.sample_time_s,
                 cfg.speed_estimator_bandwidth_rad_s,
+            ),
+            pump_speed: PumpSpeedEstimator::new(
+                cfg.sample_time_s,
+                cfg.pump_speed_estimator_bandwidth_rad_s,
             ),
             observer: DisturbanceObserver::new(
                 &cfg.nominal,
@@ -194,7 +203,6 @@ impl DriveController {
             history_next: 0,
             history_filled: false,
             accel_prev: 0.0,
-            pump_speed_prev: 0.0,
             tau_ref: 0.0,
             started: false,
         })
@@ -203,11 +211,6 @@ impl DriveController {
     /// The configuration.
     pub fn config(&self) -> &ControllerConfig {
         &self.cfg
-    }
-
-    /// κ of the switching gain k_i = η_i + κ|φ_i| (0 for the PI).
-    pub fn kappa(&self) -> f64 {
-        self.kappa
     }
 
     /// The integral states: (∫e_P dt in Pa·s, ∫e_M dt in rad) of s_P and s_M,
@@ -219,6 +222,7 @@ impl DriveController {
     /// Back to the state before the first sample.
     pub fn reset(&mut self) {
         self.estimator.reset();
+        self.pump_speed.reset();
         self.observer.reset();
         self.integral_p = 0.0;
         self.integral_m = 0.0;
@@ -233,13 +237,20 @@ impl DriveController {
         self.history_next = 0;
         self.history_filled = false;
         self.accel_prev = 0.0;
-        self.pump_speed_prev = 0.0;
         self.tau_ref = 0.0;
         self.started = false;
     }
 
     /// One controller sample: measurements and the desired speed in, valve
     /// commands out. Call once per sample time.
+    ///
+    /// Total: the commands are finite and within their stops whatever the
+    /// inputs. A measurement the supervision rejects latches a fault
+    /// ([`crate::supervisor`]); so does any intermediate that comes out
+    /// non-finite (the law's commands, sliding variables and states, the
+    /// estimates, the pressure reference, e.g. from a non-finite reference):
+    /// that latches [`sensor::MODEL`]. In either case the step returns the
+    /// safe ramp.
     pub fn step(&mut self, m: &Measurements, r: &SpeedReference) -> StepOutput {
         if self.fault != 0 {
             let rejected = self.supervisor.check(m, self.last_commands);
@@ -251,10 +262,16 @@ impl DriveController {
             return self.enter_safe_state(rejected);
         }
         let out = self.control(m, r);
-        // the observer's estimates must stay plausible (supervisor docs)
+        // the observer's estimates must stay plausible (supervisor docs), and
+        // nothing the step computed or keeps may be non-finite
         let rejected = self
             .supervisor
-            .check_estimates(out.disturbance.q_u_m3_s, out.disturbance.tau_u_nm);
+            .check_estimates(out.disturbance.q_u_m3_s, out.disturbance.tau_u_nm)
+            | if self.is_finite(&out) {
+                0
+            } else {
+                sensor::MODEL
+            };
         if rejected != 0 {
             return self.enter_safe_state(rejected);
         }
@@ -268,6 +285,30 @@ impl DriveController {
         self.history[self.history_next % COMMAND_HISTORY] = (m.alpha_p, m.alpha_m);
         self.history_next = (self.history_next + 1) % COMMAND_HISTORY;
         out
+    }
+
+    /// Whether the output of a step and every state the next one uses are
+    /// finite (NaN and ±∞ are not).
+    fn is_finite(&self, out: &StepOutput) -> bool {
+        [
+            out.u_p,
+            out.u_m,
+            out.dp_ref.dp_pa,
+            out.dp_ref.dp_dot,
+            out.dp_ref.dp_ddot,
+            out.omega_hat_rad_s,
+            out.s_p,
+            out.s_m,
+            self.integral_p,
+            self.integral_m,
+            self.twisting[0],
+            self.twisting[1],
+            self.dp_lowpass,
+            self.accel_prev,
+            self.tau_ref,
+        ]
+        .iter()
+        .all(|x| x.is_finite())
     }
 
     /// The safe start of the ramps: the tilt angles measured
@@ -338,7 +379,8 @@ impl DriveController {
         let p = self.cfg.nominal;
         let ts = self.cfg.sample_time_s;
         let dp = m.p_a_pa - m.p_b_pa;
-        let wp = m.pump_speed_rad_s;
+        // ω̂_P and ω̇̂_P from the engine-speed reading (estimator docs)
+        let (wp, wp_dot) = self.pump_speed.update(m.pump_speed_rad_s);
 
         // Speed estimate and disturbance observer (eq. 37–42).
         let omega = self.estimator.update(m.encoder_count, self.accel_prev);
@@ -368,13 +410,6 @@ impl DriveController {
             let n = nominal();
             (n.q_u_m3_s, n.tau_u_nm)
         };
-        let wp_dot = if self.started {
-            (wp - self.pump_speed_prev) / ts
-        } else {
-            0.0
-        };
-        self.pump_speed_prev = wp;
-
         // Pressure reference (eq. 43–45) from a smoothed τ̂_U, at u_Md (SMC)
         // or at the scheduled motor displacement (PI).
         if !self.started || self.cfg.reference_torque_filter_s <= 0.0 {
@@ -408,7 +443,7 @@ impl DriveController {
                 let law = sliding_mode_law(
                     &smc,
                     &p,
-                    self.kappa,
+                    &self.bound,
                     &LawInput {
                         dp_pa: dp,
                         omega_m_rad_s: omega,

@@ -26,13 +26,42 @@
 //! f_P2 contains u_M, so the motor command is computed first. With the true
 //! time constants T_ui = T̂_ui/r_i the loops give
 //!
-//! ṡ_M = −r_M k_M sw(s_M) + (1 − r_M)φ_M                                (30)
-//! ṡ_P = −r_P k_P sw(s_P) + (1 − r_P)φ_P + (1 − r_M) f_P2/T̂_uM            (29)
+//! ṡ_M = −r_M ν_M + (1 − r_M)φ_M                                (30)
+//! ṡ_P = −r_P ν_P + (1 − r_P)φ_P + (1 − r_M) f_P2/T̂_uM            (29)
 //!
-//! so the switching gains are k_M = η_M + κ|φ_M| and
-//! k_P = η_P + κ(|φ_P| + |f_P2|/T̂_uM) (eq. 33–34), with κ = max |ρ − 1| over
-//! the admitted ratios ρ = T/T̂ ∈ [ρ_min, ρ_max] (eq. 31–32; |1 − r|/r = |ρ − 1|):
-//! then ṡ_i s_i ≤ −r_i η_i |s_i|.
+//! with ν_i = k_i sw(s_i) the switching term.
+//!
+//! # The switching gains: the worst case over the box (eq. 31–34)
+//!
+//! The admitted mismatch is a box: each ratio ρ_i = T_ui/T̂_ui = 1/r_i of
+//! true to nominal time constant lies in [ρ_min, ρ_max] (eq. 31), the pump's
+//! and the motor's independently. With ν_i = k_i sgn(s_i), dividing by r_i:
+//!
+//! ṡ_M s_M ≤ −r_M |s_M| (k_M − |ρ_M − 1| |φ_M|)
+//! ṡ_P s_P ≤ −r_P |s_P| (k_P − |ρ_P − 1| |φ_P| − ρ_P |1 − 1/ρ_M| |f_P2|/T̂_uM)
+//!
+//! (|1 − r|/r = |ρ − 1| and |1 − r_M|/r_P = ρ_P |1 − 1/ρ_M|). The reaching
+//! condition ṡ_i s_i ≤ −r_i η_i |s_i| (eq. 36) holds for every (ρ_P, ρ_M)
+//! in the box iff k_i covers the largest bracket over it:
+//!
+//! * k_M = η_M + κ |φ_M|, κ = max |ρ − 1| = max(1 − ρ_min, ρ_max − 1)
+//!   (eq. 33–34): |ρ − 1| is convex, largest at an end.
+//! * In k_P the two ratios enter separately. |1 − 1/ρ_M| falls on (0, 1] and
+//!   rises on [1, ∞), so over ρ_M it is largest at an end:
+//!   μ = max(1/ρ_min − 1, 1 − 1/ρ_max). What is left,
+//!   |ρ_P − 1| |φ_P| + ρ_P μ |f_P2|/T̂_uM, is convex in ρ_P, largest at an end:
+//!
+//!   k_P = η_P + max over ρ_P ∈ {ρ_min, ρ_max} of (|ρ_P − 1| |φ_P| + ρ_P μ |f_P2|/T̂_uM)
+//!
+//! For the paper's box [0.5, 1.5]: κ = 0.5, μ = 1 and
+//! k_P = η_P + 0.5 |φ_P| + 1.5 |f_P2|/T̂_uM, the corner ρ_P = 1.5 (a slow
+//! pump) with ρ_M = 0.5 (a fast motor). A single κ for both terms,
+//! κ(|φ_P| + |f_P2|/T̂_uM), holds only when ρ_P = ρ_M: at that corner it
+//! leaves ρ_P |1 − 1/ρ_M| − κ = 1 of |f_P2|/T̂_uM uncovered.
+//! [`MismatchBound`] holds κ and μ; `crates/hst-core/tests/paper_notes.rs`
+//! checks the reaching condition at all four corners by differentiating s
+//! along the model's flow.
+//!
 //! sw is sgn (eq. 35) or the boundary layer sat(s/Φ).
 //!
 //! # Where the paper is silent
@@ -49,6 +78,10 @@
 //!   it further (conditional integration).
 //! * **Speed.** ω_M comes from [`crate::estimator`], fed with the model
 //!   acceleration ω̇_M.
+//! * **ω̇_P** in f_P1 comes from [`crate::estimator::PumpSpeedEstimator`], a
+//!   tracking loop of bandwidth ω_f on the engine-speed reading, not from
+//!   differencing the reading (a 1 rpm step of it would put half of η_P
+//!   into f_P1 for a sample).
 //!
 //! # Variants of the switching term
 //!
@@ -131,12 +164,54 @@ pub struct SmcConfig {
 }
 
 impl SmcConfig {
-    /// κ = max |ρ − 1| over the admitted time-constant ratios (eq. 32–33).
+    /// The worst case of the actuator mismatch over the configured box.
+    pub fn mismatch_bound(&self) -> MismatchBound {
+        MismatchBound::new(self.time_constant_ratio_min, self.time_constant_ratio_max)
+    }
+}
+
+/// The worst case of the actuator mismatch over the box
+/// [ρ_min, ρ_max]² of true to nominal time-constant ratios, and the
+/// switching gains that cover it (module docs, eq. 31–34).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MismatchBound {
+    rho_min: f64,
+    rho_max: f64,
+    kappa: f64,
+    mu: f64,
+}
+
+impl MismatchBound {
+    /// The bound of the box [ρ_min, ρ_max]² (0 < ρ_min ≤ 1 ≤ ρ_max).
+    pub fn new(rho_min: f64, rho_max: f64) -> Self {
+        Self {
+            rho_min,
+            rho_max,
+            kappa: libm::fmax(1.0 - rho_min, rho_max - 1.0),
+            mu: libm::fmax(1.0 / rho_min - 1.0, 1.0 - 1.0 / rho_max),
+        }
+    }
+
+    /// κ = max |ρ − 1|: the factor of |φ_i| (eq. 33).
     pub fn kappa(&self) -> f64 {
-        libm::fmax(
-            abs(self.time_constant_ratio_min - 1.0),
-            abs(self.time_constant_ratio_max - 1.0),
-        )
+        self.kappa
+    }
+
+    /// μ = max |1 − 1/ρ_M|: the motor's mismatch in the pressure loop.
+    pub fn mu(&self) -> f64 {
+        self.mu
+    }
+
+    /// k_M = η_M + κ |φ_M| (eq. 34).
+    pub fn motor_gain(&self, eta_m: f64, phi_m: f64) -> f64 {
+        eta_m + self.kappa * abs(phi_m)
+    }
+
+    /// k_P = η_P + max over ρ_P ∈ {ρ_min, ρ_max} of
+    /// |ρ_P − 1| |φ_P| + ρ_P μ |f_P2/T̂_uM| (eq. 34 over the box).
+    pub fn pump_gain(&self, eta_p: f64, phi_p: f64, f_p2_over_t: f64) -> f64 {
+        let corner = |rho: f64| abs(rho - 1.0) * abs(phi_p) + rho * self.mu * abs(f_p2_over_t);
+        eta_p + libm::fmax(corner(self.rho_min), corner(self.rho_max))
     }
 }
 
@@ -157,9 +232,10 @@ pub struct LawInput {
     pub alpha_p: f64,
     /// α̃_M.
     pub alpha_m: f64,
-    /// ω_P, rad/s.
+    /// ω_P, rad/s (the controller passes its estimate ω̂_P).
     pub pump_speed_rad_s: f64,
-    /// ω̇_P, rad/s².
+    /// ω̇_P, rad/s² (the controller passes its estimate,
+    /// [`crate::estimator::PumpSpeedEstimator`]).
     pub pump_accel_rad_s2: f64,
     /// q̂_U used by the law, m³/s.
     pub q_u_hat_m3_s: f64,
@@ -206,9 +282,9 @@ pub struct LawOutput {
     pub phi_p: f64,
     /// φ_M, rad/s³ (eq. 28).
     pub phi_m: f64,
-    /// k_P = η_P + κ(|φ_P| + |f_P2|/T̂_uM).
+    /// k_P ([`MismatchBound::pump_gain`]), Pa/s².
     pub k_p: f64,
-    /// k_M = η_M + κ|φ_M|.
+    /// k_M = η_M + κ|φ_M| ([`MismatchBound::motor_gain`]), rad/s³.
     pub k_m: f64,
     /// g_P = 2 Ṽ_P ω_P/C_H.
     pub g_p: f64,
@@ -223,7 +299,7 @@ pub struct LawOutput {
 pub fn sliding_mode_law(
     cfg: &SmcConfig,
     nominal: &DriveParams,
-    kappa: f64,
+    bound: &MismatchBound,
     x: &LawInput,
 ) -> LawOutput {
     let p = nominal;
@@ -266,7 +342,7 @@ pub fn sliding_mode_law(
     let g_m_min = vm * cfg.motor_gain_dp_min_pa / p.inertia_kg_m2;
     let phi_m = r.omega_ddot + 2.0 * lm * e_m_dot + lm * lm * e_m - f_m;
     let s_m = e_m_dot + 2.0 * lm * e_m + lm * lm * x.integral_m;
-    let k_m = cfg.eta_m + kappa * abs(phi_m);
+    let k_m = bound.motor_gain(cfg.eta_m, phi_m);
     let v_m = nu(s_m, k_m, false) + phi_m;
     let u_m_raw = alpha_m + p.motor_time_constant_s * damped_inverse(g_m, g_m_min) * v_m;
     let motor = p.motor_limits();
@@ -287,8 +363,9 @@ pub fn sliding_mode_law(
         - f_p1
         - f_p2 / p.motor_time_constant_s;
     let s_p = e_p_dot + 2.0 * lp * e_p + lp * lp * x.integral_p;
-    // ṡ_P = −r_P k_P sw(s_P) + (1 − r_P)φ_P + (1 − r_M) f_P2/T̂_uM (eq. 29: ψ_pP and ψ_pM).
-    let k_p = cfg.eta_p + kappa * (abs(phi_p) + abs(f_p2 / p.motor_time_constant_s));
+    // ṡ_P = −r_P k_P sw(s_P) + (1 − r_P)φ_P + (1 − r_M) f_P2/T̂_uM (eq. 29):
+    // the gain covers both over the box (module docs)
+    let k_p = bound.pump_gain(cfg.eta_p, phi_p, f_p2 / p.motor_time_constant_s);
     let v_p = nu(s_p, k_p, true) + phi_p;
     let u_p_raw = alpha_p + p.pump_time_constant_s * damped_inverse(g_p, g_p_min) * v_p;
     let pump = p.pump_limits();
@@ -317,6 +394,25 @@ pub fn sliding_mode_law(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The worst case over the box (module docs): on the paper's
+    /// [0.5, 1.5]² the f_P2 term needs 1.5, the φ terms 0.5; on a box
+    /// skewed to fast actuators ([0.2, 1.1]²) the corners differ and the
+    /// gain takes the larger.
+    #[test]
+    fn the_gains_cover_the_worst_corner_of_the_box() {
+        let paper = MismatchBound::new(0.5, 1.5);
+        assert_eq!((paper.kappa(), paper.mu()), (0.5, 1.0));
+        assert_eq!(paper.motor_gain(50.0, -10.0), 55.0);
+        assert_eq!(paper.pump_gain(2e9, -4e8, 2e8), 2e9 + 0.5 * 4e8 + 1.5 * 2e8);
+        let fast = MismatchBound::new(0.2, 1.1);
+        assert!((fast.kappa() - 0.8).abs() < 1e-15 && (fast.mu() - 4.0).abs() < 1e-12);
+        // ρ_P = 0.2: 0.8 |φ| + 0.8 |f|; ρ_P = 1.1: 0.1 |φ| + 4.4 |f|
+        let k = |phi: f64, f: f64| fast.pump_gain(0.0, phi, f);
+        assert!((k(1.0, 0.0) - 0.8).abs() < 1e-12);
+        assert!((k(0.0, 1.0) - 4.4).abs() < 1e-12);
+        assert!((k(10.0, 1.0) - 8.8).abs() < 1e-12);
+    }
 
     /// The super-twisting term a √(|s|/Φ) sgn(s) + w is continuous in s:
     /// no jump at s = 0, unlike sgn.
@@ -347,7 +443,7 @@ mod tests {
             sliding_mode_law(
                 &cfg(switching),
                 &p,
-                0.5,
+                &MismatchBound::new(0.5, 1.5),
                 &LawInput {
                     dp_pa: 1.5e7,
                     omega_m_rad_s: omega,

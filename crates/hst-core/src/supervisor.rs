@@ -23,7 +23,9 @@
 //!   lie within their plausible ranges: a wrong but in-range signal (a
 //!   pressure stuck on the low line that then should rise, an offset on the
 //!   high line) makes the model's pressure derivative disagree with the
-//!   measured one, and q̂_U runs away within milliseconds.
+//!   measured one, and q̂_U runs away within milliseconds. The same bit
+//!   latches when anything the step computed is not finite: the commands
+//!   are then the safe ramp, never NaN.
 //!
 //! A rejected measurement latches a fault: from then on the controller no
 //! longer uses any measurement and ramps the pump command from its last
@@ -54,7 +56,10 @@ pub mod sensor {
     pub const PUMP_SPEED: u8 = 32;
     /// The measurements contradict the model: the disturbance observer's
     /// estimates left their plausible range (a pressure or speed signal that
-    /// is wrong but within its range, e.g. stuck on the low line or offset).
+    /// is wrong but within its range, e.g. stuck on the low line or offset);
+    /// or an intermediate of the step came out non-finite (NaN or ±∞: the
+    /// law's commands or states, the estimates, the pressure reference; see
+    /// [`crate::controller::DriveController::step`]).
     pub const MODEL: u8 = 64;
 }
 

@@ -2,7 +2,7 @@
 
 use approx::assert_relative_eq;
 use hst_core::controller::{
-    ConfigError, ConfigField, ControllerConfig, DriveController, Law, Measurements, Requirement,
+    ConfigError, ConfigField, ControllerConfig, DriveController, Measurements, Requirement,
 };
 use hst_core::model;
 use hst_core::observer::{DisturbanceEstimate, DisturbanceObserver, ObserverInput};
@@ -10,74 +10,27 @@ use hst_core::params::DriveParams;
 use hst_core::smc::{sliding_mode_law, LawInput, LawOutput, SmcConfig, Switching};
 use hst_core::trajectory::{pressure_reference, PressureReference, Segment, SpeedTrajectory};
 
-/// The reference vehicle's lumped parameters (reference-parameters.md).
-fn reference() -> DriveParams {
-    DriveParams::REFERENCE
-}
+mod common;
 
-fn smc(switching: Switching) -> SmcConfig {
-    SmcConfig {
-        lambda_p_per_s: 30.0,
-        lambda_m_per_s: 20.0,
-        eta_p: 2e9,
-        eta_m: 50.0,
-        time_constant_ratio_min: 0.5,
-        time_constant_ratio_max: 1.5,
-        switching,
-        // tiny: the damped inverse is 1/g to rounding here
-        motor_gain_dp_min_pa: 1.0,
-        disturbance_compensation: true,
-    }
-}
-
-fn config(switching: Switching) -> ControllerConfig {
-    ControllerConfig {
-        nominal: reference(),
-        sample_time_s: 1e-3,
-        law: Law::SlidingMode(smc(switching)),
-        observer_s_b1_per_s: 300.0,
-        observer_s_b2_per_s: 20.0,
-        encoder_counts_per_rev: 4096,
-        speed_method: hst_core::estimator::SpeedMethod::TrackingObserver,
-        speed_estimator_bandwidth_rad_s: 60.0,
-        u_md: 0.8,
-        dp_ref_max_pa: 4e7,
-        reference_torque_filter_s: 0.0,
-        // the supervision out of the way: these tests feed the law
-        // measurements that no plant would give (frozen, inconsistent)
-        supervision: hst_core::supervisor::SupervisionConfig {
-            pressure_min_pa: -1e5,
-            pressure_max_pa: 6e7,
-            charge_pressure_pa: 2e6,
-            low_line_tolerance_pa: 1e6,
-            angle_tolerance: 0.05,
-            motor_min_displacement: 0.25,
-            pump_speed_max_rad_s: 400.0,
-            encoder_max_step: 300,
-            frozen_time_s: 1e9,
-            ramp_to_neutral_s: 3.0,
-            leakage_max_m3_s: 1e9,
-            disturbance_torque_max_nm: 1e9,
-        },
-    }
-}
+use common::{config, reference, smc};
 
 const PUMP_SPEED: f64 = 209.44;
 const Q_HAT: f64 = 3e-5;
 const TAU_HAT: f64 = 55.0;
 
 /// The model the law is built on, with the disturbances at their estimates
-/// (constant) and true actuator time constants T̂/r: x = [α_P, α_M, Δp, ω_M].
-fn rate(p: &DriveParams, r: f64, u: (f64, f64), x: &[f64; 4]) -> [f64; 4] {
+/// (constant) and true actuator time constants T̂_uP/r.0, T̂_uM/r.1:
+/// x = [α_P, α_M, Δp, ω_M].
+fn rate(p: &DriveParams, r: (f64, f64), u: (f64, f64), x: &[f64; 4]) -> [f64; 4] {
     [
-        (u.0 - x[0]) * r / p.pump_time_constant_s,
-        (u.1 - x[1]) * r / p.motor_time_constant_s,
+        (u.0 - x[0]) * r.0 / p.pump_time_constant_s,
+        (u.1 - x[1]) * r.1 / p.motor_time_constant_s,
         model::dp_rate(p, x[0], x[1], PUMP_SPEED, x[3], Q_HAT),
         model::omega_rate(p, x[1], x[2], x[3], TAU_HAT),
     ]
 }
 
-fn rk4(p: &DriveParams, r: f64, u: (f64, f64), x: &[f64; 4], h: f64) -> [f64; 4] {
+fn rk4(p: &DriveParams, r: (f64, f64), u: (f64, f64), x: &[f64; 4], h: f64) -> [f64; 4] {
     let add = |a: &[f64; 4], k: &[f64; 4], s: f64| core::array::from_fn(|i| a[i] + s * k[i]);
     let k1 = rate(p, r, u, x);
     let k2 = rate(p, r, u, &add(x, &k1, h / 2.0));
@@ -109,7 +62,7 @@ impl Setup {
         sliding_mode_law(
             &self.smc,
             &self.cfg.nominal,
-            0.5,
+            &self.smc.mismatch_bound(),
             &LawInput {
                 dp_pa: x[2],
                 omega_m_rad_s: x[3],
@@ -132,7 +85,7 @@ impl Setup {
 /// ṡ along the model's flow under the law's (held) command, by central differences.
 fn s_dot_numeric(
     setup: &Setup,
-    r: f64,
+    r: (f64, f64),
     t: f64,
     x: &[f64; 4],
     integral: (f64, f64),
@@ -154,10 +107,13 @@ fn s_dot_numeric(
 }
 
 fn mid_acceleration_state() -> (Setup, f64, [f64; 4], (f64, f64)) {
-    let switching = Switching::BoundaryLayer {
+    mid_acceleration_state_with(Switching::BoundaryLayer {
         phi_p: 2e7,
         phi_m: 5.0,
-    };
+    })
+}
+
+fn mid_acceleration_state_with(switching: Switching) -> (Setup, f64, [f64; 4], (f64, f64)) {
     let setup = Setup {
         cfg: config(switching),
         smc: smc(switching),
@@ -194,7 +150,7 @@ fn mid_acceleration_state() -> (Setup, f64, [f64; 4], (f64, f64)) {
 #[test]
 fn nominal_actuators_give_s_dot_equal_minus_k_switch() {
     let (setup, t, x, integral) = mid_acceleration_state();
-    let (sdp, sdm, law) = s_dot_numeric(&setup, 1.0, t, &x, integral);
+    let (sdp, sdm, law) = s_dot_numeric(&setup, (1.0, 1.0), t, &x, integral);
     assert!(
         law.u_p == law.u_p_raw && law.u_m == law.u_m_raw,
         "the check needs unsaturated commands"
@@ -218,7 +174,7 @@ fn actuator_mismatch_enters_as_one_minus_r_times_phi() {
     let (setup, t, x, integral) = mid_acceleration_state();
     let p = setup.cfg.nominal;
     for r in [2.0, 0.5] {
-        let (sdp, sdm, law) = s_dot_numeric(&setup, r, t, &x, integral);
+        let (sdp, sdm, law) = s_dot_numeric(&setup, (r, r), t, &x, integral);
         let sw_p = (law.s_p / 2e7).clamp(-1.0, 1.0);
         let sw_m = (law.s_m / 5.0).clamp(-1.0, 1.0);
         let f_p2 = -2.0 * p.motor_displacement_m3_per_rad * x[3] / p.capacitance_m3_per_pa
@@ -366,7 +322,7 @@ fn dp_sign_change_keeps_motor_command_finite() {
         sliding_mode_law(
             &cfg,
             &p,
-            0.5,
+            &cfg.mismatch_bound(),
             &LawInput {
                 dp_pa: dp,
                 omega_m_rad_s: 80.0,
@@ -505,4 +461,60 @@ fn bad_configuration_names_the_field() {
         DriveController::new(cfg).unwrap_err().field,
         ConfigField::NominalMotorMinDisplacement
     );
+}
+
+/// smc docs, "the switching gains: the worst case over the box" (eq. 29–36):
+/// with sgn switching, ṡ_i s_i ≤ −r_i η_i |s_i| for both sliding variables
+/// at every corner (ρ_P, ρ_M) ∈ {ρ_min, ρ_max}² of the box, from states on
+/// both sides of both surfaces with the motor's command on both sides of
+/// its angle (both signs of f_P2). ṡ is differentiated along the model's
+/// flow under the held commands. At the corner of a slow pump and a fast
+/// motor (1.5, 0.5) the bound is attained: the f_P2 term needs
+/// ρ_P |1 − 1/ρ_M| = 1.5 there, a single κ = 0.5 for both terms falls short.
+#[test]
+fn reaching_holds_at_every_corner_of_the_box() {
+    let (setup, t, x0, integral) = mid_acceleration_state_with(Switching::Sign);
+    let eta = (setup.smc.eta_p, setup.smc.eta_m);
+    // (Δα_M, ΔΔp in Pa, Δω_M in rad/s) off the state near the reference
+    let offsets = [
+        (0.1, -5e4, -0.5), // s_P > 0, s_M > 0, u_M > α_M
+        (-0.1, 5e4, 0.5),  // s_P < 0, s_M < 0, u_M < α_M
+        (-0.1, -5e5, 0.5), // s_P > 0, s_M < 0, u_M < α_M
+        (0.05, 5e5, -0.5), // s_P < 0, s_M > 0, u_M > α_M
+    ];
+    let (mut signs, mut attained) = ([false; 6], false);
+    for (d_alpha_m, d_dp, d_omega) in offsets {
+        let x = [x0[0], x0[1] + d_alpha_m, x0[2] + d_dp, x0[3] + d_omega];
+        for rho in [(0.5, 0.5), (0.5, 1.5), (1.5, 0.5), (1.5, 1.5)] {
+            let r = (1.0 / rho.0, 1.0 / rho.1);
+            let (sdp, sdm, law) = s_dot_numeric(&setup, r, t, &x, integral);
+            assert!(
+                law.u_p == law.u_p_raw && law.u_m == law.u_m_raw,
+                "the check needs unsaturated commands"
+            );
+            signs[usize::from(law.s_p > 0.0)] = true;
+            signs[2 + usize::from(law.s_m > 0.0)] = true;
+            signs[4 + usize::from(law.u_m > x[1])] = true;
+            // ṡ s + r η |s| ≤ 0, to the numerical differentiation and the
+            // pump's damped inverse (relative 5e-5, see above) of r k |s|
+            for (name, s_dot, s, r, eta, k) in [
+                ("s_P", sdp, law.s_p, r.0, eta.0, law.k_p),
+                ("s_M", sdm, law.s_m, r.1, eta.1, law.k_m),
+            ] {
+                let margin = s_dot * s + r * eta * s.abs();
+                assert!(
+                    margin <= 1e-4 * r * k * s.abs(),
+                    "{name} at ρ = {rho:?}, offset {:?}: ṡ·s = {:e}, −r η |s| = {:e}",
+                    (d_alpha_m, d_dp, d_omega),
+                    s_dot * s,
+                    -r * eta * s.abs()
+                );
+                if name == "s_P" && rho == (1.5, 0.5) {
+                    attained |= margin >= -1e-3 * r * k * s.abs();
+                }
+            }
+        }
+    }
+    assert_eq!(signs, [true; 6], "both signs of s_P, s_M and u_M − α_M");
+    assert!(attained, "the worst corner attains the bound");
 }

@@ -54,6 +54,7 @@ static mut CONFIG: ControllerConfig = ControllerConfig {
     encoder_counts_per_rev: 4096,
     speed_method: SpeedMethod::TrackingObserver,
     speed_estimator_bandwidth_rad_s: 60.0,
+    pump_speed_estimator_bandwidth_rad_s: 50.0,
     u_md: 0.8,
     dp_ref_max_pa: 4e7,
     reference_torque_filter_s: 0.05,

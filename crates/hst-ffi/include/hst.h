@@ -26,11 +26,16 @@
  * [-1, 1]; alpha_m, u_m in [motor_min_displacement, 1]).
  *
  * Faults. Every measurement is checked each sample (range, low line at the
- * charge pressure, frozen readings, model plausibility). A rejected one sets
- * HST_STATUS_REJECTED and latches HST_STATUS_FAULT: the controller then uses
+ * charge pressure, frozen readings, model plausibility), and so is every
+ * intermediate of the step (a non-finite one counts as HST_SENSOR_MODEL).
+ * A rejected one sets HST_STATUS_REJECTED and latches HST_STATUS_FAULT: the controller then uses
  * no measurement and ramps u_p to 0 (no flow) and u_m to 1 within
  * supervision_ramp_to_neutral_s; keep applying its commands. Only
  * hst_controller_reset clears the fault.
+ *
+ * Configuration. Every field has a range of physically meaningful values
+ * ("Range:" in its comment); hst_config_check names the first field outside
+ * its range or breaking a rule.
  *
  * Return codes. HST_OK (0) or a negative HST_ERR_*; hst_error_name names them.
  */
@@ -137,7 +142,9 @@
 
 // Sensor mask bit: the measurements contradict the model (the disturbance
 // observer's estimates left their plausible range): a pressure or speed
-// signal that is wrong but within its range.
+// signal that is wrong but within its range. Also set when an intermediate
+// of the step came out non-finite (e.g. from a reference near the largest
+// double): the commands are then the safe ramp, never NaN.
 #define HST_SENSOR_MODEL (1 << 6)
 
 // hst_controller_fault(): the handle is null, misaligned or not initialised
@@ -165,10 +172,12 @@ enum hst_status
     HST_ERR_CONFIG_NOT_POSITIVE = -5,
     // Configuration: a value that must be finite and ≥ 0 is not.
     HST_ERR_CONFIG_NEGATIVE = -6,
-    // Configuration: a value lies outside its range (e.g.
-    // motor_min_displacement not in (0, 1), u_md not in
-    // [motor_min_displacement, 1], an observer decay rate × sample_time_s
-    // ≥ 1, smc_time_constant_ratio_min > 1).
+    // Configuration: a value lies outside its range of physically
+    // meaningful values (the "Range:" of each hst_config field, e.g.
+    // inertia_kg_m2 within [1e-5, 1e6]; NaN lies in none), or breaks a rule
+    // that involves another field (u_md not in [motor_min_displacement, 1],
+    // an observer decay rate × sample_time_s ≥ 1,
+    // supervision_pressure_max_pa not above supervision_pressure_min_pa).
     HST_ERR_CONFIG_OUT_OF_RANGE = -7,
     // Configuration: `law`, `switching` or `speed_method` is not one of its
     // HST_LAW_*, HST_SWITCHING_*, HST_SPEED_* values.
@@ -204,43 +213,61 @@ typedef struct hst_controller hst_controller;
 // HST_SPEED_* values.
 typedef struct {
     // Ṽ_P: pump displacement at normalised angle 1, per radian, m³/rad.
+    // Range: [1e-8, 0.1] m³/rad.
     double pump_displacement_m3_per_rad;
     // Ṽ_M: motor displacement at normalised angle 1, per radian, m³/rad.
+    // Range: [1e-8, 0.1] m³/rad.
     double motor_displacement_m3_per_rad;
     // C_H = V/β: hydraulic capacitance of one line, m³/Pa.
+    // Range: [1e-15, 1e-6] m³/Pa.
     double capacitance_m3_per_pa;
     // k_IL: internal (cross-port) leakage coefficient, m³/(s·Pa).
+    // Range: [0, 1e-9] m³/(s·Pa).
     double internal_leakage_m3_per_s_pa;
     // k_ELA: external leakage of line A, m³/(s·Pa).
+    // Range: [0, 1e-9] m³/(s·Pa).
     double external_leakage_a_m3_per_s_pa;
     // k_ELB: external leakage of line B, m³/(s·Pa).
+    // Range: [0, 1e-9] m³/(s·Pa).
     double external_leakage_b_m3_per_s_pa;
     // p_c: charge pressure that holds the low-pressure line (gauge), Pa.
     // Also the supervision's low-line reference.
+    // Range: [0, 1e7] Pa.
     double charge_pressure_pa;
     // T̂_uP: time constant of the pump's swashplate servo, s.
+    // Range: [1e-4, 10] s.
     double pump_time_constant_s;
     // T̂_uM: time constant of the motor's bent-axis servo, s.
+    // Range: [1e-4, 10] s.
     double motor_time_constant_s;
-    // ε_M: lower stop of the normalised motor angle, in (0, 1). Also the
+    // ε_M: lower stop of the normalised motor angle. Also the
     // supervision's lower motor-angle limit.
+    // Range: [0.001, 0.999].
     double motor_min_displacement;
     // J_V: inertia of vehicle and drive train at the motor shaft, kg·m².
+    // Range: [1e-5, 1e6] kg·m².
     double inertia_kg_m2;
     // d_V: viscous damping at the motor shaft, N·m·s/rad.
+    // Range: [0, 1e6] N·m·s/rad.
     double damping_nm_s_per_rad;
     // τ_Mf: Coulomb friction of the motor, N·m.
+    // Range: [0, 1e7] N·m.
     double motor_friction_nm;
     // τ_gf: Coulomb friction of the gearbox at the motor shaft, N·m.
+    // Range: [0, 1e7] N·m.
     double gearbox_friction_nm;
     // i_g: gearbox ratio (the gearbox friction switches with ω_M/i_g).
+    // Range: [0.01, 1000].
     double gearbox_ratio;
     // ε: smoothing speed of the friction's tanh, rad/s.
+    // Range: [1e-6, 1000] rad/s.
     double friction_smoothing_rad_s;
     // τ_L/(i_a i_g): load torque at the motor shaft, N·m.
+    // Range: [-1e7, 1e7] N·m.
     double load_torque_nm;
     // T_s: the controller's sample time, s. hst_controller_step must be
     // called once every sample_time_s, at a fixed rate.
+    // Range: [1e-5, 0.1] s.
     double sample_time_s;
     // The control law: an HST_LAW_* value.
     int32_t law;
@@ -248,82 +275,125 @@ typedef struct {
     // HST_SWITCHING_* value (ignored by the other laws).
     int32_t switching;
     // λ_P of the pressure loop, 1/s.
+    // Range: [0.001, 1e5] 1/s.
     double smc_lambda_p_per_s;
     // λ_M of the speed loop, 1/s.
+    // Range: [0.001, 1e5] 1/s.
     double smc_lambda_m_per_s;
     // η_P: reaching rate of s_P, Pa/s².
+    // Range: [0, 1e18] Pa/s².
     double smc_eta_p_pa_per_s2;
     // η_M: reaching rate of s_M, rad/s³.
+    // Range: [0, 1e14] rad/s³.
     double smc_eta_m_rad_per_s3;
-    // ρ_min: smallest admitted ratio of true to nominal actuator time constant (≤ 1).
+    // ρ_min: smallest admitted ratio of true to nominal actuator time constant.
+    // Range: [0.01, 1].
     double smc_time_constant_ratio_min;
-    // ρ_max: largest admitted ratio of true to nominal actuator time constant (≥ 1).
+    // ρ_max: largest admitted ratio of true to nominal actuator time constant.
+    // Range: [1, 100].
     double smc_time_constant_ratio_max;
     // Φ_P: boundary layer of s_P (and the scale of s_P for super-twisting), Pa/s.
+    // Range: [0.001, 1e13] Pa/s.
     double smc_boundary_layer_p_pa_per_s;
     // Φ_M: boundary layer of s_M (and the scale of s_M for super-twisting), rad/s².
+    // Range: [1e-6, 1e9] rad/s².
     double smc_boundary_layer_m_rad_per_s2;
     // Δp_min of the damped inverse of the motor gain (g_M → 0 at Δp = 0), Pa.
+    // Range: [1, 1e7] Pa.
     double smc_motor_gain_dp_min_pa;
     // a_P, Pa/s².
+    // Range: [0, 1e18] Pa/s².
     double super_twisting_alpha_p_pa_per_s2;
     // b_P, Pa/s³.
+    // Range: [0, 1e23] Pa/s³.
     double super_twisting_beta_p_pa_per_s3;
     // a_M, rad/s³.
+    // Range: [0, 1e14] rad/s³.
     double super_twisting_alpha_m_rad_per_s3;
     // b_M, rad/s⁴.
+    // Range: [0, 1e19] rad/s⁴.
     double super_twisting_beta_m_rad_per_s4;
     // K_p at standstill (flow-equivalent rad/s per rad/s of speed error).
+    // Range: [0, 1e4].
     double pi_kp_low;
     // K_p at and above the corner speed.
+    // Range: [0, 1e4].
     double pi_kp_high;
     // K_i at standstill, 1/s.
+    // Range: [0, 1e4] 1/s.
     double pi_ki_low_per_s;
     // K_i at and above the corner speed, 1/s.
+    // Range: [0, 1e4] 1/s.
     double pi_ki_high_per_s;
     // Corner speed as a fraction of the speed at full pump stroke and full
     // motor displacement.
+    // Range: [0.01, 10].
     double pi_corner_fraction;
     // K_d: pump command per Pa of high-passed pressure, 1/Pa.
+    // Range: [0, 0.001] 1/Pa.
     double pi_pressure_damping_per_pa;
     // T_d: time constant of the pressure high-pass, s.
+    // Range: [1e-4, 1000] s.
     double pi_damping_filter_s;
     // s_B1: decay rate of the leakage estimation error, 1/s (s_B1·T_s < 1).
+    // Range: [0.001, 1e5] 1/s.
     double observer_s_b1_per_s;
     // s_B2: decay rate of the torque estimation error, 1/s (s_B2·T_s < 1).
+    // Range: [0.001, 1e5] 1/s.
     double observer_s_b2_per_s;
     // Encoder resolution, counts per motor revolution.
+    // Range: [1, 1e8].
     uint32_t encoder_counts_per_rev;
     // How the speed is obtained from the encoder: an HST_SPEED_* value.
     int32_t speed_method;
     // ω_b: bandwidth of the speed estimator, rad/s.
+    // Range: [0.01, 1e5] rad/s.
     double speed_estimator_bandwidth_rad_s;
+    // ω_f: bandwidth of the pump-speed estimator, rad/s: ω̂_P and ω̇̂_P
+    // (for the law's f_P1) from pump_speed_rad_s by a second-order tracking
+    // loop, so that steps and noise of an engine-speed signal (e.g. J1939,
+    // 0.125 rpm) are not differentiated.
+    // Range: [0.01, 1e5] rad/s.
+    double pump_speed_estimator_bandwidth_rad_s;
     // u_Md: the desired motor input of the pressure reference, in
     // [motor_min_displacement, 1].
+    // Range: [0.001, 1].
     double u_md;
     // Largest |Δp_d|, Pa (below the relief setting).
+    // Range: [1e4, 1e8] Pa.
     double dp_ref_max_pa;
     // Time constant of the low-pass on τ̂_U where it enters Δp_d, s (0: none).
+    // Range: [0, 100] s.
     double reference_torque_filter_s;
     // Lowest plausible line pressure (gauge), Pa.
+    // Range: [-1e6, 1e8] Pa.
     double supervision_pressure_min_pa;
-    // Highest plausible line pressure, Pa.
+    // Highest plausible line pressure, Pa, above supervision_pressure_min_pa.
+    // Range: [-1e6, 1e8] Pa.
     double supervision_pressure_max_pa;
     // Allowed deviation of the low line from charge_pressure_pa, Pa.
+    // Range: [1, 1e8] Pa.
     double supervision_low_line_tolerance_pa;
     // Allowed excursion of a tilt angle beyond its stops (normalised).
+    // Range: [0, 1].
     double supervision_angle_tolerance;
     // Highest plausible pump speed, rad/s.
+    // Range: [1, 1e4] rad/s.
     double supervision_pump_speed_max_rad_s;
-    // Most encoder counts one sample may advance (≥ 1).
+    // Most encoder counts one sample may advance.
+    // Range: [1, 1e9].
     uint32_t supervision_encoder_max_step_counts;
     // How long a reading may stay bit-identical while it should move, s.
+    // Range: [1e-4, 1e6] s.
     double supervision_frozen_time_s;
     // Time in which the commands ramp to the safe state after a fault, s.
+    // Range: [0, 1000] s.
     double supervision_ramp_to_neutral_s;
     // Largest plausible |q̂_U|, m³/s.
+    // Range: [1e-9, 10] m³/s.
     double supervision_leakage_max_m3_s;
     // Largest plausible |τ̂_U|, N·m.
+    // Range: [0.001, 1e8] N·m.
     double supervision_disturbance_torque_max_nm;
 } hst_config;
 

@@ -165,10 +165,12 @@ pub enum hst_status {
     HST_ERR_CONFIG_NOT_POSITIVE = -5,
     /// Configuration: a value that must be finite and ≥ 0 is not.
     HST_ERR_CONFIG_NEGATIVE = -6,
-    /// Configuration: a value lies outside its range (e.g.
-    /// motor_min_displacement not in (0, 1), u_md not in
-    /// [motor_min_displacement, 1], an observer decay rate × sample_time_s
-    /// ≥ 1, smc_time_constant_ratio_min > 1).
+    /// Configuration: a value lies outside its range of physically
+    /// meaningful values (the "Range:" of each hst_config field, e.g.
+    /// inertia_kg_m2 within [1e-5, 1e6]; NaN lies in none), or breaks a rule
+    /// that involves another field (u_md not in [motor_min_displacement, 1],
+    /// an observer decay rate × sample_time_s ≥ 1,
+    /// supervision_pressure_max_pa not above supervision_pressure_min_pa).
     HST_ERR_CONFIG_OUT_OF_RANGE = -7,
     /// Configuration: `law`, `switching` or `speed_method` is not one of its
     /// HST_LAW_*, HST_SWITCHING_*, HST_SPEED_* values.
@@ -306,7 +308,9 @@ pub const HST_SENSOR_MOTOR_ANGLE: u8 = 1 << 4;
 pub const HST_SENSOR_PUMP_SPEED: u8 = 1 << 5;
 /// Sensor mask bit: the measurements contradict the model (the disturbance
 /// observer's estimates left their plausible range): a pressure or speed
-/// signal that is wrong but within its range.
+/// signal that is wrong but within its range. Also set when an intermediate
+/// of the step came out non-finite (e.g. from a reference near the largest
+/// double): the commands are then the safe ramp, never NaN.
 pub const HST_SENSOR_MODEL: u8 = 1 << 6;
 /// hst_controller_fault(): the handle is null, misaligned or not initialised
 /// (no sensor uses this bit).
@@ -337,45 +341,63 @@ const _: () = {
 pub struct hst_config {
     // --- the nominal model the controller is designed on -------------------
     /// Ṽ_P: pump displacement at normalised angle 1, per radian, m³/rad.
+    /// Range: [1e-8, 0.1] m³/rad.
     pub pump_displacement_m3_per_rad: f64,
     /// Ṽ_M: motor displacement at normalised angle 1, per radian, m³/rad.
+    /// Range: [1e-8, 0.1] m³/rad.
     pub motor_displacement_m3_per_rad: f64,
     /// C_H = V/β: hydraulic capacitance of one line, m³/Pa.
+    /// Range: [1e-15, 1e-6] m³/Pa.
     pub capacitance_m3_per_pa: f64,
     /// k_IL: internal (cross-port) leakage coefficient, m³/(s·Pa).
+    /// Range: [0, 1e-9] m³/(s·Pa).
     pub internal_leakage_m3_per_s_pa: f64,
     /// k_ELA: external leakage of line A, m³/(s·Pa).
+    /// Range: [0, 1e-9] m³/(s·Pa).
     pub external_leakage_a_m3_per_s_pa: f64,
     /// k_ELB: external leakage of line B, m³/(s·Pa).
+    /// Range: [0, 1e-9] m³/(s·Pa).
     pub external_leakage_b_m3_per_s_pa: f64,
     /// p_c: charge pressure that holds the low-pressure line (gauge), Pa.
     /// Also the supervision's low-line reference.
+    /// Range: [0, 1e7] Pa.
     pub charge_pressure_pa: f64,
     /// T̂_uP: time constant of the pump's swashplate servo, s.
+    /// Range: [1e-4, 10] s.
     pub pump_time_constant_s: f64,
     /// T̂_uM: time constant of the motor's bent-axis servo, s.
+    /// Range: [1e-4, 10] s.
     pub motor_time_constant_s: f64,
-    /// ε_M: lower stop of the normalised motor angle, in (0, 1). Also the
+    /// ε_M: lower stop of the normalised motor angle. Also the
     /// supervision's lower motor-angle limit.
+    /// Range: [0.001, 0.999].
     pub motor_min_displacement: f64,
     /// J_V: inertia of vehicle and drive train at the motor shaft, kg·m².
+    /// Range: [1e-5, 1e6] kg·m².
     pub inertia_kg_m2: f64,
     /// d_V: viscous damping at the motor shaft, N·m·s/rad.
+    /// Range: [0, 1e6] N·m·s/rad.
     pub damping_nm_s_per_rad: f64,
     /// τ_Mf: Coulomb friction of the motor, N·m.
+    /// Range: [0, 1e7] N·m.
     pub motor_friction_nm: f64,
     /// τ_gf: Coulomb friction of the gearbox at the motor shaft, N·m.
+    /// Range: [0, 1e7] N·m.
     pub gearbox_friction_nm: f64,
     /// i_g: gearbox ratio (the gearbox friction switches with ω_M/i_g).
+    /// Range: [0.01, 1000].
     pub gearbox_ratio: f64,
     /// ε: smoothing speed of the friction's tanh, rad/s.
+    /// Range: [1e-6, 1000] rad/s.
     pub friction_smoothing_rad_s: f64,
     /// τ_L/(i_a i_g): load torque at the motor shaft, N·m.
+    /// Range: [-1e7, 1e7] N·m.
     pub load_torque_nm: f64,
 
     // --- sampling and law ---------------------------------------------------
     /// T_s: the controller's sample time, s. hst_controller_step must be
     /// called once every sample_time_s, at a fixed rate.
+    /// Range: [1e-5, 0.1] s.
     pub sample_time_s: f64,
     /// The control law: an HST_LAW_* value.
     pub law: i32,
@@ -385,90 +407,133 @@ pub struct hst_config {
 
     // --- sliding-mode gains (every law but HST_LAW_PI_SCHEDULED) ------------
     /// λ_P of the pressure loop, 1/s.
+    /// Range: [0.001, 1e5] 1/s.
     pub smc_lambda_p_per_s: f64,
     /// λ_M of the speed loop, 1/s.
+    /// Range: [0.001, 1e5] 1/s.
     pub smc_lambda_m_per_s: f64,
     /// η_P: reaching rate of s_P, Pa/s².
+    /// Range: [0, 1e18] Pa/s².
     pub smc_eta_p_pa_per_s2: f64,
     /// η_M: reaching rate of s_M, rad/s³.
+    /// Range: [0, 1e14] rad/s³.
     pub smc_eta_m_rad_per_s3: f64,
-    /// ρ_min: smallest admitted ratio of true to nominal actuator time constant (≤ 1).
+    /// ρ_min: smallest admitted ratio of true to nominal actuator time constant.
+    /// Range: [0.01, 1].
     pub smc_time_constant_ratio_min: f64,
-    /// ρ_max: largest admitted ratio of true to nominal actuator time constant (≥ 1).
+    /// ρ_max: largest admitted ratio of true to nominal actuator time constant.
+    /// Range: [1, 100].
     pub smc_time_constant_ratio_max: f64,
     /// Φ_P: boundary layer of s_P (and the scale of s_P for super-twisting), Pa/s.
+    /// Range: [0.001, 1e13] Pa/s.
     pub smc_boundary_layer_p_pa_per_s: f64,
     /// Φ_M: boundary layer of s_M (and the scale of s_M for super-twisting), rad/s².
+    /// Range: [1e-6, 1e9] rad/s².
     pub smc_boundary_layer_m_rad_per_s2: f64,
     /// Δp_min of the damped inverse of the motor gain (g_M → 0 at Δp = 0), Pa.
+    /// Range: [1, 1e7] Pa.
     pub smc_motor_gain_dp_min_pa: f64,
 
     // --- super-twisting gains (HST_LAW_SUPER_TWISTING) ------------------------
     /// a_P, Pa/s².
+    /// Range: [0, 1e18] Pa/s².
     pub super_twisting_alpha_p_pa_per_s2: f64,
     /// b_P, Pa/s³.
+    /// Range: [0, 1e23] Pa/s³.
     pub super_twisting_beta_p_pa_per_s3: f64,
     /// a_M, rad/s³.
+    /// Range: [0, 1e14] rad/s³.
     pub super_twisting_alpha_m_rad_per_s3: f64,
     /// b_M, rad/s⁴.
+    /// Range: [0, 1e19] rad/s⁴.
     pub super_twisting_beta_m_rad_per_s4: f64,
 
     // --- scheduled PI gains (HST_LAW_PI_SCHEDULED) ----------------------------
     /// K_p at standstill (flow-equivalent rad/s per rad/s of speed error).
+    /// Range: [0, 1e4].
     pub pi_kp_low: f64,
     /// K_p at and above the corner speed.
+    /// Range: [0, 1e4].
     pub pi_kp_high: f64,
     /// K_i at standstill, 1/s.
+    /// Range: [0, 1e4] 1/s.
     pub pi_ki_low_per_s: f64,
     /// K_i at and above the corner speed, 1/s.
+    /// Range: [0, 1e4] 1/s.
     pub pi_ki_high_per_s: f64,
     /// Corner speed as a fraction of the speed at full pump stroke and full
     /// motor displacement.
+    /// Range: [0.01, 10].
     pub pi_corner_fraction: f64,
     /// K_d: pump command per Pa of high-passed pressure, 1/Pa.
+    /// Range: [0, 0.001] 1/Pa.
     pub pi_pressure_damping_per_pa: f64,
     /// T_d: time constant of the pressure high-pass, s.
+    /// Range: [1e-4, 1000] s.
     pub pi_damping_filter_s: f64,
 
     // --- front end: observer, speed estimator, pressure reference -----------
     /// s_B1: decay rate of the leakage estimation error, 1/s (s_B1·T_s < 1).
+    /// Range: [0.001, 1e5] 1/s.
     pub observer_s_b1_per_s: f64,
     /// s_B2: decay rate of the torque estimation error, 1/s (s_B2·T_s < 1).
+    /// Range: [0.001, 1e5] 1/s.
     pub observer_s_b2_per_s: f64,
     /// Encoder resolution, counts per motor revolution.
+    /// Range: [1, 1e8].
     pub encoder_counts_per_rev: u32,
     /// How the speed is obtained from the encoder: an HST_SPEED_* value.
     pub speed_method: i32,
     /// ω_b: bandwidth of the speed estimator, rad/s.
+    /// Range: [0.01, 1e5] rad/s.
     pub speed_estimator_bandwidth_rad_s: f64,
+    /// ω_f: bandwidth of the pump-speed estimator, rad/s: ω̂_P and ω̇̂_P
+    /// (for the law's f_P1) from pump_speed_rad_s by a second-order tracking
+    /// loop, so that steps and noise of an engine-speed signal (e.g. J1939,
+    /// 0.125 rpm) are not differentiated.
+    /// Range: [0.01, 1e5] rad/s.
+    pub pump_speed_estimator_bandwidth_rad_s: f64,
     /// u_Md: the desired motor input of the pressure reference, in
     /// [motor_min_displacement, 1].
+    /// Range: [0.001, 1].
     pub u_md: f64,
     /// Largest |Δp_d|, Pa (below the relief setting).
+    /// Range: [1e4, 1e8] Pa.
     pub dp_ref_max_pa: f64,
     /// Time constant of the low-pass on τ̂_U where it enters Δp_d, s (0: none).
+    /// Range: [0, 100] s.
     pub reference_torque_filter_s: f64,
 
     // --- supervision: plausibility limits and the safe reaction -------------
     /// Lowest plausible line pressure (gauge), Pa.
+    /// Range: [-1e6, 1e8] Pa.
     pub supervision_pressure_min_pa: f64,
-    /// Highest plausible line pressure, Pa.
+    /// Highest plausible line pressure, Pa, above supervision_pressure_min_pa.
+    /// Range: [-1e6, 1e8] Pa.
     pub supervision_pressure_max_pa: f64,
     /// Allowed deviation of the low line from charge_pressure_pa, Pa.
+    /// Range: [1, 1e8] Pa.
     pub supervision_low_line_tolerance_pa: f64,
     /// Allowed excursion of a tilt angle beyond its stops (normalised).
+    /// Range: [0, 1].
     pub supervision_angle_tolerance: f64,
     /// Highest plausible pump speed, rad/s.
+    /// Range: [1, 1e4] rad/s.
     pub supervision_pump_speed_max_rad_s: f64,
-    /// Most encoder counts one sample may advance (≥ 1).
+    /// Most encoder counts one sample may advance.
+    /// Range: [1, 1e9].
     pub supervision_encoder_max_step_counts: u32,
     /// How long a reading may stay bit-identical while it should move, s.
+    /// Range: [1e-4, 1e6] s.
     pub supervision_frozen_time_s: f64,
     /// Time in which the commands ramp to the safe state after a fault, s.
+    /// Range: [0, 1000] s.
     pub supervision_ramp_to_neutral_s: f64,
     /// Largest plausible |q̂_U|, m³/s.
+    /// Range: [1e-9, 10] m³/s.
     pub supervision_leakage_max_m3_s: f64,
     /// Largest plausible |τ̂_U|, N·m.
+    /// Range: [0.001, 1e8] N·m.
     pub supervision_disturbance_torque_max_nm: f64,
 }
 
@@ -570,9 +635,7 @@ impl From<ConfigError> for ConfigIssue {
                 Requirement::Positive | Requirement::NonZero => HST_ERR_CONFIG_NOT_POSITIVE,
                 Requirement::NonNegative => HST_ERR_CONFIG_NEGATIVE,
                 Requirement::Finite
-                | Requirement::BetweenZeroAndOne
-                | Requirement::AtMostOne
-                | Requirement::AtLeastOne
+                | Requirement::Within(_)
                 | Requirement::TimesBelowOne(_)
                 | Requirement::WithinFieldToOne(_)
                 | Requirement::Above(_) => HST_ERR_CONFIG_OUT_OF_RANGE,
@@ -584,17 +647,28 @@ impl From<ConfigError> for ConfigIssue {
 
 /// The [`hst_config`] field a [`ControllerConfig`] field is copied from: the
 /// inverse of [`hst_config::to_controller_config`].
-fn c_field(field: ConfigField) -> &'static str {
+pub fn c_field(field: ConfigField) -> &'static str {
     use ConfigField as F;
     match field {
         F::NominalPumpDisplacement => "pump_displacement_m3_per_rad",
         F::NominalMotorDisplacement => "motor_displacement_m3_per_rad",
         F::NominalCapacitance => "capacitance_m3_per_pa",
+        F::NominalInternalLeakage => "internal_leakage_m3_per_s_pa",
+        F::NominalExternalLeakageA => "external_leakage_a_m3_per_s_pa",
+        F::NominalExternalLeakageB => "external_leakage_b_m3_per_s_pa",
+        F::NominalChargePressure | F::SupervisionChargePressure => "charge_pressure_pa",
         F::NominalInertia => "inertia_kg_m2",
         F::NominalDamping => "damping_nm_s_per_rad",
         F::NominalPumpTimeConstant => "pump_time_constant_s",
         F::NominalMotorTimeConstant => "motor_time_constant_s",
-        F::NominalMotorMinDisplacement => "motor_min_displacement",
+        F::NominalMotorMinDisplacement | F::SupervisionMotorMinDisplacement => {
+            "motor_min_displacement"
+        }
+        F::NominalMotorFriction => "motor_friction_nm",
+        F::NominalGearboxFriction => "gearbox_friction_nm",
+        F::NominalGearboxRatio => "gearbox_ratio",
+        F::NominalFrictionSmoothing => "friction_smoothing_rad_s",
+        F::NominalLoadTorque => "load_torque_nm",
         F::SampleTime => "sample_time_s",
         F::LawLambdaP => "smc_lambda_p_per_s",
         F::LawLambdaM => "smc_lambda_m_per_s",
@@ -620,6 +694,7 @@ fn c_field(field: ConfigField) -> &'static str {
         F::ObserverSB2 => "observer_s_b2_per_s",
         F::EncoderCountsPerRev => "encoder_counts_per_rev",
         F::SpeedEstimatorBandwidth => "speed_estimator_bandwidth_rad_s",
+        F::PumpSpeedEstimatorBandwidth => "pump_speed_estimator_bandwidth_rad_s",
         F::UMd => "u_md",
         F::DpRefMax => "dp_ref_max_pa",
         F::ReferenceTorqueFilter => "reference_torque_filter_s",
@@ -714,6 +789,7 @@ impl Default for hst_config {
             encoder_counts_per_rev,
             speed_method: HST_SPEED_TRACKING_OBSERVER,
             speed_estimator_bandwidth_rad_s: 60.0,
+            pump_speed_estimator_bandwidth_rad_s: 50.0,
             u_md: 0.8,
             dp_ref_max_pa: 400.0 * 1e5,
             reference_torque_filter_s: 0.05,
@@ -818,6 +894,7 @@ impl hst_config {
             encoder_counts_per_rev: c.encoder_counts_per_rev,
             speed_method,
             speed_estimator_bandwidth_rad_s: c.speed_estimator_bandwidth_rad_s,
+            pump_speed_estimator_bandwidth_rad_s: c.pump_speed_estimator_bandwidth_rad_s,
             u_md: c.u_md,
             dp_ref_max_pa: c.dp_ref_max_pa,
             reference_torque_filter_s: c.reference_torque_filter_s,

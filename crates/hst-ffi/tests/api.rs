@@ -66,7 +66,8 @@ fn assert_same(ffi: &ControllerConfig, sim: &ControllerConfig) {
         load_torque_nm);
     fields!(ffi, sim;
         sample_time_s, law, observer_s_b1_per_s, observer_s_b2_per_s, encoder_counts_per_rev,
-        speed_method, speed_estimator_bandwidth_rad_s, u_md, dp_ref_max_pa,
+        speed_method, speed_estimator_bandwidth_rad_s, pump_speed_estimator_bandwidth_rad_s,
+        u_md, dp_ref_max_pa,
         reference_torque_filter_s);
     let s = (&ffi.supervision, &sim.supervision);
     fields!(s.0, s.1;
@@ -303,6 +304,46 @@ fn invalid_configurations_name_the_kind_and_the_field() {
     cfg.law = HST_LAW_PI_SCHEDULED;
     cfg.switching = 99;
     assert_eq!(check(&cfg).0, HST_OK);
+}
+
+/// The configurations hst_config_check used to accept and
+/// hst_controller_step then answered with HST_OK and NaN commands: each is
+/// rejected now, naming its field, and no controller is made of it.
+#[test]
+fn the_configurations_that_gave_nan_commands_are_rejected() {
+    let cases: [(Edit, &str); 7] = [
+        (
+            |c| c.pump_displacement_m3_per_rad = 1e308,
+            "pump_displacement_m3_per_rad",
+        ),
+        (
+            |c| c.motor_displacement_m3_per_rad = 1e308,
+            "motor_displacement_m3_per_rad",
+        ),
+        (
+            |c| c.capacitance_m3_per_pa = 5e-324,
+            "capacitance_m3_per_pa",
+        ),
+        (|c| c.inertia_kg_m2 = 1e-300, "inertia_kg_m2"),
+        (|c| c.damping_nm_s_per_rad = 1e308, "damping_nm_s_per_rad"),
+        (|c| c.smc_lambda_p_per_s = 1e200, "smc_lambda_p_per_s"),
+        (|c| c.smc_lambda_m_per_s = 1e200, "smc_lambda_m_per_s"),
+    ];
+    for (set, field) in cases {
+        let mut cfg = default_config();
+        set(&mut cfg);
+        assert_eq!(
+            check(&cfg),
+            (HST_ERR_CONFIG_OUT_OF_RANGE, field.to_string())
+        );
+        let mut mem = Mem::new();
+        // SAFETY: valid memory of the stated size, a valid config.
+        assert_eq!(
+            unsafe { hst_controller_init(mem.ptr(), HST_CONTROLLER_SIZE, &cfg) },
+            HST_ERR_CONFIG_OUT_OF_RANGE
+        );
+        assert_eq!(step(mem.ptr(), 0).0, HST_ERR_NOT_INITIALISED);
+    }
 }
 
 #[test]

@@ -72,3 +72,43 @@ fn header_declares_the_api() {
         hst_ffi::HST_CONTROLLER_SIZE
     )));
 }
+
+/// Every range of the core's configuration check
+/// (`hst_core::config_check::ConfigField::range`) is stated where a C
+/// programmer reads it: in the doc comment of its hst_config field in
+/// hst.h, and in the README's table of ranges.
+#[test]
+fn every_range_is_stated_in_the_header_and_the_readme() {
+    let h = generate();
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"))
+            .expect("README.md");
+    for &field in hst_core::controller::ConfigField::ALL {
+        let name = hst_ffi::c_field(field);
+        let range = field.range();
+        let lines: Vec<&str> = h.lines().collect();
+        let at = lines
+            .iter()
+            .position(|l| {
+                let l = l.trim();
+                (l.starts_with("double ") || l.starts_with("uint32_t "))
+                    && l.ends_with(&format!(" {name};"))
+            })
+            .unwrap_or_else(|| panic!("hst.h has no field `{name}`"));
+        let doc: String = lines[..at]
+            .iter()
+            .rev()
+            .take_while(|l| l.trim().starts_with("//"))
+            .map(|l| l.trim().trim_start_matches('/').trim())
+            .collect::<Vec<_>>()
+            .join(" ");
+        assert!(
+            doc.contains(&format!("Range: {range}.")),
+            "hst.h: `{name}` does not state its range {range}: {doc}"
+        );
+        assert!(
+            readme.contains(&format!("| `{name}` | {range} |")),
+            "README.md: no row `| `{name}` | {range} |`"
+        );
+    }
+}

@@ -174,11 +174,7 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
         initial_omega_rad_s: scenario.reference.initial_omega_rad_s,
         segments: &segments,
     };
-    let mut sensors = Sensors::new(
-        scenario.sensors.pressure_noise_std_bar * 1e5,
-        scenario.sensors.encoder_counts_per_rev,
-        scenario.sensors.seed,
-    );
+    let mut sensors = Sensors::new(&scenario.sensors);
     let mut faults = FaultInjector::new(&scenario.fault);
     let decays = stage_decays(
         ts / f64::from(scenario.integrator.substeps.max(1)),

@@ -1,6 +1,8 @@
 //! The sensors between the simulated plant and the controller: a pressure
 //! sensor per line with seeded Gaussian noise, an incremental encoder on the
-//! motor shaft, and the tilt angles and the pump speed measured as they are.
+//! motor shaft, the pump (engine) speed as an engine control unit reports
+//! it (seeded Gaussian noise, then rounded to its resolution: 0.125 rpm on
+//! SAE J1939 by default), and the tilt angles measured as they are.
 
 use hst_core::controller::Measurements;
 use rand::SeedableRng;
@@ -8,12 +10,31 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use std::f64::consts::TAU;
 
+/// rad/s per rpm.
+const RPM: f64 = TAU / 60.0;
+
 /// The sensor set of a run. Deterministic: the same seed gives the same noise.
 #[derive(Clone, Debug)]
 pub struct Sensors {
     rng: ChaCha8Rng,
     noise: Option<Normal<f64>>,
     counts_per_rev: f64,
+    /// The pump-speed noise draws from its own stream of the seed, so that a
+    /// seed's pressure noise is the same with and without it.
+    pump_rng: ChaCha8Rng,
+    /// σ of the pump-speed noise, rad/s.
+    pump_noise: Option<Normal<f64>>,
+    /// Resolution of the pump-speed reading, rad/s (0: none).
+    pump_resolution_rad_s: f64,
+}
+
+/// A normal distribution of standard deviation `std`, none for 0.
+fn normal(std: f64) -> Option<Normal<f64>> {
+    if std > 0.0 {
+        Normal::new(0.0, std).ok()
+    } else {
+        None
+    }
 }
 
 /// The true quantities the sensors look at.
@@ -34,16 +55,17 @@ pub struct TrueOutputs {
 }
 
 impl Sensors {
-    /// Pressure noise σ (Pa) per line sensor, encoder resolution, seed.
-    pub fn new(pressure_noise_std_pa: f64, encoder_counts_per_rev: u32, seed: u64) -> Self {
+    /// The sensors of a scenario's `[sensors]` (data-sheet units).
+    pub fn new(settings: &crate::scenario::Sensors) -> Self {
+        let mut pump_rng = ChaCha8Rng::seed_from_u64(settings.seed);
+        pump_rng.set_stream(1);
         Self {
-            rng: ChaCha8Rng::seed_from_u64(seed),
-            noise: if pressure_noise_std_pa > 0.0 {
-                Normal::new(0.0, pressure_noise_std_pa).ok()
-            } else {
-                None
-            },
-            counts_per_rev: f64::from(encoder_counts_per_rev),
+            rng: ChaCha8Rng::seed_from_u64(settings.seed),
+            noise: normal(settings.pressure_noise_std_bar * 1e5),
+            counts_per_rev: f64::from(settings.encoder_counts_per_rev),
+            pump_rng,
+            pump_noise: normal(settings.pump_speed_noise_std_rpm * RPM),
+            pump_resolution_rad_s: settings.pump_speed_resolution_rpm * RPM,
         }
     }
 
@@ -51,6 +73,22 @@ impl Sensors {
     /// of an ECU holds it (wrapping).
     pub fn encoder_count(&self, theta_m_rad: f64) -> i32 {
         (theta_m_rad / TAU * self.counts_per_rev).floor() as i64 as i32
+    }
+
+    /// The pump-speed reading of the true speed, rad/s: plus noise, rounded
+    /// to the resolution.
+    pub fn pump_speed(&mut self, true_rad_s: f64) -> f64 {
+        let noisy = true_rad_s
+            + self
+                .pump_noise
+                .as_ref()
+                .map_or(0.0, |n| n.sample(&mut self.pump_rng));
+        let q = self.pump_resolution_rad_s;
+        if q > 0.0 {
+            (noisy / q).round() * q
+        } else {
+            noisy
+        }
     }
 
     /// One sample of every sensor.
@@ -66,7 +104,7 @@ impl Sensors {
             encoder_count: self.encoder_count(y.theta_m_rad),
             alpha_p: y.alpha_p,
             alpha_m: y.alpha_m,
-            pump_speed_rad_s: y.pump_speed_rad_s,
+            pump_speed_rad_s: self.pump_speed(y.pump_speed_rad_s),
         }
     }
 }
@@ -74,6 +112,18 @@ impl Sensors {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `[sensors]` with pressure noise `std_pa`, a 4096-count encoder, the
+    /// ideal pump-speed reading, and `seed`.
+    fn settings(std_pa: f64, seed: u64) -> crate::scenario::Sensors {
+        crate::scenario::Sensors {
+            pressure_noise_std_bar: std_pa * 1e-5,
+            encoder_counts_per_rev: 4096,
+            pump_speed_resolution_rpm: 0.0,
+            pump_speed_noise_std_rpm: 0.0,
+            seed,
+        }
+    }
 
     #[test]
     fn same_seed_same_noise_other_seed_other_noise() {
@@ -83,7 +133,7 @@ mod tests {
             ..Default::default()
         };
         let draw = |seed| {
-            let mut s = Sensors::new(1e4, 4096, seed);
+            let mut s = Sensors::new(&settings(1e4, seed));
             (0..100).map(|_| s.measure(&y).p_a_pa).collect::<Vec<_>>()
         };
         assert_eq!(draw(1), draw(1));
@@ -97,7 +147,7 @@ mod tests {
             p_b_pa: 2e6,
             ..Default::default()
         };
-        let mut s = Sensors::new(1e4, 4096, 3);
+        let mut s = Sensors::new(&settings(1e4, 3));
         let n = 20_000;
         let dev: Vec<f64> = (0..n).map(|_| s.measure(&y).p_b_pa - 2e6).collect();
         let mean = dev.iter().sum::<f64>() / n as f64;
@@ -108,13 +158,55 @@ mod tests {
 
     #[test]
     fn encoder_quantises_and_wraps() {
-        let s = Sensors::new(0.0, 4096, 1);
+        let s = Sensors::new(&settings(0.0, 1));
         assert_eq!(s.encoder_count(0.0), 0);
         assert_eq!(s.encoder_count(TAU / 4096.0 * 1.5), 1);
         assert_eq!(s.encoder_count(-1e-9), -1);
         // beyond i32::MAX counts the register wraps
         let big = (i32::MAX as f64 + 10.5) * TAU / 4096.0;
         assert_eq!(s.encoder_count(big), i32::MIN + 9); // MAX + 1 wraps to MIN
+    }
+
+    /// The pump speed in 0.125 rpm steps (J1939), rounded to the nearest:
+    /// exact at 2000 rpm, and a ramp read as a staircase.
+    #[test]
+    fn pump_speed_is_read_in_steps_of_its_resolution() {
+        let mut s = Sensors::new(&crate::scenario::Sensors::default());
+        let w = 2000.0 * RPM;
+        assert!((s.pump_speed(w) - w).abs() < 1e-12);
+        for k in 0..1000 {
+            let truth = w + f64::from(k) * 1e-3 * RPM;
+            let rpm = s.pump_speed(truth) / RPM;
+            assert!((rpm / 0.125 - (rpm / 0.125).round()).abs() < 1e-6, "{rpm}");
+            assert!((rpm - truth / RPM).abs() <= 0.0625 + 1e-9);
+        }
+    }
+
+    /// The pump-speed noise has its deviation, and draws from a stream of
+    /// its own: the pressure noise of a seed is the same with it.
+    #[test]
+    fn pump_speed_noise_has_its_deviation_and_its_own_stream() {
+        let noisy = crate::scenario::Sensors {
+            pump_speed_noise_std_rpm: 1.0,
+            ..settings(1e4, 5)
+        };
+        let y = TrueOutputs {
+            p_a_pa: 1.2e7,
+            p_b_pa: 2e6,
+            pump_speed_rad_s: 2000.0 * RPM,
+            ..Default::default()
+        };
+        let (mut with, mut without) = (Sensors::new(&noisy), Sensors::new(&settings(1e4, 5)));
+        let n = 20_000;
+        let mut sq = 0.0;
+        for _ in 0..n {
+            let (a, b) = (with.measure(&y), without.measure(&y));
+            assert_eq!((a.p_a_pa, a.p_b_pa), (b.p_a_pa, b.p_b_pa));
+            assert_eq!(b.pump_speed_rad_s, y.pump_speed_rad_s);
+            sq += ((a.pump_speed_rad_s - y.pump_speed_rad_s) / RPM).powi(2);
+        }
+        let std = (sq / f64::from(n)).sqrt();
+        assert!((std - 1.0).abs() < 0.03, "σ = {std} rpm");
     }
 }
 

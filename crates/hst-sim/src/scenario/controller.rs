@@ -306,6 +306,9 @@ pub struct SpeedEstimatorSettings {
     pub method: SpeedMethodKind,
     /// Bandwidth ω_b of the tracking observer, rad/s.
     pub bandwidth_rad_s: f64,
+    /// Bandwidth ω_f of the pump-speed estimator (ω̂_P and ω̇̂_P from the
+    /// engine-speed reading), rad/s.
+    pub pump_bandwidth_rad_s: f64,
 }
 
 impl Default for SpeedEstimatorSettings {
@@ -313,6 +316,7 @@ impl Default for SpeedEstimatorSettings {
         Self {
             method: SpeedMethodKind::TrackingObserver,
             bandwidth_rad_s: 60.0,
+            pump_bandwidth_rad_s: 50.0,
         }
     }
 }

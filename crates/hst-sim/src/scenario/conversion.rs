@@ -128,6 +128,7 @@ impl Scenario {
                 SpeedMethodKind::Difference => SpeedMethod::Difference,
             },
             speed_estimator_bandwidth_rad_s: c.speed_estimator.bandwidth_rad_s,
+            pump_speed_estimator_bandwidth_rad_s: c.speed_estimator.pump_bandwidth_rad_s,
             u_md: c.pressure_reference.u_md,
             dp_ref_max_pa: c.pressure_reference.dp_max_bar * 1e5,
             reference_torque_filter_s: c.pressure_reference.torque_filter_s,
@@ -171,6 +172,24 @@ impl Scenario {
                 false,
             ),
             F::NominalCapacitance => ("plant.line_volume_l", &p.line_volume_l, true),
+            F::NominalInternalLeakage => (
+                "plant.internal_leakage_m3_per_s_pa",
+                &p.internal_leakage_m3_per_s_pa,
+                false,
+            ),
+            F::NominalExternalLeakageA => (
+                "plant.external_leakage_a_m3_per_s_pa",
+                &p.external_leakage_a_m3_per_s_pa,
+                false,
+            ),
+            F::NominalExternalLeakageB => (
+                "plant.external_leakage_b_m3_per_s_pa",
+                &p.external_leakage_b_m3_per_s_pa,
+                false,
+            ),
+            F::NominalChargePressure | F::SupervisionChargePressure => {
+                ("plant.charge_pressure_bar", &p.charge_pressure_bar, false)
+            }
             F::NominalInertia => ("plant.vehicle_mass_kg", &p.vehicle_mass_kg, true),
             F::NominalDamping => (
                 "plant.shaft_damping_nm_s_per_rad",
@@ -185,11 +204,22 @@ impl Scenario {
                 &p.motor_time_constant_s,
                 false,
             ),
-            F::NominalMotorMinDisplacement => (
+            F::NominalMotorMinDisplacement | F::SupervisionMotorMinDisplacement => (
                 "plant.motor_min_displacement",
                 &p.motor_min_displacement,
                 false,
             ),
+            F::NominalMotorFriction => ("plant.motor_friction_nm", &p.motor_friction_nm, false),
+            F::NominalGearboxFriction => {
+                ("plant.gearbox_friction_nm", &p.gearbox_friction_nm, false)
+            }
+            F::NominalGearboxRatio => ("plant.gearbox_ratio", &p.gearbox_ratio, false),
+            F::NominalFrictionSmoothing => (
+                "plant.friction_smoothing_rad_s",
+                &p.friction_smoothing_rad_s,
+                false,
+            ),
+            F::NominalLoadTorque => ("plant.rolling_resistance", &p.rolling_resistance, true),
             F::SampleTime => ("controller.sample_time_s", &c.sample_time_s, false),
             F::LawLambdaP => ("controller.smc.lambda_p_per_s", &g.lambda_p_per_s, false),
             F::LawLambdaM => ("controller.smc.lambda_m_per_s", &g.lambda_m_per_s, false),
@@ -281,6 +311,11 @@ impl Scenario {
             F::SpeedEstimatorBandwidth => (
                 "controller.speed_estimator.bandwidth_rad_s",
                 &c.speed_estimator.bandwidth_rad_s,
+                false,
+            ),
+            F::PumpSpeedEstimatorBandwidth => (
+                "controller.speed_estimator.pump_bandwidth_rad_s",
+                &c.speed_estimator.pump_bandwidth_rad_s,
                 false,
             ),
             F::UMd => (

@@ -5,8 +5,9 @@ use super::error::Check;
 use super::ScenarioError;
 use serde::{Deserialize, Serialize};
 
-/// Sensors: a pressure sensor per line, an incremental encoder on the motor;
-/// tilt angles and pump speed are measured as they are.
+/// Sensors: a pressure sensor per line, an incremental encoder on the motor,
+/// the pump (engine) speed as the engine's control unit sends it (steps of
+/// its resolution, noise); tilt angles are measured as they are.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Sensors {
@@ -14,6 +15,13 @@ pub struct Sensors {
     pub pressure_noise_std_bar: f64,
     /// Encoder resolution, counts per motor revolution.
     pub encoder_counts_per_rev: u32,
+    /// Resolution of the pump-speed reading, rpm: the reading is rounded to
+    /// a multiple of it (0: not quantised). The default 0.125 rpm is the
+    /// resolution of the engine speed on CAN (SAE J1939, EEC1).
+    pub pump_speed_resolution_rpm: f64,
+    /// Standard deviation of the Gaussian noise of the pump-speed reading
+    /// (before the rounding), rpm.
+    pub pump_speed_noise_std_rpm: f64,
     /// Seed of the noise generator.
     pub seed: u64,
 }
@@ -23,18 +31,29 @@ impl Default for Sensors {
         Self {
             pressure_noise_std_bar: 0.0,
             encoder_counts_per_rev: 4096,
+            pump_speed_resolution_rpm: 0.125,
+            pump_speed_noise_std_rpm: 0.0,
             seed: 1,
         }
     }
 }
 
 impl Sensors {
-    /// A noise standard deviation ≥ 0. (The encoder resolution is a rule of
-    /// the core's configuration, [`hst_core::controller::ControllerConfig::validate`].)
+    /// Noise standard deviations and the pump-speed resolution ≥ 0. (The
+    /// encoder resolution is a rule of the core's configuration,
+    /// [`hst_core::controller::ControllerConfig::validate`].)
     pub(super) fn validate(&self, at: &Check) -> Result<(), ScenarioError> {
         at.non_negative(
             "sensors.pressure_noise_std_bar",
             self.pressure_noise_std_bar,
+        )?;
+        at.non_negative(
+            "sensors.pump_speed_resolution_rpm",
+            self.pump_speed_resolution_rpm,
+        )?;
+        at.non_negative(
+            "sensors.pump_speed_noise_std_rpm",
+            self.pump_speed_noise_std_rpm,
         )
     }
 }
