@@ -78,9 +78,10 @@ fn a_run_beyond_the_limits_is_refused_up_front() {
     for (set, key) in [
         ("duration_s=1e9", "`duration_s` = 1000000000"),
         ("duration_s=1e5", "100000001 samples"),
+        // below the controller's range: refused by the core's rule, not the limit
         (
             "controller.sample_time_s=1e-9",
-            "controller.sample_time_s = 0.000000001 s",
+            "`controller.sample_time_s` = 0.000000001: must lie within",
         ),
         (
             "integrator.substeps=1000000000",

@@ -54,12 +54,15 @@ fn too_many_samples_are_refused_naming_the_keys_and_the_limit() {
         ],
     );
     refused(
-        &["controller.sample_time_s=1e-9"],
+        &["duration_s=1000", "controller.sample_time_s=2e-5"],
         "duration_s",
-        &[
-            "controller.sample_time_s = 0.000000001 s",
-            "10000000001 samples",
-        ],
+        &["controller.sample_time_s = 0.00002 s", "50000001 samples"],
+    );
+    // below the controller's range, a sample time is refused by the core's rule first
+    refused(
+        &["controller.sample_time_s=1e-9"],
+        "controller.sample_time_s",
+        &["must lie within [1e-5, 0.1] s"],
     );
     // raised, the same run is a valid scenario (validation only: it does not run here)
     let sc = scenario("paper", &["duration_s=1e5", "limits.max_samples=100000001"]);
