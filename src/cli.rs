@@ -140,7 +140,7 @@ pub struct SweepArgs {
     /// Run only the runs i with i mod N = K-1 (K = 1..N); `hst merge` combines the N folders.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
-    /// Worker threads (default: one per core).
+    /// Worker threads (default and at most: one per core).
     #[arg(long)]
     pub threads: Option<usize>,
     /// List the built-in sweeps.

@@ -120,6 +120,17 @@ fn a_killed_campaign_resumes_to_the_uninterrupted_one() {
     }
 }
 
+/// Sends SIGINT (Ctrl-C) to `child` and waits for it to end.
+#[cfg(unix)]
+fn ctrl_c(child: Child) -> std::process::Output {
+    let sent = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    child.wait_with_output().unwrap()
+}
+
 #[cfg(unix)]
 #[test]
 fn ctrl_c_writes_the_runs_in_progress_and_resume_finishes() {
@@ -128,12 +139,7 @@ fn ctrl_c_writes_the_runs_in_progress_and_resume_finishes() {
     let out = dir.path().join("interrupted");
     let mut child = spawn(&["sweep", p(&spec), "--out", p(&out), "--threads", "2"]);
     wait_for_lines(&mut child, &out.join("runs.csv"), 20);
-    let sent = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(sent.success());
-    let o = child.wait_with_output().unwrap();
+    let o = ctrl_c(child);
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
     assert!(stderr(&o).contains("--resume"), "{}", stderr(&o));
     let text = std::fs::read(out.join("runs.csv")).unwrap();
@@ -285,4 +291,120 @@ fn list_and_show_run() {
     std::fs::write(&file, &toml).unwrap();
     let o = hst(&["show", p(&file)]);
     assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// 20 runs of 2 s.
+fn small() -> String {
+    LONG.replace("runs = 300", "runs = 10")
+}
+
+#[test]
+fn more_threads_than_cores_are_capped_with_a_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(dir.path(), &small());
+    let cores = std::thread::available_parallelism().unwrap().get();
+    let o = hst(&[
+        "sweep",
+        p(&spec),
+        "--out",
+        p(&dir.path().join("c")),
+        "--threads",
+        "100000",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!(
+            "--threads 100000: more than the {cores} cores here; using {cores}"
+        )),
+        "{}",
+        stderr(&o)
+    );
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains(&format!(", {cores} threads, in ")), "{out}");
+}
+
+#[cfg(unix)]
+#[test]
+fn a_folder_in_use_is_refused_with_exit_status_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(dir.path(), &small());
+    let (c, s1, s2) = (
+        dir.path().join("c"),
+        dir.path().join("s1"),
+        dir.path().join("s2"),
+    );
+    uninterrupted(&spec, &c);
+    for (k, out) in [("1/2", &s1), ("2/2", &s2)] {
+        let o = hst(&["sweep", p(&spec), "--shard", k, "--out", p(out)]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    // held as a running hst holds it
+    let held = std::fs::File::open(&c).unwrap();
+    held.try_lock().unwrap();
+    let before = std::fs::read(c.join("runs.csv")).unwrap();
+    let o = hst(&["sweep", p(&spec), "--out", p(&c), "--resume"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!(
+            "{}: is in use by another hst process",
+            c.display()
+        )),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(std::fs::read(c.join("runs.csv")).unwrap(), before);
+    drop(held);
+    let held = std::fs::File::open(&s2).unwrap();
+    held.try_lock().unwrap();
+    let merged = dir.path().join("m");
+    let o = hst(&["merge", "--out", p(&merged), p(&s1), p(&s2)]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("is in use"), "{}", stderr(&o));
+    assert!(!merged.exists());
+}
+
+/// The peak resident memory of a running process, in kB (Linux).
+#[cfg(target_os = "linux")]
+fn peak_rss_kb(pid: u32) -> u64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    let line = status.lines().find(|l| l.starts_with("VmHWM:")).unwrap();
+    line.split_whitespace().nth(1).unwrap().parse().unwrap()
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_billion_runs_start_within_a_second_and_stop_on_ctrl_c() {
+    let dir = tempfile::tempdir().unwrap();
+    // 2 grid points of 5·10⁸ draws: the largest campaign a spec may ask for
+    let spec = write_spec(dir.path(), &LONG.replace("runs = 300", "runs = 500000000"));
+    let out = dir.path().join("c");
+    for resume in [false, true] {
+        let lines = std::fs::read(out.join("runs.csv"))
+            .map(|b| b.iter().filter(|&&c| c == b'\n').count())
+            .unwrap_or(1);
+        let started = Instant::now();
+        let mut args = vec!["sweep", p(&spec), "--out", p(&out), "--threads", "2"];
+        if resume {
+            args.push("--resume");
+        }
+        let mut child = spawn(&args);
+        wait_for_lines(&mut child, &out.join("runs.csv"), lines + 1);
+        let first = started.elapsed();
+        assert!(first < Duration::from_secs(1), "first run after {first:?}");
+        let rss = peak_rss_kb(child.id());
+        assert!(rss < 64 << 10, "{rss} kB resident");
+        let stop = Instant::now();
+        let o = ctrl_c(child);
+        assert!(
+            stop.elapsed() < Duration::from_secs(2),
+            "{:?}",
+            stop.elapsed()
+        );
+        assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("of 1000000000 runs are in"),
+            "{}",
+            stderr(&o)
+        );
+    }
 }

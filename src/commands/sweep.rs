@@ -5,11 +5,11 @@ use super::{input, out};
 use crate::cli::{MergeArgs, SweepArgs};
 use anyhow::Context;
 use hst_sim::sweep::{
-    run_sweep, Remedy, Shard, Sweep, SweepError, SweepOptions, SweepOutcome, SweepProgress,
-    BUILTIN_SWEEPS,
+    run_sweep, DrawFigures, Remedy, RowSource, Shard, Summary, Sweep, SweepError, SweepOptions,
+    SweepOutcome, SweepProgress, BUILTIN_SWEEPS,
 };
-use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 
 /// Set by Ctrl-C: the sweep starts no more runs.
 static SWEEP_CANCEL: AtomicBool = AtomicBool::new(false);
@@ -41,6 +41,20 @@ fn with_flags(e: SweepError, spec: &str) -> anyhow::Error {
         ),
     };
     input(format!("{dir}: {message}; {flags}"))
+}
+
+/// Draws a finished campaign's figures ([`hst_report::sweep_figures`]) for
+/// the library to call; counts the files into `written`.
+fn draw_figures(
+    written: &AtomicUsize,
+) -> impl Fn(&Path, &dyn RowSource, &Summary) -> Result<(), Box<dyn std::error::Error + Send + Sync>>
+       + Sync
+       + '_ {
+    move |dir, rows, summary| {
+        let files = hst_report::sweep_figures::write_sweep_figures(dir, rows, summary)?;
+        written.store(files.len(), Ordering::Relaxed);
+        Ok(())
+    }
 }
 
 /// `hst sweep --list`.
@@ -99,7 +113,12 @@ pub fn sweep(args: &SweepArgs) -> anyhow::Result<()> {
         if n == 0 {
             return Err(input("--threads 0: needs at least 1"));
         }
-        pool = pool.num_threads(n);
+        // More threads than cores only share the cores (and each costs a stack).
+        let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+        if n > cores {
+            eprintln!("--threads {n}: more than the {cores} cores here; using {cores}");
+        }
+        pool = pool.num_threads(n.min(cores));
     }
     let pool = pool.build().context("cannot start the worker threads")?;
     // Ctrl-C: finish and write the runs in progress, then stop; twice: at once.
@@ -147,6 +166,10 @@ pub fn sweep(args: &SweepArgs) -> anyhow::Result<()> {
         }
     };
     let started = std::time::Instant::now();
+    let figures = AtomicUsize::new(0);
+    let draw = draw_figures(&figures);
+    // A shard draws none: `hst merge` draws them for the whole campaign.
+    let draw: Option<DrawFigures> = (shard == Shard::WHOLE).then_some(&draw);
     let outcome = pool.install(|| {
         run_sweep(
             &sweep,
@@ -156,6 +179,7 @@ pub fn sweep(args: &SweepArgs) -> anyhow::Result<()> {
                 shard,
                 cancel: Some(&SWEEP_CANCEL),
                 progress: Some(&progress),
+                figures: draw,
             },
         )
     });
@@ -167,20 +191,26 @@ pub fn sweep(args: &SweepArgs) -> anyhow::Result<()> {
     };
     match outcome.map_err(|e| with_flags(e, arg))? {
         SweepOutcome::Interrupted { done, total } => {
+            let runs_csv = dir.join(hst_sim::sweep::RUNS_FILE);
+            match done {
+                Some(done) => eprint!(
+                    "interrupted: {done} of {total} runs are in {}",
+                    runs_csv.display()
+                ),
+                None => eprint!(
+                    "interrupted while reading {}, which is as it was",
+                    runs_csv.display()
+                ),
+            }
             eprintln!(
-                "interrupted: {done} of {total} runs are in {}; continue with:\n  hst sweep {arg} --out {}{shard_flag} --resume",
-                dir.join(hst_sim::sweep::RUNS_FILE).display(),
+                "; continue with:\n  hst sweep {arg} --out {}{shard_flag} --resume",
                 dir.display(),
             );
             std::process::exit(130);
         }
-        SweepOutcome::Complete { runs, summary, ran } => {
+        SweepOutcome::Complete { summary, ran, .. } => {
             let secs = started.elapsed().as_secs_f64();
-            let figures = if shard == Shard::WHOLE {
-                hst_report::sweep_figures::write_sweep_figures(&dir, &runs, &summary)?.len()
-            } else {
-                0
-            };
+            let figures = figures.load(Ordering::Relaxed);
             out!("{}", summary.table());
             out!(
                 "ran {ran} runs in {secs:.1} s ({:.0} runs/s); wrote runs.csv, summary.json{} to {}\n",
@@ -201,16 +231,17 @@ pub fn sweep(args: &SweepArgs) -> anyhow::Result<()> {
 
 /// `hst merge`.
 pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
+    let figures = AtomicUsize::new(0);
     let (runs, summary) =
-        hst_sim::sweep::merge_shards(&args.out, &args.shards).map_err(|e| with_flags(e, "SPEC"))?;
-    let figures = hst_report::sweep_figures::write_sweep_figures(&args.out, &runs, &summary)?;
+        hst_sim::sweep::merge_shards(&args.out, &args.shards, Some(&draw_figures(&figures)))
+            .map_err(|e| with_flags(e, "SPEC"))?;
     out!("{}", summary.table());
     out!(
         "merged {} shards ({} runs) into {}: runs.csv, summary.json and {} figure files\n",
         args.shards.len(),
-        runs.rows.len(),
+        runs.rows(),
         args.out.display(),
-        figures.len()
+        figures.load(Ordering::Relaxed)
     );
     Ok(())
 }

@@ -39,6 +39,7 @@ fn campaign(sweep: &Sweep, dir: &tempfile::TempDir) {
         shard: Shard::WHOLE,
         cancel: None,
         progress: None,
+        figures: None,
     };
     match run_sweep(sweep, &opts).expect("runs") {
         SweepOutcome::Complete { ran, .. } => assert_eq!(ran, RUNS),

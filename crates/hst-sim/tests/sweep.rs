@@ -6,9 +6,9 @@
 use hst_sim::metrics::MetricsAccumulator;
 use hst_sim::runner::run_with;
 use hst_sim::sweep::{
-    merge_shards, metric_values, run_sweep, Remedy, RunStatus, Shard, Sweep, SweepError,
-    SweepOptions, SweepOutcome, SweepRuns, BUILTIN_SWEEPS, CAMPAIGN_FILE, RUNS_FILE, SCENARIO_FILE,
-    SPEC_FILE, SUMMARY_FILE,
+    merge_shards, metric_values, read_campaign, run_sweep, Remedy, RowSource, RunRow, RunStatus,
+    Shard, Sweep, SweepError, SweepOptions, SweepOutcome, BUILTIN_SWEEPS, CAMPAIGN_FILE, RUNS_FILE,
+    SCENARIO_FILE, SPEC_FILE, SUMMARY_FILE,
 };
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -49,22 +49,37 @@ fn opts(out: &Path, resume: bool, shard: Shard) -> SweepOptions<'_> {
         shard,
         cancel: None,
         progress: None,
+        figures: None,
     }
 }
 
-fn complete(outcome: SweepOutcome) -> SweepRuns {
-    match outcome {
-        SweepOutcome::Complete { runs, .. } => runs,
-        other => panic!("not complete: {other:?}"),
-    }
+/// The rows of the finished campaign in `dir`.
+fn rows(dir: &Path) -> Vec<RunRow> {
+    let (_, runs, _) = read_campaign(dir).unwrap();
+    let mut rows = Vec::new();
+    runs.for_each_row(&mut |r| {
+        rows.push(r.clone());
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(rows.len() as u64, runs.rows());
+    rows
 }
 
-fn run_in(s: &Sweep, out: &Path, threads: usize) -> SweepRuns {
+fn complete(outcome: SweepOutcome) {
+    assert!(
+        matches!(outcome, SweepOutcome::Complete { .. }),
+        "not complete: {outcome:?}"
+    );
+}
+
+fn run_in(s: &Sweep, out: &Path, threads: usize) -> Vec<RunRow> {
     complete(
         pool(threads)
             .install(|| run_sweep(s, &opts(out, false, Shard::WHOLE)))
             .unwrap(),
-    )
+    );
+    rows(out)
 }
 
 fn read(dir: &Path, file: &str) -> Vec<u8> {
@@ -98,10 +113,10 @@ fn results_do_not_depend_on_the_thread_count() {
     let rb = run_in(&s, &b, 2);
     assert_eq!(ra, rb);
     assert_same_campaign(&a, &b);
-    assert_eq!(ra.rows.len(), 12);
-    assert!(ra.rows.iter().all(|r| r.status == RunStatus::Ok), "{ra:?}");
+    assert_eq!(ra.len(), 12);
+    assert!(ra.iter().all(|r| r.status == RunStatus::Ok), "{ra:?}");
     // every run has its own noise
-    let mut seeds: Vec<u64> = ra.rows.iter().map(|r| r.seed).collect();
+    let mut seeds: Vec<u64> = ra.iter().map(|r| r.seed).collect();
     seeds.sort();
     seeds.dedup();
     assert_eq!(seeds.len(), 12);
@@ -110,7 +125,10 @@ fn results_do_not_depend_on_the_thread_count() {
     assert!(header.starts_with(
         "index,seed,truth.scale.vehicle_mass_kg,truth.scale.pump_time_constant_s,sensors.pressure_noise_std_bar,controller.sample_time_s,status,omega_err_max_rad_s,"
     ), "{header}");
-    assert!(header.ends_with(",tau_u_err_rms_nm,error"), "{header}");
+    assert!(
+        header.ends_with(",tau_u_err_rms_nm,error,checksum"),
+        "{header}"
+    );
     let summary = String::from_utf8(read(&a, SUMMARY_FILE)).unwrap();
     for key in [
         "\"median\"",
@@ -210,9 +228,9 @@ omega_err_max_rad_s = 100.0
     );
     let dir = tempfile::tempdir().unwrap();
     let runs = run_in(&s, dir.path(), 2);
-    let status: Vec<RunStatus> = runs.rows.iter().map(|r| r.status).collect();
+    let status: Vec<RunStatus> = runs.iter().map(|r| r.status).collect();
     assert_eq!(status, [RunStatus::Ok, RunStatus::Diverged, RunStatus::Ok]);
-    let failed = &runs.rows[1];
+    let failed = &runs[1];
     assert!(failed.metrics.is_none());
     assert!(failed.error.contains("diverged"), "{}", failed.error);
     let csv = String::from_utf8(read(dir.path(), RUNS_FILE)).unwrap();
@@ -264,9 +282,13 @@ fn resume_after_an_interruption_gives_the_uninterrupted_campaign() {
         shard: Shard::WHOLE,
         cancel: Some(&cancel),
         progress: Some(&progress),
+        figures: None,
     };
     match pool(2).install(|| run_sweep(&s, &o)).unwrap() {
-        SweepOutcome::Interrupted { done, total } => {
+        SweepOutcome::Interrupted {
+            done: Some(done),
+            total,
+        } => {
             assert!((4..12).contains(&done), "{done}");
             assert_eq!(total, 12);
         }
@@ -312,18 +334,36 @@ fn resume_after_an_interruption_gives_the_uninterrupted_campaign() {
     let mut partial = format!("{}\n{}\n{}\n{}\n", lines[0], lines[6], lines[2], lines[10]);
     partial.push_str(&lines[8][..lines[8].len() / 2]);
     std::fs::write(c.join(RUNS_FILE), partial).unwrap();
+    // and the temporary files of a sort and of a summary it was writing
+    for stale in [".runs.csv.sort-99999-0", ".summary.json.tmp-99999"] {
+        std::fs::write(c.join(stale), "stale").unwrap();
+    }
     match run_sweep(&s, &opts(&c, true, Shard::WHOLE)).unwrap() {
         SweepOutcome::Complete { ran, .. } => assert_eq!(ran, 9),
         other => panic!("{other:?}"),
     }
     assert_same_campaign(&reference, &c);
+    let names = |d: &Path| {
+        let mut v: Vec<_> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(names(&c), names(&reference));
 
     // Resuming a finished campaign runs nothing and changes nothing.
-    match run_sweep(&s, &opts(&c, true, Shard::WHOLE)).unwrap() {
+    resume_runs_nothing(&s, &c);
+    assert_same_campaign(&reference, &c);
+}
+
+/// Resumes the campaign in `dir`, which must have nothing left to run.
+fn resume_runs_nothing(s: &Sweep, dir: &Path) {
+    match run_sweep(s, &opts(dir, true, Shard::WHOLE)).unwrap() {
         SweepOutcome::Complete { ran, .. } => assert_eq!(ran, 0),
         other => panic!("{other:?}"),
     }
-    assert_same_campaign(&reference, &c);
 }
 
 #[test]
@@ -365,21 +405,22 @@ fn shards_merged_are_the_unsharded_campaign() {
         .map(|k| {
             let d = dir.path().join(format!("shard{k}"));
             let shard = Shard { index: k, count: 3 };
-            let runs = complete(run_sweep(&s, &opts(&d, false, shard)).unwrap());
-            assert_eq!(runs.rows.len(), 4);
-            assert!(runs.rows.iter().all(|r| shard.contains(r.index)));
+            complete(run_sweep(&s, &opts(&d, false, shard)).unwrap());
+            let runs = rows(&d);
+            assert_eq!(runs.len(), 4);
+            assert!(runs.iter().all(|r| shard.contains(r.index)));
             d
         })
         .collect();
     // every shard is needed, once
-    let e = merge_shards(&dir.path().join("m1"), &shard_dirs[..2]).unwrap_err();
+    let e = merge_shards(&dir.path().join("m1"), &shard_dirs[..2], None).unwrap_err();
     assert!(e.is_input() && e.to_string().contains("3/3"), "{e}");
     let dup = [
         shard_dirs[0].clone(),
         shard_dirs[1].clone(),
         shard_dirs[0].clone(),
     ];
-    let e = merge_shards(&dir.path().join("m2"), &dup).unwrap_err();
+    let e = merge_shards(&dir.path().join("m2"), &dup, None).unwrap_err();
     assert!(e.is_input() && e.to_string().contains("1/3"), "{e}");
     // an incomplete shard is refused
     let cut = dir.path().join("cut");
@@ -393,6 +434,7 @@ fn shards_merged_are_the_unsharded_campaign() {
     let e = merge_shards(
         &dir.path().join("m3"),
         &[shard_dirs[0].clone(), shard_dirs[1].clone(), cut],
+        None,
     )
     .unwrap_err();
     assert!(
@@ -414,6 +456,7 @@ fn shards_merged_are_the_unsharded_campaign() {
     let e = merge_shards(
         &dir.path().join("m4"),
         &[shard_dirs[0].clone(), shard_dirs[1].clone(), foreign],
+        None,
     )
     .unwrap_err();
     assert!(
@@ -423,7 +466,7 @@ fn shards_merged_are_the_unsharded_campaign() {
 
     let merged = dir.path().join("merged");
     let reversed: Vec<PathBuf> = shard_dirs.iter().rev().cloned().collect();
-    merge_shards(&merged, &reversed).unwrap();
+    merge_shards(&merged, &reversed, None).unwrap();
     assert_same_campaign(&whole, &merged);
 }
 
@@ -551,18 +594,358 @@ fn a_spec_reached_by_another_path_is_the_same_campaign() {
     assert!(a.centre_toml().contains("vehicle_mass_kg = 0.9"));
     let out = dir.path().join("out");
     match run_sweep(&a, &opts(&out, false, Shard::WHOLE)).unwrap() {
-        SweepOutcome::Complete { runs, .. } => {
+        SweepOutcome::Complete { .. } => {
             // the invalid draws name the scenario as the spec writes it
-            let bad = runs.rows.iter().find(|r| r.status == RunStatus::Invalid);
+            let rows = rows(&out);
+            let bad = rows.iter().find(|r| r.status == RunStatus::Invalid);
             let bad = bad.expect("a negative noise draw among 8");
             assert!(bad.error.starts_with("light.toml: "), "{}", bad.error);
         }
         other => panic!("{other:?}"),
     }
     let before = read(&out, RUNS_FILE);
-    match run_sweep(&b, &opts(&out, true, Shard::WHOLE)).unwrap() {
-        SweepOutcome::Complete { ran, .. } => assert_eq!(ran, 0),
-        other => panic!("{other:?}"),
-    }
+    resume_runs_nothing(&b, &out);
     assert_eq!(read(&out, RUNS_FILE), before);
+}
+
+/// FNV-1a, 64 bit, as `docs/campaigns.md` defines the checksum of a row.
+fn fnv1a64(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// `dir/runs.csv` with field `field` of the row of run `index` set to
+/// `value`; with `resign`, its checksum recomputed as documented (an edit
+/// that knows the checksum), else left as it was.
+fn edit_row(dir: &Path, index: u64, field: usize, value: &str, resign: bool) {
+    let campaign: serde_json::Value = serde_json::from_slice(&read(dir, CAMPAIGN_FILE)).unwrap();
+    let key = format!(
+        "{},{}\n",
+        campaign["spec_fnv1a64"].as_str().unwrap(),
+        campaign["scenario_fnv1a64"].as_str().unwrap()
+    );
+    let text = String::from_utf8(read(dir, RUNS_FILE)).unwrap();
+    let lines: Vec<String> = text
+        .lines()
+        .map(|line| {
+            if !line.starts_with(&format!("{index},")) {
+                return line.to_string();
+            }
+            let (body, sum) = line.rsplit_once(',').unwrap();
+            let mut fields: Vec<&str> = body.split(',').collect();
+            assert_ne!(fields[field], value, "not an edit");
+            fields[field] = value;
+            let body = fields.join(",");
+            let sum = if resign {
+                fnv1a64(format!("{key}{body}").as_bytes())
+            } else {
+                sum.to_string()
+            };
+            format!("{body},{sum}")
+        })
+        .collect();
+    std::fs::write(dir.join(RUNS_FILE), lines.join("\n") + "\n").unwrap();
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+    }
+}
+
+/// A finished campaign and its two shards.
+fn campaign_and_shards(s: &Sweep, dir: &Path) -> (PathBuf, [PathBuf; 2]) {
+    let whole = dir.join("whole");
+    run_in(s, &whole, 2);
+    let shards = [1, 2].map(|k| {
+        let d = dir.join(format!("shard{k}"));
+        complete(run_sweep(s, &opts(&d, false, Shard { index: k, count: 2 })).unwrap());
+        d
+    });
+    (whole, shards)
+}
+
+fn assert_corrupt(e: SweepError, file: &Path, line: u64, needle: &str) {
+    match &e {
+        SweepError::Corrupt {
+            path,
+            line: l,
+            message,
+        } => assert!(
+            Path::new(path) == file && *l == line && message.contains(needle),
+            "{e}"
+        ),
+        _ => panic!("{e}"),
+    }
+}
+
+#[test]
+fn an_edited_row_is_refused_on_resume_and_on_merge() {
+    let s = sweep(MIXED);
+    let dir = tempfile::tempdir().unwrap();
+    let (whole, shards) = campaign_and_shards(&s, dir.path());
+    // run 3: line 5 of the campaign's runs.csv, line 3 of shard 2's
+    let metric = 3 + s.layout().keys.len();
+    let status = 2 + s.layout().keys.len();
+    let edits: [(&str, usize, &str, bool, &str); 6] = [
+        ("seed", 1, "12345", false, "does not match its checksum"),
+        (
+            "varied value",
+            2,
+            "1.25",
+            false,
+            "does not match its checksum",
+        ),
+        (
+            "metric",
+            metric,
+            "0.001",
+            false,
+            "does not match its checksum",
+        ),
+        (
+            "status",
+            status,
+            "failed",
+            false,
+            "does not match its checksum",
+        ),
+        // with a checksum that fits: what the plan recomputes
+        (
+            "seed",
+            1,
+            "12345",
+            true,
+            "the seed is 12345, but the campaign's plan gives",
+        ),
+        (
+            "varied value",
+            2,
+            "1.25",
+            true,
+            "`truth.scale.vehicle_mass_kg` is 1.25, but the campaign's plan gives",
+        ),
+    ];
+    for (n, (what, field, value, resign, needle)) in edits.into_iter().enumerate() {
+        let c = dir.path().join(format!("edit{n}"));
+        copy_dir(&whole, &c);
+        edit_row(&c, 3, field, value, resign);
+        let before = read(&c, RUNS_FILE);
+        let e = run_sweep(&s, &opts(&c, true, Shard::WHOLE)).unwrap_err();
+        assert_corrupt(e, &c.join(RUNS_FILE), 5, needle);
+        assert_eq!(
+            read(&c, RUNS_FILE),
+            before,
+            "{what}: the folder was changed"
+        );
+
+        let bad = dir.path().join(format!("shard-edit{n}"));
+        copy_dir(&shards[1], &bad);
+        edit_row(&bad, 3, field, value, resign);
+        let out = dir.path().join(format!("merged{n}"));
+        let e = merge_shards(&out, &[shards[0].clone(), bad.clone()], None).unwrap_err();
+        assert_corrupt(e, &bad.join(RUNS_FILE), 3, needle);
+        assert!(
+            !out.exists(),
+            "{what}: a merge that failed left {}",
+            out.display()
+        );
+    }
+    // a row of another campaign (another seed, the same layout) is refused
+    let other = sweep(&MIXED.replace("seed = 11", "seed = 12"));
+    let foreign = dir.path().join("foreign");
+    run_in(&other, &foreign, 2);
+    let c = dir.path().join("transplanted");
+    copy_dir(&whole, &c);
+    std::fs::write(c.join(RUNS_FILE), read(&foreign, RUNS_FILE)).unwrap();
+    let e = run_sweep(&s, &opts(&c, true, Shard::WHOLE)).unwrap_err();
+    assert_corrupt(e, &c.join(RUNS_FILE), 2, "from another campaign?");
+}
+
+#[test]
+fn a_seed_given_by_set_is_checked_on_its_scenario() {
+    // `set` gives sensors.seed: every run has that seed, but a run whose
+    // drawn scenario is invalid keeps the derived one
+    let s = Sweep::from_toml(
+        "scenario = \"paper\"\nruns = 12\nset = [\"duration_s=1.0\", \"sensors.seed=5\"]\n[vary]\n\"sensors.pressure_noise_std_bar\" = { normal = [0.05, 0.1] }\n",
+        "seeded",
+        None,
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("c");
+    let rows = run_in(&s, &out, 2);
+    let invalid = rows.iter().find(|r| r.status == RunStatus::Invalid);
+    let ok = rows.iter().find(|r| r.status == RunStatus::Ok).unwrap();
+    assert!(
+        invalid.is_some_and(|r| r.seed != 5) && ok.seed == 5,
+        "{rows:?}"
+    );
+    let before = read(&out, RUNS_FILE);
+    resume_runs_nothing(&s, &out);
+    assert_eq!(read(&out, RUNS_FILE), before);
+    edit_row(&out, ok.index, 1, "6", true);
+    let e = run_sweep(&s, &opts(&out, true, Shard::WHOLE)).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("the seed is 6, but the campaign's plan gives 5"),
+        "{e}"
+    );
+}
+
+/// Holds `dir` as another process would (the lock hst takes).
+fn hold(dir: &Path) -> std::fs::File {
+    let f = std::fs::File::open(dir).unwrap();
+    f.try_lock().unwrap();
+    f
+}
+
+#[test]
+fn a_folder_in_use_is_refused() {
+    let s = sweep(MIXED);
+    let dir = tempfile::tempdir().unwrap();
+    let (whole, shards) = campaign_and_shards(&s, dir.path());
+    let held = hold(&whole);
+    let before = read(&whole, RUNS_FILE);
+    let e = run_sweep(&s, &opts(&whole, true, Shard::WHOLE)).unwrap_err();
+    assert!(
+        e.is_input() && e.to_string().contains("is in use by another hst process"),
+        "{e}"
+    );
+    assert_eq!(read(&whole, RUNS_FILE), before);
+    drop(held);
+    complete(run_sweep(&s, &opts(&whole, true, Shard::WHOLE)).unwrap());
+    // merge reads its shards held shared: not while one is in use
+    let held = hold(&shards[1]);
+    let out = dir.path().join("merged");
+    let e = merge_shards(&out, &shards, None).unwrap_err();
+    assert!(
+        e.is_input() && e.to_string().contains("is in use by another hst process"),
+        "{e}"
+    );
+    assert!(!out.exists());
+    drop(held);
+    merge_shards(&out, &shards, None).unwrap();
+    assert_same_campaign(&whole, &out);
+}
+
+type BoxError = Box<dyn std::error::Error + Send + Sync>;
+
+#[test]
+fn a_merge_appears_in_whole_or_not_at_all() {
+    let s = sweep(MIXED);
+    let dir = tempfile::tempdir().unwrap();
+    let (whole, shards) = campaign_and_shards(&s, dir.path());
+    let out = dir.path().join("all").join("merged");
+    let names = |d: &Path| {
+        let mut v: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    // While the figures are drawn (the last step but summary.json), the
+    // folder is a temporary one beside `out`, and `out` is not there.
+    let seen = std::sync::Mutex::new(Vec::new());
+    let draw = |tmp: &Path, _: &dyn RowSource, _: &hst_sim::sweep::Summary| {
+        assert!(!out.exists());
+        assert_eq!(tmp.parent(), out.parent());
+        *seen.lock().unwrap() = names(tmp);
+        Err::<(), BoxError>("no figures today".into())
+    };
+    let e = merge_shards(&out, &shards, Some(&draw)).unwrap_err();
+    assert!(
+        matches!(&e, SweepError::Figures { dir, .. } if Path::new(dir) == out)
+            && e.to_string().contains("no figures today"),
+        "{e}"
+    );
+    assert_eq!(
+        *seen.lock().unwrap(),
+        [CAMPAIGN_FILE, RUNS_FILE, SCENARIO_FILE, SPEC_FILE]
+    );
+    assert!(!out.exists());
+    assert!(
+        names(out.parent().unwrap()).is_empty(),
+        "a temporary folder is left"
+    );
+    // an empty folder is taken; one that is not is refused, and left as it was
+    std::fs::create_dir_all(&out).unwrap();
+    let draw = |tmp: &Path, _: &dyn RowSource, _: &hst_sim::sweep::Summary| {
+        std::fs::write(tmp.join("figure.svg"), "<svg/>")?;
+        Ok::<(), BoxError>(())
+    };
+    merge_shards(&out, &shards, Some(&draw)).unwrap();
+    assert_same_campaign(&whole, &out);
+    assert!(out.join("figure.svg").exists());
+    let taken = dir.path().join("taken");
+    std::fs::create_dir(&taken).unwrap();
+    std::fs::write(taken.join("notes.txt"), "mine").unwrap();
+    let e = merge_shards(&taken, &shards, None).unwrap_err();
+    assert!(
+        e.is_input() && e.to_string().contains("is not empty"),
+        "{e}"
+    );
+    assert_eq!(names(&taken), ["notes.txt"]);
+}
+
+#[test]
+fn summary_json_is_written_after_the_figures_and_a_stop_there_resumes() {
+    let s = sweep(MIXED);
+    let dir = tempfile::tempdir().unwrap();
+    let reference = dir.path().join("reference");
+    run_in(&s, &reference, 2);
+    let out = dir.path().join("c");
+    let cancel = AtomicBool::new(false);
+    // Ctrl-C while the figures are drawn: they stop at their next row.
+    let draw = |d: &Path, rows: &dyn RowSource, _: &hst_sim::sweep::Summary| {
+        assert!(!d.join(SUMMARY_FILE).exists());
+        cancel.store(true, Ordering::SeqCst);
+        rows.for_each_row(&mut |_| Ok(()))?;
+        Ok::<(), BoxError>(())
+    };
+    let o = SweepOptions {
+        cancel: Some(&cancel),
+        figures: Some(&draw),
+        ..opts(&out, false, Shard::WHOLE)
+    };
+    assert_eq!(
+        pool(2).install(|| run_sweep(&s, &o)).unwrap(),
+        SweepOutcome::Interrupted {
+            done: Some(12),
+            total: 12
+        }
+    );
+    assert!(!out.join(SUMMARY_FILE).exists());
+    resume_runs_nothing(&s, &out);
+    assert_same_campaign(&reference, &out);
+}
+
+#[test]
+fn shards_of_a_scenario_file_with_an_integer_key_merge() {
+    // merge checks the rows on the folder's scenario.toml, not on the
+    // spec's scenario file (which the shard folders do not hold)
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("light.toml"),
+        "base = \"paper\"\nduration_s = 1.0\n[truth.scale]\nvehicle_mass_kg = 0.9\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("box.toml"),
+        "scenario = \"light.toml\"\ncontroller = \"pi-scheduled\"\nruns = 6\n[vary]\n\"sensors.encoder_counts_per_rev\" = { uniform = [1000, 5000] }\n",
+    )
+    .unwrap();
+    let s = Sweep::file(&dir.path().join("box.toml")).unwrap();
+    let (whole, shards) = campaign_and_shards(&s, dir.path());
+    std::fs::remove_file(dir.path().join("light.toml")).unwrap();
+    let out = dir.path().join("merged");
+    merge_shards(&out, &shards, None).unwrap();
+    assert_same_campaign(&whole, &out);
 }

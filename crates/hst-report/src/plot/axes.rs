@@ -11,12 +11,19 @@ use super::font::{AXIS_DESC_FONT_PX, FONT, TICK_FONT_PX};
 
 /// Finite min and max of `values`, or `None` if there is none.
 pub(crate) fn finite_bounds(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
-    values
-        .filter(|v| v.is_finite())
-        .fold(None, |acc, v| match acc {
-            None => Some((v, v)),
-            Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
-        })
+    values.fold(None, extend_bounds)
+}
+
+/// `bounds` (finite min and max so far) with `v` taken in if it is finite:
+/// [`finite_bounds`] one value at a time, for data read in passes.
+pub(crate) fn extend_bounds(bounds: Option<(f64, f64)>, v: f64) -> Option<(f64, f64)> {
+    if !v.is_finite() {
+        return bounds;
+    }
+    match bounds {
+        None => Some((v, v)),
+        Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
+    }
 }
 
 /// Time axis spanning all finite `times`; `0..1` when there is nothing to

@@ -74,6 +74,9 @@ pub enum FigureError {
         /// Why.
         message: String,
     },
+    /// The rows of a campaign could not be read for its figures.
+    #[error(transparent)]
+    Rows(#[from] hst_sim::sweep::SweepError),
 }
 
 /// What every figure has around its content: a name, a size and a title.

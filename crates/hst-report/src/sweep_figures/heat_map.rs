@@ -2,19 +2,20 @@
 //! keys, each key binned, a cell coloured by the worst value of the metric
 //! over its runs.
 
-use hst_sim::sweep::{AxisScale, KeyAxis, SweepRuns};
+use hst_sim::sweep::{AxisScale, Layout, RunRow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::{metric_column, sig, sweep_figure, Body, SweepFigure, HEATMAP_BINS};
-use crate::plot::axes::{finite_bounds, style_mesh, widen, Grid};
+use crate::plot::axes::{extend_bounds, finite_bounds, style_mesh, widen, Grid};
 use crate::plot::target::Target;
 
 /// A cell with a failed run.
 const FAILED_COLOR: RGBColor = RGBColor(70, 70, 70);
 
 /// One binned axis of a heat map.
-struct Binning {
+#[derive(Clone)]
+pub(super) struct Binning {
     name: String,
     /// Cells; a category axis has one per value.
     n: usize,
@@ -22,6 +23,7 @@ struct Binning {
 }
 
 /// How an axis is binned.
+#[derive(Clone)]
 enum BinKind {
     Categories(Vec<String>),
     Linear { lo: f64, hi: f64 },
@@ -46,37 +48,70 @@ pub(super) struct HeatMap {
     range: (f64, f64),
 }
 
-/// The bins of varied key `j`.
-fn binning(runs: &SweepRuns, j: usize, key: &KeyAxis) -> Binning {
-    let values = || {
-        runs.rows
-            .iter()
-            .filter_map(|r| r.values.get(j)?.parse::<f64>().ok())
-    };
-    let kind = match &key.scale {
-        AxisScale::Categories(labels) => BinKind::Categories(labels.clone()),
-        AxisScale::Log => match finite_bounds(values().filter(|v| *v > 0.0)) {
-            Some((lo, hi)) if hi > lo => BinKind::Log { lo, hi },
-            Some((lo, _)) => BinKind::Log {
-                lo: lo / 1.05,
-                hi: lo * 1.05,
-            },
-            None => BinKind::Linear { lo: 0.0, hi: 1.0 },
-        },
-        AxisScale::Linear => {
-            let (lo, hi) = finite_bounds(values()).unwrap_or((0.0, 1.0));
-            let (lo, hi) = widen(lo, hi);
-            BinKind::Linear { lo, hi }
+/// The first pass over the rows: the range of the values of each varied
+/// key (of the positive ones for a log-uniform key), for its bins.
+pub(super) struct AxisRanges {
+    log: Vec<bool>,
+    bounds: Vec<Option<(f64, f64)>>,
+}
+
+impl AxisRanges {
+    pub(super) fn new(layout: &Layout) -> Self {
+        AxisRanges {
+            log: layout
+                .keys
+                .iter()
+                .map(|k| k.scale == AxisScale::Log)
+                .collect(),
+            bounds: vec![None; layout.keys.len()],
         }
-    };
-    let n = match &kind {
-        BinKind::Categories(l) => l.len().max(1),
-        _ => HEATMAP_BINS,
-    };
-    Binning {
-        name: key.name.clone(),
-        n,
-        kind,
+    }
+
+    /// Takes a row in (of any status).
+    pub(super) fn add(&mut self, r: &RunRow) {
+        for ((log, bounds), text) in self.log.iter().zip(&mut self.bounds).zip(&r.values) {
+            if let Ok(v) = text.parse::<f64>() {
+                if !log || v > 0.0 {
+                    *bounds = extend_bounds(*bounds, v);
+                }
+            }
+        }
+    }
+
+    /// The bins of every varied key.
+    pub(super) fn binnings(self, layout: &Layout) -> Vec<Binning> {
+        layout
+            .keys
+            .iter()
+            .zip(self.bounds)
+            .map(|(key, bounds)| {
+                let kind = match &key.scale {
+                    AxisScale::Categories(labels) => BinKind::Categories(labels.clone()),
+                    AxisScale::Log => match bounds {
+                        Some((lo, hi)) if hi > lo => BinKind::Log { lo, hi },
+                        Some((lo, _)) => BinKind::Log {
+                            lo: lo / 1.05,
+                            hi: lo * 1.05,
+                        },
+                        None => BinKind::Linear { lo: 0.0, hi: 1.0 },
+                    },
+                    AxisScale::Linear => {
+                        let (lo, hi) = bounds.unwrap_or((0.0, 1.0));
+                        let (lo, hi) = widen(lo, hi);
+                        BinKind::Linear { lo, hi }
+                    }
+                };
+                let n = match &kind {
+                    BinKind::Categories(l) => l.len().max(1),
+                    _ => HEATMAP_BINS,
+                };
+                Binning {
+                    name: key.name.clone(),
+                    n,
+                    kind,
+                }
+            })
+            .collect()
     }
 }
 
@@ -136,62 +171,82 @@ impl Binning {
     }
 }
 
-/// The worst case of `metric` over each pair of varied keys.
-pub(super) fn heat_map(runs: &SweepRuns, metric: &str, stem: &'static str) -> SweepFigure {
-    let (j, colour_desc) = metric_column(metric);
-    let axes: Vec<Binning> = runs
-        .layout
-        .keys
-        .iter()
-        .enumerate()
-        .map(|(k, key)| binning(runs, k, key))
-        .collect();
-    let mut panels = Vec::new();
-    for x in 0..axes.len() {
-        for y in x + 1..axes.len() {
-            let (ax, ay) = (&axes[x], &axes[y]);
-            let mut cells = vec![(None::<f64>, false); ax.n * ay.n];
-            for r in &runs.rows {
-                let (Some(ix), Some(iy)) = (
-                    r.values.get(x).and_then(|v| ax.cell(v)),
-                    r.values.get(y).and_then(|v| ay.cell(v)),
-                ) else {
-                    continue;
-                };
-                let cell = &mut cells[iy * ax.n + ix];
-                match r.metrics.map(|m| m[j]).filter(|v| v.is_finite()) {
-                    Some(v) => cell.0 = Some(cell.0.map_or(v, |w: f64| w.max(v))),
-                    None => cell.1 = true,
-                }
+/// The second pass: the worst case of one metric in every cell of each
+/// pair of varied keys.
+pub(super) struct Cells {
+    metric: &'static str,
+    column: usize,
+    colour_desc: String,
+    axes: Vec<Binning>,
+    panels: Vec<HeatPanel>,
+}
+
+impl Cells {
+    /// The empty cells of `metric` over `axes`.
+    pub(super) fn new(axes: &[Binning], metric: &'static str) -> Self {
+        let (column, colour_desc) = metric_column(metric);
+        let mut panels = Vec::new();
+        for x in 0..axes.len() {
+            for y in x + 1..axes.len() {
+                let cells = vec![(None::<f64>, false); axes[x].n * axes[y].n];
+                panels.push(HeatPanel { x, y, cells });
             }
-            panels.push(HeatPanel { x, y, cells });
+        }
+        Cells {
+            metric,
+            column,
+            colour_desc,
+            axes: axes.to_vec(),
+            panels,
         }
     }
-    let range = finite_bounds(
-        panels
-            .iter()
-            .flat_map(|p| p.cells.iter().filter_map(|c| c.0)),
-    )
-    .map(|(lo, hi)| widen(lo, hi))
-    .unwrap_or((0.0, 1.0));
-    let log_colour = range.0 > 0.0 && range.1 / range.0 > 10.0;
-    let cols = (panels.len() as f64).sqrt().ceil().max(1.0) as u32;
-    let rows = (panels.len() as u32).div_ceil(cols).max(1);
-    sweep_figure(
-        stem,
-        format!(
-            "Worst case of {metric} over each pair of varied keys ({} runs; dark grey: a run failed)",
-            runs.rows.len()
-        ),
-        ((cols * 400 + 140).max(900), rows * 360 + 70),
-        Body::HeatMap(HeatMap {
-            colour_desc,
-            axes,
-            panels,
-            range,
-            log_colour,
-        }),
-    )
+
+    /// Takes a row in.
+    pub(super) fn add(&mut self, r: &RunRow) {
+        for p in &mut self.panels {
+            let (ax, ay) = (&self.axes[p.x], &self.axes[p.y]);
+            let (Some(ix), Some(iy)) = (
+                r.values.get(p.x).and_then(|v| ax.cell(v)),
+                r.values.get(p.y).and_then(|v| ay.cell(v)),
+            ) else {
+                continue;
+            };
+            let cell = &mut p.cells[iy * ax.n + ix];
+            match r.metrics.map(|m| m[self.column]).filter(|v| v.is_finite()) {
+                Some(v) => cell.0 = Some(cell.0.map_or(v, |w: f64| w.max(v))),
+                None => cell.1 = true,
+            }
+        }
+    }
+
+    /// The heat map of a campaign of `runs` runs.
+    pub(super) fn figure(self, stem: &'static str, runs: u64) -> SweepFigure {
+        let range = finite_bounds(
+            self.panels
+                .iter()
+                .flat_map(|p| p.cells.iter().filter_map(|c| c.0)),
+        )
+        .map(|(lo, hi)| widen(lo, hi))
+        .unwrap_or((0.0, 1.0));
+        let log_colour = range.0 > 0.0 && range.1 / range.0 > 10.0;
+        let cols = (self.panels.len() as f64).sqrt().ceil().max(1.0) as u32;
+        let rows = (self.panels.len() as u32).div_ceil(cols).max(1);
+        sweep_figure(
+            stem,
+            format!(
+                "Worst case of {} over each pair of varied keys ({runs} runs; dark grey: a run failed)",
+                self.metric
+            ),
+            ((cols * 400 + 140).max(900), rows * 360 + 70),
+            Body::HeatMap(HeatMap {
+                colour_desc: self.colour_desc,
+                axes: self.axes,
+                panels: self.panels,
+                range,
+                log_colour,
+            }),
+        )
+    }
 }
 
 /// Viridis, sampled at nine points and interpolated linearly.

@@ -1,6 +1,6 @@
 //! The histograms of a campaign: six panels, one per [`HISTOGRAM_METRICS`].
 
-use hst_sim::sweep::{Summary, SweepRuns};
+use hst_sim::sweep::{Layout, RunRow, Summary};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -8,7 +8,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use super::{
     metric_column, sig, sweep_figure, Body, SweepFigure, HISTOGRAM_METRICS, HISTOGRAM_STEM,
 };
-use crate::plot::axes::{finite_bounds, style_mesh, widen, Grid};
+use crate::plot::axes::{extend_bounds, style_mesh, widen, Grid};
 use crate::plot::font::FONT;
 use crate::plot::style::{BLUE, VERMILLION};
 use crate::plot::target::Target;
@@ -26,86 +26,135 @@ pub(super) struct Histogram {
     bound: Option<f64>,
 }
 
-/// The histograms of [`HISTOGRAM_METRICS`], with their bounds and quantiles.
-pub(super) fn histograms(runs: &SweepRuns, summary: &Summary) -> SweepFigure {
-    let panels = HISTOGRAM_METRICS
-        .iter()
-        .map(|name| {
-            let (j, x_desc) = metric_column(name);
-            let values: Vec<f64> = runs
-                .rows
-                .iter()
-                .filter_map(|r| r.metrics.map(|m| m[j]))
-                .filter(|v| v.is_finite())
-                .collect();
-            let bound = runs
-                .layout
-                .bounds
-                .iter()
-                .find(|(m, _)| m == name)
-                .map(|(_, b)| *b);
-            let stats = summary
-                .metrics
-                .0
-                .iter()
-                .find(|(m, _)| m == name)
-                .and_then(|(_, s)| s.as_ref());
-            let mut caption = match stats {
-                Some(s) => format!("median {}, p95 {}", sig(s.median), sig(s.p95)),
-                None => String::new(),
-            };
-            let (mut lo, mut hi) = finite_bounds(values.iter().copied()).unwrap_or((0.0, 1.0));
-            // Show the bound when it is near the data (within one more span).
-            let bound = bound.filter(|b| b.is_finite());
-            let shown = bound.filter(|b| {
-                let span = (hi - lo).max(hi.abs() * 0.1).max(1e-12);
-                *b >= lo - span && *b <= hi + span
-            });
-            if let Some(b) = bound {
-                let k = summary
+/// The first pass over the rows: per panel of [`HISTOGRAM_METRICS`] the
+/// number and the range of the finite values.
+pub(super) struct Ranges {
+    columns: Vec<usize>,
+    seen: Vec<(usize, Option<(f64, f64)>)>,
+}
+
+impl Ranges {
+    pub(super) fn new() -> Self {
+        Ranges {
+            columns: HISTOGRAM_METRICS.map(|m| metric_column(m).0).to_vec(),
+            seen: vec![(0, None); HISTOGRAM_METRICS.len()],
+        }
+    }
+
+    /// Takes a row in.
+    pub(super) fn add(&mut self, r: &RunRow) {
+        let Some(m) = &r.metrics else {
+            return;
+        };
+        for (&j, (n, bounds)) in self.columns.iter().zip(&mut self.seen) {
+            if m[j].is_finite() {
+                *n += 1;
+                *bounds = extend_bounds(*bounds, m[j]);
+            }
+        }
+    }
+
+    /// The panels, their bins empty, with their bounds and quantiles.
+    pub(super) fn bins(self, layout: &Layout, summary: &Summary) -> Bins {
+        let panels = HISTOGRAM_METRICS
+            .iter()
+            .zip(self.seen)
+            .map(|(name, (n_values, range))| {
+                let x_desc = metric_column(name).1;
+                let bound = layout
                     .bounds
+                    .iter()
+                    .find(|(m, _)| m == name)
+                    .map(|(_, b)| *b);
+                let stats = summary
+                    .metrics
                     .0
                     .iter()
                     .find(|(m, _)| m == name)
-                    .and_then(|(_, s)| s.fraction);
-                caption.push_str(&format!(
-                    "; {} ≤ {}",
-                    k.map(|f| format!("{:.1} %", 100.0 * f))
-                        .unwrap_or_else(|| "-".into()),
-                    sig(b)
-                ));
+                    .and_then(|(_, s)| s.as_ref());
+                let mut caption = match stats {
+                    Some(s) => format!("median {}, p95 {}", sig(s.median), sig(s.p95)),
+                    None => String::new(),
+                };
+                let (mut lo, mut hi) = range.unwrap_or((0.0, 1.0));
+                // Show the bound when it is near the data (within one more span).
+                let bound = bound.filter(|b| b.is_finite());
+                let shown = bound.filter(|b| {
+                    let span = (hi - lo).max(hi.abs() * 0.1).max(1e-12);
+                    *b >= lo - span && *b <= hi + span
+                });
+                if let Some(b) = bound {
+                    let k = summary
+                        .bounds
+                        .0
+                        .iter()
+                        .find(|(m, _)| m == name)
+                        .and_then(|(_, s)| s.fraction);
+                    caption.push_str(&format!(
+                        "; {} ≤ {}",
+                        k.map(|f| format!("{:.1} %", 100.0 * f))
+                            .unwrap_or_else(|| "-".into()),
+                        sig(b)
+                    ));
+                }
+                if let Some(b) = shown {
+                    lo = lo.min(b);
+                    hi = hi.max(b);
+                }
+                let (lo, hi) = widen(lo, hi);
+                let n_bins = ((n_values as f64).sqrt().ceil() as usize).clamp(5, 40);
+                Histogram {
+                    caption,
+                    x_desc,
+                    lo,
+                    hi,
+                    counts: vec![0u64; n_bins],
+                    bound: shown,
+                }
+            })
+            .collect();
+        Bins {
+            columns: self.columns,
+            panels,
+        }
+    }
+}
+
+/// The second pass: the panels' bins counted.
+pub(super) struct Bins {
+    columns: Vec<usize>,
+    panels: Vec<Histogram>,
+}
+
+impl Bins {
+    /// Counts a row.
+    pub(super) fn add(&mut self, r: &RunRow) {
+        let Some(m) = &r.metrics else {
+            return;
+        };
+        for (&j, h) in self.columns.iter().zip(&mut self.panels) {
+            let v = m[j];
+            if v.is_finite() {
+                let n_bins = h.counts.len();
+                let w = (h.hi - h.lo) / n_bins as f64;
+                let i = (((v - h.lo) / w).floor().max(0.0) as usize).min(n_bins - 1);
+                h.counts[i] += 1;
             }
-            if let Some(b) = shown {
-                lo = lo.min(b);
-                hi = hi.max(b);
-            }
-            let (lo, hi) = widen(lo, hi);
-            let n_bins = ((values.len() as f64).sqrt().ceil() as usize).clamp(5, 40);
-            let mut counts = vec![0u64; n_bins];
-            let w = (hi - lo) / n_bins as f64;
-            for v in &values {
-                let i = (((v - lo) / w).floor().max(0.0) as usize).min(n_bins - 1);
-                counts[i] += 1;
-            }
-            Histogram {
-                caption,
-                x_desc,
-                lo,
-                hi,
-                counts,
-                bound: shown,
-            }
-        })
-        .collect();
-    sweep_figure(
-        HISTOGRAM_STEM,
-        format!(
-            "hst sweep: {} runs, {} ok, {} failed; distributions over the ok runs",
-            summary.runs, summary.ok, summary.failed
-        ),
-        HIST_SIZE_PX,
-        Body::Histograms(panels),
-    )
+        }
+    }
+
+    /// The figure of the histograms.
+    pub(super) fn figure(self, summary: &Summary) -> SweepFigure {
+        sweep_figure(
+            HISTOGRAM_STEM,
+            format!(
+                "hst sweep: {} runs, {} ok, {} failed; distributions over the ok runs",
+                summary.runs, summary.ok, summary.failed
+            ),
+            HIST_SIZE_PX,
+            Body::Histograms(self.panels),
+        )
+    }
 }
 
 /// The panels in two rows of three.

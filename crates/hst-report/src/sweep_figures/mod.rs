@@ -5,8 +5,11 @@
 //! | `sweep_histograms` | six panels: the distribution over the `ok` runs of max \|e_ω\|, max \|e_Δp\|, IAE_ω, IAE_Δp and the chattering of u_P and u_M, with the spec's bound as a dashed line where it has one and the median and p95 in the caption |
 //! | `sweep_worst_omega_err_max_rad_s`, `sweep_worst_dp_err_max_bar` | one heat map per pair of varied keys: each key binned (a grid key by its values, a log-uniform key in 10 logarithmic bins, any other in 10 linear bins over the values drawn), the colour of a cell the worst (largest) value of the metric over the runs in it, on one colour bar per figure; a cell with a failed run is dark grey, a cell without runs white. Only with two or more varied keys |
 //!
-//! Both are drawn from the rows of `runs.csv` ([`SweepRuns`]), so a merged
-//! campaign gets the same figures as an unsharded one, byte for byte.
+//! Both are drawn from the rows of `runs.csv` ([`RowSource`]: in memory or
+//! a finished file), so a merged campaign gets the same figures as an
+//! unsharded one, byte for byte. The rows are read twice (the ranges, then
+//! the bins and cells), never held, so the figures of a campaign of any
+//! size take the same memory.
 //! Empty, constant or all-failed data give valid figures, never a panic.
 //! Rendering and files through [`crate::plot`]: in memory, bundled font,
 //! written atomically. Axis and colour-bar descriptions name each metric as
@@ -15,7 +18,7 @@
 use std::path::{Path, PathBuf};
 
 use hst_sim::metrics::METRIC_TABLE;
-use hst_sim::sweep::{metric_index, Summary, SweepRuns};
+use hst_sim::sweep::{metric_index, RowSource, Summary, SweepError};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -56,18 +59,18 @@ pub const HEATMAP_BINS: usize = 10;
 /// then SVG per figure.
 pub fn write_sweep_figures(
     dir: &Path,
-    runs: &SweepRuns,
+    runs: &dyn RowSource,
     summary: &Summary,
 ) -> Result<Vec<PathBuf>, FigureError> {
-    write_figures(dir, &figures(runs, summary))
+    write_figures(dir, &figures(runs, summary)?)
 }
 
 /// The same figures as SVG markup, `(stem, svg)`, without writing files.
 pub fn sweep_figures_svg(
-    runs: &SweepRuns,
+    runs: &dyn RowSource,
     summary: &Summary,
 ) -> Result<Vec<(&'static str, String)>, FigureError> {
-    figures_svg(&figures(runs, summary))
+    figures_svg(&figures(runs, summary)?)
 }
 
 /// What a figure shows.
@@ -107,14 +110,41 @@ impl Content for Body {
     }
 }
 
-fn figures(runs: &SweepRuns, summary: &Summary) -> Vec<SweepFigure> {
-    let mut figs = vec![histogram::histograms(runs, summary)];
-    if runs.layout.keys.len() >= 2 {
-        for (metric, stem) in HEATMAP_METRICS.iter().zip(HEATMAP_STEMS) {
-            figs.push(heat_map::heat_map(runs, metric, stem));
+/// The figures of `runs`, of which `summary` is the summary.
+fn figures(runs: &dyn RowSource, summary: &Summary) -> Result<Vec<SweepFigure>, SweepError> {
+    let layout = runs.layout();
+    let maps = layout.keys.len() >= 2;
+    // First pass: the ranges of the histograms and of the heat maps' axes.
+    let mut ranges = histogram::Ranges::new();
+    let mut axes = heat_map::AxisRanges::new(layout);
+    runs.for_each_row(&mut |r| {
+        ranges.add(r);
+        if maps {
+            axes.add(r);
         }
+        Ok(())
+    })?;
+    // Second pass: the bins and the cells.
+    let mut bins = ranges.bins(layout, summary);
+    let axes = axes.binnings(layout);
+    let mut cells: Vec<heat_map::Cells> = if maps {
+        HEATMAP_METRICS
+            .iter()
+            .map(|m| heat_map::Cells::new(&axes, m))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    runs.for_each_row(&mut |r| {
+        bins.add(r);
+        cells.iter_mut().for_each(|c| c.add(r));
+        Ok(())
+    })?;
+    let mut figs = vec![bins.figure(summary)];
+    for (c, stem) in cells.into_iter().zip(HEATMAP_STEMS) {
+        figs.push(c.figure(stem, summary.runs));
     }
-    figs
+    Ok(figs)
 }
 
 /// The column of metric `name` in the rows of `runs.csv` and its axis
@@ -145,7 +175,7 @@ fn sig(v: f64) -> String {
 mod tests {
     use super::*;
     use crate::plot::files::tests::file_names as names;
-    use hst_sim::sweep::{AxisScale, KeyAxis, Layout, RunRow, RunStatus, N_METRICS};
+    use hst_sim::sweep::{AxisScale, KeyAxis, Layout, RunRow, RunStatus, SweepRuns, N_METRICS};
 
     fn runs(keys: Vec<KeyAxis>, n: usize, with_failed: bool) -> SweepRuns {
         let rows = (0..n)
@@ -220,7 +250,7 @@ mod tests {
     fn writes_histograms_and_a_heat_map_per_metric() {
         let dir = tempfile::tempdir().unwrap();
         let r = runs(keys(3), 300, true);
-        let paths = write_sweep_figures(dir.path(), &r, &Summary::of(&r)).unwrap();
+        let paths = write_sweep_figures(dir.path(), &r, &Summary::of(&r).unwrap()).unwrap();
         assert_eq!(
             names(&paths),
             [
@@ -250,7 +280,7 @@ mod tests {
         }
         // the same rows give the same bytes
         let again = tempfile::tempdir().unwrap();
-        write_sweep_figures(again.path(), &r, &Summary::of(&r)).unwrap();
+        write_sweep_figures(again.path(), &r, &Summary::of(&r).unwrap()).unwrap();
         for p in &paths {
             let name = p.file_name().unwrap();
             assert_eq!(
@@ -264,7 +294,7 @@ mod tests {
     fn one_varied_key_gives_no_heat_map_and_degenerate_data_no_panic() {
         let dir = tempfile::tempdir().unwrap();
         let r = runs(keys(1), 50, false);
-        let paths = write_sweep_figures(dir.path(), &r, &Summary::of(&r)).unwrap();
+        let paths = write_sweep_figures(dir.path(), &r, &Summary::of(&r).unwrap()).unwrap();
         assert_eq!(
             names(&paths),
             ["sweep_histograms.png", "sweep_histograms.svg"]
@@ -281,7 +311,7 @@ mod tests {
             runs(keys(0), 10, false),
         ] {
             let d = tempfile::tempdir().unwrap();
-            write_sweep_figures(d.path(), &r, &Summary::of(&r)).unwrap();
+            write_sweep_figures(d.path(), &r, &Summary::of(&r).unwrap()).unwrap();
         }
         // constant values
         let mut constant = runs(keys(3), 20, false);
@@ -290,7 +320,7 @@ mod tests {
             row.metrics = Some([0.0; N_METRICS]);
         }
         let d = tempfile::tempdir().unwrap();
-        write_sweep_figures(d.path(), &constant, &Summary::of(&constant)).unwrap();
+        write_sweep_figures(d.path(), &constant, &Summary::of(&constant).unwrap()).unwrap();
     }
 
     #[test]
@@ -309,8 +339,8 @@ mod tests {
     fn svg_strings_are_the_files_contents() {
         let dir = tempfile::tempdir().unwrap();
         let r = runs(keys(2), 40, true);
-        let paths = write_sweep_figures(dir.path(), &r, &Summary::of(&r)).unwrap();
-        let svgs = sweep_figures_svg(&r, &Summary::of(&r)).unwrap();
+        let paths = write_sweep_figures(dir.path(), &r, &Summary::of(&r).unwrap()).unwrap();
+        let svgs = sweep_figures_svg(&r, &Summary::of(&r).unwrap()).unwrap();
         let stems: Vec<&str> = svgs.iter().map(|(stem, _)| *stem).collect();
         assert_eq!(stems, [HISTOGRAM_STEM, HEATMAP_STEMS[0], HEATMAP_STEMS[1]]);
         for ((_, svg), path) in svgs.iter().zip(paths.iter().skip(1).step_by(2)) {

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use super::plan::{Key, Plan};
 use super::runs_csv::value_text;
 use super::{
-    builtin_sweep, metric_index, Layout, RunInputs, SweepError, SweepSpec, Variation,
+    builtin_sweep, metric_index, Layout, RunInputs, RunRow, SweepError, SweepSpec, Variation,
     BUILTIN_SWEEPS, METRIC_NAMES,
 };
 use crate::scenario::{ControllerKind, Scenario, ScenarioError, ScenarioSource, BUILTIN};
@@ -27,6 +27,8 @@ pub struct Sweep {
     layout: Layout,
     source: ScenarioSource,
     plan: Plan,
+    /// Whether `set` or `[vary]` give `sensors.seed` (or all of `sensors`).
+    seed_given: bool,
     centre_toml: String,
 }
 
@@ -69,11 +71,30 @@ impl Sweep {
     /// Parses and validates a spec; `dir` is where a scenario file is looked up.
     pub fn from_toml(text: &str, name: &str, dir: Option<&Path>) -> Result<Self, SweepError> {
         let spec = SweepSpec::from_toml(text, name)?;
-        let err = |message: String| SweepError::Spec {
-            source_name: name.to_string(),
-            message,
-        };
-        let source = resolve_scenario(&spec, dir).map_err(err)?;
+        let source = resolve_scenario(&spec, dir).map_err(|m| spec_err(name, m))?;
+        Self::with_source(text, name, spec, source)
+    }
+
+    /// The campaign of a folder: its spec text (`name` for errors) on its
+    /// `scenario.toml`, which holds the resolved scenario (tuned gains
+    /// included). The plan is the one the campaign was run with, so its
+    /// rows can be checked where the spec's own scenario file is not at
+    /// hand (merge).
+    pub(super) fn from_folder(text: &str, name: &str, scenario: &str) -> Result<Self, SweepError> {
+        let spec = SweepSpec::from_toml(text, name)?;
+        let source = ScenarioSource::from_toml(scenario, &spec.scenario, None)
+            .map_err(|e| spec_err(name, format!("`scenario`: {e}")))?;
+        Self::with_source(text, name, spec, source)
+    }
+
+    /// The spec checked against its resolved scenario.
+    fn with_source(
+        text: &str,
+        name: &str,
+        spec: SweepSpec,
+        source: ScenarioSource,
+    ) -> Result<Self, SweepError> {
+        let err = |message: String| spec_err(name, message);
         check_fixed(&spec, &source).map_err(err)?;
         let keys = check_keys(&spec, &source).map_err(err)?;
         let plan = Plan::new(spec.seed, keys, spec.runs.unwrap_or(1));
@@ -83,6 +104,13 @@ impl Sweep {
                 plan.total
             )));
         }
+        let gives_seed = |key: &str| key == "sensors" || key == "sensors.seed";
+        let seed_given = spec
+            .set
+            .iter()
+            .filter_map(|o| o.split_once('='))
+            .any(|(k, _)| gives_seed(k.trim()))
+            || spec.vary.0.iter().any(|(k, _)| gives_seed(k));
         let mut sweep = Sweep {
             name: name.to_string(),
             text: text.to_string(),
@@ -90,6 +118,7 @@ impl Sweep {
             spec,
             source,
             plan,
+            seed_given,
             centre_toml: String::new(),
         };
         sweep.centre_toml = sweep.centre_scenario().map_err(err)?;
@@ -208,10 +237,49 @@ impl Sweep {
         self.scenario_for(&self.run_inputs(index))
     }
 
+    /// Whether `row` has the seed and the varied values that the plan gives
+    /// run `row.index` (what can be recomputed without running it); why
+    /// not if it has not.
+    pub(super) fn check_row(&self, row: &RunRow) -> Result<(), String> {
+        let inputs = self.run_inputs(row.index);
+        for ((key, value), text) in self.plan.keys.iter().zip(&inputs.values).zip(&row.values) {
+            let planned = value_text(value);
+            if *text != planned {
+                return Err(format!(
+                    "run {}: `{}` is {text}, but the campaign's plan gives {planned} (edited?)",
+                    row.index, key.name
+                ));
+            }
+        }
+        // The scenario's seed is the derived one unless `set` or `[vary]`
+        // give it; a run whose scenario is invalid has the derived one.
+        let seed = if self.seed_given {
+            self.scenario_for(&inputs)
+                .map_or(inputs.sensors_seed, |sc| sc.sensors.seed)
+        } else {
+            inputs.sensors_seed
+        };
+        if row.seed != seed {
+            return Err(format!(
+                "run {}: the seed is {}, but the campaign's plan gives {seed} (edited?)",
+                row.index, row.seed
+            ));
+        }
+        Ok(())
+    }
+
     /// The scenario of a run with these inputs.
     pub(super) fn scenario_for(&self, inputs: &RunInputs) -> Result<Scenario, ScenarioError> {
         self.source
             .build(&self.overrides(inputs.sensors_seed, &inputs.values))
+    }
+}
+
+/// A [`SweepError::Spec`] of the spec `name`.
+fn spec_err(name: &str, message: String) -> SweepError {
+    SweepError::Spec {
+        source_name: name.to_string(),
+        message,
     }
 }
 

@@ -23,25 +23,34 @@
 //! | `campaign.rs` | [`Sweep`]: the spec with its scenario resolved and every key checked |
 //! | `plan.rs` | run index → seed → draws and grid point; the [`Layout`] of the columns |
 //! | `shard.rs` | [`Shard`]: a slice of the run indices |
-//! | `runs_csv.rs` | the rows of `runs.csv`: [`RunRow`], written and read back |
-//! | `store.rs` | the output folder: file names, `campaign.json`, what resume checks |
+//! | `runs_csv.rs` | the rows of `runs.csv`: [`RunRow`], written and read back (checksums), [`RowSource`], [`RunsFile`] |
+//! | `sort.rs` | rows in index order in bounded memory (sort, merge of sorted files) |
+//! | `store.rs` | the output folder: file names, the lock, `campaign.json`, what resume and merge check, merge's folder written in whole |
 //! | `executor.rs` | [`Sweep::run_one`], [`run_sweep`], [`merge_shards`] |
-//! | `summary.rs` | [`Summary`] (`summary.json`) and the terminal table |
+//! | `summary.rs` | [`Summary`] (`summary.json`, exact quantiles in a few passes) and the terminal table |
+//!
+//! Nothing here holds all the runs of a campaign in memory: the runs still
+//! to do are read lazily from the sorted `runs.csv`, sorting goes through
+//! temporary files, and the summary and the figures read the rows pass by
+//! pass. Memory does not grow with the number of runs.
 
 mod campaign;
 mod executor;
 mod plan;
 mod runs_csv;
 mod shard;
+mod sort;
 mod spec;
 mod store;
 mod summary;
 
 pub use crate::metrics::{metric_values, METRIC_NAMES, N_METRICS};
 pub use campaign::{Sweep, MAX_RUNS};
-pub use executor::{merge_shards, run_sweep, SweepOptions, SweepOutcome, SweepProgress};
+pub use executor::{
+    merge_shards, run_sweep, DrawFigures, SweepOptions, SweepOutcome, SweepProgress,
+};
 pub use plan::{run_seed, splitmix64, AxisScale, KeyAxis, Layout, RunInputs};
-pub use runs_csv::{float_text, RunRow, RunStatus, SweepRuns};
+pub use runs_csv::{float_text, RowSource, RunRow, RunStatus, RunsFile, SweepRuns};
 pub use shard::Shard;
 pub use spec::{builtin_sweep, SweepSpec, Variation, Vary, BUILTIN_SWEEPS};
 pub use store::{read_campaign, CAMPAIGN_FILE, RUNS_FILE, SCENARIO_FILE, SPEC_FILE, SUMMARY_FILE};
@@ -89,8 +98,8 @@ pub enum SweepError {
         #[source]
         source: io::Error,
     },
-    /// A file of the campaign is damaged (not a partial last line: that is
-    /// discarded on resume).
+    /// A file of the campaign is damaged or edited (not a partial last
+    /// line: that is discarded on resume).
     #[error("{path}, line {line}: {message}")]
     Corrupt {
         /// The file.
@@ -100,6 +109,20 @@ pub enum SweepError {
         /// What is wrong.
         message: String,
     },
+    /// The figures of a finished campaign could not be drawn (the
+    /// [`DrawFigures`] given failed).
+    #[error("{dir}: cannot draw the figures: {source}")]
+    Figures {
+        /// The campaign's folder.
+        dir: String,
+        /// What the drawing said.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    /// The cancel flag was set while the rows were read: [`run_sweep`]
+    /// reports it as [`SweepOutcome::Interrupted`].
+    #[error("cancelled")]
+    Cancelled,
 }
 
 impl SweepError {
@@ -141,6 +164,17 @@ impl fmt::Display for Remedy {
 
 fn remedy_text(remedy: &Option<Remedy>) -> String {
     remedy.map(|r| format!("; {r}")).unwrap_or_default()
+}
+
+/// FNV-1a, 64 bit, of the parts one after the other, as 16 lower-case hex
+/// digits: to tell texts apart and to catch edits, not against an adversary.
+fn fnv1a64(parts: &[&[u8]]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in parts.iter().flat_map(|p| p.iter()) {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
 }
 
 /// An [`SweepError::Io`] naming `path`, for `map_err`.

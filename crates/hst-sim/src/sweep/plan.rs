@@ -214,6 +214,7 @@ impl Layout {
         h.push("status".into());
         h.extend(METRIC_NAMES.iter().map(|m| m.to_string()));
         h.push("error".into());
+        h.push("checksum".into());
         h
     }
 }

@@ -1,12 +1,16 @@
 //! The rows of `runs.csv` ([`RunRow`]): one per run, how they are written
-//! (one complete line each, floats in their shortest round-trip form) and
-//! read back with every check resume and merge rely on. The columns are
-//! described in `docs/campaigns.md`.
+//! (one complete line each, floats in their shortest round-trip form, a
+//! checksum at the end) and read back, streaming, with every check of a
+//! single row ([`RowFormat`], [`RowReader`]). [`RowSource`] is what the
+//! summary and the figures read: the rows in memory ([`SweepRuns`]) or a
+//! finished file ([`RunsFile`]), never all of a file at once. The columns
+//! are described in `docs/campaigns.md`.
 
-use std::fs;
-use std::path::Path;
+use std::fs::File;
+use std::io::{self, BufReader, Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
 
-use super::{io_err, Layout, Shard, SweepError, METRIC_NAMES, N_METRICS};
+use super::{fnv1a64, io_err, Layout, SweepError, METRIC_NAMES, N_METRICS};
 
 /// How a run ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -63,6 +67,7 @@ pub struct RunRow {
 }
 
 impl RunRow {
+    /// The fields of its line but the checksum.
     fn fields(&self) -> Vec<String> {
         let mut f = Vec::with_capacity(self.values.len() + N_METRICS + 4);
         f.push(self.index.to_string());
@@ -76,58 +81,94 @@ impl RunRow {
         f.push(one_line(&self.error));
         f
     }
-
-    /// The line of `runs.csv`, with its newline.
-    pub fn csv_line(&self) -> Vec<u8> {
-        csv_line(&self.fields())
-    }
-
-    /// Parses a record of `runs.csv` laid out as `layout`.
-    fn parse(rec: &csv::StringRecord, layout: &Layout) -> Result<Self, String> {
-        let nk = layout.keys.len();
-        let expected = nk + N_METRICS + 4;
-        if rec.len() != expected {
-            return Err(format!("{} fields, expected {expected}", rec.len()));
-        }
-        let index: u64 = rec[0]
-            .parse()
-            .map_err(|_| format!("index `{}` is not a run index", &rec[0]))?;
-        let seed: u64 = rec[1]
-            .parse()
-            .map_err(|_| format!("seed `{}` is not a seed", &rec[1]))?;
-        let values = (0..nk).map(|j| rec[2 + j].to_string()).collect();
-        let status = RunStatus::from_name(&rec[2 + nk])
-            .ok_or_else(|| format!("status `{}` is unknown", &rec[2 + nk]))?;
-        let metrics = if status == RunStatus::Ok {
-            let mut m = [0.0; N_METRICS];
-            for (j, v) in m.iter_mut().enumerate() {
-                let s = &rec[3 + nk + j];
-                *v = s
-                    .parse()
-                    .map_err(|_| format!("{} = `{s}` is not a number", METRIC_NAMES[j]))?;
-            }
-            Some(m)
-        } else {
-            None
-        };
-        Ok(RunRow {
-            index,
-            seed,
-            values,
-            status,
-            metrics,
-            error: rec[expected - 1].to_string(),
-        })
-    }
 }
 
-/// A finished campaign (or shard) as read back from `runs.csv`.
+/// The rows of a campaign (or shard) in index order, readable more than
+/// once: what [`super::Summary::of`] and the figures read, pass by pass,
+/// without holding the rows of a file in memory.
+pub trait RowSource {
+    /// The varied keys and the bounds.
+    fn layout(&self) -> &Layout;
+
+    /// Calls `f` with every row, in index order; stops at the first error
+    /// (of reading, or of `f`).
+    fn for_each_row(
+        &self,
+        f: &mut dyn FnMut(&RunRow) -> Result<(), SweepError>,
+    ) -> Result<(), SweepError>;
+}
+
+/// The rows of a campaign (or shard) in memory.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SweepRuns {
     /// Keys and bounds.
     pub layout: Layout,
     /// Every row, sorted by index.
     pub rows: Vec<RunRow>,
+}
+
+impl RowSource for SweepRuns {
+    fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    fn for_each_row(
+        &self,
+        f: &mut dyn FnMut(&RunRow) -> Result<(), SweepError>,
+    ) -> Result<(), SweepError> {
+        self.rows.iter().try_for_each(f)
+    }
+}
+
+/// A finished `runs.csv`: every row of its campaign (or shard) once, sorted
+/// by index, read from the disk on each pass.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunsFile {
+    path: PathBuf,
+    format: RowFormat,
+    rows: u64,
+}
+
+impl RunsFile {
+    /// A sorted file of `rows` rows that [`RowReader`] has checked.
+    pub(super) fn new(path: PathBuf, format: &RowFormat, rows: u64) -> Self {
+        RunsFile {
+            path,
+            format: format.clone(),
+            rows,
+        }
+    }
+
+    /// The file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Its rows.
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+
+    /// Its rows, read in order.
+    pub(super) fn reader(&self) -> Result<RowReader<'_>, SweepError> {
+        RowReader::open(&self.path, &self.format)
+    }
+}
+
+impl RowSource for RunsFile {
+    fn layout(&self) -> &Layout {
+        &self.format.layout
+    }
+
+    fn for_each_row(
+        &self,
+        f: &mut dyn FnMut(&RunRow) -> Result<(), SweepError>,
+    ) -> Result<(), SweepError> {
+        for placed in self.reader()? {
+            f(&placed?.1)?;
+        }
+        Ok(())
+    }
 }
 
 /// A float as `runs.csv` writes it: shortest round-trip form, in exponent
@@ -154,7 +195,8 @@ fn one_line(s: &str) -> String {
     s.replace(['\n', '\r'], " ")
 }
 
-fn csv_line(fields: &[String]) -> Vec<u8> {
+/// The fields as one CSV line, with its newline.
+fn csv_line<I: IntoIterator<Item = T>, T: AsRef<[u8]>>(fields: I) -> Vec<u8> {
     let mut w = csv::WriterBuilder::new()
         .terminator(csv::Terminator::Any(b'\n'))
         .from_writer(Vec::with_capacity(256));
@@ -163,108 +205,207 @@ fn csv_line(fields: &[String]) -> Vec<u8> {
     w.into_inner().unwrap_or_default()
 }
 
-/// `runs.csv` with `rows` in the given order: the header, one line each.
-pub(super) fn runs_bytes(layout: &Layout, rows: &[RunRow]) -> Vec<u8> {
-    let mut out = csv_line(&layout.header());
-    for r in rows {
-        out.extend(r.csv_line());
-    }
-    out
+/// A row placed in its file: the 1-based line it was read from, for errors.
+pub(super) type Placed = (u64, RunRow);
+
+/// How the rows of one campaign are written and read: the columns of its
+/// layout, and the campaign that the checksum of every row binds it to (so
+/// that neither an edited row nor a row of another campaign is taken).
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct RowFormat {
+    layout: Layout,
+    campaign: String,
 }
 
-/// The complete rows of a `runs.csv`, in the order of the file, and whether
-/// a partial last line was left out.
-pub(super) struct ReadRuns {
-    pub(super) rows: Vec<RunRow>,
-    pub(super) partial: bool,
-}
-
-/// Reads `runs.csv`: its header must be the layout's; rows must belong to
-/// the shard of a campaign of `total`; a duplicate index must repeat the
-/// same row (it is kept once).
-pub(super) fn read_runs(
-    path: &Path,
-    layout: &Layout,
-    shard: Shard,
-    total: u64,
-) -> Result<ReadRuns, SweepError> {
-    let bytes = fs::read(path).map_err(io_err("read", path))?;
-    let complete = bytes
-        .iter()
-        .rposition(|&b| b == b'\n')
-        .map(|p| p + 1)
-        .unwrap_or(0);
-    let corrupt = |line: u64, message: String| SweepError::Corrupt {
-        path: path.display().to_string(),
-        line,
-        message,
-    };
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .from_reader(&bytes[..complete]);
-    let mut records = reader.records();
-    let header: Vec<String> = match records.next() {
-        Some(Ok(h)) => h.iter().map(str::to_string).collect(),
-        Some(Err(e)) => return Err(corrupt(1, e.to_string())),
-        None => return Err(corrupt(1, "no header".into())),
-    };
-    if header != layout.header() {
-        return Err(corrupt(
-            1,
-            format!(
-                "the header is `{}`, expected `{}` (written by another spec or version?)",
-                header.join(","),
-                layout.header().join(",")
-            ),
-        ));
+impl RowFormat {
+    /// The rows of `layout` in the campaign named by `campaign` (the hashes
+    /// of its spec and scenario, as in `campaign.json`).
+    pub(super) fn new(layout: &Layout, campaign: String) -> Self {
+        RowFormat {
+            layout: layout.clone(),
+            campaign,
+        }
     }
-    let mut seen: Vec<Option<usize>> = vec![None; shard.len(total) as usize];
-    let mut rows: Vec<RunRow> = Vec::new();
-    for rec in records {
-        let rec = rec.map_err(|e| {
-            let line = e.position().map(|p| p.line()).unwrap_or(0);
-            corrupt(line, e.to_string())
-        })?;
-        let line = rec.position().map(|p| p.line()).unwrap_or(0);
-        let row = RunRow::parse(&rec, layout).map_err(|m| corrupt(line, m))?;
-        if row.index >= total || !shard.contains(row.index) {
-            return Err(corrupt(
-                line,
-                format!(
-                    "run {} is not in {} of a campaign of {total} runs",
-                    row.index,
-                    if shard == Shard::WHOLE {
-                        "the runs".to_string()
-                    } else {
-                        format!("shard {shard}")
-                    }
-                ),
+
+    /// The header line.
+    pub(super) fn header_line(&self) -> Vec<u8> {
+        csv_line(self.layout.header())
+    }
+
+    /// The checksum of a line's text before its checksum field (without
+    /// the comma): FNV-1a over the campaign, a newline and that text.
+    fn checksum(&self, body: &[u8]) -> String {
+        fnv1a64(&[self.campaign.as_bytes(), b"\n", body])
+    }
+
+    /// The row's line, its checksum last, with its newline.
+    pub(super) fn line(&self, row: &RunRow) -> Vec<u8> {
+        let mut line = csv_line(row.fields());
+        line.pop(); // the newline
+        let sum = self.checksum(&line);
+        line.push(b',');
+        line.extend_from_slice(sum.as_bytes());
+        line.push(b'\n');
+        line
+    }
+
+    /// Parses a record whose row starts at field `first`; its checksum must
+    /// match.
+    pub(super) fn parse(&self, rec: &csv::StringRecord, first: usize) -> Result<RunRow, String> {
+        let nk = self.layout.keys.len();
+        let expected = nk + N_METRICS + 5;
+        let f = |j: usize| &rec[first + j];
+        if rec.len() != first + expected {
+            return Err(format!(
+                "{} fields, expected {expected}",
+                rec.len() - first.min(rec.len())
             ));
         }
-        let slot = shard.slot(row.index);
-        match seen[slot] {
-            Some(i) if rows[i] == row => {}
-            Some(_) => {
-                return Err(corrupt(
-                    line,
-                    format!("run {} appears twice, with different results", row.index),
-                ))
+        let index: u64 = f(0)
+            .parse()
+            .map_err(|_| format!("index `{}` is not a run index", f(0)))?;
+        let body = csv_line(rec.iter().skip(first).take(expected - 1));
+        if self.checksum(&body[..body.len() - 1]) != f(expected - 1) {
+            return Err(format!(
+                "run {index}: the row does not match its checksum `{}` (edited, or from another campaign?)",
+                f(expected - 1)
+            ));
+        }
+        let seed: u64 = f(1)
+            .parse()
+            .map_err(|_| format!("seed `{}` is not a seed", f(1)))?;
+        let values = (0..nk).map(|j| f(2 + j).to_string()).collect();
+        let status = RunStatus::from_name(f(2 + nk))
+            .ok_or_else(|| format!("status `{}` is unknown", f(2 + nk)))?;
+        let metrics = if status == RunStatus::Ok {
+            let mut m = [0.0; N_METRICS];
+            for (j, v) in m.iter_mut().enumerate() {
+                let s = f(3 + nk + j);
+                *v = s
+                    .parse()
+                    .map_err(|_| format!("{} = `{s}` is not a number", METRIC_NAMES[j]))?;
             }
-            None => {
-                seen[slot] = Some(rows.len());
-                rows.push(row);
-            }
+            Some(m)
+        } else {
+            None
+        };
+        Ok(RunRow {
+            index,
+            seed,
+            values,
+            status,
+            metrics,
+            error: f(expected - 2).to_string(),
+        })
+    }
+}
+
+/// The complete lines of a file (up to its last newline) and its length.
+fn complete_len(file: &mut File) -> io::Result<(u64, u64)> {
+    let len = file.seek(SeekFrom::End(0))?;
+    let mut end = len;
+    let mut block = [0u8; 4096];
+    while end > 0 {
+        let start = end.saturating_sub(block.len() as u64);
+        let part = &mut block[..(end - start) as usize];
+        file.seek(SeekFrom::Start(start))?;
+        file.read_exact(part)?;
+        if let Some(p) = part.iter().rposition(|&b| b == b'\n') {
+            return Ok((start + p as u64 + 1, len));
+        }
+        end = start;
+    }
+    Ok((0, len))
+}
+
+/// The rows of a `runs.csv`, read one at a time in the order of the file:
+/// its header must be the format's, every row must parse and match its
+/// checksum. A partial last line (a killed process) is left out and
+/// [`RowReader::partial`] says so; the checks that need more than one row
+/// are the caller's.
+pub(super) struct RowReader<'a> {
+    path: &'a Path,
+    format: &'a RowFormat,
+    records: csv::StringRecordsIntoIter<io::Take<BufReader<File>>>,
+    partial: bool,
+}
+
+impl<'a> RowReader<'a> {
+    /// Opens `path` and checks its header.
+    pub(super) fn open(path: &'a Path, format: &'a RowFormat) -> Result<Self, SweepError> {
+        let mut file = File::open(path).map_err(io_err("read", path))?;
+        let (complete, len) = complete_len(&mut file).map_err(io_err("read", path))?;
+        file.seek(SeekFrom::Start(0))
+            .map_err(io_err("read", path))?;
+        let mut records = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .from_reader(BufReader::new(file).take(complete))
+            .into_records();
+        let corrupt = |message: String| SweepError::Corrupt {
+            path: path.display().to_string(),
+            line: 1,
+            message,
+        };
+        let header: Vec<String> = match records.next() {
+            Some(Ok(h)) => h.iter().map(str::to_string).collect(),
+            Some(Err(e)) => return Err(corrupt(e.to_string())),
+            None => return Err(corrupt("no header".into())),
+        };
+        let expected = format.layout.header();
+        if header != expected {
+            return Err(corrupt(format!(
+                "the header is `{}`, expected `{}` (written by another spec or version?)",
+                header.join(","),
+                expected.join(",")
+            )));
+        }
+        Ok(RowReader {
+            path,
+            format,
+            records,
+            partial: complete < len,
+        })
+    }
+
+    /// Whether the file ends in a partial line, which is left out.
+    pub(super) fn partial(&self) -> bool {
+        self.partial
+    }
+
+    /// A [`SweepError::Corrupt`] of this file.
+    fn corrupt(&self, line: u64, message: String) -> SweepError {
+        SweepError::Corrupt {
+            path: self.path.display().to_string(),
+            line,
+            message,
         }
     }
-    Ok(ReadRuns {
-        rows,
-        partial: complete < bytes.len(),
-    })
+}
+
+impl Iterator for RowReader<'_> {
+    type Item = Result<Placed, SweepError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let rec = match self.records.next()? {
+            Ok(rec) => rec,
+            Err(e) => {
+                let line = e.position().map(|p| p.line()).unwrap_or(0);
+                return Some(Err(self.corrupt(line, e.to_string())));
+            }
+        };
+        let line = rec.position().map(|p| p.line()).unwrap_or(0);
+        Some(
+            self.format
+                .parse(&rec, 0)
+                .map(|row| (line, row))
+                .map_err(|m| self.corrupt(line, m)),
+        )
+    }
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use crate::sweep::{AxisScale, KeyAxis};
 
@@ -278,7 +419,7 @@ mod tests {
         assert_eq!(float_text(0.25), "0.25");
     }
 
-    fn layout() -> Layout {
+    pub(in crate::sweep) fn layout() -> Layout {
         Layout {
             keys: vec![KeyAxis {
                 name: "controller.smc.switching".into(),
@@ -288,19 +429,38 @@ mod tests {
         }
     }
 
-    fn row(index: u64, status: RunStatus) -> RunRow {
+    pub(in crate::sweep) fn format() -> RowFormat {
+        RowFormat::new(&layout(), "0123456789abcdef,fedcba9876543210".into())
+    }
+
+    pub(in crate::sweep) fn row(index: u64, status: RunStatus) -> RunRow {
         RunRow {
             index,
             seed: 40 + index,
             values: vec!["a, \"quoted\" value".into()],
             status,
-            metrics: (status == RunStatus::Ok).then_some([0.5e-7; N_METRICS]),
+            metrics: (status == RunStatus::Ok).then_some([0.5e-7 * (index + 1) as f64; N_METRICS]),
             error: if status == RunStatus::Ok {
                 String::new()
             } else {
-                "line one\nline two".into()
+                "line one line two".into()
             },
         }
+    }
+
+    /// `runs.csv` of `rows` in the given order.
+    pub(in crate::sweep) fn file(format: &RowFormat, rows: &[RunRow]) -> Vec<u8> {
+        let mut out = format.header_line();
+        for r in rows {
+            out.extend(format.line(r));
+        }
+        out
+    }
+
+    fn read(path: &Path, format: &RowFormat) -> Result<(Vec<Placed>, bool), SweepError> {
+        let reader = RowReader::open(path, format)?;
+        let partial = reader.partial();
+        Ok((reader.collect::<Result<_, _>>()?, partial))
     }
 
     #[test]
@@ -308,52 +468,64 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("runs.csv");
         let rows = [row(2, RunStatus::Ok), row(0, RunStatus::Invalid)];
-        let mut bytes = runs_bytes(&layout(), &rows);
-        bytes.extend(row(0, RunStatus::Invalid).csv_line()); // a repeated run
+        let mut bytes = file(&format(), &rows);
+        let text = String::from_utf8(bytes.clone()).unwrap();
+        assert!(text.starts_with("index,seed,controller.smc.switching,status,"));
+        assert!(text.lines().next().unwrap().ends_with(",error,checksum"));
         std::fs::write(&path, &bytes).unwrap();
-        let read = read_runs(&path, &layout(), Shard { index: 1, count: 2 }, 4).unwrap();
-        let mut expected = rows.to_vec();
-        expected[1].error = "line one line two".into();
-        assert!(!read.partial);
-        assert_eq!(read.rows, expected);
+        let (read_rows, partial) = read(&path, &format()).unwrap();
+        assert!(!partial);
+        assert_eq!(read_rows, vec![(2, rows[0].clone()), (3, rows[1].clone())]);
 
-        bytes.extend(&row(3, RunStatus::Ok).csv_line()[..10]);
+        bytes.extend(&format().line(&row(3, RunStatus::Ok))[..10]);
         std::fs::write(&path, &bytes).unwrap();
-        let read = read_runs(&path, &layout(), Shard::WHOLE, 4).unwrap();
-        assert!(read.partial);
-        assert_eq!(read.rows.len(), 2);
+        let (read_rows, partial) = read(&path, &format()).unwrap();
+        assert!(partial);
+        assert_eq!(read_rows.len(), 2);
+        // a file of a header cut short has no complete line
+        std::fs::write(&path, b"index,se").unwrap();
+        assert!(read(&path, &format()).is_err());
     }
 
     #[test]
     fn rows_that_do_not_fit_are_corrupt_naming_the_line() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("runs.csv");
-        let cases: [(Vec<u8>, u64, &str); 5] = [
+        let good = format().line(&row(1, RunStatus::Ok));
+        let edit = |from: &str, to: &str| {
+            let line = String::from_utf8(good.clone()).unwrap();
+            assert!(line.contains(from), "{line}");
+            [
+                file(&format(), &[]),
+                line.replacen(from, to, 1).into_bytes(),
+            ]
+            .concat()
+        };
+        let other_campaign = RowFormat::new(&layout(), "another".into());
+        let cases: [(Vec<u8>, u64, &str); 7] = [
             (b"index,seed\n".to_vec(), 1, "the header is `index,seed`"),
             (Vec::new(), 1, "no header"),
             (
-                [runs_bytes(&layout(), &[row(1, RunStatus::Ok)])].concat(),
+                [file(&format(), &[]), b"0,1,x,ok,1\n".to_vec()].concat(),
                 2,
-                "run 1 is not in shard 1/2 of a campaign of 4 runs",
+                "5 fields, expected 18",
             ),
             (
-                [
-                    runs_bytes(&layout(), &[row(0, RunStatus::Ok)]),
-                    row(0, RunStatus::Failed).csv_line(),
-                ]
-                .concat(),
-                3,
-                "run 0 appears twice, with different results",
-            ),
-            (
-                [runs_bytes(&layout(), &[]), b"0,1,x,ok,1\n".to_vec()].concat(),
+                edit(",41,", ",42,"),
                 2,
-                "5 fields, expected",
+                "run 1: the row does not match its checksum",
+            ),
+            (edit(",ok,", ",failed,"), 2, "does not match its checksum"),
+            (edit("1e-7,", "2e-7,"), 2, "does not match its checksum"),
+            (
+                file(&other_campaign, &[row(1, RunStatus::Ok)]),
+                2,
+                "from another campaign?",
             ),
         ];
         for (bytes, line, needle) in cases {
             std::fs::write(&path, &bytes).unwrap();
-            match read_runs(&path, &layout(), Shard { index: 1, count: 2 }, 4) {
+            match read(&path, &format()) {
                 Err(SweepError::Corrupt {
                     line: l, message, ..
                 }) => {

@@ -52,11 +52,6 @@ impl Shard {
     pub fn indices(&self, total: u64) -> impl Iterator<Item = u64> {
         (self.index - 1..total).step_by(self.count as usize)
     }
-
-    /// The position of index `i` among [`Shard::indices`].
-    pub(super) fn slot(&self, i: u64) -> usize {
-        (i / self.count) as usize
-    }
 }
 
 impl fmt::Display for Shard {
@@ -80,7 +75,6 @@ mod tests {
                         assert_eq!(idx.len() as u64, s.len(total));
                         assert_eq!(s.is_empty(total), idx.is_empty());
                         assert!(idx.iter().all(|&i| s.contains(i)));
-                        assert!(idx.iter().enumerate().all(|(j, &i)| s.slot(i) == j));
                         idx
                     })
                     .collect();
