@@ -12,6 +12,7 @@
 //! ([`crate::pi`]).
 
 use crate::estimator::{PumpSpeedEstimator, SpeedEstimator, SpeedMethod};
+use crate::kalman::{DriveKalman, KalmanConfig, KalmanInput};
 use crate::math::sgn;
 use crate::model;
 use crate::observer::{DisturbanceEstimate, DisturbanceObserver, ObserverInput};
@@ -19,7 +20,9 @@ use crate::params::DriveParams;
 use crate::pi::{pi_scheduled_law, PiConfig, PiInput};
 use crate::smc::{sliding_mode_law, LawInput, MismatchBound, SmcConfig, Switching};
 use crate::supervisor::{sensor, SupervisionConfig, Supervisor};
-use crate::trajectory::{pressure_reference, PressureReference, SpeedReference};
+use crate::trajectory::{
+    pressure_reference_of_torque, PressureReference, SpeedReference, TorqueReference,
+};
 
 pub use crate::config_check::{ConfigError, ConfigField, Requirement};
 
@@ -36,6 +39,36 @@ pub enum Law {
     PiScheduled(PiConfig),
 }
 
+/// Which front end estimates Δp, ω_M and the disturbances q_U, τ_U for the
+/// law and the pressure reference.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Estimator {
+    /// The paper's: the measured p_A − p_B as it is, ω̂_M from the encoder's
+    /// tracking loop ([`crate::estimator`]) and q̂_U, τ̂_U from the
+    /// disturbance observer of eq. 37–42 ([`crate::observer`]).
+    Paper,
+    /// The extended Kalman filter on the drive's model ([`crate::kalman`]):
+    /// Δp̂, ω̂_M, q̂_U and τ̂_U from both line pressures, the encoder, the
+    /// tilt angles and the pump speed.
+    Kalman(KalmanConfig),
+}
+
+/// How τ̂_U is smoothed where it enters the pressure reference Δp_d
+/// (eq. 43–45), with the time constant T_f = `reference_torque_filter_s`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TorqueFilter {
+    /// τ_f += T_s/(T_f + T_s) (τ̂_U − τ_f) (a first-order low-pass); its
+    /// derivatives are neglected in Δṗ_d and Δp̈_d, as the paper neglects
+    /// τ̂̇_U in eq. 44–45.
+    FirstOrder,
+    /// The critically damped low-pass 1/(1 + s T_f)²: τ̈_f = (τ̂_U − τ_f)/T_f²
+    /// − 2τ̇_f/T_f, discretised exactly with τ̂_U held over the sample. τ_f
+    /// and τ̇_f are its states and τ̈_f follows from its input, so Δp_d,
+    /// Δṗ_d and Δp̈_d (eq. 43–45 with τ_f, τ̇_f, τ̈_f) are the derivatives of
+    /// one another. T_f = 0: τ̂_U as it is, derivatives neglected.
+    CriticallyDamped,
+}
+
 /// Configuration of a controller, SI.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControllerConfig {
@@ -45,6 +78,8 @@ pub struct ControllerConfig {
     pub sample_time_s: f64,
     /// The control law and its gains.
     pub law: Law,
+    /// The front end: the paper's estimators or the Kalman filter.
+    pub estimator: Estimator,
     /// s_B1: decay rate of the leakage estimation error, 1/s (eq. 42).
     pub observer_s_b1_per_s: f64,
     /// s_B2: decay rate of the torque estimation error, 1/s (eq. 42).
@@ -65,6 +100,8 @@ pub struct ControllerConfig {
     /// Time constant of the low-pass on τ̂_U where it enters Δp_d (eq. 43), s
     /// (0: none). The paper neglects τ̂̇_U in eq. 44–45; the filter makes that true.
     pub reference_torque_filter_s: f64,
+    /// How τ̂_U is smoothed there ([`TorqueFilter`]).
+    pub reference_torque_filter: TorqueFilter,
     /// Plausibility checks and the safe reaction ([`crate::supervisor`]).
     pub supervision: SupervisionConfig,
 }
@@ -113,7 +150,8 @@ pub struct StepOutput {
     pub u_m: f64,
     /// Δp_d and its derivatives, Pa, Pa/s, Pa/s².
     pub dp_ref: PressureReference,
-    /// Δp used by the law (from the line pressures), Pa.
+    /// Δp used by the law, Pa: p_A − p_B as measured (the paper's front
+    /// end) or Δp̂ (the Kalman filter).
     pub dp_pa: f64,
     /// Estimated motor speed ω̂_M, rad/s.
     pub omega_hat_rad_s: f64,
@@ -127,17 +165,203 @@ pub struct StepOutput {
     pub status: Status,
 }
 
-/// The deployable controller: speed estimator, disturbance observer,
-/// pressure reference and the control law with its states.
+/// The state of the front end ([`Estimator`]).
+#[derive(Clone, Debug)]
+enum FrontEnd {
+    /// The paper's: the speed estimator, the disturbance observer and the
+    /// model acceleration ω̇_M the speed estimator is fed with.
+    Paper {
+        speed: SpeedEstimator,
+        observer: DisturbanceObserver,
+        accel_prev: f64,
+    },
+    /// The Kalman filter.
+    Kalman(DriveKalman),
+}
+
+/// What the front end gives the law and the pressure reference at a sample.
+struct FrontEndEstimate {
+    dp_pa: f64,
+    omega_rad_s: f64,
+    disturbance: DisturbanceEstimate,
+}
+
+impl FrontEnd {
+    fn new(cfg: &ControllerConfig) -> Self {
+        match cfg.estimator {
+            Estimator::Paper => Self::Paper {
+                speed: SpeedEstimator::with_method(
+                    cfg.speed_method,
+                    cfg.encoder_counts_per_rev,
+                    cfg.sample_time_s,
+                    cfg.speed_estimator_bandwidth_rad_s,
+                ),
+                observer: DisturbanceObserver::new(
+                    &cfg.nominal,
+                    cfg.observer_s_b1_per_s,
+                    cfg.observer_s_b2_per_s,
+                    cfg.sample_time_s,
+                ),
+                accel_prev: 0.0,
+            },
+            Estimator::Kalman(k) => Self::Kalman(DriveKalman::new(
+                &k,
+                cfg.encoder_counts_per_rev,
+                cfg.sample_time_s,
+                cfg.supervision.leakage_max_m3_s,
+                cfg.supervision.disturbance_torque_max_nm,
+            )),
+        }
+    }
+
+    fn reset(&mut self) {
+        match self {
+            Self::Paper {
+                speed,
+                observer,
+                accel_prev,
+            } => {
+                speed.reset();
+                observer.reset();
+                *accel_prev = 0.0;
+            }
+            Self::Kalman(k) => k.reset(),
+        }
+    }
+
+    /// One sample of the front end on the measurements `m`, with ω̂_P.
+    fn update(&mut self, p: &DriveParams, m: &Measurements, wp: f64) -> FrontEndEstimate {
+        match self {
+            Self::Paper {
+                speed,
+                observer,
+                accel_prev,
+            } => {
+                let dp = m.p_a_pa - m.p_b_pa;
+                let omega = speed.update(m.encoder_count, *accel_prev);
+                let y = ObserverInput {
+                    dp_pa: dp,
+                    omega_m_rad_s: omega,
+                    alpha_p: m.alpha_p,
+                    alpha_m: m.alpha_m,
+                    pump_speed_rad_s: wp,
+                };
+                // the observer starts at the nominal model's disturbances
+                let est = observer.update(p, &y, || nominal_disturbance(p, dp, omega));
+                *accel_prev = model::omega_rate(p, m.alpha_m, dp, omega, est.tau_u_nm);
+                FrontEndEstimate {
+                    dp_pa: dp,
+                    omega_rad_s: omega,
+                    disturbance: est,
+                }
+            }
+            Self::Kalman(k) => {
+                k.update(
+                    p,
+                    &KalmanInput {
+                        dp_pa: m.p_a_pa - m.p_b_pa,
+                        encoder_count: m.encoder_count,
+                        alpha_p: m.alpha_p,
+                        alpha_m: m.alpha_m,
+                        pump_speed_rad_s: wp,
+                    },
+                );
+                let x = k.state();
+                FrontEndEstimate {
+                    dp_pa: x[crate::kalman::DP],
+                    omega_rad_s: x[crate::kalman::OMEGA],
+                    disturbance: DisturbanceEstimate {
+                        q_u_m3_s: k.leakage_m3_s(p),
+                        tau_u_nm: k.torque_nm(),
+                    },
+                }
+            }
+        }
+    }
+
+    /// The rates (q̇_U in m³/s², τ̇_U in N·m/s) of the disturbances `d` the
+    /// law uses at Δp, ω_M, along the model: (0, 0) for the paper's front
+    /// end (neglected, as in the paper); for the Kalman filter the nominal
+    /// parts' rates q_U,nom'(Δp) Δṗ and τ_U,nom'(ω_M) ω̇_M, plus the
+    /// filter's δτ̇ when the law compensates the deviations (`compensate`).
+    fn disturbance_rates(
+        &self,
+        p: &DriveParams,
+        m: &Measurements,
+        wp: f64,
+        (dp, omega): (f64, f64),
+        d: &DisturbanceEstimate,
+        compensate: bool,
+    ) -> (f64, f64) {
+        let Self::Kalman(k) = self else {
+            return (0.0, 0.0);
+        };
+        let dp_dot = model::dp_rate(p, m.alpha_p, m.alpha_m, wp, omega, d.q_u_m3_s);
+        let omega_dot = model::omega_rate(p, m.alpha_m, dp, omega, d.tau_u_nm);
+        let (_, friction_slope) = k.nominal_torque_and_slope();
+        let deviation = if compensate {
+            k.state()[crate::kalman::TORQUE_RATE]
+        } else {
+            0.0
+        };
+        (
+            model::leakage_flow_slope(p, dp) * dp_dot,
+            friction_slope * omega_dot + deviation,
+        )
+    }
+
+    /// The nominal model's disturbances at Δp, ω_M (eq. 12, 15): what the
+    /// law uses without compensation (the Kalman filter's friction at ω̂_M
+    /// is already at hand).
+    fn nominal_disturbance(&self, p: &DriveParams, dp_pa: f64, omega_rad_s: f64) -> DisturbanceEstimate {
+        match self {
+            Self::Paper { .. } => nominal_disturbance(p, dp_pa, omega_rad_s),
+            Self::Kalman(k) => DisturbanceEstimate {
+                q_u_m3_s: model::leakage_flow(p, dp_pa),
+                tau_u_nm: k.nominal_torque_and_slope().0,
+            },
+        }
+    }
+
+    /// Whether the speed estimate has had a measurement to go on: one
+    /// encoder difference (the paper's front end), one update after the
+    /// start (the Kalman filter).
+    fn speed_valid(&self) -> bool {
+        match self {
+            Self::Paper { speed, .. } => speed.has_difference(),
+            Self::Kalman(k) => k.has_updated(),
+        }
+    }
+
+    /// Whether every state the next sample uses is finite.
+    fn is_finite(&self) -> bool {
+        match self {
+            Self::Paper { accel_prev, .. } => accel_prev.is_finite(),
+            Self::Kalman(k) => k.is_finite(),
+        }
+    }
+}
+
+/// The nominal model's disturbances at Δp, ω_M (eq. 12, 15): the paper's
+/// observer's start, and what the law uses without compensation.
+fn nominal_disturbance(p: &DriveParams, dp_pa: f64, omega_rad_s: f64) -> DisturbanceEstimate {
+    DisturbanceEstimate {
+        q_u_m3_s: model::leakage_flow(p, dp_pa),
+        tau_u_nm: model::disturbance_torque(p, omega_rad_s),
+    }
+}
+
+/// The deployable controller: the front end (speed estimator and
+/// disturbance observer, or the Kalman filter), the pressure reference and
+/// the control law with its states.
 #[derive(Clone, Debug)]
 pub struct DriveController {
     cfg: ControllerConfig,
     /// The switching gains' worst case over the time-constant box (SMC;
     /// the PI has none: a box of one point).
     bound: MismatchBound,
-    estimator: SpeedEstimator,
+    front_end: FrontEnd,
     pump_speed: PumpSpeedEstimator,
-    observer: DisturbanceObserver,
     /// ∫e_P dt (SMC), Pa·s.
     integral_p: f64,
     /// ∫e_M dt (SMC) or ∫e_ω dt (PI), rad.
@@ -158,8 +382,11 @@ pub struct DriveController {
     history: [(f64, f64); COMMAND_HISTORY],
     history_next: usize,
     history_filled: bool,
-    accel_prev: f64,
-    tau_ref: f64,
+    /// The reference's torque filter: τ_f in N·m, τ̇_f in N·m/s (the
+    /// first-order filter keeps τ̇_f at 0).
+    tau_ref: [f64; 2],
+    /// e^{−T_s/T_f}: the critically damped filter's decay over a sample.
+    tau_ref_decay: f64,
     started: bool,
 }
 
@@ -173,21 +400,10 @@ impl DriveController {
         };
         Ok(Self {
             bound,
-            estimator: SpeedEstimator::with_method(
-                cfg.speed_method,
-                cfg.encoder_counts_per_rev,
-                cfg.sample_time_s,
-                cfg.speed_estimator_bandwidth_rad_s,
-            ),
+            front_end: FrontEnd::new(&cfg),
             pump_speed: PumpSpeedEstimator::new(
                 cfg.sample_time_s,
                 cfg.pump_speed_estimator_bandwidth_rad_s,
-            ),
-            observer: DisturbanceObserver::new(
-                &cfg.nominal,
-                cfg.observer_s_b1_per_s,
-                cfg.observer_s_b2_per_s,
-                cfg.sample_time_s,
             ),
             cfg,
             integral_p: 0.0,
@@ -202,8 +418,12 @@ impl DriveController {
             history: [(0.0, cfg.nominal.motor_min_displacement); COMMAND_HISTORY],
             history_next: 0,
             history_filled: false,
-            accel_prev: 0.0,
-            tau_ref: 0.0,
+            tau_ref: [0.0; 2],
+            tau_ref_decay: if cfg.reference_torque_filter_s > 0.0 {
+                libm::exp(-cfg.sample_time_s / cfg.reference_torque_filter_s)
+            } else {
+                0.0
+            },
             started: false,
         })
     }
@@ -221,9 +441,8 @@ impl DriveController {
 
     /// Back to the state before the first sample.
     pub fn reset(&mut self) {
-        self.estimator.reset();
+        self.front_end.reset();
         self.pump_speed.reset();
-        self.observer.reset();
         self.integral_p = 0.0;
         self.integral_m = 0.0;
         self.twisting = [0.0; 2];
@@ -236,8 +455,7 @@ impl DriveController {
         self.history = [(0.0, self.cfg.nominal.motor_min_displacement); COMMAND_HISTORY];
         self.history_next = 0;
         self.history_filled = false;
-        self.accel_prev = 0.0;
-        self.tau_ref = 0.0;
+        self.tau_ref = [0.0; 2];
         self.started = false;
     }
 
@@ -304,11 +522,12 @@ impl DriveController {
             self.twisting[0],
             self.twisting[1],
             self.dp_lowpass,
-            self.accel_prev,
-            self.tau_ref,
+            self.tau_ref[0],
+            self.tau_ref[1],
         ]
         .iter()
         .all(|x| x.is_finite())
+            && self.front_end.is_finite()
     }
 
     /// The safe start of the ramps: the tilt angles measured
@@ -375,30 +594,52 @@ impl DriveController {
         }
     }
 
+    /// The torque of the pressure reference at this sample from τ̂_U
+    /// ([`TorqueFilter`]); advances the filter over the next sample.
+    fn reference_torque(&mut self, tau_hat: f64) -> TorqueReference {
+        let t_f = self.cfg.reference_torque_filter_s;
+        if !self.started || t_f <= 0.0 {
+            self.tau_ref = [tau_hat, 0.0];
+            return TorqueReference::constant(tau_hat);
+        }
+        match self.cfg.reference_torque_filter {
+            TorqueFilter::FirstOrder => {
+                let ts = self.cfg.sample_time_s;
+                self.tau_ref[0] += ts / (t_f + ts) * (tau_hat - self.tau_ref[0]);
+                TorqueReference::constant(self.tau_ref[0])
+            }
+            TorqueFilter::CriticallyDamped => {
+                let [tau, tau_dot] = self.tau_ref;
+                let w = 1.0 / t_f;
+                let out = TorqueReference {
+                    tau_nm: tau,
+                    tau_dot,
+                    tau_ddot: w * w * (tau_hat - tau) - 2.0 * w * tau_dot,
+                };
+                // e(t) = (e₀ + (v₀ + w e₀) t) e^{−wt}, e = τ_f − τ̂_U, v = τ̇_f
+                let (e0, h) = (tau - tau_hat, self.cfg.sample_time_s);
+                let b = tau_dot + w * e0;
+                self.tau_ref = [
+                    tau_hat + self.tau_ref_decay * (e0 + b * h),
+                    self.tau_ref_decay * (tau_dot - w * b * h),
+                ];
+                out
+            }
+        }
+    }
+
     fn control(&mut self, m: &Measurements, r: &SpeedReference) -> StepOutput {
         let p = self.cfg.nominal;
         let ts = self.cfg.sample_time_s;
-        let dp = m.p_a_pa - m.p_b_pa;
         // ω̂_P and ω̇̂_P from the engine-speed reading (estimator docs)
         let (wp, wp_dot) = self.pump_speed.update(m.pump_speed_rad_s);
 
-        // Speed estimate and disturbance observer (eq. 37–42).
-        let omega = self.estimator.update(m.encoder_count, self.accel_prev);
-        let y = ObserverInput {
+        // Δp, ω_M and the disturbances from the front end
+        let FrontEndEstimate {
             dp_pa: dp,
-            omega_m_rad_s: omega,
-            alpha_p: m.alpha_p,
-            alpha_m: m.alpha_m,
-            pump_speed_rad_s: wp,
-        };
-        // the nominal model's disturbances: the observer's start, and what the
-        // law uses without compensation
-        let nominal = || DisturbanceEstimate {
-            q_u_m3_s: model::leakage_flow(&p, dp),
-            tau_u_nm: model::disturbance_torque(&p, omega),
-        };
-        let est = self.observer.update(&p, &y, nominal);
-        self.accel_prev = model::omega_rate(&p, m.alpha_m, dp, omega, est.tau_u_nm);
+            omega_rad_s: omega,
+            disturbance: est,
+        } = self.front_end.update(&p, m, wp);
         let compensate = match &self.cfg.law {
             Law::SlidingMode(smc) => smc.disturbance_compensation,
             Law::PiScheduled(_) => true,
@@ -407,17 +648,23 @@ impl DriveController {
         let (q_hat, tau_hat) = if compensate {
             (est.q_u_m3_s, est.tau_u_nm)
         } else {
-            let n = nominal();
+            let n = self.front_end.nominal_disturbance(&p, dp, omega);
             (n.q_u_m3_s, n.tau_u_nm)
         };
+        let rates = self.front_end.disturbance_rates(
+            &p,
+            m,
+            wp,
+            (dp, omega),
+            &DisturbanceEstimate {
+                q_u_m3_s: q_hat,
+                tau_u_nm: tau_hat,
+            },
+            compensate,
+        );
         // Pressure reference (eq. 43–45) from a smoothed τ̂_U, at u_Md (SMC)
         // or at the scheduled motor displacement (PI).
-        if !self.started || self.cfg.reference_torque_filter_s <= 0.0 {
-            self.tau_ref = tau_hat;
-        } else {
-            let a = ts / (self.cfg.reference_torque_filter_s + ts);
-            self.tau_ref += a * (tau_hat - self.tau_ref);
-        }
+        let torque = self.reference_torque(tau_hat);
         let first = !self.started;
         self.started = true;
         let u_md = match &self.cfg.law {
@@ -425,12 +672,12 @@ impl DriveController {
             Law::PiScheduled(pi) => pi.motor_schedule(&p, wp, r.omega_rad_s),
         };
         let reference = |limit: f64| {
-            pressure_reference(
+            pressure_reference_of_torque(
                 p.inertia_kg_m2,
                 p.damping_nm_s_per_rad,
                 p.motor_displacement_m3_per_rad,
                 u_md,
-                self.tau_ref,
+                &torque,
                 r,
                 limit,
             )
@@ -453,6 +700,8 @@ impl DriveController {
                         pump_accel_rad_s2: wp_dot,
                         q_u_hat_m3_s: q_hat,
                         tau_u_hat_nm: tau_hat,
+                        q_u_rate_m3_s2: rates.0,
+                        tau_u_rate_nm_s: rates.1,
                         speed: *r,
                         pressure: dp_ref,
                         integral_p: self.integral_p,
@@ -526,7 +775,7 @@ impl DriveController {
                 pump_saturated,
                 motor_saturated,
                 dp_ref_limited,
-                speed_valid: self.estimator.has_difference(),
+                speed_valid: self.front_end.speed_valid(),
                 rejected: 0,
                 fault: 0,
             },

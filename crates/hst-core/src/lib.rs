@@ -20,6 +20,7 @@ pub mod controller;
 pub mod engine;
 pub mod estimator;
 pub mod integrate;
+pub mod kalman;
 pub mod math;
 pub mod model;
 pub mod observer;

@@ -27,14 +27,39 @@ pub fn leakage_flow(p: &DriveParams, dp_pa: f64) -> f64 {
         - p.external_leakage_b_m3_per_s_pa * pb
 }
 
+/// ∂q_U/∂Δp of eq. 12, m³/(s·Pa): 2 k_IL + k_ELA while line A is the high
+/// line (Δp ≥ 0, p_B held at p_c), 2 k_IL + k_ELB while it is B.
+#[inline]
+pub fn leakage_flow_slope(p: &DriveParams, dp_pa: f64) -> f64 {
+    let external = if dp_pa >= 0.0 {
+        p.external_leakage_a_m3_per_s_pa
+    } else {
+        p.external_leakage_b_m3_per_s_pa
+    };
+    2.0 * p.internal_leakage_m3_per_s_pa + external
+}
+
 /// Lumped disturbance torque at the motor shaft (eq. 15), N·m:
 /// τ_U = τ_Mf tanh(ω_M/ε) + τ_gf tanh(ω_M/(i_g ε)) + τ_L/(i_a i_g).
 #[inline]
 pub fn disturbance_torque(p: &DriveParams, omega_m_rad_s: f64) -> f64 {
+    // the slope is not used: the compiler drops its arithmetic
+    disturbance_torque_and_slope(p, omega_m_rad_s).0
+}
+
+/// τ_U of eq. 15 and its slope ∂τ_U/∂ω_M, (N·m, N·m·s/rad):
+/// ∂τ_U/∂ω_M = (τ_Mf/ε)(1 − tanh²(ω_M/ε)) + (τ_gf/(i_g ε))(1 − tanh²(ω_M/(i_g ε))),
+/// the friction's breakaway (largest at rest: τ_Mf/ε + τ_gf/(i_g ε)).
+#[inline]
+pub fn disturbance_torque_and_slope(p: &DriveParams, omega_m_rad_s: f64) -> (f64, f64) {
     let eps = p.friction_smoothing_rad_s;
-    p.motor_friction_nm * smooth_sign(omega_m_rad_s / eps)
-        + p.gearbox_friction_nm * smooth_sign(omega_m_rad_s / (p.gearbox_ratio * eps))
-        + p.load_torque_nm
+    let motor = smooth_sign(omega_m_rad_s / eps);
+    let gearbox = smooth_sign(omega_m_rad_s / (p.gearbox_ratio * eps));
+    (
+        p.motor_friction_nm * motor + p.gearbox_friction_nm * gearbox + p.load_torque_nm,
+        p.motor_friction_nm / eps * (1.0 - motor * motor)
+            + p.gearbox_friction_nm / (p.gearbox_ratio * eps) * (1.0 - gearbox * gearbox),
+    )
 }
 
 /// tanh(x), exactly ±1 in f64 for |x| > 19.1 (1 − tanh(19.1) < 2⁻⁵⁴): the

@@ -241,6 +241,12 @@ pub struct LawInput {
     pub q_u_hat_m3_s: f64,
     /// τ̂_U used by the law, N·m.
     pub tau_u_hat_nm: f64,
+    /// q̂̇_U, the rate of the q̂_U the law uses, m³/s² (0: neglected, as in
+    /// the paper's f_P1).
+    pub q_u_rate_m3_s2: f64,
+    /// τ̂̇_U, the rate of the τ̂_U the law uses, N·m/s (0: neglected, as in
+    /// the paper's f_M and f_P1).
+    pub tau_u_rate_nm_s: f64,
     /// ω_Md and derivatives.
     pub speed: SpeedReference,
     /// Δp_d and derivatives.
@@ -337,7 +343,8 @@ pub fn sliding_mode_law(
     let lm = cfg.lambda_m_per_s;
     let e_m = r.omega_rad_s - omega;
     let e_m_dot = r.omega_dot - omega_dot;
-    let f_m = (vm * alpha_m * dp_dot - p.damping_nm_s_per_rad * omega_dot) / p.inertia_kg_m2;
+    let f_m = (vm * alpha_m * dp_dot - p.damping_nm_s_per_rad * omega_dot - x.tau_u_rate_nm_s)
+        / p.inertia_kg_m2;
     let g_m = vm * dp / p.inertia_kg_m2;
     let g_m_min = vm * cfg.motor_gain_dp_min_pa / p.inertia_kg_m2;
     let phi_m = r.omega_ddot + 2.0 * lm * e_m_dot + lm * lm * e_m - f_m;
@@ -354,7 +361,8 @@ pub fn sliding_mode_law(
     let lp = cfg.lambda_p_per_s;
     let e_p = x.pressure.dp_pa - dp;
     let e_p_dot = x.pressure.dp_dot - dp_dot;
-    let f_p1 = 2.0 / ch * (vp * alpha_p * x.pump_accel_rad_s2 - vm * alpha_m * omega_dot);
+    let f_p1 = 2.0 / ch * (vp * alpha_p * x.pump_accel_rad_s2 - vm * alpha_m * omega_dot)
+        - x.q_u_rate_m3_s2 / ch;
     let f_p2 = -2.0 * vm * omega / ch * (u_m - alpha_m);
     let g_p = 2.0 * vp * wp / ch;
     // g_P vanishes only with the engine stopped: the same damped inverse, at 1 rad/s.

@@ -157,17 +157,35 @@ pub struct PressureReference {
     pub dp_ddot: f64,
 }
 
+/// τ̂_U as it enters the pressure reference, with its first two time
+/// derivatives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TorqueReference {
+    /// τ_U, N·m.
+    pub tau_nm: f64,
+    /// τ̇_U, N·m/s.
+    pub tau_dot: f64,
+    /// τ̈_U, N·m/s².
+    pub tau_ddot: f64,
+}
+
+impl TorqueReference {
+    /// A torque whose derivatives are neglected, as in the paper's eq. 44–45.
+    /// (They are −0.0, IEEE 754's additive identity: x + (−0.0) is x for
+    /// every x, also −0.0, so Δp_d's derivatives are bit for bit those
+    /// without the terms.)
+    pub fn constant(tau_nm: f64) -> Self {
+        Self {
+            tau_nm,
+            tau_dot: -0.0,
+            tau_ddot: -0.0,
+        }
+    }
+}
+
 /// The pressure reference of eq. 43–45 with the motor at the desired input
-/// u_Md:
-///
-/// Δp_d  = (J_V ω̇_Md + d_V ω_Md + τ̂_U)/(u_Md Ṽ_M)   (43)
-/// Δṗ_d  = (J_V ω̈_Md + d_V ω̇_Md)/(u_Md Ṽ_M)          (44)
-/// Δp̈_d  = (J_V ω⃛_Md + d_V ω̈_Md)/(u_Md Ṽ_M)          (45, as it is meant)
-///
-/// The derivatives of τ̂_U are neglected, as in the paper; eq. 45 as printed
-/// repeats ω̈ where the third derivative is meant. `dp_max_pa` limits |Δp_d|
-/// to what the circuit can hold (below the relief setting); while the limit
-/// is active the derivatives are zero.
+/// u_Md and τ̂_U's derivatives neglected, as in the paper:
+/// [`pressure_reference_of_torque`] with [`TorqueReference::constant`].
 pub fn pressure_reference(
     inertia_kg_m2: f64,
     damping_nm_s_per_rad: f64,
@@ -177,9 +195,40 @@ pub fn pressure_reference(
     r: &SpeedReference,
     dp_max_pa: f64,
 ) -> PressureReference {
+    pressure_reference_of_torque(
+        inertia_kg_m2,
+        damping_nm_s_per_rad,
+        motor_displacement_m3_per_rad,
+        u_md,
+        &TorqueReference::constant(tau_u_hat_nm),
+        r,
+        dp_max_pa,
+    )
+}
+
+/// The pressure reference of eq. 43–45 with the motor at the desired input
+/// u_Md, and the derivatives of the torque it balances:
+///
+/// Δp_d  = (J_V ω̇_Md + d_V ω_Md + τ_U)/(u_Md Ṽ_M)          (43)
+/// Δṗ_d  = (J_V ω̈_Md + d_V ω̇_Md + τ̇_U)/(u_Md Ṽ_M)          (44)
+/// Δp̈_d  = (J_V ω⃛_Md + d_V ω̈_Md + τ̈_U)/(u_Md Ṽ_M)          (45, as it is meant)
+///
+/// The paper neglects τ̇_U and τ̈_U ([`TorqueReference::constant`]); eq. 45
+/// as printed repeats ω̈ where the third derivative is meant. `dp_max_pa`
+/// limits |Δp_d| to what the circuit can hold (below the relief setting);
+/// while the limit is active the derivatives are zero.
+pub fn pressure_reference_of_torque(
+    inertia_kg_m2: f64,
+    damping_nm_s_per_rad: f64,
+    motor_displacement_m3_per_rad: f64,
+    u_md: f64,
+    torque: &TorqueReference,
+    r: &SpeedReference,
+    dp_max_pa: f64,
+) -> PressureReference {
     let k = 1.0 / (u_md * motor_displacement_m3_per_rad);
     let dp =
-        k * (inertia_kg_m2 * r.omega_dot + damping_nm_s_per_rad * r.omega_rad_s + tau_u_hat_nm);
+        k * (inertia_kg_m2 * r.omega_dot + damping_nm_s_per_rad * r.omega_rad_s + torque.tau_nm);
     if libm::fabs(dp) > dp_max_pa {
         return PressureReference {
             dp_pa: crate::math::clamp(dp, -dp_max_pa, dp_max_pa),
@@ -189,8 +238,12 @@ pub fn pressure_reference(
     }
     PressureReference {
         dp_pa: dp,
-        dp_dot: k * (inertia_kg_m2 * r.omega_ddot + damping_nm_s_per_rad * r.omega_dot),
-        dp_ddot: k * (inertia_kg_m2 * r.omega_dddot + damping_nm_s_per_rad * r.omega_ddot),
+        dp_dot: k * (inertia_kg_m2 * r.omega_ddot
+            + damping_nm_s_per_rad * r.omega_dot
+            + torque.tau_dot),
+        dp_ddot: k * (inertia_kg_m2 * r.omega_dddot
+            + damping_nm_s_per_rad * r.omega_ddot
+            + torque.tau_ddot),
     }
 }
 

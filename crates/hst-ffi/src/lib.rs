@@ -889,6 +889,7 @@ impl hst_config {
             },
             sample_time_s: c.sample_time_s,
             law,
+            estimator: hst_core::controller::Estimator::Paper,
             observer_s_b1_per_s: c.observer_s_b1_per_s,
             observer_s_b2_per_s: c.observer_s_b2_per_s,
             encoder_counts_per_rev: c.encoder_counts_per_rev,
@@ -898,6 +899,7 @@ impl hst_config {
             u_md: c.u_md,
             dp_ref_max_pa: c.dp_ref_max_pa,
             reference_torque_filter_s: c.reference_torque_filter_s,
+            reference_torque_filter: hst_core::controller::TorqueFilter::FirstOrder,
             supervision: SupervisionConfig {
                 pressure_min_pa: c.supervision_pressure_min_pa,
                 pressure_max_pa: c.supervision_pressure_max_pa,

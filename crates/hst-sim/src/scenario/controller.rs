@@ -74,6 +74,10 @@ pub struct Controller {
     pub kind: ControllerKind,
     /// Sample time of the controller (and of the held inputs), s.
     pub sample_time_s: f64,
+    /// The front end: `paper` (the default, also of a file without the
+    /// key: the encoder's tracking loop and the observer of eq. 37–42) or
+    /// `kalman` (the Kalman filter, `[controller.kalman]`).
+    pub estimator: EstimatorKind,
     /// Open loop: u_P over time as `[[t_s, value], ...]`, linear between points, held beyond.
     pub u_p: Vec<[f64; 2]>,
     /// Open loop: u_M over time as `[[t_s, value], ...]`.
@@ -88,6 +92,8 @@ pub struct Controller {
     pub observer: ObserverGains,
     /// Encoder speed estimator.
     pub speed_estimator: SpeedEstimatorSettings,
+    /// The Kalman filter's noise settings (`estimator = "kalman"`).
+    pub kalman: KalmanSettings,
     /// Pressure reference (eq. 43–45).
     pub pressure_reference: PressureReferenceSettings,
     /// Plausibility checks and the safe reaction.
@@ -99,6 +105,7 @@ impl Default for Controller {
         Self {
             kind: ControllerKind::SmcObserver,
             sample_time_s: 0.001,
+            estimator: EstimatorKind::Paper,
             u_p: Vec::new(),
             u_m: Vec::new(),
             smc: SmcGains::default(),
@@ -106,6 +113,7 @@ impl Default for Controller {
             pi: PiGains::default(),
             observer: ObserverGains::default(),
             speed_estimator: SpeedEstimatorSettings::default(),
+            kalman: KalmanSettings::default(),
             pressure_reference: PressureReferenceSettings::default(),
             supervision: SupervisionSettings::default(),
         }
@@ -321,6 +329,48 @@ impl Default for SpeedEstimatorSettings {
     }
 }
 
+/// `paper` (the default) or `kalman`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EstimatorKind {
+    /// The measured Δp, the encoder's tracking loop and the disturbance
+    /// observer of eq. 37–42.
+    Paper,
+    /// The Kalman filter on the drive's model (`hst_core::kalman`).
+    Kalman,
+}
+
+/// The noise settings of the Kalman filter (`hst_core::kalman`): the
+/// controller's own, not the simulation's `[sensors]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct KalmanSettings {
+    /// σ of each line-pressure sensor as the filter assumes it, bar.
+    pub pressure_noise_std_bar: f64,
+    /// Intensity of the random walk of the leakage's deviation from the
+    /// nominal model, L/min per √s.
+    pub leakage_walk_l_min_per_sqrt_s: f64,
+    /// Intensity of the random walk of the torque's deviation, N·m per √s.
+    pub torque_walk_nm_per_sqrt_s: f64,
+    /// Intensity of the random walk of the torque deviation's rate, N·m/s per √s.
+    pub torque_rate_walk_nm_s_per_sqrt_s: f64,
+    /// The likelihood ratio of the Δp innovations above which the filter
+    /// takes them for a step of the leakage.
+    pub leakage_jump_threshold: f64,
+}
+
+impl Default for KalmanSettings {
+    fn default() -> Self {
+        Self {
+            pressure_noise_std_bar: 0.1,
+            leakage_walk_l_min_per_sqrt_s: 0.05,
+            torque_walk_nm_per_sqrt_s: 1.0,
+            torque_rate_walk_nm_s_per_sqrt_s: 20.0,
+            leakage_jump_threshold: 25.0,
+        }
+    }
+}
+
 /// The pressure reference Δp_d (eq. 43–45).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -331,6 +381,20 @@ pub struct PressureReferenceSettings {
     pub dp_max_bar: f64,
     /// Low-pass time constant on τ̂_U where it enters Δp_d, s (0: none).
     pub torque_filter_s: f64,
+    /// `first-order` (the default, also of a file without the key: τ̂_U's
+    /// derivatives neglected in Δṗ_d, Δp̈_d, as in the paper) or
+    /// `critically-damped` (1/(1 + s T)², its derivatives in Δṗ_d, Δp̈_d).
+    pub torque_filter: TorqueFilterKind,
+}
+
+/// How τ̂_U is smoothed where it enters Δp_d (`hst_core::controller::TorqueFilter`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TorqueFilterKind {
+    /// First-order low-pass, derivatives neglected.
+    FirstOrder,
+    /// Critically damped second-order low-pass, derivatives included.
+    CriticallyDamped,
 }
 
 impl Default for PressureReferenceSettings {
@@ -339,6 +403,7 @@ impl Default for PressureReferenceSettings {
             u_md: 0.8,
             dp_max_bar: 400.0,
             torque_filter_s: 0.05,
+            torque_filter: TorqueFilterKind::FirstOrder,
         }
     }
 }

@@ -3,8 +3,12 @@
 //! segments; and back ([`Scenario::origin`]): the scenario key a field of the
 //! core's configuration comes from, to name it when the core rejects it.
 
-use super::{ControllerKind, Engine, Reference, Scenario, SpeedMethodKind, SwitchingKind};
-use hst_core::controller::{ConfigField, ControllerConfig, Law};
+use super::{
+    ControllerKind, Engine, EstimatorKind, Reference, Scenario, SpeedMethodKind, SwitchingKind,
+    TorqueFilterKind,
+};
+use hst_core::controller::{ConfigField, ControllerConfig, Estimator, Law, TorqueFilter};
+use hst_core::kalman::KalmanConfig;
 use hst_core::estimator::SpeedMethod;
 use hst_core::pi::PiConfig;
 use hst_core::smc::{SmcConfig, SuperTwisting, Switching};
@@ -120,6 +124,17 @@ impl Scenario {
             nominal: self.plant.to_drive_params(),
             sample_time_s: c.sample_time_s,
             law,
+            estimator: match c.estimator {
+                EstimatorKind::Paper => Estimator::Paper,
+                EstimatorKind::Kalman => Estimator::Kalman(KalmanConfig {
+                    pressure_noise_std_pa: c.kalman.pressure_noise_std_bar * 1e5,
+                    leakage_walk_m3_s_per_sqrt_s: c.kalman.leakage_walk_l_min_per_sqrt_s * 1e-3
+                        / 60.0,
+                    torque_walk_nm_per_sqrt_s: c.kalman.torque_walk_nm_per_sqrt_s,
+                    torque_rate_walk_nm_s_per_sqrt_s: c.kalman.torque_rate_walk_nm_s_per_sqrt_s,
+                    leakage_jump_threshold: c.kalman.leakage_jump_threshold,
+                }),
+            },
             observer_s_b1_per_s: c.observer.s_b1_per_s,
             observer_s_b2_per_s: c.observer.s_b2_per_s,
             encoder_counts_per_rev: self.sensors.encoder_counts_per_rev,
@@ -132,6 +147,10 @@ impl Scenario {
             u_md: c.pressure_reference.u_md,
             dp_ref_max_pa: c.pressure_reference.dp_max_bar * 1e5,
             reference_torque_filter_s: c.pressure_reference.torque_filter_s,
+            reference_torque_filter: match c.pressure_reference.torque_filter {
+                TorqueFilterKind::FirstOrder => TorqueFilter::FirstOrder,
+                TorqueFilterKind::CriticallyDamped => TorqueFilter::CriticallyDamped,
+            },
             supervision: {
                 let sv = &c.supervision;
                 let counts = f64::from(self.sensors.encoder_counts_per_rev);

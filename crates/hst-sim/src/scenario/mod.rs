@@ -32,9 +32,9 @@ mod validate;
 
 pub use builtin::{builtin, tuned_gains, BUILTIN, TUNED_GAINS};
 pub use controller::{
-    Controller, ControllerKind, ObserverGains, PiGains, PressureReferenceSettings, SmcGains,
-    SpeedEstimatorSettings, SpeedMethodKind, SuperTwistingGains, SupervisionSettings,
-    SwitchingKind,
+    Controller, ControllerKind, EstimatorKind, KalmanSettings, ObserverGains, PiGains,
+    PressureReferenceSettings, SmcGains, SpeedEstimatorSettings, SpeedMethodKind,
+    SuperTwistingGains, SupervisionSettings, SwitchingKind, TorqueFilterKind,
 };
 pub use error::ScenarioError;
 pub use limits::Limits;
