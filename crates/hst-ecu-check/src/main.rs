@@ -1,9 +1,11 @@
 //! Link-time proof that the deployable controller cannot panic, and a
 //! measure of its flash and RAM on a Cortex-M4F.
 //!
-//! The binary runs `DriveController::new` and then `step` forever on inputs
-//! read with volatile loads (so nothing is folded away at compile time) and
-//! writes the commands with volatile stores. Its panic handler calls
+//! The binary runs `DriveController::new` and `ReferenceGovernor::new`, and
+//! then forever the governor's `step` on a plan and the controller's `step`
+//! on the reference it gives, on inputs read with volatile loads (so
+//! nothing is folded away at compile time), and writes the commands with
+//! volatile stores. Its panic handler calls
 //! `hst_core_panic_is_reachable`, which no object file defines: if the
 //! optimised code still contains any path to a panic (an overflow check, an
 //! index out of bounds, an `unwrap`), the linker fails on that undefined
@@ -15,10 +17,11 @@ use core::panic::PanicInfo;
 use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
 use hst_core::controller::{ControllerConfig, DriveController, Law, Measurements, StepOutput};
 use hst_core::estimator::SpeedMethod;
+use hst_core::governor::{GovernorConfig, GovernorInput, ReferenceGovernor};
 use hst_core::params::DriveParams;
 use hst_core::smc::{SmcConfig, Switching};
 use hst_core::supervisor::SupervisionConfig;
-use hst_core::trajectory::SpeedReference;
+use hst_core::trajectory::{Segment, SpeedTrajectory};
 
 extern "C" {
     /// Deliberately undefined.
@@ -83,16 +86,36 @@ static mut MEASUREMENTS: Measurements = Measurements {
     pump_speed_rad_s: 209.44,
 };
 
-static mut REFERENCE: SpeedReference = SpeedReference {
-    omega_rad_s: 0.0,
-    omega_dot: 0.0,
-    omega_ddot: 0.0,
-    omega_dddot: 0.0,
+/// The governor's settings (`hst show paper`, `[reference.governor]`).
+static mut GOVERNOR_CONFIG: GovernorConfig = GovernorConfig::DEFAULT;
+
+/// The plan: the paper's speed trajectory.
+static mut SEGMENTS: [Segment; 2] = [
+    Segment {
+        from_s: 0.5,
+        to_s: 5.5,
+        omega_rad_s: 120.0,
+    },
+    Segment {
+        from_s: 6.5,
+        to_s: 9.5,
+        omega_rad_s: 40.0,
+    },
+];
+
+/// The sample time, s, and what the governor takes besides it.
+static mut TIME_S: f64 = 0.0;
+static mut GOVERNOR_INPUT: GovernorInput = GovernorInput {
+    tau_u_hat_nm: 80.0,
+    q_u_hat_m3_s: 1e-5,
+    pump_speed_rad_s: 209.44,
 };
 
 static mut OUTPUT: Option<StepOutput> = None;
 
 static mut CONTROLLER: Option<DriveController> = None;
+
+static mut GOVERNOR: Option<ReferenceGovernor> = None;
 
 #[cfg(feature = "reachable-panic")]
 static mut INDEX: usize = 3;
@@ -105,18 +128,32 @@ pub extern "C" fn _start() -> ! {
     unsafe {
         let cfg = read_volatile(addr_of!(CONFIG));
         write_volatile(addr_of_mut!(CONTROLLER), DriveController::new(cfg).ok());
+        let governor_cfg = read_volatile(addr_of!(GOVERNOR_CONFIG));
+        write_volatile(
+            addr_of_mut!(GOVERNOR),
+            ReferenceGovernor::new(&cfg, governor_cfg).ok(),
+        );
         let controller = &mut *addr_of_mut!(CONTROLLER);
+        let governor = &mut *addr_of_mut!(GOVERNOR);
         loop {
-            if let Some(c) = controller.as_mut() {
+            let segments = read_volatile(addr_of!(SEGMENTS));
+            // an invalid plan is not run
+            if let (Some(c), Some(g), Ok(plan)) = (
+                controller.as_mut(),
+                governor.as_mut(),
+                SpeedTrajectory::new(0.0, &segments),
+            ) {
+                let t = read_volatile(addr_of!(TIME_S));
+                let input = read_volatile(addr_of!(GOVERNOR_INPUT));
                 let m = read_volatile(addr_of!(MEASUREMENTS));
-                let r = read_volatile(addr_of!(REFERENCE));
+                let r = g.step(&plan, t, &input).reference;
                 write_volatile(addr_of_mut!(OUTPUT), Some(c.step(&m, &r)));
             }
             #[cfg(feature = "reachable-panic")]
             {
                 let table = [1.0f64, 2.0, 3.0];
                 let i = read_volatile(addr_of!(INDEX));
-                write_volatile(addr_of_mut!(REFERENCE.omega_rad_s), table[i]);
+                write_volatile(addr_of_mut!(SEGMENTS[0].omega_rad_s), table[i]);
             }
         }
     }

@@ -146,7 +146,7 @@ pub fn write_run(dir: &Path, name: &str, scenario: &Scenario) -> Result<WrittenR
             source,
         };
         let mut csv = TraceCsv::new(std::fs::File::create(&path).map_err(io)?);
-        let mut acc = MetricsAccumulator::new(scenario.metrics.from_s);
+        let mut acc = MetricsAccumulator::for_scenario(scenario);
         let mut trace = TraceSeries::new(scenario.samples());
         let stats = run_with(scenario, |r| {
             csv.push(r);
@@ -319,6 +319,12 @@ pub fn summary_table(name: &str, m: &Metrics) -> String {
         "  chattering [1/s] u_P {:.3}, u_M {:.3};  observer RMS error: q_U {:.3e} m3/s, tau_U {:.3} N*m\n",
         m.chatter_u_p_per_s, m.chatter_u_m_per_s, m.q_u_err_rms_m3_s, m.tau_u_err_rms_nm
     ));
+    if m.arrival_delay_s > 0.0 {
+        s.push_str(&format!(
+            "  reference re-timed: the plan's end reached {:.3} s later than planned\n",
+            m.arrival_delay_s
+        ));
+    }
     s
 }
 
@@ -346,7 +352,8 @@ mod tests {
         assert_eq!(lines.len(), 3);
         assert!(lines[0].starts_with("t_s,omega_ref_rad_s,"));
         assert_eq!(lines[0].split(',').count(), TRACE_COLUMNS.len());
-        assert_eq!(lines[1].split(',').nth(10), Some("1.5"));
+        let dp = TRACE_COLUMNS.iter().position(|&c| c == "dp_bar").unwrap();
+        assert_eq!(lines[1].split(',').nth(dp), Some("1.5"));
         assert_eq!(lines[2].split(',').next(), Some("0.001"));
     }
 

@@ -6,7 +6,7 @@
 //!
 //! | file stem | paper | panels |
 //! |---|---|---|
-//! | `fig5_references` | Fig. 5 | desired motor speed ω_Md and its first two time derivatives (left column, rad/s, rad/s², rad/s³); desired pressure difference Δp_d (eq. 43) and its first two derivatives (eq. 44–45) (right column, bar, bar/s, bar/s²) |
+//! | `fig5_references` | Fig. 5 | desired motor speed ω_Md (with the plan beneath it when the reference was re-timed) and its first two time derivatives (left column, rad/s, rad/s², rad/s³); desired pressure difference Δp_d (eq. 43) and its first two derivatives (eq. 44–45) (right column, bar, bar/s, bar/s²) |
 //! | `fig6_disturbances` | Fig. 6 | lumped disturbance torque τ_U, true vs observer estimate (N·m, upper); lumped leakage flow q_U, true vs estimate (L/min, lower) |
 //! | `fig7_tracking` | Fig. 7 | Δp with Δp_d (bar); ω_M with ω_Md (rad/s); tracking errors e_Δp = Δp_d − Δp (bar) and e_ω = ω_Md − ω_M (rad/s) |
 //! | `fig8_tilt_angles` | Fig. 8 | normalised tilt angles α̃_P and α̃_M of pump and motor, each with its valve command u_P, u_M drawn thin and light behind it |
@@ -134,6 +134,25 @@ fn fig5(trace: &TraceSeries, t_range_s: (f64, f64)) -> LineFigure {
             vec![series(trace, label, TRUE, y)],
         )
     };
+    // a re-timed reference with the plan it was re-timed from, beneath it
+    let speed = if trace.retimed() {
+        panel(
+            "desired motor speed ω_Md",
+            "ω_Md in rad/s",
+            YRange::Padded,
+            vec![
+                series(trace, "plan", REFERENCE, Quantity::OmegaPlan),
+                series(trace, "re-timed ω_Md", TRUE, Quantity::OmegaRef),
+            ],
+        )
+    } else {
+        one(
+            "desired motor speed ω_Md",
+            "ω_Md in rad/s",
+            "ω_Md",
+            Quantity::OmegaRef,
+        )
+    };
     line_figure(
         PAPER_FIGURE_STEMS[0],
         "Fig. 5 – Desired trajectories and their time derivatives".into(),
@@ -141,12 +160,7 @@ fn fig5(trace: &TraceSeries, t_range_s: (f64, f64)) -> LineFigure {
         t_range_s,
         (3, 2),
         vec![
-            one(
-                "desired motor speed ω_Md",
-                "ω_Md in rad/s",
-                "ω_Md",
-                Quantity::OmegaRef,
-            ),
+            speed,
             one(
                 "desired pressure difference Δp_d",
                 "Δp_d in bar",

@@ -26,7 +26,7 @@ fn bench_run(c: &mut Criterion) {
     });
     c.bench_function("paper run, 10 s at 1 kHz, metrics only", |b| {
         b.iter(|| {
-            let mut acc = MetricsAccumulator::new(0.5);
+            let mut acc = MetricsAccumulator::for_scenario(&sc);
             run_with(black_box(&sc), |r| acc.push(r)).expect("runs");
             acc.finish()
         })

@@ -119,7 +119,7 @@ impl Comparison {
             .par_iter()
             .map(|(scenario, kind, sc)| {
                 let mut trace = sink_for(sc);
-                let mut acc = MetricsAccumulator::new(sc.metrics.from_s);
+                let mut acc = MetricsAccumulator::for_scenario(sc);
                 let outcome = run_with(sc, |r| {
                     trace.push(r);
                     acc.push(r);

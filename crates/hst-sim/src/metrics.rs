@@ -4,12 +4,18 @@
 //! e_Δp = Δp_d − Δp, over t ≥ `from_s`. IAE = ∫|e| dt. The chattering index
 //! of a command is Σ|u_k − u_{k−1}| / T (total variation per second). The
 //! effort of a command is its RMS value. Observer errors are RMS of
-//! q̂_U − q_U and τ̂_U − τ_U (both as the nominal model sees them).
+//! q̂_U − q_U and τ̂_U − τ_U (both as the nominal model sees them). The
+//! reference is what the controller tracks: re-timed where the plan is
+//! infeasible (`reference.retime`); `arrival_delay_s` says how much later
+//! than planned it reaches the end of the plan's last segment (over the
+//! whole run: the delay when the re-timed plan gets there, or, if the run
+//! ends first, the delay at the end, a lower bound).
 //!
 //! [`METRIC_TABLE`] is the one list of the metrics: per metric its key, its
 //! labels and unit, how it compares and how it is read from [`Metrics`].
 //! [`METRIC_NAMES`] and [`metric_values`] are derived from it.
 
+use crate::scenario::Scenario;
 use crate::trace::TraceRow;
 use serde::{Deserialize, Serialize};
 
@@ -42,6 +48,9 @@ pub struct Metrics {
     pub q_u_err_rms_m3_s: f64,
     /// RMS of τ̂_U − τ_U, N·m.
     pub tau_u_err_rms_nm: f64,
+    /// How much later than planned the reference reaches the end of the
+    /// plan's last segment, s (0 without re-timing).
+    pub arrival_delay_s: f64,
 }
 
 /// One metric of a run as every output names, labels and reads it.
@@ -91,7 +100,7 @@ pub struct TerminalColumn {
 
 /// Every metric of a run: the fields of [`Metrics`] except `from_s` (the
 /// evaluation window, not a figure of merit), in its order.
-pub const METRIC_TABLE: [MetricInfo; 12] = [
+pub const METRIC_TABLE: [MetricInfo; 13] = [
     MetricInfo {
         name: "omega_err_max_rad_s",
         label: "max |e_ω|",
@@ -264,6 +273,17 @@ pub const METRIC_TABLE: [MetricInfo; 12] = [
         terminal: None,
         value: |m| m.tau_u_err_rms_nm,
     },
+    MetricInfo {
+        name: "arrival_delay_s",
+        label: "arrival delay of the re-timed reference",
+        short_label: "arrival delay",
+        axis_label: "arrival delay",
+        unit: "s",
+        smaller_is_better: true,
+        compared: false,
+        terminal: None,
+        value: |m| m.arrival_delay_s,
+    },
 ];
 
 /// Number of metrics per run.
@@ -290,6 +310,10 @@ pub fn metric_values(m: &Metrics) -> [f64; N_METRICS] {
 #[derive(Clone, Debug, Default)]
 pub struct MetricsAccumulator {
     from_s: f64,
+    plan_end_s: f64,
+    /// The delay when the re-timed plan reached its end, once it has.
+    arrival_delay_s: Option<f64>,
+    last_delay_s: f64,
     n: u64,
     t_first: f64,
     t_last: f64,
@@ -304,16 +328,28 @@ pub struct MetricsAccumulator {
 }
 
 impl MetricsAccumulator {
-    /// Evaluates rows with t ≥ `from_s`.
-    pub fn new(from_s: f64) -> Self {
+    /// Evaluates rows with t ≥ `from_s`, and the delay at `plan_end_s`, the
+    /// end of the plan's last segment (`Reference::end_s`).
+    pub fn new(from_s: f64, plan_end_s: f64) -> Self {
         Self {
             from_s,
+            plan_end_s,
             ..Default::default()
         }
     }
 
+    /// The accumulator of a run of `scenario`: its `metrics.from_s` and the
+    /// end of its plan.
+    pub fn for_scenario(scenario: &Scenario) -> Self {
+        Self::new(scenario.metrics.from_s, scenario.reference.end_s())
+    }
+
     /// Adds one sample.
     pub fn push(&mut self, r: &TraceRow) {
+        self.last_delay_s = r.reference_delay_s;
+        if self.arrival_delay_s.is_none() && r.t_s - r.reference_delay_s >= self.plan_end_s {
+            self.arrival_delay_s = Some(r.reference_delay_s);
+        }
         if r.t_s < self.from_s {
             return;
         }
@@ -347,6 +383,7 @@ impl MetricsAccumulator {
     pub fn finish(&self) -> Metrics {
         let mut m = self.m;
         m.from_s = self.from_s;
+        m.arrival_delay_s = self.arrival_delay_s.unwrap_or(self.last_delay_s);
         if self.n == 0 {
             return m;
         }
@@ -366,9 +403,9 @@ impl MetricsAccumulator {
     }
 }
 
-/// The metrics of a whole trace.
-pub fn metrics(rows: &[TraceRow], from_s: f64) -> Metrics {
-    let mut acc = MetricsAccumulator::new(from_s);
+/// The metrics of a whole trace ([`MetricsAccumulator::new`]).
+pub fn metrics(rows: &[TraceRow], from_s: f64, plan_end_s: f64) -> Metrics {
+    let mut acc = MetricsAccumulator::new(from_s, plan_end_s);
     rows.iter().for_each(|r| acc.push(r));
     acc.finish()
 }
@@ -392,7 +429,7 @@ mod tests {
                 ..Default::default()
             })
             .collect();
-        let m = metrics(&rows, 0.0);
+        let m = metrics(&rows, 0.0, 0.0);
         assert_relative_eq!(m.omega_err_max_rad_s, 1.0);
         assert_relative_eq!(m.omega_err_rms_rad_s, 1.0);
         assert_relative_eq!(m.omega_iae, 1.0, epsilon = 1e-12);
@@ -401,7 +438,7 @@ mod tests {
         assert_relative_eq!(m.chatter_u_p_per_s, 1000.0, epsilon = 1e-9);
         assert_relative_eq!(m.chatter_u_m_per_s, 0.0);
         assert_relative_eq!(m.effort_u_m, 0.8, epsilon = 1e-12);
-        let late = metrics(&rows, 0.5);
+        let late = metrics(&rows, 0.5, 0.0);
         assert_relative_eq!(late.omega_iae, 0.5, epsilon = 1e-9);
     }
 

@@ -5,6 +5,11 @@
 //! computes the valve commands, and the plant is integrated to t_{k+1} with
 //! the commands held (zero-order hold): the actuators in closed form
 //! ([`ActuatorPath`]), Δp, ω_M and θ_M by RK4 or DP5, restarted every sample.
+//!
+//! With `reference.retime` the controller tracks the plan through the
+//! reference governor ([`ReferenceGovernor`]), which takes what the ECU
+//! has at the sample: the time, the previous step's τ̂_U and q̂_U, and the
+//! measured pump speed.
 
 use crate::scenario::{ControllerKind, EngineModel, IntegratorMethod, Scenario};
 use crate::sensors::{FaultInjector, Sensors, TrueOutputs};
@@ -16,6 +21,7 @@ use crate::vehicle::{PlantModel, VehicleParams};
 use hst_core::actuator::ActuatorPath;
 use hst_core::controller::{ConfigError, DriveController};
 use hst_core::engine::EngineParams;
+use hst_core::governor::{GovernorError, GovernorInput, ReferenceGovernor};
 use hst_core::integrate::{Dopri5, IntegrateError, Rk4};
 use hst_core::model::{self, line_pressures};
 use hst_core::trajectory::{pressure_reference, SpeedTrajectory};
@@ -26,6 +32,9 @@ pub enum RunError {
     /// The controller configuration was rejected by the core.
     #[error("controller configuration: {0}")]
     Config(ConfigError),
+    /// The reference governor's settings were rejected by the core.
+    #[error("reference governor: {0}")]
+    Governor(GovernorError),
     /// The simulation left the physically meaningful region.
     #[error("simulation diverged at t = {t_s:.4} s: {reason} (Δp = {dp_bar:.3} bar, ω_M = {omega_rad_s:.4} rad/s, α̃_P = {alpha_p:.4}, α̃_M = {alpha_m:.4})")]
     Diverged {
@@ -172,8 +181,16 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
     let truth_params = scenario.truth_params().to_drive_params();
     let ts = scenario.controller.sample_time_s;
     let n_samples = scenario.sample_intervals();
-    let mut controller =
-        DriveController::new(scenario.controller_config()).map_err(RunError::Config)?;
+    let cfg = scenario.controller_config();
+    let mut controller = DriveController::new(cfg).map_err(RunError::Config)?;
+    let mut governor = scenario
+        .reference
+        .retime
+        .then(|| ReferenceGovernor::new(&cfg, scenario.reference.governor.to_core()))
+        .transpose()
+        .map_err(RunError::Governor)?;
+    // the previous step's estimates (none before the first)
+    let mut estimates = (f64::NAN, f64::NAN);
     let segments = scenario.reference.core_segments();
     let trajectory = SpeedTrajectory {
         initial_omega_rad_s: scenario.reference.initial_omega_rad_s,
@@ -230,8 +247,24 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
                 pump_speed_rad_s: y.pump_speed_rad_s,
             }),
         );
-        let reference = trajectory.at(t);
+        let plan = trajectory.at(t);
+        let (reference, delay_s) = match governor.as_mut() {
+            Some(g) => {
+                let r = g.step(
+                    &trajectory,
+                    t,
+                    &GovernorInput {
+                        tau_u_hat_nm: estimates.1,
+                        q_u_hat_m3_s: estimates.0,
+                        pump_speed_rad_s: meas.pump_speed_rad_s,
+                    },
+                );
+                (r.reference, r.delay_s)
+            }
+            None => (plan, 0.0),
+        };
         let out = controller.step(&meas, &reference);
+        estimates = (out.disturbance.q_u_m3_s, out.disturbance.tau_u_nm);
         let (u_p, u_m) = if open_loop {
             (
                 table_value(&scenario.controller.u_p, t),
@@ -265,6 +298,8 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
             omega_ref_dot_rad_s2: reference.omega_dot,
             omega_ref_ddot_rad_s3: reference.omega_ddot,
             omega_ref_dddot_rad_s4: reference.omega_dddot,
+            omega_plan_rad_s: plan.omega_rad_s,
+            reference_delay_s: delay_s,
             omega_rad_s: y.omega_m_rad_s,
             omega_meas_rad_s: out.omega_hat_rad_s,
             dp_ref_bar: out.dp_ref.dp_pa * 1e-5,
@@ -342,7 +377,7 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
 }
 
 /// Runs a validated scenario and keeps every row: at most
-/// `limits.max_samples` of them (208 B each), which validation holds it to.
+/// `limits.max_samples` of them (224 B each), which validation holds it to.
 /// The rows are reserved up front where the memory can be had, never at the
 /// risk of aborting; a run that does not need them all in memory streams
 /// them with [`run_with`].

@@ -7,11 +7,17 @@
 pub struct TraceRow {
     /// Sample instant.
     pub t_s: f64,
-    /// Desired motor speed ω_Md and its first three derivatives.
+    /// Desired motor speed ω_Md and its first three derivatives: what the
+    /// controller tracks (the plan, re-timed where it is infeasible).
     pub omega_ref_rad_s: f64,
     pub omega_ref_dot_rad_s2: f64,
     pub omega_ref_ddot_rad_s3: f64,
     pub omega_ref_dddot_rad_s4: f64,
+    /// The plan (`[reference] segments`) at t, as it was planned.
+    pub omega_plan_rad_s: f64,
+    /// How much later than planned the reference follows the plan: ω_Md(t)
+    /// is the plan at t − `reference_delay_s` (0 unless re-timed).
+    pub reference_delay_s: f64,
     /// True motor speed ω_M (simulated plant).
     pub omega_rad_s: f64,
     /// Motor speed as the controller estimated it from the encoder.
@@ -49,12 +55,14 @@ pub struct TraceRow {
 }
 
 /// Column names of [`TraceRow`], in field order, as written to `trace.csv`.
-pub const TRACE_COLUMNS: [&str; 26] = [
+pub const TRACE_COLUMNS: [&str; 28] = [
     "t_s",
     "omega_ref_rad_s",
     "omega_ref_dot_rad_s2",
     "omega_ref_ddot_rad_s3",
     "omega_ref_dddot_rad_s4",
+    "omega_plan_rad_s",
+    "reference_delay_s",
     "omega_rad_s",
     "omega_meas_rad_s",
     "dp_ref_bar",
@@ -80,13 +88,15 @@ pub const TRACE_COLUMNS: [&str; 26] = [
 
 impl TraceRow {
     /// The row's values in the order of [`TRACE_COLUMNS`].
-    pub fn values(&self) -> [f64; 26] {
+    pub fn values(&self) -> [f64; 28] {
         [
             self.t_s,
             self.omega_ref_rad_s,
             self.omega_ref_dot_rad_s2,
             self.omega_ref_ddot_rad_s3,
             self.omega_ref_dddot_rad_s4,
+            self.omega_plan_rad_s,
+            self.reference_delay_s,
             self.omega_rad_s,
             self.omega_meas_rad_s,
             self.dp_ref_bar,

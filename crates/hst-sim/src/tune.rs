@@ -261,7 +261,7 @@ impl TuneSpec {
                 let Ok(sc) = self.scenario(src, &overrides) else {
                     return FAILED_RUN_COST;
                 };
-                let mut acc = MetricsAccumulator::new(sc.metrics.from_s);
+                let mut acc = MetricsAccumulator::for_scenario(&sc);
                 match run_with(&sc, |r| acc.push(r)) {
                     Ok(_) => self.weights.cost(&acc.finish()),
                     // the earlier a run fails, the worse: the search can still tell

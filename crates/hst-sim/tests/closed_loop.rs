@@ -119,20 +119,125 @@ fn reverse_driving_is_stable_with_the_same_gains() {
     );
 }
 
+/// The twice-as-heavy vehicle: nominal and truth (+10 %) twice as heavy.
+const HEAVY: &str = "plant.vehicle_mass_kg=12000.0";
+
 #[test]
-fn twice_as_heavy_vehicle_is_stable_with_the_same_gains() {
-    // nominal and truth twice as heavy: the acceleration then asks for more
-    // than dp_max_bar, the pressure reference is limited and the speed lags
-    // during the acceleration, but the loop stays stable and catches up
-    let (rows, m) = run_metrics("paper", &["plant.vehicle_mass_kg=12000.0"]);
+fn twice_as_heavy_vehicle_is_re_timed_and_tracks_within_the_bound() {
+    // as planned, the acceleration needs more than dp_max_bar = 400 bar:
+    // without re-timing Δp_d is held at the limit and ω_M lags by 4.7 rad/s
+    let (_, held) = run_metrics("paper", &[HEAVY, "reference.retime=false"]);
+    assert!(held.omega_err_max_rad_s > 4.0, "{held:?}");
+    assert_eq!(held.arrival_delay_s, 0.0);
+    // re-timed: the errors against what the controller is asked to track
+    let (rows, m) = run_metrics("paper", &[HEAVY]);
     assert!(all_finite(&rows));
-    assert!(rows.iter().all(|r| r.dp_bar.abs() < 450.0));
-    assert!(m.omega_err_max_rad_s < 10.0, "{m:?}");
-    let end = rows.last().unwrap();
+    assert!(m.omega_err_max_rad_s <= 0.5, "{m:?}");
+    // Δp (true) never beyond dp_max_bar and a small margin
+    let dp_max = rows.iter().map(|r| r.dp_bar.abs()).fold(0.0, f64::max);
+    assert!(dp_max <= 402.0, "{dp_max} bar");
+    // 120 rad/s within 3 s of the plan (5.5 s): the reference and ω_M
+    let first = |p: &dyn Fn(&TraceRow) -> bool| rows.iter().find(|r| p(r)).map(|r| r.t_s);
+    let planned = first(&|r| r.omega_plan_rad_s >= 120.0).unwrap();
+    assert!((planned - 5.5).abs() < 1e-9, "{planned}");
+    let reference = first(&|r| r.omega_ref_rad_s >= 120.0).unwrap();
+    let reached = first(&|r| r.omega_rad_s >= 119.5).unwrap();
     assert!(
-        (end.omega_ref_rad_s - end.omega_rad_s).abs() < 0.5,
-        "caught up: {end:?}"
+        reference > planned && reference <= planned + 3.0,
+        "{reference}"
     );
+    assert!(reached <= planned + 3.0, "{reached}");
+    // the delay only grows, and the metric is it at the plan's end (here:
+    // the run ends first, so it is the delay at the end)
+    assert!(rows
+        .windows(2)
+        .all(|w| w[1].reference_delay_s >= w[0].reference_delay_s));
+    let end = rows.last().unwrap();
+    assert!(end.t_s - end.reference_delay_s < 9.5);
+    assert_eq!(m.arrival_delay_s, end.reference_delay_s);
+    assert!(m.arrival_delay_s > 0.5 && m.arrival_delay_s < 3.0, "{m:?}");
+    // a longer run gets there: the same delay
+    let (_, long) = run_metrics("paper", &[HEAVY, "duration_s=12.0"]);
+    assert!(
+        (long.arrival_delay_s - m.arrival_delay_s).abs() < 1e-12,
+        "{long:?}"
+    );
+}
+
+#[test]
+fn the_re_timed_references_derivatives_are_those_of_its_value() {
+    let (rows, _) = run_metrics("paper", &[HEAVY]);
+    let ts = rows[1].t_s - rows[0].t_s;
+    let mut re_timed = 0;
+    for w in rows.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        // each value grows by the trapezoid of its derivative (to the rule's
+        // error: crates/hst-core/tests/governor.rs)
+        let moved = |x: f64, y: f64, dx: f64, dy: f64| ((y - x) - 0.5 * ts * (dx + dy)).abs() / ts;
+        let e = [
+            moved(
+                a.omega_ref_rad_s,
+                b.omega_ref_rad_s,
+                a.omega_ref_dot_rad_s2,
+                b.omega_ref_dot_rad_s2,
+            ),
+            moved(
+                a.omega_ref_dot_rad_s2,
+                b.omega_ref_dot_rad_s2,
+                a.omega_ref_ddot_rad_s3,
+                b.omega_ref_ddot_rad_s3,
+            ),
+            moved(
+                a.omega_ref_ddot_rad_s3,
+                b.omega_ref_ddot_rad_s3,
+                a.omega_ref_dddot_rad_s4,
+                b.omega_ref_dddot_rad_s4,
+            ),
+        ];
+        assert!(e[0] < 1e-4 && e[1] < 2e-3 && e[2] < 0.5, "{e:?} at {b:?}");
+        if b.reference_delay_s > a.reference_delay_s {
+            re_timed += 1;
+        }
+    }
+    assert!(re_timed > 2000, "{re_timed} re-timed samples");
+}
+
+#[test]
+fn a_plan_beyond_the_pumps_flow_is_re_timed_short_of_it() {
+    // 200 rad/s needs more flow at u_Md than the pump has at 2000 rpm
+    let fast = "reference.segments=[{from_s=0.5,to_s=5.5,omega_rad_s=200.0}]";
+    let (_, held) = run_metrics("paper", &[fast, "reference.retime=false"]);
+    assert!(held.omega_err_max_rad_s > 10.0, "{held:?}");
+    let (rows, m) = run_metrics("paper", &[fast]);
+    assert!(all_finite(&rows));
+    assert!(m.omega_err_max_rad_s <= 0.5, "{m:?}");
+    // the pump is never at its stop, and the reference stops below 170 rad/s
+    let stroke = rows.iter().map(|r| r.alpha_p).fold(0.0, f64::max);
+    assert!(stroke < 0.98, "{stroke}");
+    let top = rows.iter().map(|r| r.omega_ref_rad_s).fold(0.0, f64::max);
+    assert!(top > 150.0 && top < 170.0, "{top}");
+    assert!(m.arrival_delay_s > 4.0, "{m:?}");
+}
+
+#[test]
+fn re_timing_leaves_every_feasible_builtin_bit_for_bit() {
+    for (name, sets) in [
+        ("paper", &[][..]),
+        ("paper-leak", &[]),
+        ("nominal", &[]),
+        ("paper-two-line", &[]),
+        ("paper", &["controller.kind=pi-scheduled"]),
+        ("paper", &["reference.segments=[{from_s=0.5,to_s=5.5,omega_rad_s=-120.0},{from_s=6.5,to_s=9.5,omega_rad_s=-40.0}]"]),
+    ] {
+        let off: Vec<&str> = sets.iter().copied().chain(["reference.retime=false"]).collect();
+        let bits = |rows: Vec<TraceRow>| -> Vec<u64> {
+            rows.iter().flat_map(|r| r.values().map(f64::to_bits)).collect()
+        };
+        let (on, m) = run_metrics(name, sets);
+        assert_eq!(m.arrival_delay_s, 0.0, "{name} {sets:?}");
+        assert!(on.iter().all(|r| r.omega_plan_rad_s.to_bits() == r.omega_ref_rad_s.to_bits()));
+        assert!(bits(on) == bits(run_metrics(name, &off).0), "{name} {sets:?}");
+    }
 }
 
 #[test]

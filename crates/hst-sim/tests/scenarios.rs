@@ -241,6 +241,16 @@ const INVALID: &[(Bad, &str)] = {
             Set("reference.segments=[{from_s=0.5, to_s=3.0, omega_rad_s=inf}]"),
             "reference.segments[0].omega_rad_s",
         ),
+        // [reference.governor]: the core's GovernorConfig::validate, also without retime
+        (Set("reference.governor.pressure_margin=0.6"), "reference.governor.pressure_margin"),
+        (Set("reference.governor.flow_margin=-0.1"), "reference.governor.flow_margin"),
+        (Set("reference.governor.lambda_min=0.0"), "reference.governor.lambda_min"),
+        (
+            Toml("[reference]\nretime = false\n[reference.governor]\nrate_down_per_s = nan\n"),
+            "reference.governor.rate_down_per_s",
+        ),
+        (Set("reference.governor.rate_up_per_s=1000.0"), "reference.governor.rate_up_per_s"),
+        (Set("reference.governor.smoothing_s=0.0"), "reference.governor.smoothing_s"),
         // [integrator], [initial]
         (Toml("[integrator]\nsubsteps = 0\n"), "integrator.substeps"),
         (Set("integrator.rel_tol=0.0"), "integrator.rel_tol"),

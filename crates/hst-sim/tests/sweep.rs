@@ -126,7 +126,7 @@ fn results_do_not_depend_on_the_thread_count() {
         "index,seed,truth.scale.vehicle_mass_kg,truth.scale.pump_time_constant_s,sensors.pressure_noise_std_bar,controller.sample_time_s,status,omega_err_max_rad_s,"
     ), "{header}");
     assert!(
-        header.ends_with(",tau_u_err_rms_nm,error,checksum"),
+        header.ends_with(",tau_u_err_rms_nm,arrival_delay_s,error,checksum"),
         "{header}"
     );
     let summary = String::from_utf8(read(&a, SUMMARY_FILE)).unwrap();
@@ -210,7 +210,7 @@ fn a_run_reproduces_from_its_row() {
     let s = sweep(MIXED);
     let row = s.run_one(7);
     let sc = s.scenario_of(7).unwrap();
-    let mut acc = MetricsAccumulator::new(sc.metrics.from_s);
+    let mut acc = MetricsAccumulator::for_scenario(&sc);
     run_with(&sc, |r| acc.push(r)).unwrap();
     assert_eq!(row.metrics, Some(metric_values(&acc.finish())));
     assert_eq!(s.run_one(7), row);

@@ -79,7 +79,11 @@ fn every_kind_runs_finite_with_its_shipped_gains() {
 fn smc_observer_beats_the_scheduled_pi_on_the_papers_scenarios() {
     let m = |name: &str, kind: ControllerKind| {
         let sc = with_tuned_gains(name, kind);
-        metrics(&run_rows(&sc, name), sc.metrics.from_s)
+        metrics(
+            &run_rows(&sc, name),
+            sc.metrics.from_s,
+            sc.reference.end_s(),
+        )
     };
     for name in ["paper", "paper-leak"] {
         let smc = m(name, ControllerKind::SmcObserver);

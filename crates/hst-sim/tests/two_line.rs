@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::rows;
+use common::{rows, run_metrics};
 use hst_core::actuator::ActuatorPath;
 use hst_core::integrate::{OdeSystem, Rk4};
 use hst_core::two_line::{TwoLineParams, TwoLineState};
@@ -277,7 +277,7 @@ fn oil_volume_into_each_line_matches_its_pressure_change() {
 
 #[test]
 fn governed_engine_speed_drops_under_load_and_the_loop_keeps_its_bounds() {
-    let r = rows("paper-two-line", &[]);
+    let (r, m) = run_metrics("paper-two-line", &[]);
     let w: Vec<f64> = r.iter().map(|r| r.omega_p_rad_s).collect();
     let (lo, hi) = (
         w.iter().cloned().fold(f64::INFINITY, f64::min),
@@ -293,7 +293,6 @@ fn governed_engine_speed_drops_under_load_and_the_loop_keeps_its_bounds() {
         .min_by(|a, b| a.omega_p_rad_s.total_cmp(&b.omega_p_rad_s))
         .unwrap();
     assert!((2.0..4.5).contains(&slowest.t_s), "{}", slowest.t_s);
-    let m = hst_sim::metrics::metrics(&r, 0.5);
     assert!(
         m.omega_err_max_rad_s < 0.5 && m.dp_err_max_bar < 2.0,
         "{m:?}"

@@ -22,6 +22,8 @@ const M3_S_TO_L_MIN: f64 = 60_000.0;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Quantity {
     OmegaRef,
+    /// The plan before re-timing, rad/s.
+    OmegaPlan,
     OmegaRefDot,
     OmegaRefDdot,
     DpRef,
@@ -47,8 +49,9 @@ pub(crate) enum Quantity {
 
 impl Quantity {
     /// Every quantity, in the order of [`TraceSeries`]'s lines.
-    const ALL: [Quantity; 18] = [
+    const ALL: [Quantity; 19] = [
         Quantity::OmegaRef,
+        Quantity::OmegaPlan,
         Quantity::OmegaRefDot,
         Quantity::OmegaRefDdot,
         Quantity::DpRef,
@@ -72,6 +75,7 @@ impl Quantity {
     fn value(self, r: &TraceRow) -> f64 {
         match self {
             Quantity::OmegaRef => r.omega_ref_rad_s,
+            Quantity::OmegaPlan => r.omega_plan_rad_s,
             Quantity::OmegaRefDot => r.omega_ref_dot_rad_s2,
             Quantity::OmegaRefDdot => r.omega_ref_ddot_rad_s3,
             Quantity::DpRef => r.dp_ref_bar,
@@ -127,6 +131,8 @@ pub struct TraceSeries {
     /// Rows per time bucket.
     bucket_rows: u64,
     t_bounds: Option<(f64, f64)>,
+    /// Whether the reference was re-timed (a row with a delay).
+    retimed: bool,
     lines: Vec<Line>,
 }
 
@@ -139,6 +145,7 @@ impl TraceSeries {
             rows: 0,
             bucket_rows: rows.div_ceil(buckets).max(1),
             t_bounds: None,
+            retimed: false,
             lines: Quantity::ALL.map(|_| Line::default()).to_vec(),
         }
     }
@@ -153,6 +160,12 @@ impl TraceSeries {
     /// Rows taken.
     pub fn rows(&self) -> u64 {
         self.rows
+    }
+
+    /// Whether the reference of a row taken was re-timed, so that it differs
+    /// from the plan.
+    pub fn retimed(&self) -> bool {
+        self.retimed
     }
 }
 
@@ -171,6 +184,7 @@ impl TraceSink for TraceSeries {
     fn push(&mut self, r: &TraceRow) {
         let k = self.rows;
         self.rows += 1;
+        self.retimed |= r.reference_delay_s > 0.0;
         if !r.t_s.is_finite() {
             return;
         }

@@ -41,7 +41,7 @@ impl Sweep {
         };
         row.seed = sc.sensors.seed;
         let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            let mut acc = MetricsAccumulator::new(sc.metrics.from_s);
+            let mut acc = MetricsAccumulator::for_scenario(&sc);
             run_with(&sc, |r| acc.push(r)).map(|_| acc.finish())
         }));
         match outcome {

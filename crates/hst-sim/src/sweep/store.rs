@@ -34,8 +34,8 @@ pub const SCENARIO_FILE: &str = "scenario.toml";
 pub const CAMPAIGN_FILE: &str = "campaign.json";
 
 /// The version of the layout of the folder, in `campaign.json` (2: the
-/// `checksum` column of `runs.csv`).
-const FORMAT: u32 = 2;
+/// `checksum` column of `runs.csv`; 3: its `arrival_delay_s` column).
+const FORMAT: u32 = 3;
 
 /// `campaign.json`: what resume and merge check.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

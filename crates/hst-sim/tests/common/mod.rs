@@ -44,7 +44,7 @@ pub fn rows(name: &str, sets: &[&str]) -> Vec<TraceRow> {
 pub fn run_metrics(name: &str, sets: &[&str]) -> (Vec<TraceRow>, Metrics) {
     let sc = scenario(name, sets);
     let rows = run_rows(&sc, &format!("{name} {sets:?}"));
-    let m = metrics(&rows, sc.metrics.from_s);
+    let m = metrics(&rows, sc.metrics.from_s, sc.reference.end_s());
     (rows, m)
 }
 
