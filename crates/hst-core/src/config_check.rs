@@ -53,6 +53,10 @@
 //! | u_Md | [10⁻³, 1], and ≥ ε_M | |
 //! | Δp_d,max (`dp_ref_max_pa`) | [10⁴, 10⁸] Pa | 0.1 … 1000 bar |
 //! | reference torque filter | [0, 100] s | |
+//! | Kalman σ_p (`pressure_noise_std_pa`) | [1, 10⁷] Pa | |
+//! | Kalman √S_q, √S_k | [0, 10] m³/s/√s, [0, 10⁻⁹] m³/(s·Pa)/√s | |
+//! | Kalman √S_τ, √S_r | [0, 10⁸] N·m/√s, [0, 10¹⁰] N·m/s/√s | |
+//! | Kalman jump threshold h | [1, 10¹²] | 10¹²: never |
 //! | supervision p_min, p_max | [−10⁶, 10⁸] Pa, and p_max > p_min | |
 //! | low-line tolerance | [1, 10⁸] Pa | |
 //! | angle tolerance | [0, 1] | |
@@ -72,7 +76,7 @@
 //! [`Requirement`] are deliberately not `#[non_exhaustive]`: those
 //! translations match exhaustively, so a new rule cannot go unnamed.
 
-use crate::controller::{ControllerConfig, Law};
+use crate::controller::{ControllerConfig, Estimator, Law};
 use crate::pi::PiConfig;
 use crate::smc::{SmcConfig, Switching};
 use core::fmt;
@@ -194,6 +198,18 @@ config_fields! {
     DpRefMax => "dp_ref_max_pa",
     /// `reference_torque_filter_s`.
     ReferenceTorqueFilter => "reference_torque_filter_s",
+    /// `estimator.pressure_noise_std_pa` (Kalman).
+    KalmanPressureNoise => "estimator.pressure_noise_std_pa",
+    /// `estimator.leakage_walk_m3_s_per_sqrt_s` (Kalman).
+    KalmanLeakageWalk => "estimator.leakage_walk_m3_s_per_sqrt_s",
+    /// `estimator.leakage_coefficient_walk_m3_s_pa_per_sqrt_s` (Kalman).
+    KalmanLeakageCoefficientWalk => "estimator.leakage_coefficient_walk_m3_s_pa_per_sqrt_s",
+    /// `estimator.torque_walk_nm_per_sqrt_s` (Kalman).
+    KalmanTorqueWalk => "estimator.torque_walk_nm_per_sqrt_s",
+    /// `estimator.torque_rate_walk_nm_s_per_sqrt_s` (Kalman).
+    KalmanTorqueRateWalk => "estimator.torque_rate_walk_nm_s_per_sqrt_s",
+    /// `estimator.leakage_jump_threshold` (Kalman).
+    KalmanLeakageJumpThreshold => "estimator.leakage_jump_threshold",
     /// `supervision.pressure_min_pa`.
     SupervisionPressureMin => "supervision.pressure_min_pa",
     /// `supervision.pressure_max_pa`.
@@ -323,6 +339,12 @@ impl ConfigField {
             F::UMd => Range::new(1e-3, 1.0, ""),
             F::DpRefMax => Range::new(1e4, 1e8, "Pa"),
             F::ReferenceTorqueFilter => Range::new(0.0, 100.0, "s"),
+            F::KalmanPressureNoise => Range::new(1.0, 1e7, "Pa"),
+            F::KalmanLeakageWalk => Range::new(0.0, 10.0, "m³/s/√s"),
+            F::KalmanLeakageCoefficientWalk => Range::new(0.0, 1e-9, "m³/(s·Pa)/√s"),
+            F::KalmanTorqueWalk => Range::new(0.0, 1e8, "N·m/√s"),
+            F::KalmanTorqueRateWalk => Range::new(0.0, 1e10, "N·m/s/√s"),
+            F::KalmanLeakageJumpThreshold => Range::new(1.0, 1e12, ""),
             F::SupervisionPressureMin | F::SupervisionPressureMax => PRESSURE,
             F::SupervisionLowLineTolerance => Range::new(1.0, 1e8, "Pa"),
             F::SupervisionAngleTolerance => Range::new(0.0, 1.0, ""),
@@ -565,6 +587,17 @@ impl ControllerConfig {
         )?;
         positive(self.dp_ref_max_pa, F::DpRefMax)?;
         non_negative(self.reference_torque_filter_s, F::ReferenceTorqueFilter)?;
+        if let Estimator::Kalman(k) = &self.estimator {
+            positive(k.pressure_noise_std_pa, F::KalmanPressureNoise)?;
+            non_negative(k.leakage_walk_m3_s_per_sqrt_s, F::KalmanLeakageWalk)?;
+            non_negative(
+                k.leakage_coefficient_walk_m3_s_pa_per_sqrt_s,
+                F::KalmanLeakageCoefficientWalk,
+            )?;
+            non_negative(k.torque_walk_nm_per_sqrt_s, F::KalmanTorqueWalk)?;
+            non_negative(k.torque_rate_walk_nm_s_per_sqrt_s, F::KalmanTorqueRateWalk)?;
+            positive(k.leakage_jump_threshold, F::KalmanLeakageJumpThreshold)?;
+        }
         let sv = &self.supervision;
         within(sv.pressure_min_pa, F::SupervisionPressureMin)?;
         rule(

@@ -305,7 +305,7 @@ impl FrontEnd {
             0.0
         };
         (
-            model::leakage_flow_slope(p, dp) * dp_dot,
+            k.leakage_slope_m3_s_pa(p) * dp_dot,
             friction_slope * omega_dot + deviation,
         )
     }
@@ -313,7 +313,12 @@ impl FrontEnd {
     /// The nominal model's disturbances at Δp, ω_M (eq. 12, 15): what the
     /// law uses without compensation (the Kalman filter's friction at ω̂_M
     /// is already at hand).
-    fn nominal_disturbance(&self, p: &DriveParams, dp_pa: f64, omega_rad_s: f64) -> DisturbanceEstimate {
+    fn nominal_disturbance(
+        &self,
+        p: &DriveParams,
+        dp_pa: f64,
+        omega_rad_s: f64,
+    ) -> DisturbanceEstimate {
         match self {
             Self::Paper { .. } => nominal_disturbance(p, dp_pa, omega_rad_s),
             Self::Kalman(k) => DisturbanceEstimate {

@@ -72,7 +72,7 @@ use crate::params::DriveParams;
 use core::f64::consts::TAU;
 
 /// The number of states.
-pub const STATES: usize = 6;
+pub const STATES: usize = 7;
 /// Index of Δp, Pa.
 pub const DP: usize = 0;
 /// Index of ω_M, rad/s.
@@ -85,6 +85,12 @@ pub const LEAKAGE: usize = 3;
 pub const TORQUE: usize = 4;
 /// Index of δτ̇, N·m/s.
 pub const TORQUE_RATE: usize = 5;
+/// Index of δk, the deviation of the leakage coefficient ∂q_U/∂Δp, m³/(s·Pa).
+pub const LEAKAGE_COEFFICIENT: usize = 6;
+
+/// Below this |Δp̂| a step of the leakage found by the test is taken as a
+/// flow (δq) rather than a coefficient (δk), Pa: 10 bar.
+const COEFFICIENT_DP_MIN_PA: f64 = 1e6;
 
 /// The samples the leakage-jump test looks back over (module docs).
 pub const JUMP_WINDOW: usize = 8;
@@ -104,6 +110,8 @@ pub struct KalmanConfig {
     pub torque_walk_nm_per_sqrt_s: f64,
     /// √S_r: intensity of the random walk of δτ̇, N·m/s per √s.
     pub torque_rate_walk_nm_s_per_sqrt_s: f64,
+    /// √S_k: intensity of the random walk of δk, m³/(s·Pa) per √s.
+    pub leakage_coefficient_walk_m3_s_pa_per_sqrt_s: f64,
     /// h: the likelihood ratio above which the Δp innovations are taken for
     /// a step of the leakage (module docs).
     pub leakage_jump_threshold: f64,
@@ -229,7 +237,7 @@ pub struct DriveKalman {
 
 /// f(x, u): the model of the module docs, with τ_U,nom(ω_M) given.
 fn rate(p: &DriveParams, x: &Vector, u: &Inputs, tau_nom: f64) -> Vector {
-    let q_u = model::leakage_flow(p, x[DP]) + x[LEAKAGE];
+    let q_u = model::leakage_flow(p, x[DP]) + x[LEAKAGE] + x[LEAKAGE_COEFFICIENT] * x[DP];
     [
         model::dp_rate(p, u.alpha_p, u.alpha_m, u.pump_speed_rad_s, x[OMEGA], q_u),
         model::omega_rate(p, u.alpha_m, x[DP], x[OMEGA], tau_nom + x[TORQUE]),
@@ -237,18 +245,20 @@ fn rate(p: &DriveParams, x: &Vector, u: &Inputs, tau_nom: f64) -> Vector {
         0.0,
         x[TORQUE_RATE],
         0.0,
+        0.0,
     ]
 }
 
 /// The values of A = ∂f/∂x at `x` with the motor angle `alpha_m` and the
 /// slope ∂τ_U,nom/∂ω_M there, at [`A_ENTRIES`].
-fn jacobian(p: &DriveParams, x: &Vector, alpha_m: f64, friction_slope: f64) -> [f64; 8] {
+fn jacobian(p: &DriveParams, x: &Vector, alpha_m: f64, friction_slope: f64) -> [f64; 9] {
     let (per_ch, per_j) = (1.0 / p.capacitance_m3_per_pa, 1.0 / p.inertia_kg_m2);
     let vm = p.motor_displacement_m3_per_rad;
     [
-        -model::leakage_flow_slope(p, x[DP]) * per_ch,
+        -(model::leakage_flow_slope(p, x[DP]) + x[LEAKAGE_COEFFICIENT]) * per_ch,
         -2.0 * vm * alpha_m * per_ch,
         -per_ch,
+        -x[DP] * per_ch,
         vm * alpha_m * per_j,
         -(p.damping_nm_s_per_rad + friction_slope) * per_j,
         -per_j,
@@ -275,10 +285,11 @@ fn diagonal(d: &Vector) -> Matrix {
 
 /// The entries (row, column) of A = ∂f/∂x that the model makes non-zero, in
 /// the order [`jacobian`] gives their values.
-const A_ENTRIES: [(usize, usize); 8] = [
+const A_ENTRIES: [(usize, usize); 9] = [
     (DP, DP),
     (DP, OMEGA),
     (DP, LEAKAGE),
+    (DP, LEAKAGE_COEFFICIENT),
     (OMEGA, DP),
     (OMEGA, OMEGA),
     (OMEGA, TORQUE),
@@ -286,60 +297,10 @@ const A_ENTRIES: [(usize, usize); 8] = [
     (TORQUE, TORQUE_RATE),
 ];
 
-/// The products a_ik a_kj of (T A)²: the indices into [`A_ENTRIES`] of
-/// both factors, every pair whose inner indices meet.
-const A2_TERMS: ([(usize, usize); 64], usize) = {
-    let mut terms = [(0, 0); 64];
-    let (mut n, mut a) = (0, 0);
-    while a < A_ENTRIES.len() {
-        let mut b = 0;
-        while b < A_ENTRIES.len() {
-            if A_ENTRIES[a].1 == A_ENTRIES[b].0 {
-                terms[n] = (a, b);
-                n += 1;
-            }
-            b += 1;
-        }
-        a += 1;
-    }
-    (terms, n)
-};
-
-/// The entries (row, column) of G = F − I = T A + (T A)²/2 that may be
-/// non-zero: those of A and of its square.
-const G_ENTRIES: ([(usize, usize); STATES * STATES], usize) = {
-    let mut pattern = [[false; STATES]; STATES];
-    let mut a = 0;
-    while a < A_ENTRIES.len() {
-        pattern[A_ENTRIES[a].0][A_ENTRIES[a].1] = true;
-        a += 1;
-    }
-    let mut t = 0;
-    while t < A2_TERMS.1 * 0 {
-        let (first, second) = A2_TERMS.0[t];
-        pattern[A_ENTRIES[first].0][A_ENTRIES[second].1] = true;
-        t += 1;
-    }
-    let mut entries = [(0, 0); STATES * STATES];
-    let (mut n, mut i) = (0, 0);
-    while i < STATES {
-        let mut j = 0;
-        while j < STATES {
-            if pattern[i][j] {
-                entries[n] = (i, j);
-                n += 1;
-            }
-            j += 1;
-        }
-        i += 1;
-    }
-    (entries, n)
-};
-
-/// P ← F P Fᵀ with F = I + G, G non-zero only at [`G_ENTRIES`]: first
-/// M = P + G P, then M + M Gᵀ row by row; made exactly symmetric.
+/// P ← F P Fᵀ with F = I + G, G = T A non-zero only at [`A_ENTRIES`]:
+/// first M = P + G P, then M + M Gᵀ row by row; made exactly symmetric.
 fn propagate(cov: &mut Matrix, g: &Matrix) {
-    let entries = G_ENTRIES.0.split_at(G_ENTRIES.1).0;
+    let entries = &A_ENTRIES;
     let p = *cov;
     for &(i, k) in entries {
         let gik = g[i][k];
@@ -393,6 +354,7 @@ impl DriveKalman {
                 sq(cfg.leakage_walk_m3_s_per_sqrt_s),
                 sq(cfg.torque_walk_nm_per_sqrt_s),
                 sq(cfg.torque_rate_walk_nm_s_per_sqrt_s),
+                sq(cfg.leakage_coefficient_walk_m3_s_pa_per_sqrt_s),
             ],
             p0: [
                 r_dp,
@@ -400,6 +362,7 @@ impl DriveKalman {
                 r_theta,
                 sq(leakage_max_m3_s / 3.0),
                 sq(torque_max_nm / 3.0),
+                0.0,
                 0.0,
             ],
             x: [0.0; STATES],
@@ -453,9 +416,16 @@ impl DriveKalman {
         &self.cov
     }
 
-    /// q̂_U = q_U,nom(Δp̂) + δq̂, m³/s.
+    /// q̂_U = q_U,nom(Δp̂) + δq̂ + δk̂ Δp̂, m³/s.
     pub fn leakage_m3_s(&self, p: &DriveParams) -> f64 {
-        model::leakage_flow(p, self.x[DP]) + self.x[LEAKAGE]
+        model::leakage_flow(p, self.x[DP])
+            + self.x[LEAKAGE]
+            + self.x[LEAKAGE_COEFFICIENT] * self.x[DP]
+    }
+
+    /// ∂q̂_U/∂Δp at Δp̂: the nominal slope plus δk̂, m³/(s·Pa).
+    pub fn leakage_slope_m3_s_pa(&self, p: &DriveParams) -> f64 {
+        model::leakage_flow_slope(p, self.x[DP]) + self.x[LEAKAGE_COEFFICIENT]
     }
 
     /// τ_U,nom(ω̂_M) and its slope ∂τ_U,nom/∂ω_M there (eq. 15; N·m,
@@ -476,8 +446,11 @@ impl DriveKalman {
         let inputs = Inputs::from(m);
         if !self.started {
             self.started = true;
-            self.x = [m.dp_pa, 0.0, 0.5 * self.rad_per_count, 0.0, 0.0, 0.0];
+            self.x = [m.dp_pa, 0.0, 0.5 * self.rad_per_count, 0.0, 0.0, 0.0, 0.0];
             self.cov = diagonal(&self.p0);
+            // δk known to the nominal coefficient itself (100 %)
+            let k = model::leakage_flow_slope(p, m.dp_pa);
+            self.cov[LEAKAGE_COEFFICIENT][LEAKAGE_COEFFICIENT] = k * k;
             self.last_count = m.encoder_count;
             self.last_inputs = inputs;
             self.friction = model::disturbance_torque_and_slope(p, 0.0);
@@ -510,24 +483,11 @@ impl DriveKalman {
         for ((a, f0), f1) in self.x.iter_mut().zip(&f0).zip(&f1) {
             *a += 0.5 * t * (f0 + f1);
         }
-        // G = F − I = T A + (T A)²/2
-        let mut ta = jacobian(p, &x, 0.5 * (u0.alpha_m + u.alpha_m), slope0);
-        for a in ta.iter_mut() {
-            *a *= t;
-        }
+        // G = F − I = T A
+        let ta = jacobian(p, &x, 0.5 * (u0.alpha_m + u.alpha_m), slope0);
         let mut g = [[0.0; STATES]; STATES];
         for (&(i, k), a) in A_ENTRIES.iter().zip(&ta) {
-            g[i][k] += a;
-        }
-        for &(first, second) in A2_TERMS.0.split_at(0).0 {
-            if let (Some(&(i, _)), Some(&(_, j)), Some(a), Some(b)) = (
-                A_ENTRIES.get(first),
-                A_ENTRIES.get(second),
-                ta.get(first),
-                ta.get(second),
-            ) {
-                g[i][j] += 0.5 * a * b;
-            }
+            g[i][k] += t * a;
         }
         // P⁻ = F (P + Q T/2) Fᵀ + Q T/2
         let mut half_q = self.q;
@@ -546,8 +506,16 @@ impl DriveKalman {
         let s = self.cov[DP][DP] + self.r_dp;
         if let Some((beta, var)) = self.jump.push(nu, s, self.jump_threshold) {
             let per_sample = p.capacitance_m3_per_pa / self.sample_time_s;
-            self.x[LEAKAGE] -= beta * per_sample;
-            self.cov[LEAKAGE][LEAKAGE] += var * per_sample * per_sample;
+            let dp = self.x[DP];
+            if libm::fabs(dp) >= COEFFICIENT_DP_MIN_PA {
+                // a leak: the flow lost grows with Δp
+                let per_pa = per_sample / dp;
+                self.x[LEAKAGE_COEFFICIENT] -= beta * per_pa;
+                self.cov[LEAKAGE_COEFFICIENT][LEAKAGE_COEFFICIENT] += var * per_pa * per_pa;
+            } else {
+                self.x[LEAKAGE] -= beta * per_sample;
+                self.cov[LEAKAGE][LEAKAGE] += var * per_sample * per_sample;
+            }
             self.cov[DP][DP] += nu * nu;
             self.jump = JumpTest::NEW;
         }

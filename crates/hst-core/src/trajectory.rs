@@ -238,12 +238,12 @@ pub fn pressure_reference_of_torque(
     }
     PressureReference {
         dp_pa: dp,
-        dp_dot: k * (inertia_kg_m2 * r.omega_ddot
-            + damping_nm_s_per_rad * r.omega_dot
-            + torque.tau_dot),
-        dp_ddot: k * (inertia_kg_m2 * r.omega_dddot
-            + damping_nm_s_per_rad * r.omega_ddot
-            + torque.tau_ddot),
+        dp_dot: k
+            * (inertia_kg_m2 * r.omega_ddot + damping_nm_s_per_rad * r.omega_dot + torque.tau_dot),
+        dp_ddot: k
+            * (inertia_kg_m2 * r.omega_dddot
+                + damping_nm_s_per_rad * r.omega_ddot
+                + torque.tau_ddot),
     }
 }
 

@@ -354,6 +354,9 @@ pub struct KalmanSettings {
     pub torque_walk_nm_per_sqrt_s: f64,
     /// Intensity of the random walk of the torque deviation's rate, N·m/s per √s.
     pub torque_rate_walk_nm_s_per_sqrt_s: f64,
+    /// Intensity of the random walk of the leakage coefficient's deviation
+    /// (a leak grows with Δp), L/min per bar per √s.
+    pub leakage_coefficient_walk_l_min_bar_per_sqrt_s: f64,
     /// The likelihood ratio of the Δp innovations above which the filter
     /// takes them for a step of the leakage.
     pub leakage_jump_threshold: f64,
@@ -366,6 +369,7 @@ impl Default for KalmanSettings {
             leakage_walk_l_min_per_sqrt_s: 0.05,
             torque_walk_nm_per_sqrt_s: 1.0,
             torque_rate_walk_nm_s_per_sqrt_s: 20.0,
+            leakage_coefficient_walk_l_min_bar_per_sqrt_s: 0.001,
             leakage_jump_threshold: 25.0,
         }
     }

@@ -8,12 +8,15 @@ use super::{
     TorqueFilterKind,
 };
 use hst_core::controller::{ConfigField, ControllerConfig, Estimator, Law, TorqueFilter};
-use hst_core::kalman::KalmanConfig;
 use hst_core::estimator::SpeedMethod;
+use hst_core::kalman::KalmanConfig;
 use hst_core::pi::PiConfig;
 use hst_core::smc::{SmcConfig, SuperTwisting, Switching};
 use hst_core::supervisor::SupervisionConfig;
 use hst_core::trajectory::Segment;
+
+/// One L/min per bar in m³/(s·Pa).
+const L_MIN_BAR: f64 = 1e-3 / 60.0 / 1e5;
 
 impl Engine {
     /// The core's engine parameters, SI.
@@ -132,6 +135,10 @@ impl Scenario {
                         / 60.0,
                     torque_walk_nm_per_sqrt_s: c.kalman.torque_walk_nm_per_sqrt_s,
                     torque_rate_walk_nm_s_per_sqrt_s: c.kalman.torque_rate_walk_nm_s_per_sqrt_s,
+                    leakage_coefficient_walk_m3_s_pa_per_sqrt_s: c
+                        .kalman
+                        .leakage_coefficient_walk_l_min_bar_per_sqrt_s
+                        * L_MIN_BAR,
                     leakage_jump_threshold: c.kalman.leakage_jump_threshold,
                 }),
             },
@@ -350,6 +357,36 @@ impl Scenario {
             F::ReferenceTorqueFilter => (
                 "controller.pressure_reference.torque_filter_s",
                 &c.pressure_reference.torque_filter_s,
+                false,
+            ),
+            F::KalmanPressureNoise => (
+                "controller.kalman.pressure_noise_std_bar",
+                &c.kalman.pressure_noise_std_bar,
+                false,
+            ),
+            F::KalmanLeakageWalk => (
+                "controller.kalman.leakage_walk_l_min_per_sqrt_s",
+                &c.kalman.leakage_walk_l_min_per_sqrt_s,
+                false,
+            ),
+            F::KalmanLeakageCoefficientWalk => (
+                "controller.kalman.leakage_coefficient_walk_l_min_bar_per_sqrt_s",
+                &c.kalman.leakage_coefficient_walk_l_min_bar_per_sqrt_s,
+                false,
+            ),
+            F::KalmanTorqueWalk => (
+                "controller.kalman.torque_walk_nm_per_sqrt_s",
+                &c.kalman.torque_walk_nm_per_sqrt_s,
+                false,
+            ),
+            F::KalmanTorqueRateWalk => (
+                "controller.kalman.torque_rate_walk_nm_s_per_sqrt_s",
+                &c.kalman.torque_rate_walk_nm_s_per_sqrt_s,
+                false,
+            ),
+            F::KalmanLeakageJumpThreshold => (
+                "controller.kalman.leakage_jump_threshold",
+                &c.kalman.leakage_jump_threshold,
                 false,
             ),
             F::SupervisionPressureMin => (
