@@ -5,8 +5,10 @@
 # `panic-link-check` (its panic handler calls hst_ffi_panic_is_reachable,
 # which nothing defines), then links it with rust-lld and --gc-sections,
 # every exported hst_* function a root: the link succeeds only if no path
-# from them reaches the panic handler. A negative control forces the handler
-# in and must fail. Prints the text size of the linked API.
+# from them reaches the panic handler. Both front ends (HST_ESTIMATOR_PAPER,
+# HST_ESTIMATOR_KALMAN) are selected at run time by hst_config.estimator, so
+# both are linked; the script checks that the Kalman filter is. A negative
+# control forces the handler in and must fail. Prints the text size of the linked API.
 #
 #   bash crates/hst-ffi/link-check.sh          (from anywhere in the repository)
 set -euo pipefail
@@ -35,6 +37,13 @@ fi
 "$lld" -flavor gnu --gc-sections --entry=hst_controller_step "${roots[@]}" "$lib" \
     -o "$dir/api.elf"
 echo "no reachable panic in the ${#roots[@]} exported functions"
+# hst_controller_init takes the front end from the caller's hst_config (a
+# run-time value), so the Kalman filter's step must be among the proven code
+if ! nm "$dir/api.elf" 2>/dev/null | grep -q 'DriveKalman'; then
+    echo "the Kalman front end is not in the linked API: the check does not cover it" >&2
+    exit 1
+fi
+echo "the proven code includes the Kalman front end (hst_core::kalman::DriveKalman)"
 size "$dir/api.elf" 2>/dev/null || true
 
 # negative control: with the panic handler kept, the link must fail

@@ -165,8 +165,11 @@ pub struct StepOutput {
     pub status: Status,
 }
 
-/// The state of the front end ([`Estimator`]).
+/// The state of the front end ([`Estimator`]). The Kalman variant is the
+/// larger by far; it is not boxed: the controller allocates nothing, and
+/// its size is fixed either way (`HST_CONTROLLER_SIZE` of the C API).
 #[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)]
 enum FrontEnd {
     /// The paper's: the speed estimator, the disturbance observer and the
     /// model acceleration ω̇_M the speed estimator is fed with.

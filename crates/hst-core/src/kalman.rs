@@ -5,44 +5,48 @@
 //!
 //! # State and model
 //!
-//! x = [Δp, ω_M, θ_M, δq, δτ, δτ̇]ᵀ (Pa, rad/s, rad, m³/s, N·m, N·m/s). The
-//! disturbances are the nominal model's plus a deviation:
+//! x = [Δp, ω_M, θ_M, δq, δτ, δτ̇, δk]ᵀ (Pa, rad/s, rad, m³/s, N·m, N·m/s,
+//! m³/(s·Pa)). The disturbances are the nominal model's plus a deviation:
 //!
-//! q_U = q_U,nom(Δp) + δq,   τ_U = τ_U,nom(ω_M) + δτ
+//! q_U = q_U,nom(Δp) + δq + δk Δp,   τ_U = τ_U,nom(ω_M) + δτ
 //!
 //! with q_U,nom of eq. 12 (the leakages) and τ_U,nom of eq. 15 (the friction
 //! with its breakaway at rest, and the load): what the model knows is
-//! predicted, only the deviation is estimated. With the tilt angles α̃_P,
-//! α̃_M and the pump speed ω_P as measured inputs (eq. 11 and 15 are linear
-//! in the states given those, but for the friction's tanh and the leakage's
-//! change of line):
+//! predicted, only the deviation is estimated; δk is a leak that grows with
+//! the pressure (a worn or opened cross-port path: `paper-leak`), δq what
+//! does not. With the tilt angles α̃_P, α̃_M and the pump speed ω_P as
+//! measured inputs (eq. 11 and 15 are linear in the states given those, but
+//! for the friction's tanh, the leakage's change of line and δk Δp):
 //!
-//! Δṗ   = (2/C_H)(Ṽ_P α̃_P ω_P − Ṽ_M α̃_M ω_M) − (q_U,nom(Δp) + δq)/C_H    (11)
+//! Δṗ   = (2/C_H)(Ṽ_P α̃_P ω_P − Ṽ_M α̃_M ω_M) − (q_U,nom(Δp) + δq + δk Δp)/C_H    (11)
 //! ω̇_M  = (Ṽ_M α̃_M Δp − d_V ω_M − τ_U,nom(ω_M) − δτ)/J_V                (15)
 //! θ̇_M  = ω_M
-//! δq̇   = w_q,   δτ̇ = δτ̇ + w_τ,   d(δτ̇)/dt = w_r
+//! δq̇   = w_q,   δτ̇ = δτ̇ + w_τ,   d(δτ̇)/dt = w_r,   δk̇ = w_k
 //!
-//! δq is a random walk (intensity S_q, m⁶/s³), δτ an integrated random
-//! walk (S_r on its rate, N²·m²/s³) plus a random walk of its own (S_τ,
-//! N²·m²/s): a ramp of the torque (the +10 % mass of the paper study is
-//! 0.35 kg·m² × ω̇_M) is followed without lag.
+//! δq and δk are random walks (intensities S_q, m⁶/s³, and S_k), δτ an
+//! integrated random walk (S_r on its rate, N²·m²/s³) plus a random walk of
+//! its own (S_τ, N²·m²/s): a ramp of the torque (the +10 % mass of the
+//! paper study is 0.35 kg·m² × ω̇_M) is followed without lag.
 //!
 //! # Discretisation
 //!
 //! At sample k the inputs u_{k−1} = (α̃_P, α̃_M, ω_P) of the last sample and
 //! u_k of this one are both measured, so the prediction over the past
 //! sample uses both (the tilt angles move during it): the mean by Heun's
-//! method (explicit trapezoid),
+//! method (explicit trapezoid, second order),
 //!
 //! x̃ = x + T f(x, u_{k−1}),   x⁻ = x + (T/2)(f(x, u_{k−1}) + f(x̃, u_k)),
 //!
-//! and the covariance with F = I + T A + (T A)²/2, A = ∂f/∂x at (x, ½(u_{k−1} + u_k)):
+//! and the covariance with F = I + T A, A = ∂f/∂x at (x, ½(u_{k−1} + u_k)):
 //!
-//! P⁻ = F (P + Q T/2) Fᵀ + Q T/2,   Q = diag(0, 0, 0, S_q, S_τ, S_r)
+//! P⁻ = F (P + Q T/2) Fᵀ + Q T/2,   Q = diag(0, 0, 0, S_q, S_τ, S_r, S_k)
 //!
-//! (the trapezoidal rule for ∫ e^{Aτ} Q e^{Aᵀτ} dτ). Both are second-order
-//! accurate; at 1 kHz the model's fastest rate on the reference vehicle (the
-//! friction's breakaway at rest, 34 1/s) times T is 0.034.
+//! (the trapezoidal rule for ∫ e^{Aτ} Q e^{Aᵀτ} dτ). F to first order: at
+//! 1 kHz the model's fastest rate on the reference vehicle (the friction's
+//! breakaway at rest, 34 1/s) times T is 0.034, so the second-order term
+//! would change the covariance by a few per cent at the cost of a sparse
+//! matrix square each step; the mean, which the law uses, is second order. A is sparse ([`A_ENTRIES`]): F P Fᵀ is computed
+//! on its non-zero entries only.
 //!
 //! # Measurements
 //!
@@ -56,6 +60,19 @@
 //! x = x⁻ + c ν/s, P = P − c cᵀ/s (symmetric by construction). θ is kept
 //! relative to the last count (re-referenced after each update), so that
 //! neither the counter's wrap nor a long run costs precision.
+//!
+//! # Steps of the leakage
+//!
+//! A leak that opens at once (`paper-leak`: a cross-port valve) would take
+//! the random walk of δk a long time to follow. Before the Δp update, a
+//! generalised likelihood-ratio test looks at the last [`JUMP_WINDOW`] Δp
+//! innovations ν_j (variance S_j) for a step of the flow that began n
+//! samples ago: it would make ν_j grow by β per sample since, and the
+//! ratio λ_n = a_n²/b_n (a_n = Σ (n + 1 − j) ν_j/S_j, b_n = Σ (n + 1 − j)²/S_j)
+//! is the evidence for it. Where the largest λ_n exceeds the threshold h,
+//! the step β̂ = a_n/b_n (Pa per sample, variance 1/b_n) is taken into δk
+//! (δq below |Δp̂| = 10 bar, where a coefficient cannot be told), with its
+//! uncertainty in P, and the test starts again.
 //!
 //! # Start from rest
 //!
@@ -251,7 +268,12 @@ fn rate(p: &DriveParams, x: &Vector, u: &Inputs, tau_nom: f64) -> Vector {
 
 /// The values of A = ∂f/∂x at `x` with the motor angle `alpha_m` and the
 /// slope ∂τ_U,nom/∂ω_M there, at [`A_ENTRIES`].
-fn jacobian(p: &DriveParams, x: &Vector, alpha_m: f64, friction_slope: f64) -> [f64; 9] {
+fn jacobian(
+    p: &DriveParams,
+    x: &Vector,
+    alpha_m: f64,
+    friction_slope: f64,
+) -> [f64; A_ENTRIES.len()] {
     let (per_ch, per_j) = (1.0 / p.capacitance_m3_per_pa, 1.0 / p.inertia_kg_m2);
     let vm = p.motor_displacement_m3_per_rad;
     [
@@ -297,28 +319,33 @@ const A_ENTRIES: [(usize, usize); 9] = [
     (TORQUE, TORQUE_RATE),
 ];
 
-/// P ← F P Fᵀ with F = I + G, G = T A non-zero only at [`A_ENTRIES`]:
-/// first M = P + G P, then M + M Gᵀ row by row; made exactly symmetric.
-fn propagate(cov: &mut Matrix, g: &Matrix) {
-    let entries = &A_ENTRIES;
+/// P ← F P Fᵀ with F = I + G, G = T A given by its values `g` at
+/// [`A_ENTRIES`]: first M = P + G P, then M + M Gᵀ row by row; made exactly
+/// symmetric (each pair the mean of both). Every index is checked (`get`),
+/// none can panic.
+fn propagate(cov: &mut Matrix, g: &[f64; A_ENTRIES.len()]) {
     let p = *cov;
-    for &(i, k) in entries {
-        let gik = g[i][k];
-        for (mij, pkj) in cov[i].iter_mut().zip(&p[k]) {
-            *mij += gik * pkj;
+    for (&(i, k), gik) in A_ENTRIES.iter().zip(g) {
+        if let (Some(row), Some(pk)) = (cov.get_mut(i), p.get(k)) {
+            for (mij, pkj) in row.iter_mut().zip(pk) {
+                *mij += gik * pkj;
+            }
         }
     }
     for row in cov.iter_mut() {
         let m = *row;
-        for &(j, k) in entries {
-            row[j] += m[k] * g[j][k];
+        for (&(j, k), gjk) in A_ENTRIES.iter().zip(g) {
+            if let (Some(rj), Some(mk)) = (row.get_mut(j), m.get(k)) {
+                *rj += mk * gjk;
+            }
         }
     }
-    for i in 0..STATES {
-        for j in 0..i {
-            let mean = 0.5 * (cov[i][j] + cov[j][i]);
-            cov[i][j] = mean;
-            cov[j][i] = mean;
+    let c = *cov;
+    for (i, row) in cov.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            if let Some(t) = c.get(j).and_then(|r| r.get(i)) {
+                *v = 0.5 * (*v + t);
+            }
         }
     }
 }
@@ -484,10 +511,9 @@ impl DriveKalman {
             *a += 0.5 * t * (f0 + f1);
         }
         // G = F − I = T A
-        let ta = jacobian(p, &x, 0.5 * (u0.alpha_m + u.alpha_m), slope0);
-        let mut g = [[0.0; STATES]; STATES];
-        for (&(i, k), a) in A_ENTRIES.iter().zip(&ta) {
-            g[i][k] += t * a;
+        let mut g = jacobian(p, &x, 0.5 * (u0.alpha_m + u.alpha_m), slope0);
+        for a in g.iter_mut() {
+            *a *= t;
         }
         // P⁻ = F (P + Q T/2) Fᵀ + Q T/2
         let mut half_q = self.q;

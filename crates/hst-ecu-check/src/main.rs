@@ -5,7 +5,10 @@
 //! then forever the governor's `step` on a plan and the controller's `step`
 //! on the reference it gives, on inputs read with volatile loads (so
 //! nothing is folded away at compile time), and writes the commands with
-//! volatile stores. Its panic handler calls
+//! volatile stores. Which front end (the paper's or the Kalman filter) and
+//! which torque filter the controller is made with is a volatile read too,
+//! so both front ends and both filters are linked, and proven. Its panic
+//! handler calls
 //! `hst_core_panic_is_reachable`, which no object file defines: if the
 //! optimised code still contains any path to a panic (an overflow check, an
 //! index out of bounds, an `unwrap`), the linker fails on that undefined
@@ -15,9 +18,12 @@
 
 use core::panic::PanicInfo;
 use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
-use hst_core::controller::{ControllerConfig, DriveController, Law, Measurements, StepOutput};
+use hst_core::controller::{
+    ControllerConfig, DriveController, Estimator, Law, Measurements, StepOutput, TorqueFilter,
+};
 use hst_core::estimator::SpeedMethod;
 use hst_core::governor::{GovernorConfig, GovernorInput, ReferenceGovernor};
+use hst_core::kalman::KalmanConfig;
 use hst_core::params::DriveParams;
 use hst_core::smc::{SmcConfig, Switching};
 use hst_core::supervisor::SupervisionConfig;
@@ -52,6 +58,7 @@ static mut CONFIG: ControllerConfig = ControllerConfig {
         motor_gain_dp_min_pa: 5e5,
         disturbance_compensation: true,
     }),
+    estimator: Estimator::Paper,
     observer_s_b1_per_s: 300.0,
     observer_s_b2_per_s: 20.0,
     encoder_counts_per_rev: 4096,
@@ -61,6 +68,7 @@ static mut CONFIG: ControllerConfig = ControllerConfig {
     u_md: 0.8,
     dp_ref_max_pa: 4e7,
     reference_torque_filter_s: 0.05,
+    reference_torque_filter: TorqueFilter::FirstOrder,
     supervision: SupervisionConfig {
         pressure_min_pa: -1e5,
         pressure_max_pa: 6e7,
@@ -76,6 +84,23 @@ static mut CONFIG: ControllerConfig = ControllerConfig {
         disturbance_torque_max_nm: 600.0,
     },
 };
+
+/// The Kalman filter's settings (hst_config_default's kalman_* values, SI).
+static mut KALMAN: KalmanConfig = KalmanConfig {
+    pressure_noise_std_pa: 1e4,
+    leakage_walk_m3_s_per_sqrt_s: 8.333_333_333_333_333e-7,
+    torque_walk_nm_per_sqrt_s: 1.0,
+    torque_rate_walk_nm_s_per_sqrt_s: 20.0,
+    leakage_coefficient_walk_m3_s_pa_per_sqrt_s: 1.666_666_666_666_667e-14,
+    leakage_jump_threshold: 25.0,
+};
+
+/// Selects the Kalman filter instead of the paper's front end (with the
+/// settings [`KALMAN`]) at run time.
+static mut USE_KALMAN: bool = true;
+
+/// Selects the critically damped torque filter instead of the first-order one.
+static mut CRITICALLY_DAMPED: bool = true;
 
 static mut MEASUREMENTS: Measurements = Measurements {
     p_a_pa: 6e6,
@@ -126,7 +151,13 @@ pub extern "C" fn _start() -> ! {
     // SAFETY: single-threaded bare-metal program; the statics are only
     // touched here, through raw pointers with volatile access.
     unsafe {
-        let cfg = read_volatile(addr_of!(CONFIG));
+        let mut cfg = read_volatile(addr_of!(CONFIG));
+        if read_volatile(addr_of!(USE_KALMAN)) {
+            cfg.estimator = Estimator::Kalman(read_volatile(addr_of!(KALMAN)));
+        }
+        if read_volatile(addr_of!(CRITICALLY_DAMPED)) {
+            cfg.reference_torque_filter = TorqueFilter::CriticallyDamped;
+        }
         write_volatile(addr_of_mut!(CONTROLLER), DriveController::new(cfg).ok());
         let governor_cfg = read_volatile(addr_of!(GOVERNOR_CONFIG));
         write_volatile(

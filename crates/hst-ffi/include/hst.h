@@ -52,8 +52,10 @@
 // Bytes of memory a controller needs (an upper bound for every target; the
 // exact figure of this build is hst_controller_size()). Provide it, aligned
 // to HST_CONTROLLER_ALIGN, e.g. `static uint64_t mem[HST_CONTROLLER_SIZE / 8];`.
-// The library never allocates.
-#define HST_CONTROLLER_SIZE 2560
+// The library never allocates. (2696 bytes are used on x86_64 and 2688 on
+// Cortex-M with the Kalman filter's state; the rest is headroom, so that
+// the state may grow without a new figure here.)
+#define HST_CONTROLLER_SIZE 3072
 
 // Alignment, in bytes, the controller memory must have.
 #define HST_CONTROLLER_ALIGN 8
@@ -93,6 +95,25 @@
 // hst_config.speed_method: encoder counts differenced over one sample (for
 // comparison only: ±2π/(N·T_s) quantisation noise).
 #define HST_SPEED_DIFFERENCE 1
+
+// hst_config.estimator: the paper's front end (the default): the measured
+// p_A − p_B, ω̂_M from the encoder's tracking loop (speed_method) and q̂_U,
+// τ̂_U from the disturbance observer (observer_s_b1_per_s, observer_s_b2_per_s).
+#define HST_ESTIMATOR_PAPER 0
+
+// hst_config.estimator: the extended Kalman filter on the drive's model:
+// Δp̂, ω̂_M, q̂_U and τ̂_U from both line pressures, the encoder, the tilt
+// angles and the pump speed (its noise settings: the kalman_* fields).
+#define HST_ESTIMATOR_KALMAN 1
+
+// hst_config.reference_torque_filter: a first-order low-pass on τ̂_U where
+// it enters Δp_d (the default); its derivatives are neglected in Δṗ_d and
+// Δp̈_d, as in the paper.
+#define HST_TORQUE_FILTER_FIRST_ORDER 0
+
+// hst_config.reference_torque_filter: the critically damped low-pass
+// 1/(1 + s·T_f)², whose derivatives enter Δṗ_d and Δp̈_d.
+#define HST_TORQUE_FILTER_CRITICALLY_DAMPED 1
 
 // hst_output.status: u_p was limited to [−1, 1].
 #define HST_STATUS_PUMP_SATURATED (1u << 0)
@@ -179,8 +200,9 @@ enum hst_status
     // an observer decay rate × sample_time_s ≥ 1,
     // supervision_pressure_max_pa not above supervision_pressure_min_pa).
     HST_ERR_CONFIG_OUT_OF_RANGE = -7,
-    // Configuration: `law`, `switching` or `speed_method` is not one of its
-    // HST_LAW_*, HST_SWITCHING_*, HST_SPEED_* values.
+    // Configuration: `law`, `switching`, `speed_method`, `estimator` or
+    // `reference_torque_filter` is not one of its HST_LAW_*,
+    // HST_SWITCHING_*, HST_SPEED_*, HST_ESTIMATOR_*, HST_TORQUE_FILTER_* values.
     HST_ERR_CONFIG_UNKNOWN_ENUM = -8,
     // Configuration: rejected for a reason without a code of its own (no
     // rule of this version gives it; kept so that the codes stay as they are).
@@ -208,9 +230,11 @@ typedef struct hst_controller hst_controller;
 // Configuration of a controller, SI units (the unit ends each name; no unit:
 // dimensionless). hst_config_default fills the reference
 // vehicle (Rexroth A4VG 56 pump, A6VM 80 motor, 6 t vehicle) with the
-// smc-observer gains of the `paper` scenario. Integer fields named `law`,
-// `switching` and `speed_method` take the HST_LAW_*, HST_SWITCHING_* and
-// HST_SPEED_* values.
+// smc-observer gains of the `paper` scenario (the paper's front end, the
+// first-order torque filter). Integer fields named `law`, `switching`,
+// `speed_method`, `estimator` and `reference_torque_filter` take the
+// HST_LAW_*, HST_SWITCHING_*, HST_SPEED_*, HST_ESTIMATOR_* and
+// HST_TORQUE_FILTER_* values.
 typedef struct {
     // Ṽ_P: pump displacement at normalised angle 1, per radian, m³/rad.
     // Range: [1e-8, 0.1] m³/rad.
@@ -335,6 +359,13 @@ typedef struct {
     // T_d: time constant of the pressure high-pass, s.
     // Range: [1e-4, 1000] s.
     double pi_damping_filter_s;
+    // Which front end estimates Δp, ω_M, q_U and τ_U: an HST_ESTIMATOR_*
+    // value. HST_ESTIMATOR_KALMAN uses the kalman_* fields instead of
+    // observer_s_b*_per_s and the speed estimator's settings.
+    int32_t estimator;
+    // How τ̂_U is smoothed where it enters Δp_d (time constant
+    // reference_torque_filter_s): an HST_TORQUE_FILTER_* value.
+    int32_t reference_torque_filter;
     // s_B1: decay rate of the leakage estimation error, 1/s (s_B1·T_s < 1).
     // Range: [0.001, 1e5] 1/s.
     double observer_s_b1_per_s;
@@ -365,6 +396,29 @@ typedef struct {
     // Time constant of the low-pass on τ̂_U where it enters Δp_d, s (0: none).
     // Range: [0, 100] s.
     double reference_torque_filter_s;
+    // σ_p: standard deviation of each line-pressure sensor as the filter
+    // assumes it, Pa.
+    // Range: [1, 1e7] Pa.
+    double kalman_pressure_noise_std_pa;
+    // √S_q: intensity of the random walk of the leakage flow's deviation
+    // from the nominal model, m³/s per √s.
+    // Range: [0, 10] m³/s/√s.
+    double kalman_leakage_walk_m3_s_per_sqrt_s;
+    // √S_k: intensity of the random walk of the leakage coefficient's
+    // deviation (a leak that grows with Δp), m³/(s·Pa) per √s.
+    // Range: [0, 1e-9] m³/(s·Pa)/√s.
+    double kalman_leakage_coefficient_walk_m3_s_pa_per_sqrt_s;
+    // √S_τ: intensity of the random walk of the torque's deviation, N·m per √s.
+    // Range: [0, 1e8] N·m/√s.
+    double kalman_torque_walk_nm_per_sqrt_s;
+    // √S_r: intensity of the random walk of the torque deviation's rate,
+    // N·m/s per √s.
+    // Range: [0, 1e10] N·m/s/√s.
+    double kalman_torque_rate_walk_nm_s_per_sqrt_s;
+    // h: the likelihood ratio of the Δp innovations above which the filter
+    // takes them for a step of the leakage (1e12: never).
+    // Range: [1, 1e12].
+    double kalman_leakage_jump_threshold;
     // Lowest plausible line pressure (gauge), Pa.
     // Range: [-1e6, 1e8] Pa.
     double supervision_pressure_min_pa;
@@ -489,8 +543,11 @@ size_t hst_controller_align(void);
 const char *hst_error_name(int32_t code);
 
 // Fills `*out` with the reference vehicle and the smc-observer gains of the
-// `paper` scenario (`hst show paper`, converted to SI). Does nothing if
-// `out` is null.
+// `paper` scenario (`hst show paper`, converted to SI): the paper's front
+// end (HST_ESTIMATOR_PAPER) and the first-order torque filter, and
+// kalman_* settings for a caller that selects HST_ESTIMATOR_KALMAN (σ_p 0.1 bar, leakage walk 0.05 L/min/√s,
+// coefficient walk 0.0001 L/min/bar/√s, torque walks 1 N·m/√s and
+// 20 N·m/s/√s, jump threshold 25). Does nothing if `out` is null.
 //
 // # Safety
 //

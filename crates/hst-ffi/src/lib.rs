@@ -57,7 +57,9 @@ use hst_core::controller::{
     ConfigError, ConfigField, ControllerConfig, DriveController, Law, Measurements, Requirement,
     Status, StepOutput,
 };
+use hst_core::controller::{Estimator, TorqueFilter};
 use hst_core::estimator::SpeedMethod;
+use hst_core::kalman::KalmanConfig;
 use hst_core::params::DriveParams;
 use hst_core::pi::PiConfig;
 use hst_core::smc::{SmcConfig, SuperTwisting, Switching};
@@ -94,8 +96,10 @@ fn panic(_info: &core::panic::PanicInfo) -> ! {
 /// Bytes of memory a controller needs (an upper bound for every target; the
 /// exact figure of this build is hst_controller_size()). Provide it, aligned
 /// to HST_CONTROLLER_ALIGN, e.g. `static uint64_t mem[HST_CONTROLLER_SIZE / 8];`.
-/// The library never allocates.
-pub const HST_CONTROLLER_SIZE: usize = 2560;
+/// The library never allocates. (2696 bytes are used on x86_64 and 2688 on
+/// Cortex-M with the Kalman filter's state; the rest is headroom, so that
+/// the state may grow without a new figure here.)
+pub const HST_CONTROLLER_SIZE: usize = 3072;
 
 /// Alignment, in bytes, the controller memory must have.
 pub const HST_CONTROLLER_ALIGN: usize = 8;
@@ -172,8 +176,9 @@ pub enum hst_status {
     /// an observer decay rate × sample_time_s ≥ 1,
     /// supervision_pressure_max_pa not above supervision_pressure_min_pa).
     HST_ERR_CONFIG_OUT_OF_RANGE = -7,
-    /// Configuration: `law`, `switching` or `speed_method` is not one of its
-    /// HST_LAW_*, HST_SWITCHING_*, HST_SPEED_* values.
+    /// Configuration: `law`, `switching`, `speed_method`, `estimator` or
+    /// `reference_torque_filter` is not one of its HST_LAW_*,
+    /// HST_SWITCHING_*, HST_SPEED_*, HST_ESTIMATOR_*, HST_TORQUE_FILTER_* values.
     HST_ERR_CONFIG_UNKNOWN_ENUM = -8,
     /// Configuration: rejected for a reason without a code of its own (no
     /// rule of this version gives it; kept so that the codes stay as they are).
@@ -268,6 +273,23 @@ pub const HST_SPEED_TRACKING_OBSERVER: i32 = 0;
 /// comparison only: ±2π/(N·T_s) quantisation noise).
 pub const HST_SPEED_DIFFERENCE: i32 = 1;
 
+/// hst_config.estimator: the paper's front end (the default): the measured
+/// p_A − p_B, ω̂_M from the encoder's tracking loop (speed_method) and q̂_U,
+/// τ̂_U from the disturbance observer (observer_s_b1_per_s, observer_s_b2_per_s).
+pub const HST_ESTIMATOR_PAPER: i32 = 0;
+/// hst_config.estimator: the extended Kalman filter on the drive's model:
+/// Δp̂, ω̂_M, q̂_U and τ̂_U from both line pressures, the encoder, the tilt
+/// angles and the pump speed (its noise settings: the kalman_* fields).
+pub const HST_ESTIMATOR_KALMAN: i32 = 1;
+
+/// hst_config.reference_torque_filter: a first-order low-pass on τ̂_U where
+/// it enters Δp_d (the default); its derivatives are neglected in Δṗ_d and
+/// Δp̈_d, as in the paper.
+pub const HST_TORQUE_FILTER_FIRST_ORDER: i32 = 0;
+/// hst_config.reference_torque_filter: the critically damped low-pass
+/// 1/(1 + s·T_f)², whose derivatives enter Δṗ_d and Δp̈_d.
+pub const HST_TORQUE_FILTER_CRITICALLY_DAMPED: i32 = 1;
+
 // ---------------------------------------------------------------------------
 // Status bits and sensor masks
 // ---------------------------------------------------------------------------
@@ -333,9 +355,11 @@ const _: () = {
 /// Configuration of a controller, SI units (the unit ends each name; no unit:
 /// dimensionless). hst_config_default fills the reference
 /// vehicle (Rexroth A4VG 56 pump, A6VM 80 motor, 6 t vehicle) with the
-/// smc-observer gains of the `paper` scenario. Integer fields named `law`,
-/// `switching` and `speed_method` take the HST_LAW_*, HST_SWITCHING_* and
-/// HST_SPEED_* values.
+/// smc-observer gains of the `paper` scenario (the paper's front end, the
+/// first-order torque filter). Integer fields named `law`, `switching`,
+/// `speed_method`, `estimator` and `reference_torque_filter` take the
+/// HST_LAW_*, HST_SWITCHING_*, HST_SPEED_*, HST_ESTIMATOR_* and
+/// HST_TORQUE_FILTER_* values.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct hst_config {
@@ -473,6 +497,13 @@ pub struct hst_config {
     pub pi_damping_filter_s: f64,
 
     // --- front end: observer, speed estimator, pressure reference -----------
+    /// Which front end estimates Δp, ω_M, q_U and τ_U: an HST_ESTIMATOR_*
+    /// value. HST_ESTIMATOR_KALMAN uses the kalman_* fields instead of
+    /// observer_s_b*_per_s and the speed estimator's settings.
+    pub estimator: i32,
+    /// How τ̂_U is smoothed where it enters Δp_d (time constant
+    /// reference_torque_filter_s): an HST_TORQUE_FILTER_* value.
+    pub reference_torque_filter: i32,
     /// s_B1: decay rate of the leakage estimation error, 1/s (s_B1·T_s < 1).
     /// Range: [0.001, 1e5] 1/s.
     pub observer_s_b1_per_s: f64,
@@ -503,6 +534,31 @@ pub struct hst_config {
     /// Time constant of the low-pass on τ̂_U where it enters Δp_d, s (0: none).
     /// Range: [0, 100] s.
     pub reference_torque_filter_s: f64,
+
+    // --- Kalman filter (HST_ESTIMATOR_KALMAN; checked only then) -------------
+    /// σ_p: standard deviation of each line-pressure sensor as the filter
+    /// assumes it, Pa.
+    /// Range: [1, 1e7] Pa.
+    pub kalman_pressure_noise_std_pa: f64,
+    /// √S_q: intensity of the random walk of the leakage flow's deviation
+    /// from the nominal model, m³/s per √s.
+    /// Range: [0, 10] m³/s/√s.
+    pub kalman_leakage_walk_m3_s_per_sqrt_s: f64,
+    /// √S_k: intensity of the random walk of the leakage coefficient's
+    /// deviation (a leak that grows with Δp), m³/(s·Pa) per √s.
+    /// Range: [0, 1e-9] m³/(s·Pa)/√s.
+    pub kalman_leakage_coefficient_walk_m3_s_pa_per_sqrt_s: f64,
+    /// √S_τ: intensity of the random walk of the torque's deviation, N·m per √s.
+    /// Range: [0, 1e8] N·m/√s.
+    pub kalman_torque_walk_nm_per_sqrt_s: f64,
+    /// √S_r: intensity of the random walk of the torque deviation's rate,
+    /// N·m/s per √s.
+    /// Range: [0, 1e10] N·m/s/√s.
+    pub kalman_torque_rate_walk_nm_s_per_sqrt_s: f64,
+    /// h: the likelihood ratio of the Δp innovations above which the filter
+    /// takes them for a step of the leakage (1e12: never).
+    /// Range: [1, 1e12].
+    pub kalman_leakage_jump_threshold: f64,
 
     // --- supervision: plausibility limits and the safe reaction -------------
     /// Lowest plausible line pressure (gauge), Pa.
@@ -737,6 +793,8 @@ impl Default for hst_config {
         let gravity_m_s2 = 9.81;
         // [controller.smc] and [controller.super_twisting], bar-based
         let bar = 1e5;
+        // [controller.kalman], L/min- and bar-based
+        let l_min_bar = 1e-3 / 60.0 / 1e5;
         // [controller.supervision]
         let sample_time_s = 0.001;
         let encoder_counts_per_rev: u32 = 4096;
@@ -793,12 +851,20 @@ impl Default for hst_config {
             observer_s_b1_per_s: 300.0,
             observer_s_b2_per_s: 20.0,
             encoder_counts_per_rev,
+            estimator: HST_ESTIMATOR_PAPER,
+            reference_torque_filter: HST_TORQUE_FILTER_FIRST_ORDER,
             speed_method: HST_SPEED_TRACKING_OBSERVER,
             speed_estimator_bandwidth_rad_s: 60.0,
             pump_speed_estimator_bandwidth_rad_s: 50.0,
             u_md: 0.8,
             dp_ref_max_pa: 400.0 * 1e5,
             reference_torque_filter_s: 0.05,
+            kalman_pressure_noise_std_pa: 0.1 * bar,
+            kalman_leakage_walk_m3_s_per_sqrt_s: 0.05 * 1e-3 / 60.0,
+            kalman_leakage_coefficient_walk_m3_s_pa_per_sqrt_s: 0.0001 * l_min_bar,
+            kalman_torque_walk_nm_per_sqrt_s: 1.0,
+            kalman_torque_rate_walk_nm_s_per_sqrt_s: 20.0,
+            kalman_leakage_jump_threshold: 25.0,
             supervision_pressure_min_pa: -1e5,
             supervision_pressure_max_pa: 600.0 * 1e5,
             supervision_low_line_tolerance_pa: 10.0 * 1e5,
@@ -873,6 +939,24 @@ impl hst_config {
             HST_SPEED_DIFFERENCE => SpeedMethod::Difference,
             _ => return Err(unknown("speed_method")),
         };
+        let estimator = match c.estimator {
+            HST_ESTIMATOR_PAPER => Estimator::Paper,
+            HST_ESTIMATOR_KALMAN => Estimator::Kalman(KalmanConfig {
+                pressure_noise_std_pa: c.kalman_pressure_noise_std_pa,
+                leakage_walk_m3_s_per_sqrt_s: c.kalman_leakage_walk_m3_s_per_sqrt_s,
+                torque_walk_nm_per_sqrt_s: c.kalman_torque_walk_nm_per_sqrt_s,
+                torque_rate_walk_nm_s_per_sqrt_s: c.kalman_torque_rate_walk_nm_s_per_sqrt_s,
+                leakage_coefficient_walk_m3_s_pa_per_sqrt_s: c
+                    .kalman_leakage_coefficient_walk_m3_s_pa_per_sqrt_s,
+                leakage_jump_threshold: c.kalman_leakage_jump_threshold,
+            }),
+            _ => return Err(unknown("estimator")),
+        };
+        let reference_torque_filter = match c.reference_torque_filter {
+            HST_TORQUE_FILTER_FIRST_ORDER => TorqueFilter::FirstOrder,
+            HST_TORQUE_FILTER_CRITICALLY_DAMPED => TorqueFilter::CriticallyDamped,
+            _ => return Err(unknown("reference_torque_filter")),
+        };
         Ok(ControllerConfig {
             nominal: DriveParams {
                 pump_displacement_m3_per_rad: c.pump_displacement_m3_per_rad,
@@ -895,7 +979,7 @@ impl hst_config {
             },
             sample_time_s: c.sample_time_s,
             law,
-            estimator: hst_core::controller::Estimator::Paper,
+            estimator,
             observer_s_b1_per_s: c.observer_s_b1_per_s,
             observer_s_b2_per_s: c.observer_s_b2_per_s,
             encoder_counts_per_rev: c.encoder_counts_per_rev,
@@ -905,7 +989,7 @@ impl hst_config {
             u_md: c.u_md,
             dp_ref_max_pa: c.dp_ref_max_pa,
             reference_torque_filter_s: c.reference_torque_filter_s,
-            reference_torque_filter: hst_core::controller::TorqueFilter::FirstOrder,
+            reference_torque_filter,
             supervision: SupervisionConfig {
                 pressure_min_pa: c.supervision_pressure_min_pa,
                 pressure_max_pa: c.supervision_pressure_max_pa,
@@ -1001,8 +1085,11 @@ impl From<&StepOutput> for hst_output {
 // ---------------------------------------------------------------------------
 
 /// Fills `*out` with the reference vehicle and the smc-observer gains of the
-/// `paper` scenario (`hst show paper`, converted to SI). Does nothing if
-/// `out` is null.
+/// `paper` scenario (`hst show paper`, converted to SI): the paper's front
+/// end (HST_ESTIMATOR_PAPER) and the first-order torque filter, and
+/// kalman_* settings for a caller that selects HST_ESTIMATOR_KALMAN (σ_p 0.1 bar, leakage walk 0.05 L/min/√s,
+/// coefficient walk 0.0001 L/min/bar/√s, torque walks 1 N·m/√s and
+/// 20 N·m/s/√s, jump threshold 25). Does nothing if `out` is null.
 ///
 /// # Safety
 ///

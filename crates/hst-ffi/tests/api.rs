@@ -36,8 +36,18 @@ fn default_config() -> hst_config {
     }
 }
 
+/// The `paper` scenario's controller with what hst_config_default selects
+/// (the paper's front end, the first-order torque filter: stated, so that
+/// the comparison does not depend on the scenario's choice), then `sets`.
 fn scenario_config(sets: &[&str]) -> ControllerConfig {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let sets: Vec<String> = [
+        "controller.estimator=paper",
+        "controller.pressure_reference.torque_filter=first-order",
+    ]
+    .into_iter()
+    .chain(sets.iter().copied())
+    .map(|s| s.to_string())
+    .collect();
     Scenario::builtin("paper", &sets)
         .expect("built in")
         .expect("valid")
@@ -67,8 +77,7 @@ fn assert_same(ffi: &ControllerConfig, sim: &ControllerConfig) {
     fields!(ffi, sim;
         sample_time_s, law, observer_s_b1_per_s, observer_s_b2_per_s, encoder_counts_per_rev,
         speed_method, speed_estimator_bandwidth_rad_s, pump_speed_estimator_bandwidth_rad_s,
-        u_md, dp_ref_max_pa,
-        reference_torque_filter_s);
+        u_md, dp_ref_max_pa, reference_torque_filter_s, estimator, reference_torque_filter);
     let s = (&ffi.supervision, &sim.supervision);
     fields!(s.0, s.1;
         pressure_min_pa, pressure_max_pa, charge_pressure_pa, low_line_tolerance_pa,
@@ -76,6 +85,26 @@ fn assert_same(ffi: &ControllerConfig, sim: &ControllerConfig) {
         frozen_time_s, ramp_to_neutral_s, leakage_max_m3_s, disturbance_torque_max_nm);
     // and nothing else
     assert_eq!(ffi, sim);
+}
+
+/// The `paper` scenario with the Kalman front end and hst_config_default's
+/// kalman_* values (the scenario's own leakage-coefficient walk is
+/// 0.001 L/min/bar/√s, the C default 0.0001).
+const KALMAN: &[&str] = &[
+    "controller.estimator=kalman",
+    "controller.kalman.leakage_coefficient_walk_l_min_bar_per_sqrt_s=0.0001",
+];
+
+/// [`KALMAN`] and the critically damped torque filter.
+const KALMAN_CRITICALLY_DAMPED: &[&str] = &[
+    "controller.estimator=kalman",
+    "controller.kalman.leakage_coefficient_walk_l_min_bar_per_sqrt_s=0.0001",
+    "controller.pressure_reference.torque_filter=critically-damped",
+];
+
+fn kalman_critically_damped(c: &mut hst_config) {
+    c.estimator = HST_ESTIMATOR_KALMAN;
+    c.reference_torque_filter = HST_TORQUE_FILTER_CRITICALLY_DAMPED;
 }
 
 #[test]
@@ -88,7 +117,7 @@ fn defaults_are_the_paper_scenario() {
 
 #[test]
 fn every_law_and_option_is_its_scenario() {
-    let cases: [(&[&str], Edit); 7] = [
+    let cases: [(&[&str], Edit); 10] = [
         (&["controller.kind=smc"], |c| c.law = HST_LAW_SMC),
         (&["controller.kind=inverse-dynamics"], |c| {
             c.law = HST_LAW_INVERSE_DYNAMICS
@@ -112,6 +141,12 @@ fn every_law_and_option_is_its_scenario() {
         (&["controller.speed_estimator.method=difference"], |c| {
             c.speed_method = HST_SPEED_DIFFERENCE
         }),
+        (KALMAN, |c| c.estimator = HST_ESTIMATOR_KALMAN),
+        (
+            &["controller.pressure_reference.torque_filter=critically-damped"],
+            |c| c.reference_torque_filter = HST_TORQUE_FILTER_CRITICALLY_DAMPED,
+        ),
+        (KALMAN_CRITICALLY_DAMPED, kalman_critically_damped),
     ];
     for (sets, set) in cases {
         let mut cfg = default_config();
@@ -165,7 +200,10 @@ fn invalid_configurations_name_the_kind_and_the_field() {
     fn twisting(c: &mut hst_config) {
         c.law = HST_LAW_SUPER_TWISTING;
     }
-    let cases: [(Edit, hst_status, &str); 24] = [
+    fn kalman(c: &mut hst_config) {
+        c.estimator = HST_ESTIMATOR_KALMAN;
+    }
+    let cases: [(Edit, hst_status, &str); 41] = [
         (
             |c| c.sample_time_s = 0.0,
             HST_ERR_CONFIG_NOT_POSITIVE,
@@ -287,6 +325,133 @@ fn invalid_configurations_name_the_kind_and_the_field() {
             HST_ERR_CONFIG_UNKNOWN_ENUM,
             "speed_method",
         ),
+        (
+            |c| c.estimator = 2,
+            HST_ERR_CONFIG_UNKNOWN_ENUM,
+            "estimator",
+        ),
+        (
+            |c| c.estimator = -1,
+            HST_ERR_CONFIG_UNKNOWN_ENUM,
+            "estimator",
+        ),
+        (
+            |c| c.reference_torque_filter = 2,
+            HST_ERR_CONFIG_UNKNOWN_ENUM,
+            "reference_torque_filter",
+        ),
+        (
+            |c| {
+                kalman(c);
+                c.kalman_pressure_noise_std_pa = f64::NAN;
+            },
+            HST_ERR_CONFIG_NOT_POSITIVE,
+            "kalman_pressure_noise_std_pa",
+        ),
+        (
+            |c| {
+                kalman(c);
+                c.kalman_pressure_noise_std_pa = 0.0;
+            },
+            HST_ERR_CONFIG_NOT_POSITIVE,
+            "kalman_pressure_noise_std_pa",
+        ),
+        (
+            |c| {
+                kalman(c);
+                c.kalman_pressure_noise_std_pa = 0.5; // below 1 Pa
+            },
+            HST_ERR_CONFIG_OUT_OF_RANGE,
+            "kalman_pressure_noise_std_pa",
+        ),
+        (
+            |c| {
+                kalman(c);
+                c.kalman_leakage_walk_m3_s_per_sqrt_s = -1e-7;
+            },
+            HST_ERR_CONFIG_NEGATIVE,
+            "kalman_leakage_walk_m3_s_per_sqrt_s",
+        ),
+        (
+            |c| {
+                kalman(c);
+                c.kalman_leakage_walk_m3_s_per_sqrt_s = 11.0;
+            },
+            HST_ERR_CONFIG_OUT_OF_RANGE,
+            "kalman_leakage_walk_m3_s_per_sqrt_s",
+        ),
+        (
+            |c| {
+                kalman(c);
+                c.kalman_leakage_coefficient_walk_m3_s_pa_per_sqrt_s = f64::NAN;
+            },
+            HST_ERR_CONFIG_NEGATIVE,
+            "kalman_leakage_coefficient_walk_m3_s_pa_per_sqrt_s",
+        ),
+        (
+            |c| {
+                kalman(c);
+                c.kalman_leakage_coefficient_walk_m3_s_pa_per_sqrt_s = 1e-6;
+            },
+            HST_ERR_CONFIG_OUT_OF_RANGE,
+            "kalman_leakage_coefficient_walk_m3_s_pa_per_sqrt_s",
+        ),
+        (
+            |c| {
+                kalman(c);
+                c.kalman_torque_walk_nm_per_sqrt_s = -1.0;
+            },
+            HST_ERR_CONFIG_NEGATIVE,
+            "kalman_torque_walk_nm_per_sqrt_s",
+        ),
+        (
+            |c| {
+                kalman(c);
+                c.kalman_torque_walk_nm_per_sqrt_s = f64::INFINITY;
+            },
+            HST_ERR_CONFIG_NEGATIVE,
+            "kalman_torque_walk_nm_per_sqrt_s",
+        ),
+        (
+            |c| {
+                kalman(c);
+                c.kalman_torque_rate_walk_nm_s_per_sqrt_s = f64::NAN;
+            },
+            HST_ERR_CONFIG_NEGATIVE,
+            "kalman_torque_rate_walk_nm_s_per_sqrt_s",
+        ),
+        (
+            |c| {
+                kalman(c);
+                c.kalman_torque_rate_walk_nm_s_per_sqrt_s = 1e11;
+            },
+            HST_ERR_CONFIG_OUT_OF_RANGE,
+            "kalman_torque_rate_walk_nm_s_per_sqrt_s",
+        ),
+        (
+            |c| {
+                kalman(c);
+                c.kalman_leakage_jump_threshold = -25.0;
+            },
+            HST_ERR_CONFIG_NOT_POSITIVE,
+            "kalman_leakage_jump_threshold",
+        ),
+        (
+            |c| {
+                kalman(c);
+                c.kalman_leakage_jump_threshold = 0.5;
+            },
+            HST_ERR_CONFIG_OUT_OF_RANGE,
+            "kalman_leakage_jump_threshold",
+        ),
+        (
+            |c| {
+                kalman(c);
+                c.kalman_leakage_jump_threshold = 1e13;
+            },
+            HST_ERR_CONFIG_OUT_OF_RANGE,
+            "kalman_leakage_jump_threshold",
+        ),
     ];
     for (set, code, field) in cases {
         let mut cfg = default_config();
@@ -304,6 +469,19 @@ fn invalid_configurations_name_the_kind_and_the_field() {
     cfg.law = HST_LAW_PI_SCHEDULED;
     cfg.switching = 99;
     assert_eq!(check(&cfg).0, HST_OK);
+    // the kalman_* settings are checked only with the Kalman front end
+    let mut cfg = default_config();
+    cfg.kalman_pressure_noise_std_pa = f64::NAN;
+    cfg.kalman_leakage_jump_threshold = -1.0;
+    assert_eq!(check(&cfg), (HST_OK, String::new()));
+    cfg.estimator = HST_ESTIMATOR_KALMAN;
+    assert_eq!(
+        check(&cfg),
+        (
+            HST_ERR_CONFIG_NOT_POSITIVE,
+            "kalman_pressure_noise_std_pa".to_string()
+        )
+    );
 }
 
 /// The configurations hst_config_check used to accept and
@@ -617,6 +795,82 @@ fn ffi_steps_are_the_rust_controller_s_and_faults_latch_until_reset() {
     assert_ne!(saw & HST_STATUS_SPEED_VALID, 0);
 }
 
+/// The Kalman front end and the critically damped torque filter selected
+/// through hst_config: the same commands as the Rust controller of the same
+/// scenario, bit for bit (and not the paper front end's), the fault latched
+/// at the same sample, and the same again after a reset.
+#[test]
+fn ffi_steps_with_the_kalman_filter_are_the_rust_controller_s() {
+    let mut cfg = default_config();
+    kalman_critically_damped(&mut cfg);
+    let rust_cfg = scenario_config(KALMAN_CRITICALLY_DAMPED);
+    assert_same(&cfg.to_valid_controller_config().expect("valid"), &rust_cfg);
+    let mut rust = DriveController::new(rust_cfg).expect("valid");
+    let mut paper = DriveController::new(scenario_config(&[])).expect("valid");
+    let mut mem = Mem::new();
+    // SAFETY: valid memory and config.
+    assert_eq!(
+        unsafe { hst_controller_init(mem.ptr(), HST_CONTROLLER_SIZE, &cfg) },
+        HST_OK
+    );
+    let mut differs = 0;
+    for _pass in 0..2 {
+        for k in 0..200 {
+            let (mut m, r) = healthy(k);
+            if k == 150 {
+                m.alpha_m = 2.0; // the motor angle sensor fails
+            }
+            let (mm, rr) = (Measurements::from(&m), SpeedReference::from(&r));
+            let want = rust.step(&mm, &rr);
+            let other = paper.step(&mm, &rr);
+            let (code, out) = step_with(mem.ptr(), &m, &r);
+            assert_eq!(code, HST_OK);
+            assert_eq!(
+                format!("{:?}", out),
+                format!("{:?}", hst_output::from(&want)),
+                "sample {k}"
+            );
+            assert_eq!(out.u_p.to_bits(), want.u_p.to_bits());
+            assert_eq!(out.u_m.to_bits(), want.u_m.to_bits());
+            // SAFETY: an initialised controller.
+            let (status, fault) = unsafe {
+                (
+                    hst_controller_status(mem.ptr()),
+                    hst_controller_fault(mem.ptr()),
+                )
+            };
+            assert_eq!((status, fault), (out.status, out.fault));
+            if (
+                out.u_p.to_bits(),
+                out.u_m.to_bits(),
+                out.q_u_hat_m3_s.to_bits(),
+            ) != (
+                other.u_p.to_bits(),
+                other.u_m.to_bits(),
+                other.disturbance.q_u_m3_s.to_bits(),
+            ) {
+                differs += 1;
+            }
+            if k >= 150 {
+                assert_ne!(out.fault & HST_SENSOR_MOTOR_ANGLE, 0, "k {k}");
+                assert_ne!(out.status & HST_STATUS_FAULT, 0, "k {k}");
+                assert!(out.u_p.is_finite() && out.u_m.is_finite());
+            }
+        }
+        // SAFETY: an initialised controller.
+        unsafe {
+            assert_eq!(hst_controller_reset(mem.ptr()), HST_OK);
+            assert_eq!(hst_controller_fault(mem.ptr()), 0);
+        }
+        rust.reset();
+        paper.reset();
+    }
+    assert!(
+        differs > 100,
+        "the Kalman front end ran: {differs} samples differ"
+    );
+}
+
 fn step_with(
     c: *mut hst_controller,
     m: &hst_measurements,
@@ -630,11 +884,18 @@ fn step_with(
 
 #[test]
 fn a_copied_controller_carries_on_identically() {
-    let cfg = default_config();
+    let mut kalman = default_config();
+    kalman_critically_damped(&mut kalman);
+    for cfg in [default_config(), kalman] {
+        copied_controller_carries_on_identically(&cfg);
+    }
+}
+
+fn copied_controller_carries_on_identically(cfg: &hst_config) {
     let mut a = Mem::new();
     // SAFETY: valid memory and config.
     assert_eq!(
-        unsafe { hst_controller_init(a.ptr(), HST_CONTROLLER_SIZE, &cfg) },
+        unsafe { hst_controller_init(a.ptr(), HST_CONTROLLER_SIZE, cfg) },
         HST_OK
     );
     for k in 0..50 {

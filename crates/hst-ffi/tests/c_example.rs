@@ -127,7 +127,6 @@ fn run(exe: &Path, args: &[&str]) -> String {
         .args(args)
         .output()
         .expect("run the C program");
-    let _ = std::fs::remove_file(exe);
     assert!(
         output.status.success(),
         "{} exited with {}:\n{}",
@@ -209,12 +208,31 @@ fn status_bits(s: &Status) -> u32 {
     .fold(0, |bits, (_, b)| bits | b)
 }
 
+/// The `paper` scenario with what `step.c kalman` selects: the Kalman front
+/// end (with hst_config_default's leakage-coefficient walk, 0.0001
+/// L/min/bar/√s) and the critically damped torque filter.
+const KALMAN: &[&str] = &[
+    "controller.estimator=kalman",
+    "controller.kalman.leakage_coefficient_walk_l_min_bar_per_sqrt_s=0.0001",
+    "controller.pressure_reference.torque_filter=critically-damped",
+];
+
 /// `step.c`'s loop through the Rust API, with the `paper` scenario's
-/// controller configuration (what `hst_config_default` must give).
-fn rust_lines() -> Vec<String> {
+/// controller configuration (what `hst_config_default` must give) changed
+/// by `sets`.
+fn rust_lines(sets: &[&str]) -> Vec<String> {
     const SAMPLES: i32 = 50;
     const FAULT_AT: i32 = 40;
-    let cfg = Scenario::builtin("paper", &[])
+    // what hst_config_default selects, stated: the scenario's own choice may differ
+    let sets: Vec<String> = [
+        "controller.estimator=paper",
+        "controller.pressure_reference.torque_filter=first-order",
+    ]
+    .into_iter()
+    .chain(sets.iter().copied())
+    .map(|s| s.to_string())
+    .collect();
+    let cfg = Scenario::builtin("paper", &sets)
         .expect("built in")
         .expect("valid")
         .controller_config();
@@ -278,12 +296,22 @@ fn rust_lines() -> Vec<String> {
 
 #[test]
 fn c_example_matches_the_rust_controller_bit_for_bit() {
-    let c_out = run(&compile("step"), &[]);
+    let exe = compile("step");
+    let paper = c_example_matches(&exe, &[], &[]);
+    let kalman = c_example_matches(&exe, &["kalman"], KALMAN);
+    let _ = std::fs::remove_file(&exe);
+    assert_ne!(paper, kalman, "step.c kalman runs another front end");
+}
+
+/// `step.c args` prints what [`rust_lines`]`(sets)` gives, and the run is
+/// what the example says. Returns the lines.
+fn c_example_matches(exe: &Path, args: &[&str], sets: &[&str]) -> Vec<String> {
+    let c_out = run(exe, args);
     let c_lines: Vec<&str> = c_out.lines().collect();
-    let rust = rust_lines();
+    let rust = rust_lines(sets);
     assert_eq!(c_lines.len(), rust.len(), "C printed:\n{c_out}");
     for (c, r) in c_lines.iter().zip(&rust) {
-        assert_eq!(*c, r, "C (left) and Rust (right) differ");
+        assert_eq!(*c, r, "C (left) and Rust (right) differ ({args:?})");
     }
     // the run is what the example says: healthy until sample 40, then the
     // line-A fault latched and the commands on their way to the safe state
@@ -307,18 +335,27 @@ fn c_example_matches_the_rust_controller_bit_for_bit() {
         HST_SENSOR_PRESSURE_A.to_string(),
         "latched: {last}"
     );
+    rust
 }
 
 #[test]
 fn c_bench_builds_and_runs() {
-    let out = run(&compile("bench"), &["2"]);
-    assert!(out.contains("ns per hst_controller_step"), "{out}");
-    assert!(out.contains("faults 0"), "{out}");
-    assert!(
-        out.contains(&format!(
-            "controller state: {} bytes (hst_controller_size), {HST_CONTROLLER_SIZE} provided",
-            hst_controller_size()
-        )),
-        "{out}"
-    );
+    let exe = compile("bench");
+    for front_end in ["paper", "kalman"] {
+        let out = run(&exe, &["2", front_end]);
+        print!("{out}");
+        assert!(
+            out.contains(&format!("{front_end}: ")) && out.contains("ns per hst_controller_step"),
+            "{out}"
+        );
+        assert!(out.contains("faults 0"), "{out}");
+        assert!(
+            out.contains(&format!(
+                "controller state: {} bytes (hst_controller_size), {HST_CONTROLLER_SIZE} provided",
+                hst_controller_size()
+            )),
+            "{out}"
+        );
+    }
+    let _ = std::fs::remove_file(&exe);
 }

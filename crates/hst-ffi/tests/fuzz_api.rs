@@ -83,6 +83,12 @@ const F64_FIELDS: &[Field] = &f64_fields![
     u_md,
     dp_ref_max_pa,
     reference_torque_filter_s,
+    kalman_pressure_noise_std_pa,
+    kalman_leakage_walk_m3_s_per_sqrt_s,
+    kalman_leakage_coefficient_walk_m3_s_pa_per_sqrt_s,
+    kalman_torque_walk_nm_per_sqrt_s,
+    kalman_torque_rate_walk_nm_s_per_sqrt_s,
+    kalman_leakage_jump_threshold,
     supervision_pressure_min_pa,
     supervision_pressure_max_pa,
     supervision_low_line_tolerance_pa,
@@ -167,6 +173,8 @@ struct Draw {
     law: i32,
     switching: i32,
     speed_method: i32,
+    estimator: i32,
+    reference_torque_filter: i32,
     counts: (u32, u32),
 }
 
@@ -192,15 +200,23 @@ fn draw() -> impl Strategy<Value = Draw> {
         prop_oneof![8 => 0..5i32, 1 => any::<i32>()],
         prop_oneof![8 => 0..2i32, 1 => any::<i32>()],
         prop_oneof![8 => 0..2i32, 1 => any::<i32>()],
+        prop_oneof![8 => 0..2i32, 1 => any::<i32>()],
+        prop_oneof![8 => 0..2i32, 1 => any::<i32>()],
         (count.clone(), count),
     )
-        .prop_map(|(config, law, switching, speed_method, counts)| Draw {
-            config,
-            law,
-            switching,
-            speed_method,
-            counts,
-        })
+        .prop_map(
+            |(config, law, switching, speed_method, estimator, reference_torque_filter, counts)| {
+                Draw {
+                    config,
+                    law,
+                    switching,
+                    speed_method,
+                    estimator,
+                    reference_torque_filter,
+                    counts,
+                }
+            },
+        )
 }
 
 impl Draw {
@@ -248,6 +264,8 @@ impl Draw {
         c.law = self.law;
         c.switching = self.switching;
         c.speed_method = self.speed_method;
+        c.estimator = self.estimator;
+        c.reference_torque_filter = self.reference_torque_filter;
         match self.config {
             ConfigDraw::Perturbed(..) => {}
             ConfigDraw::InRange(_, true) => c.encoder_counts_per_rev = self.counts.0,
@@ -357,7 +375,13 @@ fn every_step_of_every_accepted_configuration_gives_finite_commands() {
         .unwrap_or(DEFAULT_CASES);
     let ranges = ranges();
     let mut names: Vec<&str> = ConfigField::ALL.iter().map(|&f| c_field(f)).collect();
-    names.extend(["law", "switching", "speed_method"]);
+    names.extend([
+        "law",
+        "switching",
+        "speed_method",
+        "estimator",
+        "reference_torque_filter",
+    ]);
     let (accepted, steps, safe, model) = (
         AtomicU64::new(0),
         AtomicU64::new(0),

@@ -25,7 +25,7 @@
 
 use crate::metrics::{Metrics, MetricsAccumulator};
 use crate::runner::{run_with, RunError};
-use crate::scenario::{ControllerKind, Scenario, ScenarioError, ScenarioSource};
+use crate::scenario::{ControllerKind, EstimatorKind, Scenario, ScenarioError, ScenarioSource};
 use argmin::core::{CostFunction, Error, Executor};
 use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
@@ -80,8 +80,19 @@ impl CostWeights {
     }
 }
 
-/// The scenario keys tuned for a controller kind.
-pub fn tuned_keys(kind: ControllerKind) -> &'static [&'static str] {
+/// The scenario keys tuned for a controller kind with the front end
+/// `estimator`: the disturbance observer's rates only with the paper's
+/// front end (the Kalman filter has none).
+pub fn tuned_keys(kind: ControllerKind, estimator: EstimatorKind) -> Vec<&'static str> {
+    kind_keys(kind)
+        .iter()
+        .copied()
+        .filter(|k| estimator == EstimatorKind::Paper || !k.starts_with("controller.observer."))
+        .collect()
+}
+
+/// Every scenario key a kind's law has.
+fn kind_keys(kind: ControllerKind) -> &'static [&'static str] {
     const SMC: [&str; 6] = [
         "controller.smc.lambda_p_per_s",
         "controller.smc.lambda_m_per_s",
@@ -283,7 +294,7 @@ pub fn round_gain(value: f64) -> f64 {
 
 struct Evaluation<'a> {
     spec: &'a TuneSpec,
-    keys: &'static [&'static str],
+    keys: &'a [&'static str],
     start: Vec<f64>,
     record: &'a Mutex<Record>,
     progress: &'a (dyn Fn(usize, f64) + Sync),
@@ -341,15 +352,6 @@ pub fn tune(
     if spec.kind == ControllerKind::OpenLoop {
         return Err(TuneError::NotTunable("open-loop"));
     }
-    let keys = tuned_keys(spec.kind);
-    let needed = 2 * (keys.len() + 1);
-    if spec.budget < needed {
-        return Err(TuneError::BudgetTooSmall {
-            budget: spec.budget,
-            needed,
-            keys: keys.len(),
-        });
-    }
     if !(spec.weights.chatter_weight_s.is_finite() && spec.weights.chatter_weight_s >= 0.0) {
         return Err(TuneError::BadWeight(spec.weights.chatter_weight_s));
     }
@@ -360,8 +362,17 @@ pub fn tune(
         first.get_or_insert(sc);
     }
     let first = first.ok_or_else(|| TuneError::Optimiser("no scenario".into()))?;
+    let keys = tuned_keys(spec.kind, first.controller.estimator);
+    let needed = 2 * (keys.len() + 1);
+    if spec.budget < needed {
+        return Err(TuneError::BudgetTooSmall {
+            budget: spec.budget,
+            needed,
+            keys: keys.len(),
+        });
+    }
     let mut start = Vec::with_capacity(keys.len());
-    for key in keys {
+    for key in &keys {
         match value_of(&first, key) {
             Some(v) if v > 0.0 && v.is_finite() => start.push(v),
             _ => return Err(TuneError::BadStart(key.to_string())),
@@ -390,7 +401,7 @@ pub fn tune(
         }
         let eval = Evaluation {
             spec,
-            keys,
+            keys: &keys,
             start: start.clone(),
             record: &record,
             progress,
@@ -481,7 +492,12 @@ pub fn gains_fragment(spec: &TuneSpec, result: &TuneResult, command: &str) -> St
         result.initial_cost,
         result.cost,
         result.best_cost,
-        tuned_keys(kind).join(", "),
+        result
+            .gains
+            .iter()
+            .map(|(k, _)| k.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
     );
     let mut out = String::new();
     for line in header.lines() {

@@ -5,7 +5,7 @@ mod common;
 
 use common::{all_finite, run_rows, with_tuned_gains};
 use hst_sim::metrics::metrics;
-use hst_sim::scenario::{ControllerKind, ScenarioSource};
+use hst_sim::scenario::{ControllerKind, EstimatorKind, ScenarioSource};
 use hst_sim::tune::{tune, tuned_keys, CostWeights, TuneError, TuneSpec, TuneStart};
 
 fn spec(kind: ControllerKind, budget: usize) -> TuneSpec {
@@ -27,7 +27,7 @@ fn tuning_is_deterministic_within_budget_and_never_worse_than_the_start() {
     assert!(a.best_cost <= a.initial_cost);
     assert_eq!(
         a.gains.len(),
-        tuned_keys(ControllerKind::InverseDynamics).len()
+        tuned_keys(ControllerKind::InverseDynamics, EstimatorKind::Kalman).len()
     );
     let b = tune(&s, &|_, _| {}).unwrap();
     assert_eq!(a, b);

@@ -33,6 +33,7 @@ pub fn config(switching: Switching) -> ControllerConfig {
         nominal: reference(),
         sample_time_s: 1e-3,
         law: Law::SlidingMode(smc(switching)),
+        estimator: hst_core::controller::Estimator::Paper,
         observer_s_b1_per_s: 300.0,
         observer_s_b2_per_s: 20.0,
         encoder_counts_per_rev: 4096,
@@ -42,6 +43,7 @@ pub fn config(switching: Switching) -> ControllerConfig {
         u_md: 0.8,
         dp_ref_max_pa: 4e7,
         reference_torque_filter_s: 0.0,
+        reference_torque_filter: hst_core::controller::TorqueFilter::FirstOrder,
         // the supervision out of the way: these tests feed the law
         // measurements that no plant would give (frozen, inconsistent)
         supervision: hst_core::supervisor::SupervisionConfig {

@@ -9,6 +9,8 @@
  * time per step. The measurements are plausible, so every step runs the
  * full law (no fault: the line says "faults 0"). A second line gives the
  * bytes of controller state (hst_controller_size) and those provided.
+ * With "kalman" as argument 2 the controller uses the Kalman front end and
+ * the critically damped torque filter (as step.c does).
  *
  * Build (host, optimised library):
  *   cargo build -p hst-ffi --release
@@ -20,6 +22,7 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
 #include "hst.h"
@@ -66,6 +69,11 @@ int main(int argc, char **argv) {
     }
     hst_config cfg;
     hst_config_default(&cfg);
+    const int kalman = argc > 2 && strcmp(argv[2], "kalman") == 0;
+    if (kalman) {
+        cfg.estimator = HST_ESTIMATOR_KALMAN;
+        cfg.reference_torque_filter = HST_TORQUE_FILTER_CRITICALLY_DAMPED;
+    }
     hst_controller *ctrl = (hst_controller *)controller_mem;
     int32_t rc = hst_controller_init(ctrl, sizeof controller_mem, &cfg);
     if (rc != HST_OK) {
@@ -120,9 +128,10 @@ int main(int argc, char **argv) {
         }
     }
     double elapsed = seconds() - start;
-    printf("%d samples x %d passes: %.1f ns per hst_controller_step, faults %ld, "
+    printf("%s: %d samples x %d passes: %.1f ns per hst_controller_step, faults %ld, "
            "omega at 10 s %.2f rad/s (checksum %.6g)\n",
-           SAMPLES, passes, elapsed / ((double)SAMPLES * passes) * 1e9, faults, omega, sink);
+           kalman ? "kalman" : "paper", SAMPLES, passes,
+           elapsed / ((double)SAMPLES * passes) * 1e9, faults, omega, sink);
     printf("controller state: %zu bytes (hst_controller_size), %d provided (HST_CONTROLLER_SIZE)\n",
            hst_controller_size(), HST_CONTROLLER_SIZE);
     return 0;

@@ -13,6 +13,11 @@
  * with %.17g (tests/c_example.rs replays the same loop through the Rust API
  * and compares the text). Returns 0.
  *
+ * With the argument "kalman" the controller uses the Kalman front end
+ * (HST_ESTIMATOR_KALMAN, the kalman_* defaults) and the critically damped
+ * torque filter (HST_TORQUE_FILTER_CRITICALLY_DAMPED) instead of the
+ * paper's front end and the first-order filter.
+ *
  * Build (host):
  *   cargo build -p hst-ffi
  *   cc -std=c99 -I crates/hst-ffi/include crates/hst-ffi/examples/c/step.c \
@@ -21,6 +26,7 @@
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "hst.h"
 
@@ -31,9 +37,13 @@
 /* the controller's memory: no heap */
 static uint64_t controller_mem[HST_CONTROLLER_SIZE / 8];
 
-int main(void) {
+int main(int argc, char **argv) {
     hst_config cfg;
     hst_config_default(&cfg);
+    if (argc > 1 && strcmp(argv[1], "kalman") == 0) {
+        cfg.estimator = HST_ESTIMATOR_KALMAN;
+        cfg.reference_torque_filter = HST_TORQUE_FILTER_CRITICALLY_DAMPED;
+    }
 
     if (hst_controller_size() > sizeof controller_mem) {
         fprintf(stderr, "header and library disagree on the controller size\n");

@@ -74,9 +74,10 @@ pub struct Controller {
     pub kind: ControllerKind,
     /// Sample time of the controller (and of the held inputs), s.
     pub sample_time_s: f64,
-    /// The front end: `paper` (the default, also of a file without the
-    /// key: the encoder's tracking loop and the observer of eq. 37–42) or
-    /// `kalman` (the Kalman filter, `[controller.kalman]`).
+    /// The front end: `kalman` (the default: the Kalman filter,
+    /// `[controller.kalman]`) or `paper` (the encoder's tracking loop and the
+    /// observer of eq. 37–42; what a file of an earlier release, without
+    /// `format`, means: `format.rs`).
     pub estimator: EstimatorKind,
     /// Open loop: u_P over time as `[[t_s, value], ...]`, linear between points, held beyond.
     pub u_p: Vec<[f64; 2]>,
@@ -105,7 +106,7 @@ impl Default for Controller {
         Self {
             kind: ControllerKind::SmcObserver,
             sample_time_s: 0.001,
-            estimator: EstimatorKind::Paper,
+            estimator: EstimatorKind::Kalman,
             u_p: Vec::new(),
             u_m: Vec::new(),
             smc: SmcGains::default(),
@@ -369,7 +370,7 @@ impl Default for KalmanSettings {
             leakage_walk_l_min_per_sqrt_s: 0.05,
             torque_walk_nm_per_sqrt_s: 1.0,
             torque_rate_walk_nm_s_per_sqrt_s: 20.0,
-            leakage_coefficient_walk_l_min_bar_per_sqrt_s: 0.001,
+            leakage_coefficient_walk_l_min_bar_per_sqrt_s: 0.0001,
             leakage_jump_threshold: 25.0,
         }
     }
@@ -385,9 +386,9 @@ pub struct PressureReferenceSettings {
     pub dp_max_bar: f64,
     /// Low-pass time constant on τ̂_U where it enters Δp_d, s (0: none).
     pub torque_filter_s: f64,
-    /// `first-order` (the default, also of a file without the key: τ̂_U's
-    /// derivatives neglected in Δṗ_d, Δp̈_d, as in the paper) or
-    /// `critically-damped` (1/(1 + s T)², its derivatives in Δṗ_d, Δp̈_d).
+    /// `critically-damped` (the default: 1/(1 + s T)², its derivatives in
+    /// Δṗ_d, Δp̈_d) or `first-order` (τ̂_U's derivatives neglected in Δṗ_d,
+    /// Δp̈_d, as in the paper; what a file without `format` means).
     pub torque_filter: TorqueFilterKind,
 }
 
@@ -407,7 +408,7 @@ impl Default for PressureReferenceSettings {
             u_md: 0.8,
             dp_max_bar: 400.0,
             torque_filter_s: 0.05,
-            torque_filter: TorqueFilterKind::FirstOrder,
+            torque_filter: TorqueFilterKind::CriticallyDamped,
         }
     }
 }

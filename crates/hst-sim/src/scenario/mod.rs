@@ -14,7 +14,8 @@
 //! `controller.rs`; `reference.rs`; `simulation.rs`: `[integrator]`,
 //! `[initial]`, `[metrics]`; `limits.rs`: `[limits]`, the size of a run),
 //! the errors (`error.rs`), where the TOML comes from and how it is layered
-//! (`source.rs`), the embedded tables (`builtin.rs`), the conversion to the
+//! (`source.rs`), the format and the migration of files of earlier
+//! releases (`format.rs`), the embedded tables (`builtin.rs`), the conversion to the
 //! core's types and back (`conversion.rs`), and the validation of the whole
 //! (`validate.rs`).
 
@@ -22,6 +23,7 @@ mod builtin;
 mod controller;
 mod conversion;
 mod error;
+mod format;
 mod limits;
 mod plant;
 mod reference;
@@ -37,6 +39,7 @@ pub use controller::{
     SuperTwistingGains, SupervisionSettings, SwitchingKind, TorqueFilterKind,
 };
 pub use error::ScenarioError;
+pub use format::FORMAT;
 pub use limits::Limits;
 pub use plant::{Disturbance, Engine, EngineModel, TruthSettings};
 pub use reference::{Reference, SegmentConfig};
@@ -51,6 +54,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Scenario {
+    /// The scenario format ([`FORMAT`]; a file without it is migrated from
+    /// an earlier release's: `format.rs`).
+    pub format: i64,
     /// One line saying what the scenario is for.
     pub description: String,
     /// Simulated time, s.
@@ -84,6 +90,7 @@ pub struct Scenario {
 impl Default for Scenario {
     fn default() -> Self {
         Self {
+            format: FORMAT,
             description: String::new(),
             duration_s: 10.0,
             plant: VehicleParams::default(),

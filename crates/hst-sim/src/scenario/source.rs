@@ -175,7 +175,8 @@ impl ScenarioSource {
     /// The text is the first of the scenario's layers (see the module
     /// documentation for the limits).
     pub fn from_toml(text: &str, name: &str, dir: Option<&Path>) -> Result<Self, ScenarioError> {
-        let table = resolve(parse_table(text, name)?, name, dir, 0, &mut 1)?;
+        let mut table = resolve(parse_table(text, name)?, name, dir, 0, &mut 1)?;
+        super::format::migrate(&mut table, name)?;
         Ok(Self {
             name: name.to_string(),
             table,
