@@ -7,7 +7,9 @@
 //! its commit.
 //!
 //! `tests/golden/*-scenario.toml` are `scenario.toml` files written by an
-//! earlier release: they must still run and reproduce their trace.
+//! earlier release (scenario format 1: the paper's front end): they must
+//! still run and reproduce their trace, that of the built-in with
+//! `controller.estimator=paper` and the first-order torque filter.
 
 mod common;
 
@@ -84,17 +86,33 @@ fn outputs_are_the_golden_bytes() {
         hst(&a);
         hash_dir(&format!("run-{label}"), &out, &mut got);
     }
-    // scenario.toml files written by an earlier release still run, to the same trace
+    // scenario.toml files written by an earlier release (no `format`: the
+    // paper's front end) still run, to the trace of the built-in with that
+    // front end
     for name in ["paper", "paper-two-line"] {
         let file = Path::new(env!("CARGO_MANIFEST_DIR"))
             .join(format!("tests/golden/{name}-scenario.toml"));
         let out = tmp.path().join(format!("rerun-{name}"));
         hst(&["run", &p(&file), "--out", &p(&out)]);
         let rerun = std::fs::read(out.join("trace.csv")).unwrap();
+        let label = format!("run-{name}-paper-front-end");
+        let then = tmp.path().join(&label);
+        hst(&[
+            "run",
+            name,
+            "--out",
+            &p(&then),
+            "--set",
+            "controller.estimator=paper",
+            "--set",
+            "controller.pressure_reference.torque_filter=first-order",
+        ]);
+        hash_dir(&label, &then, &mut got);
         assert_eq!(
             hex(&rerun),
-            got[&format!("run-{name}/trace.csv")],
-            "tests/golden/{name}-scenario.toml does not reproduce the trace of `hst run {name}`"
+            got[&format!("{label}/trace.csv")],
+            "tests/golden/{name}-scenario.toml does not reproduce the trace of `hst run {name}` \
+             with the paper's front end"
         );
     }
 

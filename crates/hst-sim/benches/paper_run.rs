@@ -111,12 +111,24 @@ fn bench_parts(c: &mut Criterion) {
             (m, reference)
         })
         .collect();
-    let mut ctrl = DriveController::new(sc.controller_config()).expect("valid");
-    let mut i = 0;
+    // the default front end (the Kalman filter) and the paper's
     let mut faults = 0u8;
-    c.bench_function(
-        "controller step (supervision + estimator + observer + SMC)",
-        |b| {
+    for (label, estimator) in [
+        (
+            "controller step (supervision + Kalman filter + SMC)",
+            "kalman",
+        ),
+        (
+            "controller step (supervision + estimator + observer + SMC)",
+            "paper",
+        ),
+    ] {
+        let sc = Scenario::builtin("paper", &[format!("controller.estimator={estimator}")])
+            .expect("built-in")
+            .expect("valid");
+        let mut ctrl = DriveController::new(sc.controller_config()).expect("valid");
+        let mut i = 0;
+        c.bench_function(label, |b| {
             b.iter(|| {
                 if i == measurements.len() {
                     ctrl.reset();
@@ -128,8 +140,8 @@ fn bench_parts(c: &mut Criterion) {
                 faults |= out.status.fault;
                 out
             })
-        },
-    );
+        });
+    }
     assert_eq!(faults, 0, "the benchmark must not run the safe state");
 }
 

@@ -270,8 +270,13 @@ fn load_torque_step_is_rejected_by_the_observer() {
 
 #[test]
 fn tracking_observer_beats_encoder_differencing_in_closed_loop() {
-    let (_, observer) = run_metrics("paper", &[]);
-    let (_, difference) = run_metrics("paper", &["controller.speed_estimator.method=difference"]);
+    // the paper's front end: the speed estimator is its (the Kalman filter has its own)
+    let paper = "controller.estimator=paper";
+    let (_, observer) = run_metrics("paper", &[paper]);
+    let (_, difference) = run_metrics(
+        "paper",
+        &[paper, "controller.speed_estimator.method=difference"],
+    );
     assert!(
         difference.omega_err_rms_rad_s > 5.0 * observer.omega_err_rms_rad_s,
         "{difference:?} vs {observer:?}"
@@ -293,11 +298,13 @@ fn sign_switching_tracks_but_chatters_more_than_the_boundary_layer() {
 
 #[test]
 fn actuators_stay_within_their_stops() {
-    // a hard start: the reference jumps to 150 rad/s in 1 s; the pump saturates
+    // a hard start: the reference jumps to 170 rad/s in 1 s, not re-timed
+    // (Δp_d held at its limit, the speed lags); the pump saturates
     let (rows, _) = run_metrics(
         "paper",
         &[
-            "reference.segments=[{from_s=0.5,to_s=1.5,omega_rad_s=150.0}]",
+            "reference.segments=[{from_s=0.5,to_s=1.5,omega_rad_s=170.0}]",
+            "reference.retime=false",
             "duration_s=4.0",
         ],
     );

@@ -73,27 +73,32 @@ fn every_builtin_with_every_shipped_gain_set_lies_within_the_ranges() {
 /// `paper-two-line` (a governed engine whose speed drops under load) with
 /// the engine speed read in 0.125 rpm steps (the default) and 1 rpm of
 /// jitter: through the pump-speed estimator the pump's chattering is that
-/// of an ideal reading; differenced (a bandwidth far above the sample rate
+/// of an ideal reading (the paper's front end; within a tenth with the
+/// Kalman filter, whose prediction also takes ω̂_P); differenced (a bandwidth far above the sample rate
 /// makes the estimator a difference quotient) it is a fifth more.
 #[test]
 fn the_engine_speed_reading_does_not_reach_the_law_differenced() {
-    let chatter = |sets: &[&str]| {
-        let mut all = vec!["sensors.pump_speed_noise_std_rpm=1.0"];
-        all.extend_from_slice(sets);
-        run_metrics("paper-two-line", &all).1.chatter_u_p_per_s
-    };
-    let estimated = chatter(&[]);
-    let ideal = chatter(&[
-        "sensors.pump_speed_noise_std_rpm=0.0",
-        "sensors.pump_speed_resolution_rpm=0.0",
-    ]);
-    let differenced = chatter(&["controller.speed_estimator.pump_bandwidth_rad_s=1e5"]);
-    assert!(
-        (estimated / ideal - 1.0).abs() < 0.02,
-        "estimated {estimated}, ideal {ideal}"
-    );
-    assert!(
-        differenced > 1.15 * estimated,
-        "differenced {differenced}, estimated {estimated}"
-    );
+    for (estimator, tolerance) in [("paper", 0.02), ("kalman", 0.1)] {
+        let front_end = format!("controller.estimator={estimator}");
+        let chatter = |sets: &[&str]| {
+            let mut all = vec!["sensors.pump_speed_noise_std_rpm=1.0", front_end.as_str()];
+            all.extend_from_slice(sets);
+            run_metrics("paper-two-line", &all).1.chatter_u_p_per_s
+        };
+        let estimated = chatter(&[]);
+        let ideal = chatter(&[
+            "sensors.pump_speed_noise_std_rpm=0.0",
+            "sensors.pump_speed_resolution_rpm=0.0",
+        ]);
+        let differenced = chatter(&["controller.speed_estimator.pump_bandwidth_rad_s=1e5"]);
+        // the Kalman filter also predicts Δp with ω̂_P: a little more of it shows
+        assert!(
+            (estimated / ideal - 1.0).abs() < tolerance,
+            "{estimator}: estimated {estimated}, ideal {ideal}"
+        );
+        assert!(
+            differenced > 1.15 * estimated,
+            "{estimator}: differenced {differenced}, estimated {estimated}"
+        );
+    }
 }

@@ -31,6 +31,20 @@ fn tuning_is_deterministic_within_budget_and_never_worse_than_the_start() {
     );
     let b = tune(&s, &|_, _| {}).unwrap();
     assert_eq!(a, b);
+    // the observer's rates only where the observer runs
+    let observer = |e| {
+        tuned_keys(ControllerKind::SmcObserver, e)
+            .iter()
+            .filter(|k| k.starts_with("controller.observer."))
+            .count()
+    };
+    assert_eq!(
+        (
+            observer(EstimatorKind::Paper),
+            observer(EstimatorKind::Kalman)
+        ),
+        (2, 0)
+    );
 }
 
 #[test]
@@ -73,8 +87,10 @@ fn every_kind_runs_finite_with_its_shipped_gains() {
     }
 }
 
-/// The comparison's headline, as a regression: with the shipped gains the
-/// paper's controller tracks far better than the industrial baseline.
+/// The comparison's headline, as a regression: with the shipped gains and
+/// the same (Kalman) front end the paper's controller tracks the speed
+/// better than the industrial baseline and the pressure far better (the PI
+/// has no pressure loop: Δp_d is not what it tracks).
 #[test]
 fn smc_observer_beats_the_scheduled_pi_on_the_papers_scenarios() {
     let m = |name: &str, kind: ControllerKind| {
@@ -88,11 +104,8 @@ fn smc_observer_beats_the_scheduled_pi_on_the_papers_scenarios() {
     for name in ["paper", "paper-leak"] {
         let smc = m(name, ControllerKind::SmcObserver);
         let pi = m(name, ControllerKind::PiScheduled);
-        assert!(
-            smc.omega_iae < 0.5 * pi.omega_iae,
-            "{name}: {smc:?} vs {pi:?}"
-        );
-        assert!(smc.dp_iae < 0.5 * pi.dp_iae, "{name}: {smc:?} vs {pi:?}");
+        assert!(smc.omega_iae < pi.omega_iae, "{name}: {smc:?} vs {pi:?}");
+        assert!(smc.dp_iae < 0.1 * pi.dp_iae, "{name}: {smc:?} vs {pi:?}");
     }
 }
 
