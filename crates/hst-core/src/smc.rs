@@ -96,6 +96,19 @@
 //!   (Levant's super-twisting algorithm; Moreno & Osorio 2012): continuous
 //!   in time, so no boundary layer is needed; w_i stops while the command
 //!   is saturated.
+//!
+//! # Pressure first (`pressure_priority`, beyond the paper)
+//!
+//! The motor's command enters the pressure loop through f_P2: a change of
+//! α̃_M changes the flow Ṽ_M α̃_M ω_M the pump must supply. Where u_P is
+//! beyond its stop, the pump cannot, and Δp falls away from Δp_d (braking
+//! through Δp = 0 with a fast motor and a slow pump: the speed loop's g_M
+//! is small there, so its u_M is large). With `pressure_priority` the
+//! motor's change u_M − α̃_M is then scaled down by the share s ∈ [0, 1]
+//! that brings u_P to its stop (u_P is close to affine in u_M: s from u_P
+//! at u_M and at u_M = α̃_M), or held (s = 0) if even that does not; it is
+//! never reversed, and nothing changes while u_P is within its stops. At
+//! Δp ≈ 0 the motor has little torque to give the speed loop anyway.
 
 use crate::math::{abs, clamp, sat_unit, sgn};
 use crate::model;
@@ -161,6 +174,10 @@ pub struct SmcConfig {
     /// there instead (plain SMC: the switching gain and the integral of s
     /// must cover every deviation of the truth from the nominal model).
     pub disturbance_compensation: bool,
+    /// Pressure first: while the pump is at its stop, the motor's command
+    /// moves only as far as the pump can supply the flow it changes (see
+    /// [`sliding_mode_law`]); `false` as in the paper.
+    pub pressure_priority: bool,
 }
 
 impl SmcConfig {
@@ -363,20 +380,47 @@ pub fn sliding_mode_law(
     let e_p_dot = x.pressure.dp_dot - dp_dot;
     let f_p1 = 2.0 / ch * (vp * alpha_p * x.pump_accel_rad_s2 - vm * alpha_m * omega_dot)
         - x.q_u_rate_m3_s2 / ch;
-    let f_p2 = -2.0 * vm * omega / ch * (u_m - alpha_m);
     let g_p = 2.0 * vp * wp / ch;
     // g_P vanishes only with the engine stopped: the same damped inverse, at 1 rad/s.
     let g_p_min = 2.0 * vp / ch;
-    let phi_p = x.pressure.dp_ddot + 2.0 * lp * e_p_dot + lp * lp * e_p
-        - f_p1
-        - f_p2 / p.motor_time_constant_s;
     let s_p = e_p_dot + 2.0 * lp * e_p + lp * lp * x.integral_p;
-    // ṡ_P = −r_P k_P sw(s_P) + (1 − r_P)φ_P + (1 − r_M) f_P2/T̂_uM (eq. 29):
-    // the gain covers both over the box (module docs)
-    let k_p = bound.pump_gain(cfg.eta_p, phi_p, f_p2 / p.motor_time_constant_s);
-    let v_p = nu(s_p, k_p, true) + phi_p;
-    let u_p_raw = alpha_p + p.pump_time_constant_s * damped_inverse(g_p, g_p_min) * v_p;
     let pump = p.pump_limits();
+    // the pump's command for a motor command u_m: (u_P raw, φ_P, k_P)
+    let pump_law = |u_m: f64| {
+        let f_p2 = -2.0 * vm * omega / ch * (u_m - alpha_m);
+        let phi_p = x.pressure.dp_ddot + 2.0 * lp * e_p_dot + lp * lp * e_p
+            - f_p1
+            - f_p2 / p.motor_time_constant_s;
+        // ṡ_P = −r_P k_P sw(s_P) + (1 − r_P)φ_P + (1 − r_M) f_P2/T̂_uM (eq. 29):
+        // the gain covers both over the box (module docs)
+        let k_p = bound.pump_gain(cfg.eta_p, phi_p, f_p2 / p.motor_time_constant_s);
+        let v_p = nu(s_p, k_p, true) + phi_p;
+        (
+            alpha_p + p.pump_time_constant_s * damped_inverse(g_p, g_p_min) * v_p,
+            phi_p,
+            k_p,
+        )
+    };
+    let beyond = |u: f64| libm::fmax(u - pump.max, pump.min - u);
+    let mut u_m = u_m;
+    let (mut u_p_raw, mut phi_p, mut k_p) = pump_law(u_m);
+    if cfg.pressure_priority && beyond(u_p_raw) > 0.0 {
+        // Pressure first: the pump is at its stop, so the motor's change of
+        // flow is held back by as much as it makes the pump's task harder
+        // (the motor held, u_M = α̃_M, at the most; never reversed).
+        let held = pump_law(alpha_m);
+        if beyond(held.0) < beyond(u_p_raw) {
+            let share = if beyond(held.0) >= 0.0 {
+                0.0
+            } else {
+                // the pump's command is close to affine in u_M: the share
+                // of the motor's change that brings it to its stop
+                -beyond(held.0) / (beyond(u_p_raw) - beyond(held.0))
+            };
+            u_m = alpha_m + share * (u_m - alpha_m);
+            (u_p_raw, phi_p, k_p) = pump_law(u_m);
+        }
+    }
     let u_p = clamp(u_p_raw, pump.min, pump.max);
 
     LawOutput {
@@ -445,6 +489,7 @@ mod tests {
             switching,
             motor_gain_dp_min_pa: 5e5,
             disturbance_compensation: true,
+            pressure_priority: false,
         };
         // vary ω_M so that s_M passes through 0 and watch u_M
         let u_m_at = |switching, omega: f64| {

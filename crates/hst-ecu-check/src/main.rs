@@ -57,6 +57,7 @@ static mut CONFIG: ControllerConfig = ControllerConfig {
         },
         motor_gain_dp_min_pa: 5e5,
         disturbance_compensation: true,
+        pressure_priority: true,
     }),
     estimator: Estimator::Paper,
     observer_s_b1_per_s: 300.0,

@@ -111,6 +111,13 @@
 // Δp̈_d, as in the paper.
 #define HST_TORQUE_FILTER_FIRST_ORDER 0
 
+// hst_config.smc_pressure_priority: off, as in the paper (the default).
+#define HST_PRESSURE_PRIORITY_OFF 0
+
+// hst_config.smc_pressure_priority: on (`controller.smc.pressure_priority`
+// of a scenario, its default).
+#define HST_PRESSURE_PRIORITY_ON 1
+
 // hst_config.reference_torque_filter: the critically damped low-pass
 // 1/(1 + s·T_f)², whose derivatives enter Δṗ_d and Δp̈_d.
 #define HST_TORQUE_FILTER_CRITICALLY_DAMPED 1
@@ -325,6 +332,11 @@ typedef struct {
     // Δp_min of the damped inverse of the motor gain (g_M → 0 at Δp = 0), Pa.
     // Range: [1, 1e7] Pa.
     double smc_motor_gain_dp_min_pa;
+    // Pressure first (HST_PRESSURE_PRIORITY_*): while the pump is at its
+    // stop, the motor's command moves only as far as the pump can supply
+    // the flow it changes. HST_PRESSURE_PRIORITY_OFF (the default) as in
+    // the paper.
+    int32_t smc_pressure_priority;
     // a_P, Pa/s².
     // Range: [0, 1e18] Pa/s².
     double super_twisting_alpha_p_pa_per_s2;

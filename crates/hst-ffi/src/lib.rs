@@ -286,6 +286,11 @@ pub const HST_ESTIMATOR_KALMAN: i32 = 1;
 /// it enters Δp_d (the default); its derivatives are neglected in Δṗ_d and
 /// Δp̈_d, as in the paper.
 pub const HST_TORQUE_FILTER_FIRST_ORDER: i32 = 0;
+/// hst_config.smc_pressure_priority: off, as in the paper (the default).
+pub const HST_PRESSURE_PRIORITY_OFF: i32 = 0;
+/// hst_config.smc_pressure_priority: on (`controller.smc.pressure_priority`
+/// of a scenario, its default).
+pub const HST_PRESSURE_PRIORITY_ON: i32 = 1;
 /// hst_config.reference_torque_filter: the critically damped low-pass
 /// 1/(1 + s·T_f)², whose derivatives enter Δṗ_d and Δp̈_d.
 pub const HST_TORQUE_FILTER_CRITICALLY_DAMPED: i32 = 1;
@@ -457,6 +462,11 @@ pub struct hst_config {
     /// Δp_min of the damped inverse of the motor gain (g_M → 0 at Δp = 0), Pa.
     /// Range: [1, 1e7] Pa.
     pub smc_motor_gain_dp_min_pa: f64,
+    /// Pressure first (HST_PRESSURE_PRIORITY_*): while the pump is at its
+    /// stop, the motor's command moves only as far as the pump can supply
+    /// the flow it changes. HST_PRESSURE_PRIORITY_OFF (the default) as in
+    /// the paper.
+    pub smc_pressure_priority: i32,
 
     // --- super-twisting gains (HST_LAW_SUPER_TWISTING) ------------------------
     /// a_P, Pa/s².
@@ -837,6 +847,7 @@ impl Default for hst_config {
             smc_boundary_layer_p_pa_per_s: 200.0 * bar,
             smc_boundary_layer_m_rad_per_s2: 5.0,
             smc_motor_gain_dp_min_pa: 5.0 * bar,
+            smc_pressure_priority: HST_PRESSURE_PRIORITY_OFF,
             super_twisting_alpha_p_pa_per_s2: 20000.0 * bar,
             super_twisting_beta_p_pa_per_s3: 100000.0 * bar,
             super_twisting_alpha_m_rad_per_s3: 50.0,
@@ -890,6 +901,11 @@ impl hst_config {
         };
         let phi_p = c.smc_boundary_layer_p_pa_per_s;
         let phi_m = c.smc_boundary_layer_m_rad_per_s2;
+        let pressure_priority = match c.smc_pressure_priority {
+            HST_PRESSURE_PRIORITY_OFF => false,
+            HST_PRESSURE_PRIORITY_ON => true,
+            _ => return Err(unknown("smc_pressure_priority")),
+        };
         let smc = |switching: Switching, disturbance_compensation: bool| {
             Law::SlidingMode(SmcConfig {
                 lambda_p_per_s: c.smc_lambda_p_per_s,
@@ -901,6 +917,7 @@ impl hst_config {
                 switching,
                 motor_gain_dp_min_pa: c.smc_motor_gain_dp_min_pa,
                 disturbance_compensation,
+                pressure_priority,
             })
         };
         let configured = || match c.switching {

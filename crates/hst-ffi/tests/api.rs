@@ -37,12 +37,14 @@ fn default_config() -> hst_config {
 }
 
 /// The `paper` scenario's controller with what hst_config_default selects
-/// (the paper's front end, the first-order torque filter: stated, so that
+/// (the paper's front end, the first-order torque filter, no pressure
+/// priority: stated, so that
 /// the comparison does not depend on the scenario's choice), then `sets`.
 fn scenario_config(sets: &[&str]) -> ControllerConfig {
     let sets: Vec<String> = [
         "controller.estimator=paper",
         "controller.pressure_reference.torque_filter=first-order",
+        "controller.smc.pressure_priority=false",
     ]
     .into_iter()
     .chain(sets.iter().copied())
@@ -117,7 +119,7 @@ fn defaults_are_the_paper_scenario() {
 
 #[test]
 fn every_law_and_option_is_its_scenario() {
-    let cases: [(&[&str], Edit); 10] = [
+    let cases: [(&[&str], Edit); 11] = [
         (&["controller.kind=smc"], |c| c.law = HST_LAW_SMC),
         (&["controller.kind=inverse-dynamics"], |c| {
             c.law = HST_LAW_INVERSE_DYNAMICS
@@ -147,6 +149,9 @@ fn every_law_and_option_is_its_scenario() {
             |c| c.reference_torque_filter = HST_TORQUE_FILTER_CRITICALLY_DAMPED,
         ),
         (KALMAN_CRITICALLY_DAMPED, kalman_critically_damped),
+        (&["controller.smc.pressure_priority=true"], |c| {
+            c.smc_pressure_priority = HST_PRESSURE_PRIORITY_ON
+        }),
     ];
     for (sets, set) in cases {
         let mut cfg = default_config();
@@ -203,7 +208,7 @@ fn invalid_configurations_name_the_kind_and_the_field() {
     fn kalman(c: &mut hst_config) {
         c.estimator = HST_ESTIMATOR_KALMAN;
     }
-    let cases: [(Edit, hst_status, &str); 41] = [
+    let cases: [(Edit, hst_status, &str); 42] = [
         (
             |c| c.sample_time_s = 0.0,
             HST_ERR_CONFIG_NOT_POSITIVE,
@@ -339,6 +344,11 @@ fn invalid_configurations_name_the_kind_and_the_field() {
             |c| c.reference_torque_filter = 2,
             HST_ERR_CONFIG_UNKNOWN_ENUM,
             "reference_torque_filter",
+        ),
+        (
+            |c| c.smc_pressure_priority = 2,
+            HST_ERR_CONFIG_UNKNOWN_ENUM,
+            "smc_pressure_priority",
         ),
         (
             |c| {

@@ -372,3 +372,41 @@ fn a_run_beyond_physics_stops_with_time_and_state() {
         other => panic!("expected divergence, got {other:?}"),
     }
 }
+
+#[test]
+fn pressure_priority_holds_the_motor_back_while_the_pump_is_at_its_stop() {
+    // the corner of the paper box that left 2 bar: a heavier vehicle, a slow
+    // pump and a fast motor; braking through Δp = 0 the motor's displacement
+    // rises faster than the pump can follow
+    let corner = [
+        "truth.scale.vehicle_mass_kg=1.254",
+        "truth.scale.pump_time_constant_s=1.481",
+        "truth.scale.motor_time_constant_s=0.502",
+        "truth.scale.internal_leakage_m3_per_s_pa=2.537",
+    ];
+    let with = |on: bool| {
+        let flag = format!("controller.smc.pressure_priority={on}");
+        let sets: Vec<&str> = corner.iter().copied().chain([flag.as_str()]).collect();
+        run_metrics("paper", &sets)
+    };
+    let (rows, on) = with(true);
+    let (_, off) = with(false);
+    assert!(off.dp_err_max_bar > 10.0, "{off:?}");
+    assert!(on.dp_err_max_bar < 0.3 * off.dp_err_max_bar, "{on:?}");
+    assert!(on.omega_err_max_rad_s < 0.5, "{on:?}");
+    assert!(
+        rows.iter().any(|r| r.u_p >= 1.0),
+        "the pump reaches its stop"
+    );
+    // where the pump never reaches its stop nothing changes, bit for bit
+    let bits = |rows: Vec<TraceRow>| -> Vec<u64> {
+        rows.iter()
+            .flat_map(|r| r.values().map(f64::to_bits))
+            .collect()
+    };
+    let (calm, _) = run_metrics("nominal", &["controller.smc.pressure_priority=true"]);
+    assert!(calm.iter().all(|r| r.u_p.abs() < 1.0));
+    assert!(
+        bits(calm) == bits(run_metrics("nominal", &["controller.smc.pressure_priority=false"]).0)
+    );
+}

@@ -23,6 +23,7 @@ pub fn smc(switching: Switching) -> SmcConfig {
         // tiny: the damped inverse is 1/g to rounding here
         motor_gain_dp_min_pa: 1.0,
         disturbance_compensation: true,
+        pressure_priority: false,
     }
 }
 

@@ -198,6 +198,11 @@ pub struct SmcGains {
     pub boundary_layer_m_rad_per_s2: f64,
     /// Δp_min of the damped inverse of g_M, bar.
     pub motor_gain_dp_min_bar: f64,
+    /// Pressure first: while the pump is at its stop, the motor's command
+    /// moves only as far as the pump can supply the flow it changes
+    /// (`hst_core::smc`); `false` as in the paper (and in a file without
+    /// `format`).
+    pub pressure_priority: bool,
 }
 
 impl Default for SmcGains {
@@ -213,6 +218,7 @@ impl Default for SmcGains {
             boundary_layer_p_bar_per_s: 200.0,
             boundary_layer_m_rad_per_s2: 5.0,
             motor_gain_dp_min_bar: 5.0,
+            pressure_priority: true,
         }
     }
 }

@@ -92,6 +92,7 @@ impl Scenario {
                 switching,
                 motor_gain_dp_min_pa: g.motor_gain_dp_min_bar * 1e5,
                 disturbance_compensation,
+                pressure_priority: g.pressure_priority,
             })
         };
         let configured = match g.switching {

@@ -7,6 +7,7 @@
 //! | key | format 1 (no `format` key) | format 2 default |
 //! |---|---|---|
 //! | `controller.estimator` | `"paper"` | `"kalman"` |
+//! | `controller.smc.pressure_priority` | `false` | `true` |
 //! | `controller.pressure_reference.torque_filter` | `"first-order"` | `"critically-damped"` |
 //!
 //! so a file of an earlier release runs as it ran then, and the migrated
@@ -18,14 +19,35 @@ use super::ScenarioError;
 pub const FORMAT: i64 = 2;
 
 /// The keys format 2 added, with the value format 1 meant: (table path, key, value).
-const FORMAT_1_MEANT: [(&[&str], &str, &str); 2] = [
-    (&["controller"], "estimator", "paper"),
+const FORMAT_1_MEANT: [(&[&str], &str, Meant); 3] = [
+    (&["controller"], "estimator", Meant::Text("paper")),
+    (
+        &["controller", "smc"],
+        "pressure_priority",
+        Meant::Flag(false),
+    ),
     (
         &["controller", "pressure_reference"],
         "torque_filter",
-        "first-order",
+        Meant::Text("first-order"),
     ),
 ];
+
+/// A value format 1 meant.
+#[derive(Clone, Copy)]
+enum Meant {
+    Text(&'static str),
+    Flag(bool),
+}
+
+impl Meant {
+    fn value(self) -> toml::Value {
+        match self {
+            Self::Text(t) => toml::Value::String(t.to_string()),
+            Self::Flag(b) => toml::Value::Boolean(b),
+        }
+    }
+}
 
 /// Brings a resolved scenario table to format [`FORMAT`] (module docs).
 pub(super) fn migrate(table: &mut toml::Table, source_name: &str) -> Result<(), ScenarioError> {
@@ -43,8 +65,7 @@ pub(super) fn migrate(table: &mut toml::Table, source_name: &str) -> Result<(), 
                         _ => return Ok(()),
                     }
                 }
-                t.entry(key.to_string())
-                    .or_insert_with(|| toml::Value::String(value.to_string()));
+                t.entry(key.to_string()).or_insert_with(|| value.value());
             }
             table.insert("format".into(), toml::Value::Integer(FORMAT));
             Ok(())
