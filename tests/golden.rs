@@ -9,7 +9,8 @@
 //! `tests/golden/*-scenario.toml` are `scenario.toml` files written by an
 //! earlier release (scenario format 1: the paper's front end): they must
 //! still run and reproduce their trace, that of the built-in with
-//! `controller.estimator=paper` and the first-order torque filter.
+//! `controller.estimator=paper`, the first-order torque filter and no
+//! pressure priority.
 
 mod common;
 
@@ -87,7 +88,7 @@ fn outputs_are_the_golden_bytes() {
         hash_dir(&format!("run-{label}"), &out, &mut got);
     }
     // scenario.toml files written by an earlier release (no `format`: the
-    // paper's front end) still run, to the trace of the built-in with that
+    // paper's front end, no pressure priority) still run, to the trace of the built-in with that
     // front end
     for name in ["paper", "paper-two-line"] {
         let file = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -106,6 +107,8 @@ fn outputs_are_the_golden_bytes() {
             "controller.estimator=paper",
             "--set",
             "controller.pressure_reference.torque_filter=first-order",
+            "--set",
+            "controller.smc.pressure_priority=false",
         ]);
         hash_dir(&label, &then, &mut got);
         assert_eq!(
