@@ -9,8 +9,12 @@
 //! Δp_d − Δp of that open-loop continuation peaks before Δp recovers: a
 //! lower bound on the peak of any controller that reacts at that sample.
 //! Printed with the closed loop's own peak (noise-free and with the
-//! scenario's noise) and the same bound for a clairvoyant controller that
-//! strokes at the leak's own sample.
+//! scenario's noise), the same bound for a controller that strokes one
+//! sample later (at the second sample: where the step test can tell the
+//! leak from 0.14 bar of noise) and for a clairvoyant one that strokes at
+//! the leak's own sample; then the step test's threshold h against both
+//! the peak on `paper-leak` and what false steps cost on `paper` (noise
+//! seeds 1-5): the noise's floor.
 
 use hst_sim::runner::run;
 use hst_sim::scenario::{ControllerKind, Disturbance, ScenarioSource};
@@ -56,8 +60,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         peak_after(&rows)
     );
     for (label, stroke_s) in [
-        ("floor, full stroke from the next sample", leak_s + ts),
-        ("floor, full stroke at the leak's sample", leak_s),
+        (
+            "floor, full stroke from the 2nd sample  ",
+            leak_s + 2.0 * ts,
+        ),
+        ("floor, full stroke from the next sample ", leak_s + ts),
+        ("floor, full stroke at the leak's sample ", leak_s),
     ] {
         // the closed loop's commands up to the stroke, then full stroke and the motor held
         let mut open = quiet.clone();
@@ -84,6 +92,42 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             peak = peak.max(deficit);
         }
         println!("  {label} {peak:.3} bar");
+    }
+    // How soon the leak can be told from the noise: the Kalman filter's
+    // step test at its threshold h, over noise seeds 1-5 (the peak on
+    // paper-leak, and on paper, which has no leak: what a false step costs).
+    let paper = ScenarioSource::builtin("paper")
+        .ok_or("paper is built in")??
+        .with_tuned_gains(kind)?;
+    println!("  the step test's threshold h over seeds 1-5 (the default h = 25):");
+    println!("    h     paper-leak peak        paper max |e_Δp|   (bar, min-max over the seeds)");
+    for h in [9.0, 12.0, 16.0, 25.0, 40.0] {
+        let range = |src: &ScenarioSource,
+                     from_leak: bool|
+         -> Result<(f64, f64), Box<dyn std::error::Error>> {
+            let (mut lo, mut hi) = (f64::INFINITY, 0.0_f64);
+            for seed in 1..=5 {
+                let sc = src.build(&[
+                    format!("controller.kalman.leakage_jump_threshold={h}"),
+                    format!("sensors.seed={seed}"),
+                ])?;
+                let (rows, _) = run(&sc)?;
+                let v = if from_leak {
+                    peak_after(&rows)
+                } else {
+                    rows.iter()
+                        .filter(|r| r.t_s >= sc.metrics.from_s)
+                        .map(|r| (r.dp_ref_bar - r.dp_bar).abs())
+                        .fold(0.0, f64::max)
+                };
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+            Ok((lo, hi))
+        };
+        let (a, b) = range(&source, true)?;
+        let (c, d) = range(&paper, false)?;
+        println!("    {h:<5} {a:.3}-{b:.3}            {c:.3}-{d:.3}");
     }
     Ok(())
 }
