@@ -410,3 +410,32 @@ fn pressure_priority_holds_the_motor_back_while_the_pump_is_at_its_stop() {
         bits(calm) == bits(run_metrics("nominal", &["controller.smc.pressure_priority=false"]).0)
     );
 }
+
+#[test]
+fn the_pressure_references_rate_is_the_rate_of_the_reference_it_tracks() {
+    // Δp_d(t_{k+1}) − Δp_d(t_k) against the trapezoid of Δṗ_d: with the
+    // critically damped torque filter (its derivatives in Δṗ_d) they agree;
+    // the first-order filter's Δṗ_d neglects τ̂̇_U (eq. 44) and is off by
+    // tens of bar/s on `paper`
+    let mismatch = |filter: &str| {
+        let (rows, _) = run_metrics(
+            "paper",
+            &[&format!(
+                "controller.pressure_reference.torque_filter={filter}"
+            )],
+        );
+        let ts = rows[1].t_s - rows[0].t_s;
+        rows.windows(2)
+            .filter(|w| w[0].t_s >= 0.5)
+            .map(|w| {
+                ((w[1].dp_ref_bar - w[0].dp_ref_bar) / ts
+                    - 0.5 * (w[0].dp_ref_dot_bar_s + w[1].dp_ref_dot_bar_s))
+                    .abs()
+            })
+            .fold(0.0, f64::max)
+    };
+    let consistent = mismatch("critically-damped");
+    let neglected = mismatch("first-order");
+    assert!(consistent < 0.05, "{consistent} bar/s");
+    assert!(neglected > 30.0, "{neglected} bar/s");
+}
