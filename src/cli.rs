@@ -103,6 +103,9 @@ pub struct TuneArgs {
     /// Weight of the chattering indices in the cost, s.
     #[arg(long, default_value_t = CostWeights::default().chatter_weight_s)]
     pub chatter_weight: f64,
+    /// Weight of the RMS of e_Δp in the cost, 1/bar (0: IAE only).
+    #[arg(long, default_value_t = CostWeights::default().dp_rms_weight_per_bar)]
+    pub dp_rms_weight: f64,
     #[command(flatten)]
     pub overrides: Overrides,
     /// Where to write the TOML fragment (default: out/tune/<kind>.toml).

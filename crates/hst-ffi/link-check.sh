@@ -7,7 +7,8 @@
 # every exported hst_* function a root: the link succeeds only if no path
 # from them reaches the panic handler. Both front ends (HST_ESTIMATOR_PAPER,
 # HST_ESTIMATOR_KALMAN) are selected at run time by hst_config.estimator, so
-# both are linked; the script checks that the Kalman filter is. A negative
+# both are linked; the script checks that the Kalman filter is, and that the
+# reference governor (hst_governor_step) is. A negative
 # control forces the handler in and must fail. Prints the text size of the linked API.
 #
 #   bash crates/hst-ffi/link-check.sh          (from anywhere in the repository)
@@ -24,7 +25,9 @@ lld="$(rustc --print sysroot)/lib/rustlib/$(rustc -vV | sed -n 's/^host: //p')/b
 roots=()
 for f in hst_controller_size hst_controller_align hst_error_name hst_config_default \
     hst_config_check hst_controller_init hst_controller_step hst_controller_reset \
-    hst_controller_status hst_controller_fault; do
+    hst_controller_status hst_controller_fault hst_governor_size hst_governor_align \
+    hst_governor_config_default hst_governor_config_check hst_governor_init \
+    hst_governor_step hst_governor_reset; do
     roots+=("--undefined=$f")
 done
 # every exported function of the library must be a root
@@ -37,13 +40,22 @@ fi
 "$lld" -flavor gnu --gc-sections --entry=hst_controller_step "${roots[@]}" "$lib" \
     -o "$dir/api.elf"
 echo "no reachable panic in the ${#roots[@]} exported functions"
+# the linked symbols, read once: `nm | grep -q` under pipefail fails at
+# random when grep exits at the first match while nm still writes (SIGPIPE)
+symbols=$(nm "$dir/api.elf" 2>/dev/null || true)
 # hst_controller_init takes the front end from the caller's hst_config (a
 # run-time value), so the Kalman filter's step must be among the proven code
-if ! nm "$dir/api.elf" 2>/dev/null | grep -q 'DriveKalman'; then
+if ! grep -q 'DriveKalman' <<<"$symbols"; then
     echo "the Kalman front end is not in the linked API: the check does not cover it" >&2
     exit 1
 fi
 echo "the proven code includes the Kalman front end (hst_core::kalman::DriveKalman)"
+# hst_governor_step runs the reference governor: its step must be proven too
+if ! grep -q 'ReferenceGovernor' <<<"$symbols"; then
+    echo "the reference governor is not in the linked API: the check does not cover it" >&2
+    exit 1
+fi
+echo "the proven code includes the reference governor (hst_core::governor::ReferenceGovernor)"
 size "$dir/api.elf" 2>/dev/null || true
 
 # negative control: with the panic handler kept, the link must fail

@@ -28,6 +28,7 @@ pub fn tune(args: &TuneArgs) -> anyhow::Result<()> {
         overrides: args.overrides.set.clone(),
         weights: CostWeights {
             chatter_weight_s: args.chatter_weight,
+            dp_rms_weight_per_bar: args.dp_rms_weight,
             ..CostWeights::default()
         },
     };
@@ -47,12 +48,17 @@ pub fn tune(args: &TuneArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let result = result?;
     let command = format!(
-        "hst tune {} --controller {} --start {} --budget {} --chatter-weight {}{}",
+        "hst tune {} --controller {} --start {} --budget {} --chatter-weight {}{}{}",
         args.scenarios.join(" "),
         kind.name(),
         TuneStart::from(args.start).name(),
         args.budget,
         args.chatter_weight,
+        if args.dp_rms_weight != 0.0 {
+            format!(" --dp-rms-weight {}", args.dp_rms_weight)
+        } else {
+            String::new()
+        },
         args.overrides
             .set
             .iter()

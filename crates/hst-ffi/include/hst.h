@@ -179,6 +179,21 @@
 // (no sensor uses this bit).
 #define HST_FAULT_INVALID_HANDLE (1 << 7)
 
+// Bytes of memory a reference governor needs (an upper bound for every
+// target; the exact figure of this build is hst_governor_size()). Provide
+// it aligned to HST_GOVERNOR_ALIGN, e.g.
+// `static uint64_t gmem[HST_GOVERNOR_SIZE / 8];`. The library never
+// allocates. (184 bytes are used on x86_64 and on Cortex-M; the rest is
+// headroom, so that the state may grow without a new figure here.)
+#define HST_GOVERNOR_SIZE 512
+
+// Alignment, in bytes, the governor memory must have.
+#define HST_GOVERNOR_ALIGN 8
+
+// The most segments a plan passed to hst_governor_step may have (each step
+// costs time linear in the plan's segments: keep it short).
+#define HST_GOVERNOR_MAX_SEGMENTS 1024
+
 // Return codes: HST_OK (0) or a negative error (an int32_t in C).
 enum hst_status
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
@@ -189,20 +204,25 @@ enum hst_status
     HST_OK = 0,
     // A pointer argument is null.
     HST_ERR_NULL = -1,
-    // The controller memory is smaller than hst_controller_size().
+    // The controller memory is smaller than hst_controller_size() (the
+    // governor memory than hst_governor_size()).
     HST_ERR_BUFFER_TOO_SMALL = -2,
-    // The controller memory is not aligned to HST_CONTROLLER_ALIGN.
+    // The controller memory is not aligned to HST_CONTROLLER_ALIGN (the
+    // governor memory to HST_GOVERNOR_ALIGN, the segments of
+    // hst_governor_step to the alignment of hst_segment).
     HST_ERR_MISALIGNED = -3,
     // The controller memory has not been set up by a successful
-    // hst_controller_init (or has been overwritten since).
+    // hst_controller_init (the governor memory by hst_governor_init), or
+    // has been overwritten since.
     HST_ERR_NOT_INITIALISED = -4,
     // Configuration: a value that must be finite and > 0 is not.
     HST_ERR_CONFIG_NOT_POSITIVE = -5,
     // Configuration: a value that must be finite and ≥ 0 is not.
     HST_ERR_CONFIG_NEGATIVE = -6,
     // Configuration: a value lies outside its range of physically
-    // meaningful values (the "Range:" of each hst_config field, e.g.
-    // inertia_kg_m2 within [1e-5, 1e6]; NaN lies in none), or breaks a rule
+    // meaningful values (the "Range:" of each hst_config and
+    // hst_governor_config field, e.g. inertia_kg_m2 within [1e-5, 1e6];
+    // NaN lies in none), or breaks a rule
     // that involves another field (u_md not in [motor_min_displacement, 1],
     // an observer decay rate × sample_time_s ≥ 1,
     // supervision_pressure_max_pa not above supervision_pressure_min_pa).
@@ -217,7 +237,19 @@ enum hst_status
     // hst_controller_step: a value of the speed reference is NaN or
     // infinite. The controller has not run (its state is unchanged, `out`
     // untouched): the caller must hold its actuators safe itself.
+    // hst_governor_step: initial_omega_rad_s or t_s is NaN or infinite, or
+    // the re-timed reference came out so (a plan of values near the largest
+    // double): the governor has not advanced, the outputs are untouched.
     HST_ERR_REFERENCE_NOT_FINITE = -10,
+    // hst_governor_step: a segment of the plan is not one: from_s or to_s
+    // is not finite, to_s is not after from_s, the segment starts before
+    // the one before it ends, or omega_rad_s is not finite. The governor
+    // has not run (its state is unchanged, the outputs untouched).
+    HST_ERR_SEGMENT_INVALID = -11,
+    // hst_governor_step: n_segments is above HST_GOVERNOR_MAX_SEGMENTS.
+    // The governor has not run (its state is unchanged, the outputs
+    // untouched).
+    HST_ERR_TOO_MANY_SEGMENTS = -12,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
@@ -233,6 +265,17 @@ typedef int32_t hst_status;
 // holds no pointers: the bytes may be copied to make a second controller in
 // the same state.
 typedef struct hst_controller hst_controller;
+
+// A reference governor: opaque, it lives in memory the caller provides (at
+// least HST_GOVERNOR_SIZE bytes aligned to HST_GOVERNOR_ALIGN; cast that
+// memory to `hst_governor *`) and is set up by hst_governor_init. It re-times
+// a speed plan (hst_segment) online where the plan would need more pressure
+// than dp_ref_max_pa or more flow than the pump has: the plan runs slower
+// there (its pace λ within [lambda_min, 1], smooth), and the rest of it
+// follows later by the delay accumulated so far. A feasible plan passes
+// through unchanged, bit for bit. It holds no pointers: the bytes may be
+// copied to make a second governor in the same state.
+typedef struct hst_governor hst_governor;
 
 // Configuration of a controller, SI units (the unit ends each name; no unit:
 // dimensionless). hst_config_default fills the reference
@@ -522,9 +565,11 @@ typedef struct {
     double dp_pa;
     // ω̂_M, the estimated motor speed, rad/s.
     double omega_hat_rad_s;
-    // q̂_U, the estimated lumped leakage flow, m³/s.
+    // q̂_U, the estimated lumped leakage flow, m³/s (hst_governor_step's
+    // q_u_hat_m3_s at the next sample).
     double q_u_hat_m3_s;
-    // τ̂_U, the estimated lumped disturbance torque at the motor shaft, N·m.
+    // τ̂_U, the estimated lumped disturbance torque at the motor shaft, N·m
+    // (hst_governor_step's tau_u_hat_nm at the next sample).
     double tau_u_hat_nm;
     // Sliding variable s_P, Pa/s (0 for HST_LAW_PI_SCHEDULED).
     double s_p_pa_s;
@@ -532,8 +577,48 @@ typedef struct {
     double s_m_rad_s2;
 } hst_output;
 
+// Settings of the reference governor (hst_governor_init), SI (no unit:
+// dimensionless). hst_governor_config_default fills the defaults of
+// `hst show` (`[reference.governor]` of a scenario).
+typedef struct {
+    // m_p: the fraction of dp_ref_max_pa the re-timed reference keeps free.
+    // Range: [0, 0.5].
+    double pressure_margin;
+    // m_q: the fraction of the pump's flow Ṽ_P |ω_P| it keeps free.
+    // Range: [0, 0.5].
+    double flow_margin;
+    // λ_min: the slowest the plan may run, as a fraction of its planned
+    // pace (> 0: it never stops; 1: never re-timed).
+    // Range: [0.001, 1].
+    double lambda_min;
+    // r_down: the fastest the pace's command λ_c falls, 1/s.
+    // Range: [0.01, 100] 1/s.
+    double rate_down_per_s;
+    // r_up: the fastest the pace's command λ_c rises, 1/s.
+    // Range: [0.01, 100] 1/s.
+    double rate_up_per_s;
+    // τ: the time constant of each of the two lags that smooth the pace
+    // (λ_c to λ), s.
+    // Range: [0.001, 10] s.
+    double smoothing_s;
+} hst_governor_config;
+
+// One rest-to-rest move of a speed plan: ω_Md moves from the level before
+// it (initial_omega_rad_s, or the previous segment's omega_rad_s) to
+// omega_rad_s between from_s and to_s along a 7th-order polynomial (ω̇, ω̈
+// and ω⃛ zero at both ends); between and after the segments the level is
+// held. A plan is an array of them in time order, not overlapping.
+typedef struct {
+    // Start of the move (plan time), s; finite.
+    double from_s;
+    // End of the move, s; finite and after from_s.
+    double to_s;
+    // Speed level at the end of the move, rad/s; finite.
+    double omega_rad_s;
+} hst_segment;
+
 // Every return code.
-#define hst_status_ALL { HST_OK, HST_ERR_NULL, HST_ERR_BUFFER_TOO_SMALL, HST_ERR_MISALIGNED, HST_ERR_NOT_INITIALISED, HST_ERR_CONFIG_NOT_POSITIVE, HST_ERR_CONFIG_NEGATIVE, HST_ERR_CONFIG_OUT_OF_RANGE, HST_ERR_CONFIG_UNKNOWN_ENUM, HST_ERR_CONFIG_INVALID, HST_ERR_REFERENCE_NOT_FINITE, }
+#define hst_status_ALL { HST_OK, HST_ERR_NULL, HST_ERR_BUFFER_TOO_SMALL, HST_ERR_MISALIGNED, HST_ERR_NOT_INITIALISED, HST_ERR_CONFIG_NOT_POSITIVE, HST_ERR_CONFIG_NEGATIVE, HST_ERR_CONFIG_OUT_OF_RANGE, HST_ERR_CONFIG_UNKNOWN_ENUM, HST_ERR_CONFIG_INVALID, HST_ERR_REFERENCE_NOT_FINITE, HST_ERR_SEGMENT_INVALID, HST_ERR_TOO_MANY_SEGMENTS, }
 
 #ifdef __cplusplus
 extern "C" {
@@ -643,6 +728,115 @@ uint32_t hst_controller_status(const hst_controller *c);
 //
 // `c` is null or an hst_controller not written elsewhere during the call.
 uint8_t hst_controller_fault(const hst_controller *c);
+
+// The bytes a governor needs in this build (≤ HST_GOVERNOR_SIZE): a
+// start-up check that the header and the library agree.
+size_t hst_governor_size(void);
+
+// The alignment, in bytes, a governor's memory needs in this build
+// (≤ HST_GOVERNOR_ALIGN).
+size_t hst_governor_align(void);
+
+// Fills `*out` with the governor's defaults (`hst show`,
+// `[reference.governor]`): pressure_margin 0.05, flow_margin 0.1,
+// lambda_min 0.005, rate_down_per_s 1, rate_up_per_s 0.5, smoothing_s 0.1.
+// Does nothing if `out` is null.
+//
+// # Safety
+//
+// `out` is null or points to writable memory of an hst_governor_config
+// (any alignment).
+void hst_governor_config_default(hst_governor_config *out);
+
+// Checks governor settings without making a governor: HST_OK, or
+// HST_ERR_CONFIG_OUT_OF_RANGE for the first field outside its "Range:"
+// (HST_ERR_NULL if `cfg` is null). If `field` is not null, the name of
+// that hst_governor_config field is copied into it (e.g. "lambda_min";
+// NUL-terminated, at most `field_size` bytes with the NUL; "" on success).
+//
+// # Safety
+//
+// `cfg` is null or points to a readable hst_governor_config (any
+// alignment); `field` is null or points to `field_size` writable bytes.
+hst_status hst_governor_config_check(const hst_governor_config *cfg,
+                                     char *field,
+                                     size_t field_size);
+
+// Sets up a reference governor in the caller's memory `mem` of `mem_size`
+// bytes (at least hst_governor_size(), aligned to HST_GOVERNOR_ALIGN) for
+// the controller configured by `*controller` (its nominal model, u_md,
+// dp_ref_max_pa, sample_time_s and reference_torque_filter_s: pass the
+// hst_config of the hst_controller the references are for) with the
+// settings `*cfg`. Returns HST_OK, HST_ERR_NULL (`mem`, `controller` or
+// `cfg` null), HST_ERR_MISALIGNED, HST_ERR_BUFFER_TOO_SMALL (the memory is
+// then not touched), or an HST_ERR_CONFIG_* code: of `*controller` first
+// (hst_config_check names the field), then HST_ERR_CONFIG_OUT_OF_RANGE of
+// `*cfg` (hst_governor_config_check names the field); then `mem` is marked
+// as not initialised, so that a governor that was there before is no
+// longer usable. The governor starts as after hst_governor_reset (pace 1,
+// no delay). No allocation; both configurations are copied and not
+// referenced afterwards.
+//
+// # Safety
+//
+// `mem` is null or points to `mem_size` writable bytes not otherwise in use;
+// `controller` and `cfg` are null or point to a readable hst_config and
+// hst_governor_config (any alignment).
+hst_status hst_governor_init(hst_governor *mem,
+                             size_t mem_size,
+                             const hst_config *controller,
+                             const hst_governor_config *cfg);
+
+// One governor sample at time `t_s`, s: the plan (`n_segments` segments at
+// `segments`, starting from `initial_omega_rad_s`, rad/s) re-timed, into
+// `*out` (the reference for hst_controller_step at this sample) and
+// `*delay_s` (how far the re-timed plan lags the plan, s: ≥ 0, never
+// decreasing).
+//
+// Call it once per controller sample, right before hst_controller_step,
+// with t_s advancing by sample_time_s per call (t_s = k·sample_time_s from
+// the plan's time origin), the same plan each time, and what the ECU has
+// then: the previous hst_controller_step's out.tau_u_hat_nm (τ̂_U, N·m) and
+// out.q_u_hat_m3_s (q̂_U, m³/s), and the measured pump speed
+// `pump_speed_rad_s` (ω_P, rad/s). An input that is not finite (NaN before
+// the first controller step, or in the controller's safe state) holds the
+// pace where it is.
+//
+// Returns HST_OK (`*out`, `*delay_s` written), HST_ERR_NULL,
+// HST_ERR_MISALIGNED (the governor, or `segments` not aligned as an
+// hst_segment array), HST_ERR_NOT_INITIALISED, HST_ERR_TOO_MANY_SEGMENTS
+// (n_segments > HST_GOVERNOR_MAX_SEGMENTS), HST_ERR_SEGMENT_INVALID or
+// HST_ERR_REFERENCE_NOT_FINITE (initial_omega_rad_s or t_s not finite):
+// on an error the governor has not advanced and `*out`, `*delay_s` are
+// untouched. Runs in bounded time, linear in n_segments; no allocation.
+//
+// # Safety
+//
+// `g` is null or an hst_governor (see hst_governor_init) not in use
+// elsewhere during the call; `segments` is null or points to `n_segments`
+// readable hst_segment (a C array), not written during the call; `out` and
+// `delay_s` are null or point to a writable hst_reference and double (any
+// alignment), not overlapping `segments`.
+hst_status hst_governor_step(hst_governor *g,
+                             const hst_segment *segments,
+                             size_t n_segments,
+                             double initial_omega_rad_s,
+                             double t_s,
+                             double tau_u_hat_nm,
+                             double q_u_hat_m3_s,
+                             double pump_speed_rad_s,
+                             hst_reference *out,
+                             double *delay_s);
+
+// Back to the state right after hst_governor_init (same settings): pace 1,
+// no delay. Returns HST_OK, HST_ERR_NULL, HST_ERR_MISALIGNED or
+// HST_ERR_NOT_INITIALISED. Reset it with the controller
+// (hst_controller_reset), and start the plan's time again.
+//
+// # Safety
+//
+// `g` is null or an hst_governor not in use elsewhere during the call.
+hst_status hst_governor_reset(hst_governor *g);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -183,7 +183,7 @@ fn every_code_has_its_name() {
         assert_eq!(hst_status::from_code(code as i32), Some(code));
     }
     assert_eq!(name(1), "HST_ERR_UNKNOWN");
-    assert_eq!(name(-11), "HST_ERR_UNKNOWN");
+    assert_eq!(name(-13), "HST_ERR_UNKNOWN");
     assert_eq!(name(i32::MIN), "HST_ERR_UNKNOWN");
 }
 

@@ -64,6 +64,21 @@ fn header_declares_the_api() {
         "uint32_t hst_controller_status(const hst_controller *c);",
         "uint8_t hst_controller_fault(const hst_controller *c);",
         "const char *hst_error_name(int32_t code);",
+        "typedef struct hst_governor hst_governor;",
+        "#define HST_GOVERNOR_SIZE ",
+        "#define HST_GOVERNOR_ALIGN 8",
+        "#define HST_GOVERNOR_MAX_SEGMENTS 1024",
+        "size_t hst_governor_size(void);",
+        "size_t hst_governor_align(void);",
+        "void hst_governor_config_default(hst_governor_config *out);",
+        "hst_status hst_governor_config_check(const hst_governor_config *cfg,",
+        "hst_status hst_governor_init(hst_governor *mem,",
+        "hst_status hst_governor_step(hst_governor *g,",
+        "hst_status hst_governor_reset(hst_governor *g);",
+        "} hst_governor_config;",
+        "} hst_segment;",
+        "HST_ERR_SEGMENT_INVALID = -11,",
+        "HST_ERR_TOO_MANY_SEGMENTS = -12,",
     ] {
         assert!(h.contains(item), "hst.h lacks `{item}`");
     }
@@ -71,6 +86,67 @@ fn header_declares_the_api() {
         "#define HST_CONTROLLER_SIZE {}",
         hst_ffi::HST_CONTROLLER_SIZE
     )));
+    assert!(h.contains(&format!(
+        "#define HST_GOVERNOR_SIZE {}",
+        hst_ffi::HST_GOVERNOR_SIZE
+    )));
+}
+
+/// The doc comment in `h` above the field `name` (a `double` or `uint32_t`)
+/// of the struct `within` (e.g. "hst_governor_config"), joined into one line.
+fn field_doc(h: &str, within: &str, name: &str) -> String {
+    let lines: Vec<&str> = h.lines().collect();
+    let end = lines
+        .iter()
+        .position(|l| l.trim() == format!("}} {within};"))
+        .unwrap_or_else(|| panic!("hst.h has no struct `{within}`"));
+    let at = lines[..end]
+        .iter()
+        .rposition(|l| {
+            let l = l.trim();
+            (l.starts_with("double ") || l.starts_with("uint32_t "))
+                && l.ends_with(&format!(" {name};"))
+        })
+        .unwrap_or_else(|| panic!("hst.h has no field `{name}` in `{within}`"));
+    assert!(
+        !lines[at..end].iter().any(|l| l.trim().starts_with('}')),
+        "`{name}` is not a field of `{within}`"
+    );
+    lines[..at]
+        .iter()
+        .rev()
+        .take_while(|l| l.trim().starts_with("//"))
+        .map(|l| l.trim().trim_start_matches('/').trim())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The range of a governor setting as the core checks it
+/// (`hst_core::governor::GovernorField::range`), written as the
+/// controller's ranges are (`hst_core::config_check::Range`).
+fn governor_range(field: hst_core::governor::GovernorField) -> hst_core::config_check::Range {
+    let (min, max) = field.range();
+    hst_core::config_check::Range {
+        min,
+        max,
+        unit: field.unit().trim_start(),
+    }
+}
+
+/// Every range of the governor's settings is stated in the doc comment of
+/// its hst_governor_config field in hst.h (the field named as in the core).
+#[test]
+fn every_governor_range_is_stated_in_the_header() {
+    let h = generate();
+    for field in hst_core::governor::GovernorField::ALL {
+        let name = field.name();
+        let range = governor_range(field);
+        let doc = field_doc(&h, "hst_governor_config", name);
+        assert!(
+            doc.contains(&format!("Range: {range}.")),
+            "hst.h: `{name}` does not state its range {range}: {doc}"
+        );
+    }
 }
 
 /// Every range of the core's configuration check

@@ -40,6 +40,9 @@ pub struct CostWeights {
     pub dp_iae_scale_bar_s: f64,
     /// Weight of the summed chattering indices, s.
     pub chatter_weight_s: f64,
+    /// Weight of the RMS of e_Δp, 1/bar: the transients that IAE hardly
+    /// sees (a leak's) weigh more (0: IAE only).
+    pub dp_rms_weight_per_bar: f64,
 }
 
 impl Default for CostWeights {
@@ -48,6 +51,7 @@ impl Default for CostWeights {
             omega_iae_scale_rad: 0.1,
             dp_iae_scale_bar_s: 1.0,
             chatter_weight_s: 0.002,
+            dp_rms_weight_per_bar: 0.0,
         }
     }
 }
@@ -62,7 +66,11 @@ impl std::fmt::Display for CostWeights {
             f,
             "J = mean over scenarios of IAE_w/{} rad + IAE_dp/({} bar s) + {} s (chatter_u_p + chatter_u_m)",
             self.omega_iae_scale_rad, self.dp_iae_scale_bar_s, self.chatter_weight_s
-        )
+        )?;
+        if self.dp_rms_weight_per_bar != 0.0 {
+            write!(f, " + RMS_dp {}/bar", self.dp_rms_weight_per_bar)?;
+        }
+        Ok(())
     }
 }
 
@@ -71,7 +79,8 @@ impl CostWeights {
     pub fn cost(&self, m: &Metrics) -> f64 {
         let j = m.omega_iae / self.omega_iae_scale_rad
             + m.dp_iae / self.dp_iae_scale_bar_s
-            + self.chatter_weight_s * (m.chatter_u_p_per_s + m.chatter_u_m_per_s);
+            + self.chatter_weight_s * (m.chatter_u_p_per_s + m.chatter_u_m_per_s)
+            + self.dp_rms_weight_per_bar * m.dp_err_rms_bar;
         if j.is_finite() {
             j
         } else {
@@ -352,8 +361,13 @@ pub fn tune(
     if spec.kind == ControllerKind::OpenLoop {
         return Err(TuneError::NotTunable("open-loop"));
     }
-    if !(spec.weights.chatter_weight_s.is_finite() && spec.weights.chatter_weight_s >= 0.0) {
-        return Err(TuneError::BadWeight(spec.weights.chatter_weight_s));
+    for w in [
+        spec.weights.chatter_weight_s,
+        spec.weights.dp_rms_weight_per_bar,
+    ] {
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(TuneError::BadWeight(w));
+        }
     }
     // every scenario is checked now, so that bad input is reported before the search
     let mut first = None;

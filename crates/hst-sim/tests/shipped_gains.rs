@@ -40,6 +40,9 @@ fn spec_of_header(kind: ControllerKind, fragment: &str) -> TuneSpec {
         overrides: flag("--set").iter().map(|s| s.to_string()).collect(),
         weights: CostWeights {
             chatter_weight_s: flag("--chatter-weight")[0].parse().unwrap(),
+            dp_rms_weight_per_bar: flag("--dp-rms-weight")
+                .first()
+                .map_or(0.0, |w| w.parse().unwrap()),
             ..CostWeights::default()
         },
     }
