@@ -69,7 +69,11 @@
 //! innovations ν_j (variance S_j) for a step of the flow that began n
 //! samples ago: it would make ν_j grow by β per sample since, and the
 //! ratio λ_n = a_n²/b_n (a_n = Σ (n + 1 − j) ν_j/S_j, b_n = Σ (n + 1 − j)²/S_j)
-//! is the evidence for it. Where the largest λ_n exceeds the threshold h,
+//! is the evidence for it, over onsets n ≥ 1: an onset at this very sample
+//! (n = 0) rests on one innovation alone, and leaving it out raises the
+//! level a single outlier of the noise must reach by √(5/4) (λ_1 of an
+//! outlier is 4/5 of its λ_0), while a step that began a sample earlier is
+//! seen as soon as before. Where the largest λ_n exceeds the threshold h,
 //! the step β̂ = a_n/b_n (Pa per sample, variance 1/b_n) is taken into δk
 //! (δq below |Δp̂| = 10 bar, where a coefficient cannot be told), with its
 //! uncertainty in P, and the test starts again.
@@ -183,8 +187,9 @@ impl JumpTest {
             let m = jf + 1.0;
             let a = m * w0 - w1;
             let b = m * m * v0 - 2.0 * m * v1 + v2;
-            // λ_n = a²/b, compared without dividing: a² b* > a*² b
-            if a * a * best_ratio_b.1 > best_ratio_b.0 * b && a * a > threshold * b {
+            // λ_n = a²/b, compared without dividing: a² b* > a*² b; not for
+            // an onset at this very sample (j = 0: one innovation, module docs)
+            if j > 0 && a * a * best_ratio_b.1 > best_ratio_b.0 * b && a * a > threshold * b {
                 best_ratio_b = (a * a, b);
                 best = Some((a, b));
             }
