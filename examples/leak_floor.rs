@@ -19,8 +19,22 @@
 use hst_sim::runner::run;
 use hst_sim::scenario::{ControllerKind, Disturbance, ScenarioSource};
 use hst_sim::trace::TraceRow;
+use std::io::Write;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    match report(&mut std::io::stdout().lock()) {
+        // a closed stdout (`| head`) ends the report quietly
+        Err(e)
+            if e.downcast_ref::<std::io::Error>()
+                .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe) =>
+        {
+            Ok(())
+        }
+        other => other,
+    }
+}
+
+fn report(out: &mut impl Write) -> Result<(), Box<dyn std::error::Error>> {
     let kind_name = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "smc-observer".into());
@@ -47,18 +61,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let (noisy_rows, _) = run(&noisy)?;
     let (rows, _) = run(&quiet)?;
-    println!(
+    writeln!(
+        out,
         "paper-leak, {}: peak |e_Δp| after the leak opens at {leak_s} s",
         kind.name()
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "  closed loop, the scenario's noise      {:.3} bar",
         peak_after(&noisy_rows)
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "  closed loop, noise-free                {:.3} bar",
         peak_after(&rows)
-    );
+    )?;
     for (label, stroke_s) in [
         (
             "floor, full stroke from the 2nd sample  ",
@@ -91,7 +108,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             peak = peak.max(deficit);
         }
-        println!("  {label} {peak:.3} bar");
+        writeln!(out, "  {label} {peak:.3} bar")?;
     }
     // How soon the leak can be told from the noise: the Kalman filter's
     // step test at its threshold h, over noise seeds 1-5 (the peak on
@@ -99,8 +116,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let paper = ScenarioSource::builtin("paper")
         .ok_or("paper is built in")??
         .with_tuned_gains(kind)?;
-    println!("  the step test's threshold h over seeds 1-5 (the default h = 25):");
-    println!("    h     paper-leak peak        paper max |e_Δp|   (bar, min-max over the seeds)");
+    writeln!(
+        out,
+        "  the step test's threshold h over seeds 1-5 (the default h = 25):"
+    )?;
+    writeln!(
+        out,
+        "    h     paper-leak peak        paper max |e_Δp|   (bar, min-max over the seeds)"
+    )?;
     for h in [9.0, 12.0, 16.0, 25.0, 40.0] {
         let range = |src: &ScenarioSource,
                      from_leak: bool|
@@ -127,7 +150,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         let (a, b) = range(&source, true)?;
         let (c, d) = range(&paper, false)?;
-        println!("    {h:<5} {a:.3}-{b:.3}            {c:.3}-{d:.3}");
+        writeln!(out, "    {h:<5} {a:.3}-{b:.3}            {c:.3}-{d:.3}")?;
     }
     Ok(())
 }
