@@ -1191,33 +1191,55 @@ pub unsafe extern "C" fn hst_config_check(
     field: *mut c_char,
     field_size: usize,
 ) -> hst_status {
-    if cfg.is_null() {
-        // SAFETY: the caller's contract for `field`.
-        unsafe { copy_name("", field, field_size) };
-        return HST_ERR_NULL;
-    }
-    // SAFETY: non-null, readable by the caller's contract; read unaligned.
-    let cfg = unsafe { cfg.read_unaligned() };
-    let (code, name) = match cfg.to_valid_controller_config() {
-        Ok(_) => (HST_OK, ""),
-        Err(issue) => (issue.code, issue.field),
+    // SAFETY: the caller's contract, passed on.
+    unsafe { check_config(cfg, field, field_size, |c| c.to_valid_controller_config()) }
+}
+
+/// The body of a `*_check` function: HST_ERR_NULL for a null `cfg`, else
+/// the code of `convert` on it, with the name of the field it is about (""
+/// if none) copied to `field`.
+///
+/// # Safety
+///
+/// `cfg` is null or points to a readable `T` (any alignment); `field` is
+/// null or points to `field_size` writable bytes.
+unsafe fn check_config<T, R>(
+    cfg: *const T,
+    field: *mut c_char,
+    field_size: usize,
+    convert: impl FnOnce(T) -> Result<R, ConfigIssue>,
+) -> hst_status {
+    let (code, name) = if cfg.is_null() {
+        (HST_ERR_NULL, "")
+    } else {
+        // SAFETY: non-null, readable by the caller's contract; read unaligned.
+        match convert(unsafe { cfg.read_unaligned() }) {
+            Ok(_) => (HST_OK, ""),
+            Err(issue) => (issue.code, issue.field),
+        }
     };
     // SAFETY: the caller's contract for `field`.
     unsafe { copy_name(name, field, field_size) };
     code
 }
 
-/// Checks that `mem` can hold a controller: HST_OK or an error code.
-fn check_memory(mem: *const hst_controller, size: usize) -> hst_status {
+/// Checks that `mem` can hold `needed` bytes aligned to `align`: HST_OK or
+/// an error code.
+fn check_storage<T>(mem: *const T, size: usize, align: usize, needed: usize) -> hst_status {
     if mem.is_null() {
         HST_ERR_NULL
-    } else if !mem.addr().is_multiple_of(HST_CONTROLLER_ALIGN) {
+    } else if !mem.addr().is_multiple_of(align) {
         HST_ERR_MISALIGNED
-    } else if size < size_of::<Slot>() {
+    } else if size < needed {
         HST_ERR_BUFFER_TOO_SMALL
     } else {
         HST_OK
     }
+}
+
+/// Checks that `mem` can hold a controller: HST_OK or an error code.
+fn check_memory(mem: *const hst_controller, size: usize) -> hst_status {
+    check_storage(mem, size, HST_CONTROLLER_ALIGN, size_of::<Slot>())
 }
 
 /// The controller behind a handle, if `hst_controller_init` set it up.
@@ -1622,33 +1644,13 @@ pub unsafe extern "C" fn hst_governor_config_check(
     field: *mut c_char,
     field_size: usize,
 ) -> hst_status {
-    if cfg.is_null() {
-        // SAFETY: the caller's contract for `field`.
-        unsafe { copy_name("", field, field_size) };
-        return HST_ERR_NULL;
-    }
-    // SAFETY: non-null, readable by the caller's contract; read unaligned.
-    let cfg = unsafe { cfg.read_unaligned() };
-    let (code, name) = match cfg.to_valid_governor_config() {
-        Ok(_) => (HST_OK, ""),
-        Err(issue) => (issue.code, issue.field),
-    };
-    // SAFETY: the caller's contract for `field`.
-    unsafe { copy_name(name, field, field_size) };
-    code
+    // SAFETY: the caller's contract, passed on.
+    unsafe { check_config(cfg, field, field_size, |c| c.to_valid_governor_config()) }
 }
 
 /// Checks that `mem` can hold a governor: HST_OK or an error code.
 fn check_governor_memory(mem: *const hst_governor, size: usize) -> hst_status {
-    if mem.is_null() {
-        HST_ERR_NULL
-    } else if !mem.addr().is_multiple_of(HST_GOVERNOR_ALIGN) {
-        HST_ERR_MISALIGNED
-    } else if size < size_of::<GovernorSlot>() {
-        HST_ERR_BUFFER_TOO_SMALL
-    } else {
-        HST_OK
-    }
+    check_storage(mem, size, HST_GOVERNOR_ALIGN, size_of::<GovernorSlot>())
 }
 
 /// The governor behind a handle, if `hst_governor_init` set it up.

@@ -2,8 +2,10 @@
 //! law against its scenario, the error paths, and the FFI step against the
 //! Rust controller.
 
+mod common;
+
+use common::{default_config, Mem, C_DEFAULT};
 use std::ffi::CStr;
-use std::mem::MaybeUninit;
 
 use hst_core::controller::{ControllerConfig, DriveController, Measurements};
 use hst_core::trajectory::SpeedReference;
@@ -14,42 +16,17 @@ use hst_sim::scenario::Scenario;
 /// A change to a configuration.
 type Edit = fn(&mut hst_config);
 
-/// Controller memory as a C caller would provide it.
-#[repr(C, align(8))]
-struct Mem([u8; HST_CONTROLLER_SIZE]);
-
-impl Mem {
-    fn new() -> Box<Self> {
-        Box::new(Mem([0; HST_CONTROLLER_SIZE]))
-    }
-    fn ptr(&mut self) -> *mut hst_controller {
-        self.0.as_mut_ptr().cast()
-    }
-}
-
-fn default_config() -> hst_config {
-    let mut cfg = MaybeUninit::<hst_config>::uninit();
-    // SAFETY: a writable hst_config.
-    unsafe {
-        hst_config_default(cfg.as_mut_ptr());
-        cfg.assume_init()
-    }
-}
-
 /// The `paper` scenario's controller with what hst_config_default selects
 /// (the paper's front end, the first-order torque filter, no pressure
 /// priority: stated, so that
 /// the comparison does not depend on the scenario's choice), then `sets`.
 fn scenario_config(sets: &[&str]) -> ControllerConfig {
-    let sets: Vec<String> = [
-        "controller.estimator=paper",
-        "controller.pressure_reference.torque_filter=first-order",
-        "controller.smc.pressure_priority=false",
-    ]
-    .into_iter()
-    .chain(sets.iter().copied())
-    .map(|s| s.to_string())
-    .collect();
+    let sets: Vec<String> = C_DEFAULT
+        .iter()
+        .chain(sets)
+        .copied()
+        .map(|s| s.to_string())
+        .collect();
     Scenario::builtin("paper", &sets)
         .expect("built in")
         .expect("valid")

@@ -5,6 +5,9 @@
 //! the same text, bit for bit (`%.17g` round-trips every f64).
 #![cfg(unix)]
 
+mod common;
+
+use common::C_DEFAULT;
 use std::f64::consts::TAU;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -224,14 +227,12 @@ fn rust_lines(sets: &[&str]) -> Vec<String> {
     const SAMPLES: i32 = 50;
     const FAULT_AT: i32 = 40;
     // what hst_config_default selects, stated: the scenario's own choice may differ
-    let sets: Vec<String> = [
-        "controller.estimator=paper",
-        "controller.pressure_reference.torque_filter=first-order",
-    ]
-    .into_iter()
-    .chain(sets.iter().copied())
-    .map(|s| s.to_string())
-    .collect();
+    let sets: Vec<String> = C_DEFAULT
+        .iter()
+        .chain(sets)
+        .copied()
+        .map(|s| s.to_string())
+        .collect();
     let cfg = Scenario::builtin("paper", &sets)
         .expect("built in")
         .expect("valid")

@@ -3,6 +3,9 @@
 //! and `DriveController`, bit for bit (a plan that needs re-timing, and a
 //! feasible one that passes through as planned), and the error paths.
 
+mod common;
+
+use common::{default_config, Mem, C_DEFAULT};
 use std::f64::consts::TAU;
 use std::ffi::CStr;
 use std::mem::MaybeUninit;
@@ -16,19 +19,6 @@ use hst_sim::scenario::Scenario;
 use hst_sim::trace::TraceRow;
 use proptest::prelude::*;
 
-/// Controller memory as a C caller would provide it.
-#[repr(C, align(8))]
-struct Mem([u8; HST_CONTROLLER_SIZE]);
-
-impl Mem {
-    fn new() -> Box<Self> {
-        Box::new(Mem([0; HST_CONTROLLER_SIZE]))
-    }
-    fn ptr(&mut self) -> *mut hst_controller {
-        self.0.as_mut_ptr().cast()
-    }
-}
-
 /// Governor memory as a C caller would provide it.
 #[repr(C, align(8))]
 struct GovMem([u8; HST_GOVERNOR_SIZE]);
@@ -39,15 +29,6 @@ impl GovMem {
     }
     fn ptr(&mut self) -> *mut hst_governor {
         self.0.as_mut_ptr().cast()
-    }
-}
-
-fn default_config() -> hst_config {
-    let mut cfg = MaybeUninit::<hst_config>::uninit();
-    // SAFETY: a writable hst_config.
-    unsafe {
-        hst_config_default(cfg.as_mut_ptr());
-        cfg.assume_init()
     }
 }
 
@@ -70,15 +51,12 @@ fn name(code: hst_status) -> String {
 
 /// The `paper` scenario with what hst_config_default selects (stated), then `sets`.
 fn scenario(sets: &[&str]) -> Scenario {
-    let sets: Vec<String> = [
-        "controller.estimator=paper",
-        "controller.pressure_reference.torque_filter=first-order",
-        "controller.smc.pressure_priority=false",
-    ]
-    .into_iter()
-    .chain(sets.iter().copied())
-    .map(|s| s.to_string())
-    .collect();
+    let sets: Vec<String> = C_DEFAULT
+        .iter()
+        .chain(sets)
+        .copied()
+        .map(|s| s.to_string())
+        .collect();
     Scenario::builtin("paper", &sets)
         .expect("built in")
         .expect("valid")
