@@ -4,14 +4,13 @@
 
 mod common;
 
-use common::{default_config, Mem, C_DEFAULT};
+use common::{c_default_scenario, default_config, Mem};
 use std::ffi::CStr;
 
 use hst_core::controller::{ControllerConfig, DriveController, Measurements};
 use hst_core::trajectory::SpeedReference;
 use hst_ffi::hst_status::*;
 use hst_ffi::*;
-use hst_sim::scenario::Scenario;
 
 /// A change to a configuration.
 type Edit = fn(&mut hst_config);
@@ -21,16 +20,7 @@ type Edit = fn(&mut hst_config);
 /// priority: stated, so that
 /// the comparison does not depend on the scenario's choice), then `sets`.
 fn scenario_config(sets: &[&str]) -> ControllerConfig {
-    let sets: Vec<String> = C_DEFAULT
-        .iter()
-        .chain(sets)
-        .copied()
-        .map(|s| s.to_string())
-        .collect();
-    Scenario::builtin("paper", &sets)
-        .expect("built in")
-        .expect("valid")
-        .controller_config()
+    c_default_scenario(sets).controller_config()
 }
 
 /// Field by field, and bit for bit (`{:?}` prints the shortest string that

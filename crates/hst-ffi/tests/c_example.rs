@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::C_DEFAULT;
+use common::c_default_scenario;
 use std::f64::consts::TAU;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -16,7 +16,6 @@ use std::sync::OnceLock;
 use hst_core::controller::{DriveController, Measurements, Status};
 use hst_core::trajectory::SpeedReference;
 use hst_ffi::*;
-use hst_sim::scenario::Scenario;
 
 fn crate_dir() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -227,16 +226,7 @@ fn rust_lines(sets: &[&str]) -> Vec<String> {
     const SAMPLES: i32 = 50;
     const FAULT_AT: i32 = 40;
     // what hst_config_default selects, stated: the scenario's own choice may differ
-    let sets: Vec<String> = C_DEFAULT
-        .iter()
-        .chain(sets)
-        .copied()
-        .map(|s| s.to_string())
-        .collect();
-    let cfg = Scenario::builtin("paper", &sets)
-        .expect("built in")
-        .expect("valid")
-        .controller_config();
+    let cfg = c_default_scenario(sets).controller_config();
     let p = cfg.nominal;
     let mut ctrl = DriveController::new(cfg).expect("valid configuration");
     let ts = cfg.sample_time_s;

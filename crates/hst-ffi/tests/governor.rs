@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{default_config, Mem, C_DEFAULT};
+use common::{c_default_scenario, default_config, Mem};
 use std::f64::consts::TAU;
 use std::ffi::CStr;
 use std::mem::MaybeUninit;
@@ -51,15 +51,7 @@ fn name(code: hst_status) -> String {
 
 /// The `paper` scenario with what hst_config_default selects (stated), then `sets`.
 fn scenario(sets: &[&str]) -> Scenario {
-    let sets: Vec<String> = C_DEFAULT
-        .iter()
-        .chain(sets)
-        .copied()
-        .map(|s| s.to_string())
-        .collect();
-    Scenario::builtin("paper", &sets)
-        .expect("built in")
-        .expect("valid")
+    c_default_scenario(sets)
 }
 
 /// The twice-as-heavy vehicle: as planned, its acceleration needs more

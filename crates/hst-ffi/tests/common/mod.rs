@@ -3,6 +3,7 @@
 #![allow(dead_code)] // each test file uses a part
 
 use hst_ffi::*;
+use hst_sim::scenario::Scenario;
 use std::mem::MaybeUninit;
 
 /// Controller memory as a C caller would provide it.
@@ -37,3 +38,16 @@ pub const C_DEFAULT: &[&str] = &[
     "controller.pressure_reference.torque_filter=first-order",
     "controller.smc.pressure_priority=false",
 ];
+
+/// The built-in `paper` scenario with [`C_DEFAULT`], then `sets`: what
+/// `hst_config_default` must equal, changed by `sets`.
+pub fn c_default_scenario(sets: &[&str]) -> Scenario {
+    let sets: Vec<String> = C_DEFAULT
+        .iter()
+        .chain(sets)
+        .map(|s| s.to_string())
+        .collect();
+    Scenario::builtin("paper", &sets)
+        .expect("built in")
+        .expect("valid")
+}
