@@ -8,13 +8,14 @@
 //!
 //! `tests/golden/*-scenario.toml` are `scenario.toml` files written by an
 //! earlier release (scenario format 1: the paper's front end): they must
-//! still run and reproduce their trace, that of the built-in with
-//! `controller.estimator=paper`, the first-order torque filter and no
-//! pressure priority.
+//! still run and reproduce their trace, that of the built-in with what
+//! format 1 meant (`defaults_of_format(1)`: the paper's front end, the
+//! first-order torque filter, no pressure priority, the gains of then).
 
 mod common;
 
 use common::hst_ok as hst;
+use hst_sim::scenario::defaults_of_format;
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -87,9 +88,8 @@ fn outputs_are_the_golden_bytes() {
         hst(&a);
         hash_dir(&format!("run-{label}"), &out, &mut got);
     }
-    // scenario.toml files written by an earlier release (no `format`: the
-    // paper's front end, no pressure priority) still run, to the trace of the built-in with that
-    // front end
+    // scenario.toml files written by an earlier release (no `format`) still
+    // run, to the trace of the built-in with what format 1 meant
     for name in ["paper", "paper-two-line"] {
         let file = Path::new(env!("CARGO_MANIFEST_DIR"))
             .join(format!("tests/golden/{name}-scenario.toml"));
@@ -98,18 +98,13 @@ fn outputs_are_the_golden_bytes() {
         let rerun = std::fs::read(out.join("trace.csv")).unwrap();
         let label = format!("run-{name}-paper-front-end");
         let then = tmp.path().join(&label);
-        hst(&[
-            "run",
-            name,
-            "--out",
-            &p(&then),
-            "--set",
-            "controller.estimator=paper",
-            "--set",
-            "controller.pressure_reference.torque_filter=first-order",
-            "--set",
-            "controller.smc.pressure_priority=false",
-        ]);
+        let then_dir = p(&then);
+        let mut args = vec!["run", name, "--out", &then_dir];
+        let format_1 = defaults_of_format(1);
+        for set in &format_1 {
+            args.extend(["--set", set]);
+        }
+        hst(&args);
         hash_dir(&label, &then, &mut got);
         assert_eq!(
             hex(&rerun),

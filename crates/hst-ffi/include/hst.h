@@ -280,8 +280,9 @@ typedef struct hst_governor hst_governor;
 // Configuration of a controller, SI units (the unit ends each name; no unit:
 // dimensionless). hst_config_default fills the reference
 // vehicle (Rexroth A4VG 56 pump, A6VM 80 motor, 6 t vehicle) with the
-// smc-observer gains of the `paper` scenario (the paper's front end, the
-// first-order torque filter). Integer fields named `law`, `switching`,
+// smc-observer gains of the `paper` scenario as scenario format 1 meant it
+// (the paper's front end, the first-order torque filter, no pressure
+// priority, λ_P 30, λ_M 20). Integer fields named `law`, `switching`,
 // `speed_method`, `estimator` and `reference_torque_filter` take the
 // HST_LAW_*, HST_SWITCHING_*, HST_SPEED_*, HST_ESTIMATOR_* and
 // HST_TORQUE_FILTER_* values.
@@ -640,8 +641,10 @@ size_t hst_controller_align(void);
 const char *hst_error_name(int32_t code);
 
 // Fills `*out` with the reference vehicle and the smc-observer gains of the
-// `paper` scenario (`hst show paper`, converted to SI): the paper's front
-// end (HST_ESTIMATOR_PAPER) and the first-order torque filter, and
+// `paper` scenario as scenario format 1 meant it (converted to SI): the
+// paper's front end (HST_ESTIMATOR_PAPER), the first-order torque filter,
+// no pressure priority and the gains of then (λ_P 30, λ_M 20; the defaults
+// of `hst run` are tuned for the Kalman front end), and
 // kalman_* settings for a caller that selects HST_ESTIMATOR_KALMAN (σ_p 0.1 bar, leakage walk 0.05 L/min/√s,
 // coefficient walk 0.0001 L/min/bar/√s, torque walks 1 N·m/√s and
 // 20 N·m/s/√s, jump threshold 25). Does nothing if `out` is null.

@@ -384,8 +384,9 @@ const _: () = {
 /// Configuration of a controller, SI units (the unit ends each name; no unit:
 /// dimensionless). hst_config_default fills the reference
 /// vehicle (Rexroth A4VG 56 pump, A6VM 80 motor, 6 t vehicle) with the
-/// smc-observer gains of the `paper` scenario (the paper's front end, the
-/// first-order torque filter). Integer fields named `law`, `switching`,
+/// smc-observer gains of the `paper` scenario as scenario format 1 meant it
+/// (the paper's front end, the first-order torque filter, no pressure
+/// priority, λ_P 30, λ_M 20). Integer fields named `law`, `switching`,
 /// `speed_method`, `estimator` and `reference_torque_filter` take the
 /// HST_LAW_*, HST_SWITCHING_*, HST_SPEED_*, HST_ESTIMATOR_* and
 /// HST_TORQUE_FILTER_* values.
@@ -811,8 +812,9 @@ pub fn c_field(field: ConfigField) -> &'static str {
 
 impl Default for hst_config {
     /// The reference vehicle with the smc-observer gains: the `paper`
-    /// scenario's plant and controller (`hst show paper`), each converted to
-    /// SI exactly as `hst_sim::scenario::Scenario::controller_config` does.
+    /// scenario's plant and controller as format 1 meant them
+    /// (`hst_sim::scenario::defaults_of_format(1)`), each converted to SI
+    /// exactly as `hst_sim::scenario::Scenario::controller_config` does.
     fn default() -> Self {
         use core::f64::consts::TAU;
         // [plant], data-sheet units
@@ -1128,8 +1130,10 @@ impl From<&StepOutput> for hst_output {
 // ---------------------------------------------------------------------------
 
 /// Fills `*out` with the reference vehicle and the smc-observer gains of the
-/// `paper` scenario (`hst show paper`, converted to SI): the paper's front
-/// end (HST_ESTIMATOR_PAPER) and the first-order torque filter, and
+/// `paper` scenario as scenario format 1 meant it (converted to SI): the
+/// paper's front end (HST_ESTIMATOR_PAPER), the first-order torque filter,
+/// no pressure priority and the gains of then (λ_P 30, λ_M 20; the defaults
+/// of `hst run` are tuned for the Kalman front end), and
 /// kalman_* settings for a caller that selects HST_ESTIMATOR_KALMAN (σ_p 0.1 bar, leakage walk 0.05 L/min/√s,
 /// coefficient walk 0.0001 L/min/bar/√s, torque walks 1 N·m/√s and
 /// 20 N·m/s/√s, jump threshold 25). Does nothing if `out` is null.

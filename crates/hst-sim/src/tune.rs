@@ -15,9 +15,12 @@
 //!   costs 1000 (2 − t/T), so that the search still sees which way is better;
 //! * the budget is the number of gain sets evaluated (each one run per
 //!   scenario), the same for every kind;
-//! * the result is rounded to four significant digits (a gain is not known
-//!   better than that) and its cost evaluated once more: the J that
-//!   [`gains_fragment`] writes in its header is the J of the gains below it.
+//! * the result is written to the fewest significant digits, from four (a
+//!   gain is not known better than that), whose cost is no worse than the
+//!   search's best (J is rough in the gains under noise and switching, so
+//!   four digits can cost several per cent); at 17 digits the gains are the
+//!   search's own. The J that [`gains_fragment`] writes in its header is the
+//!   J of the gains below it.
 //!
 //! The front end every controller shares (encoder speed estimator) is not
 //! tuned; the observer gains are tuned for the kinds whose law uses the
@@ -240,15 +243,18 @@ pub struct TuneSpec {
 /// The outcome of a tuning run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TuneResult {
-    /// The tuned keys and their best values, rounded to four significant digits.
+    /// The tuned keys and their best values, to [`Self::digits`] significant digits.
     pub gains: Vec<(String, f64)>,
+    /// Significant digits of [`Self::gains`]: the fewest from four whose
+    /// cost is no worse than [`Self::best_cost`].
+    pub digits: usize,
     /// Cost at the start.
     pub initial_cost: f64,
     /// Best cost the search found (unrounded gains).
     pub best_cost: f64,
-    /// Cost of [`Self::gains`] as rounded: what a scenario including them gets.
+    /// Cost of [`Self::gains`] as written: what a scenario including them gets.
     pub cost: f64,
-    /// Gain sets evaluated by the search (the evaluation of the rounded gains not counted).
+    /// Gain sets evaluated by the search (the evaluations of the rounded gains not counted).
     pub evaluations: usize,
 }
 
@@ -296,9 +302,15 @@ impl TuneSpec {
     }
 }
 
-/// `value` to four significant digits, as a gains fragment writes it.
-pub fn round_gain(value: f64) -> f64 {
-    format!("{value:.3e}").parse().unwrap_or(value)
+/// Fewest significant digits a gains fragment writes.
+const MIN_DIGITS: usize = 4;
+/// Significant digits that give back every `f64` exactly.
+const EXACT_DIGITS: usize = 17;
+
+/// `value` to `digits` significant digits (1 ≤ digits ≤ 17).
+fn round_gain(value: f64, digits: usize) -> f64 {
+    let decimals = digits.clamp(1, EXACT_DIGITS) - 1;
+    format!("{value:.decimals$e}").parse().unwrap_or(value)
 }
 
 struct Evaluation<'a> {
@@ -447,15 +459,30 @@ pub fn tune(
     let (x, best_cost) = rec
         .best
         .ok_or_else(|| TuneError::Optimiser("nothing evaluated".into()))?;
-    let gains: Vec<(String, f64)> = keys
+    let best: Vec<(&str, f64)> = keys
         .iter()
         .zip(&start)
         .zip(&x)
-        .map(|((k, x0), xi)| (k.to_string(), round_gain(x0 * xi.exp())))
+        .map(|((k, x0), xi)| (*k, x0 * xi.exp()))
         .collect();
+    // the fewest digits that lose nothing; at EXACT_DIGITS the gains are
+    // the search's best itself, so the loop ends there at the latest
+    let mut digits = MIN_DIGITS;
+    let (gains, cost) = loop {
+        let gains: Vec<(String, f64)> = best
+            .iter()
+            .map(|(k, v)| (k.to_string(), round_gain(*v, digits)))
+            .collect();
+        let cost = spec.cost(&gains);
+        if cost <= best_cost || digits >= EXACT_DIGITS {
+            break (gains, cost);
+        }
+        digits += 1;
+    };
     Ok(TuneResult {
-        cost: spec.cost(&gains),
+        cost,
         gains,
+        digits,
         initial_cost: rec.first_cost.unwrap_or(best_cost),
         best_cost,
         evaluations: rec.evaluations,
@@ -498,7 +525,7 @@ pub fn gains_fragment(spec: &TuneSpec, result: &TuneResult, command: &str) -> St
          {command}\n\
          Nelder-Mead in log space from {start}, {} gain sets, each run on every scenario.\n\
          {}\n\
-         {COST_LINE} {:.4} -> {:.4} (search best {:.4}; gains rounded to 4 digits).\n\
+         {COST_LINE} {:.4} -> {:.4} (search best {:.4}; gains to {} significant digits).\n\
          Tuned keys: {}",
         kind.name(),
         result.evaluations,
@@ -506,6 +533,7 @@ pub fn gains_fragment(spec: &TuneSpec, result: &TuneResult, command: &str) -> St
         result.initial_cost,
         result.cost,
         result.best_cost,
+        result.digits,
         result
             .gains
             .iter()

@@ -7,7 +7,7 @@
 mod common;
 
 use common::{invalid_key, rejected, run_metrics, scenario, with_tuned_gains};
-use hst_sim::scenario::{ControllerKind, BUILTIN};
+use hst_sim::scenario::{defaults_of_format, ControllerKind, BUILTIN};
 
 #[test]
 fn a_value_out_of_the_cores_range_names_its_scenario_key() {
@@ -73,15 +73,21 @@ fn every_builtin_with_every_shipped_gain_set_lies_within_the_ranges() {
 /// `paper-two-line` (a governed engine whose speed drops under load) with
 /// the engine speed read in 0.125 rpm steps (the default) and 1 rpm of
 /// jitter: through the pump-speed estimator the pump's chattering is that
-/// of an ideal reading (the paper's front end; within a tenth with the
+/// of an ideal reading (the paper's front end with its gains; within a tenth with the
 /// Kalman filter, whose prediction also takes ω̂_P); differenced (a bandwidth far above the sample rate
 /// makes the estimator a difference quotient) it is a fifth more.
 #[test]
 fn the_engine_speed_reading_does_not_reach_the_law_differenced() {
     for (estimator, tolerance) in [("paper", 0.02), ("kalman", 0.1)] {
-        let front_end = format!("controller.estimator={estimator}");
+        let mut front_end = vec![format!("controller.estimator={estimator}")];
+        if estimator == "paper" {
+            // the gains of the paper's front end (format 2's; today's
+            // defaults are tuned for the Kalman filter)
+            front_end.extend(defaults_of_format(2));
+        }
         let chatter = |sets: &[&str]| {
-            let mut all = vec!["sensors.pump_speed_noise_std_rpm=1.0", front_end.as_str()];
+            let mut all = vec!["sensors.pump_speed_noise_std_rpm=1.0"];
+            all.extend(front_end.iter().map(String::as_str));
             all.extend_from_slice(sets);
             run_metrics("paper-two-line", &all).1.chatter_u_p_per_s
         };

@@ -7,6 +7,20 @@
 use hst_sim::scenario::{tuned_gains, ControllerKind, ScenarioSource};
 use hst_sim::tune::{stated_costs, CostWeights, TuneSpec, TuneStart};
 
+/// The gains of a fragment, (`controller.<section>.<key>`, value).
+fn gains_of(fragment: &str) -> Vec<(String, f64)> {
+    let table: toml::Table = fragment.parse().unwrap();
+    let mut gains = Vec::new();
+    for (section, t) in table["controller"].as_table().unwrap() {
+        let Some(t) = t.as_table() else { continue };
+        for (key, v) in t {
+            gains.push((format!("controller.{section}.{key}"), v.as_float().unwrap()));
+        }
+    }
+    assert!(!gains.is_empty(), "a fragment without gains");
+    gains
+}
+
 /// The `hst tune ...` line of a fragment's header, as a spec (budget unused).
 fn spec_of_header(kind: ControllerKind, fragment: &str) -> TuneSpec {
     let command = fragment
@@ -62,11 +76,8 @@ fn shipped_gains_have_the_cost_their_header_states() {
             kind.name()
         );
         let j_start = spec.cost(&[]);
-        let shipped = TuneSpec {
-            start: TuneStart::Shipped,
-            ..spec
-        };
-        let j_gains = shipped.cost(&[]);
+        // the gains as the tuner evaluated them: above the command's overrides
+        let j_gains = spec.cost(&gains_of(fragment));
         assert_eq!(
             (format!("{j_start:.4}"), format!("{j_gains:.4}")),
             (format!("{start:.4}"), format!("{with_gains:.4}")),

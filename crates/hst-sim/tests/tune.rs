@@ -25,6 +25,9 @@ fn tuning_is_deterministic_within_budget_and_never_worse_than_the_start() {
     let a = tune(&s, &|_, _| {}).unwrap();
     assert_eq!(a.evaluations, 40);
     assert!(a.best_cost <= a.initial_cost);
+    // the gains as written lose nothing against the search's best
+    assert!(a.cost <= a.best_cost, "{} > {}", a.cost, a.best_cost);
+    assert!((4..=17).contains(&a.digits), "{}", a.digits);
     assert_eq!(
         a.gains.len(),
         tuned_keys(ControllerKind::InverseDynamics, EstimatorKind::Kalman).len()

@@ -3,7 +3,7 @@
 #![allow(dead_code)] // each test file uses a part
 
 use hst_ffi::*;
-use hst_sim::scenario::Scenario;
+use hst_sim::scenario::{defaults_of_format, Scenario};
 use std::mem::MaybeUninit;
 
 /// Controller memory as a C caller would provide it.
@@ -29,25 +29,14 @@ pub fn default_config() -> hst_config {
     }
 }
 
-/// `hst_config_default`'s choices as overrides of the built-in `paper`
-/// scenario (stated, so that the comparisons do not depend on the
-/// scenario's own: the paper's front end, the first-order torque filter,
-/// no pressure priority).
-pub const C_DEFAULT: &[&str] = &[
-    "controller.estimator=paper",
-    "controller.pressure_reference.torque_filter=first-order",
-    "controller.smc.pressure_priority=false",
-];
-
-/// The built-in `paper` scenario with [`C_DEFAULT`], then `sets`: what
+/// The built-in `paper` scenario as format 1 meant it (the paper's front
+/// end, the first-order torque filter, no pressure priority, the gains of
+/// then: `hst_sim::scenario::defaults_of_format`), then `sets`: what
 /// `hst_config_default` must equal, changed by `sets`.
 pub fn c_default_scenario(sets: &[&str]) -> Scenario {
-    let sets: Vec<String> = C_DEFAULT
-        .iter()
-        .chain(sets)
-        .map(|s| s.to_string())
-        .collect();
-    Scenario::builtin("paper", &sets)
+    let mut all = defaults_of_format(1);
+    all.extend(sets.iter().map(|s| s.to_string()));
+    Scenario::builtin("paper", &all)
         .expect("built in")
         .expect("valid")
 }

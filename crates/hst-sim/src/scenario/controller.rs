@@ -208,15 +208,18 @@ pub struct SmcGains {
 impl Default for SmcGains {
     fn default() -> Self {
         Self {
-            lambda_p_per_s: 30.0,
-            lambda_m_per_s: 20.0,
-            eta_p_bar_per_s2: 20000.0,
-            eta_m_rad_per_s3: 50.0,
+            // gains/smc-observer.toml: tuned for the Kalman front end from
+            // the hand-chosen gains that earlier formats meant (30, 20,
+            // 20000, 50, 200, 5: format.rs)
+            lambda_p_per_s: 113.13072478341789,
+            lambda_m_per_s: 24.305555688598712,
+            eta_p_bar_per_s2: 28694.393445615307,
+            eta_m_rad_per_s3: 33.08165582919572,
             time_constant_ratio_min: 0.5,
             time_constant_ratio_max: 1.5,
             switching: SwitchingKind::BoundaryLayer,
-            boundary_layer_p_bar_per_s: 200.0,
-            boundary_layer_m_rad_per_s2: 5.0,
+            boundary_layer_p_bar_per_s: 149.50153706887684,
+            boundary_layer_m_rad_per_s2: 4.529618522823325,
             motor_gain_dp_min_bar: 5.0,
             pressure_priority: true,
         }

@@ -39,7 +39,7 @@ pub use controller::{
     SuperTwistingGains, SupervisionSettings, SwitchingKind, TorqueFilterKind,
 };
 pub use error::ScenarioError;
-pub use format::FORMAT;
+pub use format::{defaults_of_format, FORMAT};
 pub use limits::Limits;
 pub use plant::{Disturbance, Engine, EngineModel, TruthSettings};
 pub use reference::{Reference, SegmentConfig};
