@@ -67,6 +67,15 @@ pub fn read_text(path: &Path) -> Result<String, ReadError> {
     String::from_utf8(bytes).map_err(|_| ReadError::NotUtf8)
 }
 
+/// The regular file `path` opened for streaming (no size limit: the reader
+/// bounds what it keeps), checked as [`read_text`] checks.
+pub fn open_regular(path: &Path) -> Result<File, ReadError> {
+    regular(&fs::metadata(path)?)?;
+    let file = open_no_wait(path)?;
+    regular(&file.metadata()?)?;
+    Ok(file)
+}
+
 /// Opens for reading without waiting for a writer, should `path` have
 /// become a FIFO since it was looked at (no effect on a regular file).
 #[cfg(unix)]

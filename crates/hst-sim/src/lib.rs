@@ -17,6 +17,7 @@ pub mod runner;
 pub mod scenario;
 pub mod sensors;
 pub mod sweep;
+pub mod timeseries;
 pub mod trace;
 pub mod truth;
 pub mod tune;
