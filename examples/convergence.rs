@@ -11,9 +11,23 @@
 
 use hst_sim::runner::run;
 use hst_sim::scenario::{ControllerKind, IntegratorMethod, Scenario};
+use std::io::Write;
 use std::time::Instant;
 
 fn main() -> anyhow::Result<()> {
+    match study(&mut std::io::stdout().lock()) {
+        // a closed stdout (`| head`) ends the study quietly
+        Err(e)
+            if e.downcast_ref::<std::io::Error>()
+                .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe) =>
+        {
+            Ok(())
+        }
+        other => other,
+    }
+}
+
+fn study(out: &mut impl Write) -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
     let name = args.next().unwrap_or_else(|| "paper".into());
     let sets: Vec<String> = args.collect();
@@ -36,11 +50,15 @@ fn main() -> anyhow::Result<()> {
     };
     let (reference, _) = run(&with(IntegratorMethod::Dopri5, 1, 1e-12))?;
 
-    println!("{name}, commands replayed in open loop; errors against DP5 at rel_tol 1e-12");
-    println!(
+    writeln!(
+        out,
+        "{name}, commands replayed in open loop; errors against DP5 at rel_tol 1e-12"
+    )?;
+    writeln!(
+        out,
         "{:<22} {:>14} {:>16} {:>12} {:>10}",
         "integrator", "max |ΔΔp| bar", "max |Δω| rad/s", "evaluations", "ms/run"
-    );
+    )?;
     let mut prev: Option<f64> = None;
     let mut report = |label: String, s: &Scenario| -> anyhow::Result<()> {
         let started = Instant::now();
@@ -62,10 +80,11 @@ fn main() -> anyhow::Result<()> {
         if label.starts_with("rk4") {
             prev = Some(dp);
         }
-        println!(
+        writeln!(
+            out,
             "{label:<22} {dp:>14.3e} {w:>16.3e} {:>12} {ms:>10.2}{order}",
             stats.rate_evaluations
-        );
+        )?;
         Ok(())
     };
     for substeps in [1, 2, 4, 8, 16] {
