@@ -12,6 +12,7 @@
 pub mod atomic;
 pub mod compare;
 pub mod input;
+pub mod measured;
 pub mod metrics;
 pub mod runner;
 pub mod scenario;

@@ -162,7 +162,7 @@ fn initial_dp(scenario: &Scenario) -> f64 {
 
 /// ω_P at t = 0: the constant pump speed, or the governed engine's steady
 /// speed under the initial pump torque.
-fn initial_pump_speed(
+pub(crate) fn initial_pump_speed(
     truth: &VehicleParams,
     engine: Option<&EngineParams>,
     pump_torque_nm: f64,

@@ -1,0 +1,726 @@
+//! `hst fit`: numeric `[plant]` keys of a scenario estimated from a log by
+//! output-error least squares, with confidence intervals and a word where
+//! the log does not determine a parameter.
+//!
+//! # The problem
+//!
+//! The log's inputs drive the plant ([`super::plant`], single shooting
+//! from the log's first row); the residuals are r_{c,k} = (ŷ_{c,k} −
+//! y_{c,k})/s_c for every channel c ([`super::channels`]) and row k with a
+//! measured value, s_c the standard deviation of the measured channel (so
+//! that bar and rad/s weigh alike, as NRMSE does). Minimised: ½ Σ r² by
+//! Levenberg–Marquardt (MINPACK's `lmder`, the `levenberg-marquardt`
+//! crate) with the Jacobian by central differences (each column two
+//! simulations, in parallel).
+//!
+//! # Bounds
+//!
+//! A parameter θ ∈ [lo, hi] (default [θ₀/10, 10 θ₀]) is searched as z with
+//! θ = exp(a + (b − a) σ(z)), a = ln lo, b = ln hi, σ the logistic
+//! function: every z is a θ within its bounds, positive. A simulation that
+//! diverges, or a value the scenario refuses, gives residuals of
+//! [`PENALTY`] from where it stopped, so the search turns back.
+//!
+//! # Uncertainty
+//!
+//! At the estimate, the Jacobian J in u = ln θ gives the covariance of û by
+//! the sandwich A⁻¹ B A⁻¹, A = JᵀJ, with B the Newey–West estimate of the
+//! scores' covariance (Bartlett weights up to a lag L): residuals of a
+//! real log are not white (sensor filters, the encoder's difference
+//! quotient, what the model leaves out), and the plain σ² A⁻¹ would then
+//! claim far too much. L is twice the lag beyond which every channel's
+//! residual autocorrelation stays below 0.1 (at least 1, at most
+//! [`MAX_LAG_ROWS`] and a tenth of the rows). The 95 % interval of θ is
+//! θ̂ exp(±1.96 se(û)) (positive, as θ is), its standard error θ̂ se(û).
+//!
+//! # Identifiability
+//!
+//! A parameter gets a warning where the log does not determine it: a
+//! standard error of u above [`MAX_RELATIVE_SE`] (its interval spans more
+//! than a factor e^{±1.96·0.5} ≈ 2.7), a correlation above
+//! [`MAX_CORRELATION`] with another (the log determines a combination),
+//! an estimate at its bound, or a direction of J that is flat (singular
+//! value below 10⁻⁸ of the largest).
+
+use super::channels::{channels, Channel, Comparator, FitStats};
+use super::log::LogRow;
+use super::plant::{Drive, LogPlant, LogSimulator, Simulated};
+use super::replay::{scan, LogScan, LogSpec, ReplayError, Window};
+use crate::scenario::{Scenario, ScenarioError, ScenarioSource};
+use crate::tune::value_of;
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use nalgebra::{storage::Owned, DMatrix, DVector, Dyn};
+use rayon::prelude::*;
+use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The most log rows a fit holds in memory (a fit simulates the log many
+/// times): a longer log is fitted on a window (`--from-s`, `--to-s`).
+pub const MAX_FIT_ROWS: u64 = 1_000_000;
+
+/// The most parameters fitted at once.
+pub const MAX_PARAMS: usize = 16;
+
+/// The residual of a row the simulation did not reach.
+pub const PENALTY: f64 = 10.0;
+
+/// The longest Newey–West lag, rows.
+pub const MAX_LAG_ROWS: usize = 2000;
+
+/// A standard error of ln θ beyond which a parameter is not identified.
+pub const MAX_RELATIVE_SE: f64 = 0.5;
+
+/// A correlation beyond which two parameters are not told apart.
+pub const MAX_CORRELATION: f64 = 0.95;
+
+/// Simulations the search may take, per parameter (MINPACK's patience).
+const PATIENCE: usize = 100;
+
+/// A parameter to fit: a numeric `[plant]` key and its bounds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FitParam {
+    /// `plant.<key>`.
+    pub key: String,
+    /// The scenario's value, where the search starts.
+    pub start: f64,
+    /// Lower bound (> 0).
+    pub lower: f64,
+    /// Upper bound (> lower).
+    pub upper: f64,
+}
+
+/// What to fit.
+#[derive(Clone, Debug)]
+pub struct FitSpec {
+    /// The scenario (a built-in or a file) and its overrides.
+    pub source: ScenarioSource,
+    /// `--set` overrides.
+    pub overrides: Vec<String>,
+    /// The log.
+    pub log: std::path::PathBuf,
+    /// What drives the plant (`None`: as [`LogSpec::drive`]).
+    pub drive: Option<Drive>,
+    /// The rows used.
+    pub window: Window,
+    /// `KEY` or `KEY=LO:HI`, comma-separated or one per entry.
+    pub params: Vec<String>,
+}
+
+/// Why a fit did not run.
+#[derive(Debug, thiserror::Error)]
+pub enum FitError {
+    /// The scenario or an override.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The log.
+    #[error(transparent)]
+    Log(#[from] ReplayError),
+    /// A parameter named on the command line.
+    #[error("--params `{param}`: {message}")]
+    Param {
+        /// As typed.
+        param: String,
+        /// Why.
+        message: String,
+    },
+    /// The simulation at the start failed: nothing to fit from.
+    #[error("the plant at the start does not replay the log: {0}")]
+    Start(String),
+}
+
+impl FitError {
+    /// Whether the user's input is at fault (exit status 2).
+    pub fn is_input(&self) -> bool {
+        match self {
+            FitError::Scenario(e) => e.is_input(),
+            FitError::Log(e) => e.is_input(),
+            FitError::Param { .. } => true,
+            FitError::Start(_) => false,
+        }
+    }
+}
+
+/// One fitted parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FittedParam {
+    /// The parameter and its bounds.
+    pub param: FitParam,
+    /// The estimate.
+    pub value: f64,
+    /// Its standard error (θ̂ se(ln θ̂)).
+    pub standard_error: f64,
+    /// Its 95 % interval.
+    pub interval_95: (f64, f64),
+    /// Why the log may not determine it (empty: it does).
+    pub warnings: Vec<String>,
+}
+
+/// What a fit found.
+#[derive(Clone, Debug)]
+pub struct FitReport {
+    /// The log's scan.
+    pub scan: LogScan,
+    /// The channels, in the order of the NRMSE lists.
+    pub channels: Vec<Channel>,
+    /// The parameters.
+    pub params: Vec<FittedParam>,
+    /// Correlations of ln θ̂ (row-major, params × params).
+    pub correlation: Vec<Vec<f64>>,
+    /// NRMSE per channel at the start and at the estimate.
+    pub nrmse_before: Vec<Option<f64>>,
+    /// See [`Self::nrmse_before`].
+    pub nrmse_after: Vec<Option<f64>>,
+    /// Simulations of the log.
+    pub simulations: usize,
+    /// How the search ended (MINPACK's words).
+    pub termination: String,
+    /// The Newey–West lag L, rows.
+    pub lag_rows: usize,
+    /// Residuals (rows × channels compared).
+    pub residuals: usize,
+}
+
+impl FitReport {
+    /// The overrides that set the fitted values (`key=value`, exact).
+    pub fn overrides(&self) -> Vec<String> {
+        self.params
+            .iter()
+            .map(|p| format!("{}={:e}", p.param.key, p.value))
+            .collect()
+    }
+}
+
+/// Parses `--params` entries against the scenario.
+pub fn parse_params(entries: &[String], scenario: &Scenario) -> Result<Vec<FitParam>, FitError> {
+    let mut out: Vec<FitParam> = Vec::new();
+    for entry in entries.iter().flat_map(|e| e.split(',')) {
+        let entry = entry.trim();
+        let bad = |message: String| FitError::Param {
+            param: entry.to_string(),
+            message,
+        };
+        let (key, bounds) = match entry.split_once('=') {
+            Some((k, b)) => (k.trim(), Some(b)),
+            None => (entry, None),
+        };
+        if !key.starts_with("plant.") || key.matches('.').count() != 1 {
+            return Err(bad(
+                "a fitted parameter is a numeric [plant] key, `plant.<key>`".into(),
+            ));
+        }
+        if key == "plant.model" {
+            return Err(bad("plant.model is not a number".into()));
+        }
+        let Some(start) = value_of(scenario, key) else {
+            return Err(bad(
+                "no such numeric key in the scenario (`hst show` lists the [plant] keys)".into(),
+            ));
+        };
+        if !(start > 0.0 && start.is_finite()) {
+            return Err(bad(format!(
+                "its value in the scenario is {start}: a fit starts from a positive value \
+                 (set one with --set {key}=…)"
+            )));
+        }
+        let (lower, upper) = match bounds {
+            None => (start / 10.0, start * 10.0),
+            Some(b) => {
+                let parsed = b.split_once(':').and_then(|(lo, hi)| {
+                    Some((
+                        lo.trim().parse::<f64>().ok()?,
+                        hi.trim().parse::<f64>().ok()?,
+                    ))
+                });
+                match parsed {
+                    Some((lo, hi)) if lo > 0.0 && hi > lo && hi.is_finite() => (lo, hi),
+                    _ => {
+                        return Err(bad(
+                            "bounds are `LO:HI`, two numbers with 0 < LO < HI".into()
+                        ))
+                    }
+                }
+            }
+        };
+        if !(lower < start && start < upper) {
+            return Err(bad(format!(
+                "the start {start} (the scenario's value) must lie strictly within the \
+                 bounds [{lower}, {upper}]"
+            )));
+        }
+        if out.iter().any(|p| p.key == key) {
+            return Err(bad("named twice".into()));
+        }
+        out.push(FitParam {
+            key: key.to_string(),
+            start,
+            lower,
+            upper,
+        });
+    }
+    if out.is_empty() {
+        return Err(FitError::Param {
+            param: String::new(),
+            message: "no parameter to fit".into(),
+        });
+    }
+    if out.len() > MAX_PARAMS {
+        return Err(FitError::Param {
+            param: entries.join(","),
+            message: format!("{} parameters, at most {MAX_PARAMS} at once", out.len()),
+        });
+    }
+    Ok(out)
+}
+
+/// The log in memory and what a simulation of it needs.
+struct Problem<'a> {
+    spec: &'a FitSpec,
+    params: &'a [FitParam],
+    scan: &'a LogScan,
+    rows: &'a [LogRow],
+    counts_per_rev: f64,
+    channels: Vec<Channel>,
+    /// The measured value of each residual, channel-major: (channel, row).
+    measured: Vec<Vec<f64>>,
+    /// s_c.
+    scale: Vec<f64>,
+    simulations: &'a AtomicUsize,
+    progress: &'a (dyn Fn(usize, f64) + Sync),
+}
+
+/// The working coordinates w of a fit: ln θ of each parameter, then the
+/// offsets of the initial Δp (bar) and ω_M (rad/s) from their estimates
+/// (nuisance parameters: the initial state is estimated with θ, as an
+/// output-error fit of a lightly damped system needs).
+const INITIAL_OFFSETS: usize = 2;
+
+/// The central-difference steps in w: relative in θ, then bar and rad/s.
+const STEP_LOG: f64 = 1e-4;
+const STEP_DP_BAR: f64 = 1e-2;
+const STEP_OMEGA_RAD_S: f64 = 1e-3;
+
+impl Problem<'_> {
+    /// w at z: θ within its bounds (module docs), the offsets as they are.
+    fn w_of_z(&self, z: &[f64]) -> Vec<f64> {
+        let n = self.params.len();
+        let mut w = z.to_vec();
+        for (wi, (p, &zi)) in w.iter_mut().zip(self.params.iter().zip(z)) {
+            let (a, b) = (p.lower.ln(), p.upper.ln());
+            *wi = a + (b - a) * logistic(zi);
+        }
+        debug_assert_eq!(w.len(), n + INITIAL_OFFSETS);
+        w
+    }
+
+    /// z at w.
+    fn z_of_w(&self, w: &[f64]) -> Vec<f64> {
+        let mut z = w.to_vec();
+        for (zi, (p, &wi)) in z.iter_mut().zip(self.params.iter().zip(w)) {
+            let (a, b) = (p.lower.ln(), p.upper.ln());
+            let s = ((wi - a) / (b - a)).clamp(1e-12, 1.0 - 1e-12);
+            *zi = (s / (1.0 - s)).ln();
+        }
+        z
+    }
+
+    /// The simulated channels at w, channel-major; NaN where the simulation
+    /// did not get, and why it stopped (it diverged, or the scenario
+    /// refused θ).
+    fn simulate(&self, w: &[f64]) -> (Vec<Vec<f64>>, Option<String>) {
+        self.simulations.fetch_add(1, Ordering::Relaxed);
+        let n = self.rows.len();
+        let k = self.params.len();
+        let mut out = vec![vec![f64::NAN; n]; self.channels.len()];
+        let mut overrides = self.spec.overrides.clone();
+        overrides.extend(
+            self.params
+                .iter()
+                .zip(w)
+                .map(|(p, u)| format!("{}={:e}", p.key, u.exp())),
+        );
+        let scenario = match self.spec.source.build(&overrides) {
+            Ok(s) => s,
+            Err(e) => return (out, Some(e.to_string())),
+        };
+        let plant = LogPlant::of(&scenario);
+        let mut initial = self.scan.initial;
+        let dp_offset_pa = w.get(k).copied().unwrap_or(0.0) * 1e5;
+        initial.dp_pa += dp_offset_pa;
+        initial.p_a_pa += 0.5 * dp_offset_pa;
+        initial.p_b_pa -= 0.5 * dp_offset_pa;
+        initial.omega_m_rad_s += w.get(k + 1).copied().unwrap_or(0.0);
+        let mut compare = Comparator::new(
+            self.channels.clone(),
+            self.scan.columns.speed,
+            self.counts_per_rev,
+        );
+        let mut sim = LogSimulator::new(&plant, self.scan.drive, &initial);
+        let mut y = sim.outputs();
+        for i in 0..n {
+            if i > 0 {
+                match sim.advance(&self.rows[i - 1], &self.rows[i]) {
+                    Ok(next) => y = next,
+                    Err(e) => return (out, Some(e.to_string())),
+                }
+            }
+            let values = compare.compare(&self.rows[i], &y);
+            for (c, (_, v)) in values.iter().take(self.channels.len()).enumerate() {
+                out[c][i] = *v;
+            }
+        }
+        (out, None)
+    }
+
+    /// The residual vector at w.
+    fn residuals_at(&self, w: &[f64]) -> DVector<f64> {
+        let (sim, _) = self.simulate(w);
+        let mut r = Vec::with_capacity(self.measured.iter().map(Vec::len).sum());
+        for (c, meas) in self.measured.iter().enumerate() {
+            for (k, &m) in meas.iter().enumerate() {
+                if m.is_finite() {
+                    let s = sim[c][k];
+                    r.push(if s.is_finite() {
+                        (s - m) / self.scale[c]
+                    } else {
+                        PENALTY
+                    });
+                }
+            }
+        }
+        DVector::from_vec(r)
+    }
+
+    /// ∂r/∂w by central differences, columns in parallel.
+    fn jacobian_in_w(&self, w: &[f64]) -> DMatrix<f64> {
+        let k = self.params.len();
+        let cols: Vec<DVector<f64>> = (0..w.len())
+            .into_par_iter()
+            .map(|j| {
+                let h = match j.checked_sub(k) {
+                    None => STEP_LOG,
+                    Some(0) => STEP_DP_BAR,
+                    Some(_) => STEP_OMEGA_RAD_S,
+                };
+                let at = |sign: f64| {
+                    let mut v = w.to_vec();
+                    v[j] += sign * h;
+                    self.residuals_at(&v)
+                };
+                (at(1.0) - at(-1.0)) / (2.0 * h)
+            })
+            .collect();
+        DMatrix::from_columns(&cols)
+    }
+}
+
+fn logistic(z: f64) -> f64 {
+    1.0 / (1.0 + (-z).exp())
+}
+
+/// The least-squares problem in z for the LM crate.
+struct Search<'a> {
+    problem: &'a Problem<'a>,
+    z: DVector<f64>,
+    best: std::cell::Cell<f64>,
+}
+
+impl LeastSquaresProblem<f64, Dyn, Dyn> for Search<'_> {
+    type ResidualStorage = Owned<f64, Dyn>;
+    type JacobianStorage = Owned<f64, Dyn, Dyn>;
+    type ParameterStorage = Owned<f64, Dyn>;
+
+    fn set_params(&mut self, z: &DVector<f64>) {
+        self.z.copy_from(z);
+    }
+
+    fn params(&self) -> DVector<f64> {
+        self.z.clone()
+    }
+
+    fn residuals(&self) -> Option<DVector<f64>> {
+        let w = self.problem.w_of_z(self.z.as_slice());
+        let r = self.problem.residuals_at(&w);
+        let cost = 0.5 * r.norm_squared();
+        if cost < self.best.get() {
+            self.best.set(cost);
+        }
+        (self.problem.progress)(
+            self.problem.simulations.load(Ordering::Relaxed),
+            self.best.get(),
+        );
+        Some(r)
+    }
+
+    fn jacobian(&self) -> Option<DMatrix<f64>> {
+        // ∂r/∂z = ∂r/∂u · du/dz, du/dz = (b − a) σ(z)(1 − σ(z)); the
+        // offsets are z themselves
+        let w = self.problem.w_of_z(self.z.as_slice());
+        let mut j = self.problem.jacobian_in_w(&w);
+        for (col, (p, &z)) in self.problem.params.iter().zip(self.z.iter()).enumerate() {
+            let s = logistic(z);
+            let du_dz = (p.upper.ln() - p.lower.ln()) * s * (1.0 - s);
+            j.column_mut(col).scale_mut(du_dz);
+        }
+        Some(j)
+    }
+}
+
+/// Fits `spec`; `progress(simulations, best ½Σr²)` after every evaluation.
+/// Deterministic: the same spec gives the same result, whatever the thread
+/// count.
+pub fn fit(spec: &FitSpec, progress: &(dyn Fn(usize, f64) + Sync)) -> Result<FitReport, FitError> {
+    let scenario = spec.source.build(&spec.overrides)?;
+    let params = parse_params(&spec.params, &scenario)?;
+    let log_spec = LogSpec {
+        log: Path::new(&spec.log),
+        scenario: &scenario,
+        drive: spec.drive,
+        window: spec.window,
+    };
+    let scan = scan(&log_spec)?;
+    if scan.rows > MAX_FIT_ROWS {
+        return Err(FitError::Log(ReplayError::Setup {
+            log: scan.log.clone(),
+            message: format!(
+                "{} rows in the window, more than the {MAX_FIT_ROWS} a fit holds in memory: \
+                 fit a window (--from-s, --to-s)",
+                scan.rows
+            ),
+        }));
+    }
+    let rows = load_rows(&log_spec, &scan)?;
+    let chans = channels(&scan.columns, scan.drive);
+    // the measured channels, through the same comparator as the simulation
+    let counts_per_rev = f64::from(scenario.sensors.encoder_counts_per_rev);
+    let mut measured = vec![Vec::with_capacity(rows.len()); chans.len()];
+    let mut compare = Comparator::new(chans.clone(), scan.columns.speed, counts_per_rev);
+    let dummy = Simulated::default();
+    for r in &rows {
+        let v = compare.compare(r, &dummy);
+        for (c, m) in measured.iter_mut().enumerate() {
+            m.push(v[c].0);
+        }
+    }
+    // s_c: the spread of the measured values (a constant channel weighs as 1 unit)
+    let scale: Vec<f64> = measured
+        .iter()
+        .map(|m| {
+            let mut s = FitStats::default();
+            m.iter().for_each(|&v| s.push(v, v));
+            s.std_dev().filter(|&d| d > 0.0).unwrap_or(1.0)
+        })
+        .collect();
+    let simulations = AtomicUsize::new(0);
+    let problem = Problem {
+        spec,
+        params: &params,
+        scan: &scan,
+        rows: &rows,
+        counts_per_rev,
+        channels: chans.clone(),
+        measured,
+        scale,
+        simulations: &simulations,
+        progress,
+    };
+    let mut start: Vec<f64> = params.iter().map(|p| p.start.ln()).collect();
+    start.extend([0.0; INITIAL_OFFSETS]);
+    let (before, stopped) = problem.simulate(&start);
+    if let Some(why) = stopped {
+        return Err(FitError::Start(why));
+    }
+    let search = Search {
+        problem: &problem,
+        z: DVector::from_vec(problem.z_of_w(&start)),
+        best: std::cell::Cell::new(f64::INFINITY),
+    };
+    let (search, report) = LevenbergMarquardt::new()
+        .with_patience(PATIENCE)
+        .minimize(search);
+    let w = problem.w_of_z(search.z.as_slice());
+    let (after, _) = problem.simulate(&w);
+    let nrmse = |sim: &[Vec<f64>]| -> Vec<Option<f64>> {
+        problem
+            .measured
+            .iter()
+            .zip(sim)
+            .map(|(m, s)| {
+                let mut st = FitStats::default();
+                m.iter().zip(s).for_each(|(&a, &b)| st.push(a, b));
+                st.nrmse()
+            })
+            .collect()
+    };
+    let (nrmse_before, nrmse_after) = (nrmse(&before), nrmse(&after));
+    let (fitted, correlation, lag_rows, residuals) = uncertainty(&problem, &w);
+    Ok(FitReport {
+        scan: scan.clone(),
+        channels: chans,
+        params: fitted,
+        correlation,
+        nrmse_before,
+        nrmse_after,
+        simulations: simulations.load(Ordering::Relaxed),
+        termination: format!("{:?}", report.termination),
+        lag_rows,
+        residuals,
+    })
+}
+
+/// The log's rows in the window, in memory (at most [`MAX_FIT_ROWS`]).
+fn load_rows(spec: &LogSpec, scan: &LogScan) -> Result<Vec<LogRow>, ReplayError> {
+    let mut rows = Vec::with_capacity(usize::try_from(scan.rows).unwrap_or(0));
+    super::replay::for_each_row(spec, |r| rows.push(*r))?;
+    Ok(rows)
+}
+
+/// The estimate's uncertainty and warnings, the correlation matrix (of the
+/// parameters; the initial offsets are marginalised), the lag L and the
+/// number of residuals.
+fn uncertainty(problem: &Problem, w: &[f64]) -> (Vec<FittedParam>, Vec<Vec<f64>>, usize, usize) {
+    let p = w.len();
+    let n = problem.params.len();
+    let r = problem.residuals_at(w);
+    let j = problem.jacobian_in_w(w);
+    let m = r.len();
+    // the residual index ranges of each channel (rows with a measured value)
+    let mut ranges = Vec::new();
+    let mut at = 0;
+    for meas in &problem.measured {
+        let n = meas.iter().filter(|v| v.is_finite()).count();
+        ranges.push(at..at + n);
+        at += n;
+    }
+    let lag = newey_west_lag(&r, &ranges);
+    let a = j.transpose() * &j;
+    let mut b = DMatrix::<f64>::zeros(p, p);
+    for range in &ranges {
+        let g: Vec<DVector<f64>> = range.clone().map(|i| j.row(i).transpose() * r[i]).collect();
+        for gi in &g {
+            b.ger(1.0, gi, gi, 1.0);
+        }
+        let mut s = DMatrix::<f64>::zeros(p, p);
+        for l in 1..=lag.min(g.len().saturating_sub(1)) {
+            let w = 1.0 - l as f64 / (lag as f64 + 1.0);
+            s.fill(0.0);
+            for k in l..g.len() {
+                s.ger(1.0, &g[k], &g[k - l], 1.0);
+            }
+            b += (&s + s.transpose()) * w;
+        }
+    }
+    let svd = a.clone().svd(true, true);
+    let smax = svd.singular_values.max();
+    let a_inv = svd
+        .pseudo_inverse(1e-12 * smax)
+        .unwrap_or_else(|_| DMatrix::zeros(p, p));
+    let cov = &a_inv * b * &a_inv;
+    let se: Vec<f64> = (0..p).map(|i| cov[(i, i)].max(0.0).sqrt()).collect();
+    let correlation: Vec<Vec<f64>> = (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|k| {
+                    let d = se[i] * se[k];
+                    if d > 0.0 {
+                        (cov[(i, k)] / d).clamp(-1.0, 1.0)
+                    } else if i == k {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    // flat directions of J in ln θ: the parameters that carry them
+    let js = j.columns(0, n).clone_owned().svd(false, true);
+    let jmax = js.singular_values.max();
+    let mut flat = vec![false; n];
+    if let Some(vt) = &js.v_t {
+        for (i, &s) in js.singular_values.iter().enumerate() {
+            if s <= 1e-8 * jmax {
+                for (k, f) in flat.iter_mut().enumerate() {
+                    *f |= vt[(i, k)].abs() > 0.3;
+                }
+            }
+        }
+    }
+    let fitted = problem
+        .params
+        .iter()
+        .enumerate()
+        .map(|(i, param)| {
+            let value = w[i].exp();
+            let mut warnings = Vec::new();
+            if flat[i] || !se[i].is_finite() {
+                warnings.push(
+                    "not identifiable from this log: the fit is flat in this parameter".into(),
+                );
+            } else if se[i] > MAX_RELATIVE_SE {
+                warnings.push(format!(
+                    "not identifiable from this log: its 95 % interval spans a factor of {:.1}",
+                    (2.0 * 1.96 * se[i]).exp()
+                ));
+            }
+            for (k, other) in problem.params.iter().enumerate() {
+                if k != i && correlation[i][k].abs() > MAX_CORRELATION {
+                    warnings.push(format!(
+                        "strongly correlated with {} (ρ = {:.3}): the log determines a \
+                         combination of the two, not each",
+                        other.key, correlation[i][k]
+                    ));
+                }
+            }
+            let (lo, hi) = (param.lower, param.upper);
+            if (value / lo).ln() < 1e-3 * (hi / lo).ln()
+                || (hi / value).ln() < 1e-3 * (hi / lo).ln()
+            {
+                warnings.push(format!(
+                    "at its bound [{lo:e}, {hi:e}]: widen the bounds (--params {}=LO:HI)",
+                    param.key
+                ));
+            }
+            let half = 1.96 * se[i];
+            FittedParam {
+                param: param.clone(),
+                value,
+                standard_error: value * se[i],
+                interval_95: (value * (-half).exp(), value * half.exp()),
+                warnings,
+            }
+        })
+        .collect();
+    (fitted, correlation, lag, m)
+}
+
+/// Twice the lag beyond which every channel's residual autocorrelation
+/// stays below 0.1 (module docs).
+fn newey_west_lag(r: &DVector<f64>, ranges: &[std::ops::Range<usize>]) -> usize {
+    let mut lag = 1;
+    for range in ranges {
+        let x: Vec<f64> = range.clone().map(|i| r[i]).collect();
+        let n = x.len();
+        if n < 4 {
+            continue;
+        }
+        let mean = x.iter().sum::<f64>() / n as f64;
+        let var: f64 = x.iter().map(|v| (v - mean).powi(2)).sum();
+        if var <= 0.0 {
+            continue;
+        }
+        let max_l = MAX_LAG_ROWS.min(n / 10).max(1);
+        let mut last_high = 0;
+        for l in 1..=max_l {
+            // 50 lags in a row below the threshold: it has decayed
+            if l > 2 * last_high + 50 {
+                break;
+            }
+            let c: f64 = (l..n).map(|k| (x[k] - mean) * (x[k - l] - mean)).sum();
+            if c / var >= 0.1 {
+                last_high = l;
+            }
+        }
+        lag = lag.max(2 * last_high).min(max_l.max(1));
+    }
+    lag
+}

@@ -1,0 +1,254 @@
+//! Measured data in: logs of a rig that is not hst (`rig/`: its own
+//! equations, integrator, sampling and sensors) replayed through a
+//! scenario's plant and fitted.
+
+mod rig;
+
+use hst_sim::measured::channels::Channel;
+use hst_sim::measured::fit::{fit, FitSpec};
+use hst_sim::measured::plant::Drive;
+use hst_sim::measured::replay::{replay, scan, LogSpec, ReplayReport, Window};
+use hst_sim::scenario::{Scenario, ScenarioSource};
+use rig::{Logging, Machine};
+use std::path::{Path, PathBuf};
+
+fn write_log(dir: &Path, name: &str, machine: &Machine, logging: &Logging) -> PathBuf {
+    let (csv, _) = rig::log(machine, logging);
+    let path = dir.join(name);
+    std::fs::write(&path, csv).unwrap();
+    path
+}
+
+fn nominal(sets: &[&str]) -> Scenario {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    Scenario::builtin("nominal", &sets).unwrap().unwrap()
+}
+
+fn replayed(log: &Path, scenario: &Scenario, drive: Option<Drive>) -> ReplayReport {
+    let spec = LogSpec {
+        log,
+        scenario,
+        drive,
+        window: Window::default(),
+    };
+    let s = scan(&spec).unwrap();
+    replay(&spec, &s, |_| {}).unwrap()
+}
+
+fn nrmse(report: &ReplayReport, channel: Channel) -> f64 {
+    report
+        .channels
+        .iter()
+        .find(|(c, _)| *c == channel)
+        .and_then(|(_, s)| s.nrmse())
+        .unwrap_or_else(|| panic!("no {}", channel.name()))
+}
+
+#[test]
+fn a_log_of_the_same_machine_replays_to_within_its_noise() {
+    let dir = tempfile::tempdir().unwrap();
+    let machine = Machine::reference();
+    for (label, logging) in [
+        ("1 kHz, encoder, both lines", Logging::default()),
+        (
+            "2 ms with 40 % jitter, speed and dp logged",
+            Logging {
+                interval_s: 2e-3,
+                jitter: 0.4,
+                encoder: false,
+                dp_only: true,
+                seed: 7,
+                ..Logging::default()
+            },
+        ),
+    ] {
+        let log = write_log(dir.path(), "rig.csv", &machine, &logging);
+        for drive in [Drive::Angles, Drive::Commands] {
+            let r = replayed(&log, &nominal(&[]), Some(drive));
+            let (dp, w) = (nrmse(&r, Channel::Dp), nrmse(&r, Channel::Omega));
+            eprintln!("{label}, {}: NRMSE dp {dp:.4}, omega {w:.4}", drive.name());
+            assert!(dp < 0.05 && w < 0.05, "{label}, {}: {dp} {w}", drive.name());
+        }
+    }
+}
+
+/// A machine whose parameters differ from the reference vehicle by up to
+/// ±40 %.
+fn different_machine() -> Machine {
+    Machine {
+        mass_kg: 6000.0 * 1.35,
+        internal_leakage: 1.5e-12 * 0.65,
+        bulk_modulus_bar: 10000.0 * 1.25,
+        pump_time_constant_s: 0.1 * 0.7,
+        motor_time_constant_s: 0.1 * 1.3,
+        ..Machine::reference()
+    }
+}
+
+fn fit_spec(log: &Path, params: &str, drive: Option<Drive>) -> FitSpec {
+    FitSpec {
+        source: ScenarioSource::builtin("nominal").unwrap().unwrap(),
+        overrides: Vec::new(),
+        log: log.to_path_buf(),
+        drive,
+        window: Window::default(),
+        params: vec![params.to_string()],
+    }
+}
+
+#[test]
+fn a_fit_recovers_the_machine_within_its_intervals() {
+    let dir = tempfile::tempdir().unwrap();
+    let machine = different_machine();
+    let truth = [
+        ("plant.vehicle_mass_kg", machine.mass_kg),
+        (
+            "plant.internal_leakage_m3_per_s_pa",
+            machine.internal_leakage,
+        ),
+        ("plant.bulk_modulus_bar", machine.bulk_modulus_bar),
+        ("plant.pump_time_constant_s", machine.pump_time_constant_s),
+        ("plant.motor_time_constant_s", machine.motor_time_constant_s),
+    ];
+    for seed in [1, 2] {
+        let log = write_log(
+            dir.path(),
+            "rig.csv",
+            &machine,
+            &Logging {
+                seed,
+                ..Logging::default()
+            },
+        );
+        let keys: Vec<&str> = truth.iter().map(|t| t.0).collect();
+        let started = std::time::Instant::now();
+        let report = fit(
+            &fit_spec(&log, &keys.join(","), Some(Drive::Commands)),
+            &|_, _| {},
+        )
+        .unwrap();
+        eprintln!(
+            "seed {seed}: {} simulations, {:.1} s, lag {} rows, {}; NRMSE {:?} -> {:?}",
+            report.simulations,
+            started.elapsed().as_secs_f64(),
+            report.lag_rows,
+            report.termination,
+            report.nrmse_before,
+            report.nrmse_after
+        );
+        for (p, (key, true_value)) in report.params.iter().zip(truth) {
+            let (lo, hi) = p.interval_95;
+            eprintln!(
+                "  {key}: {:.5e} (true {true_value:.5e}, start {:.5e}) 95 % [{lo:.5e}, {hi:.5e}] {:?}",
+                p.value, p.param.start, p.warnings
+            );
+            assert!(
+                (p.value / true_value - 1.0).abs() < 0.10,
+                "seed {seed}, {key}: {} against {true_value}",
+                p.value
+            );
+            assert!(
+                lo <= true_value && true_value <= hi,
+                "seed {seed}, {key}: the truth {true_value} outside [{lo}, {hi}]"
+            );
+            assert!(p.warnings.is_empty(), "{key}: {:?}", p.warnings);
+        }
+    }
+}
+
+#[test]
+fn a_log_that_cannot_tell_a_parameter_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = write_log(
+        dir.path(),
+        "rig.csv",
+        &different_machine(),
+        &Logging::default(),
+    );
+    // the gearbox's and the axle's inertia enter only through J_V
+    let report = fit(
+        &fit_spec(
+            &log,
+            "plant.gearbox_inertia_kg_m2,plant.axle_inertia_kg_m2",
+            None,
+        ),
+        &|_, _| {},
+    )
+    .unwrap();
+    for p in &report.params {
+        eprintln!("{}: {:?}", p.param.key, p.warnings);
+        assert!(!p.warnings.is_empty(), "{}: no warning", p.param.key);
+    }
+    // driven by the measured angles, the servos' time constants do not act
+    let report = fit(
+        &fit_spec(&log, "plant.pump_time_constant_s", Some(Drive::Angles)),
+        &|_, _| {},
+    )
+    .unwrap();
+    eprintln!("{:?}", report.params[0].warnings);
+    assert!(report.params[0].warnings[0].contains("not identifiable"));
+}
+
+#[test]
+fn bad_parameters_and_logs_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = write_log(
+        dir.path(),
+        "rig.csv",
+        &Machine::reference(),
+        &Logging {
+            duration_s: 0.5,
+            ..Logging::default()
+        },
+    );
+    for (params, want) in [
+        ("controller.smc.lambda_p_per_s", "a numeric [plant] key"),
+        ("plant.no_such_key", "no such numeric key"),
+        ("plant.vehicle_mass_kg=9000:1000", "bounds are `LO:HI`"),
+        (
+            "plant.vehicle_mass_kg=7000:9000",
+            "must lie strictly within",
+        ),
+        ("plant.vehicle_mass_kg,plant.vehicle_mass_kg", "named twice"),
+        (
+            "plant.entrained_air_fraction",
+            "a fit starts from a positive value",
+        ),
+    ] {
+        let e = fit(&fit_spec(&log, params, None), &|_, _| {})
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(want), "{params}: {e}");
+    }
+    let scenario = nominal(&[]);
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(
+        &bad,
+        "t_s,u_p,u_m,dp_bar,omega_m_rad_s\n0,0,1,0,0\n0.001,0,1,x,0\n",
+    )
+    .unwrap();
+    let e = scan(&LogSpec {
+        log: &bad,
+        scenario: &scenario,
+        drive: None,
+        window: Window::default(),
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("bad.csv, line 3, column `dp_bar`: `x` is not a number"),
+        "{e}"
+    );
+    let e = scan(&LogSpec {
+        log: &log,
+        scenario: &scenario,
+        drive: Some(Drive::Angles),
+        window: Window {
+            from_s: 0.2,
+            to_s: 0.2,
+        },
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("1 row(s) in the window [0.2, 0.2] s"), "{e}");
+}
