@@ -35,6 +35,64 @@ pub enum Command {
     Sweep(SweepArgs),
     /// Combine the folders of `hst sweep --shard K/N`, K = 1..N, into one campaign.
     Merge(MergeArgs),
+    /// Replay a test-rig log through a scenario's plant: measured against simulated, NRMSE per output.
+    Replay(ReplayArgs),
+    /// Fit [plant] keys of a scenario to a test-rig log (Levenberg–Marquardt, 95 % intervals).
+    Fit(FitArgs),
+}
+
+/// What a log is replayed or fitted with: the scenario, what drives the
+/// plant, the window.
+#[derive(Args)]
+pub struct LogArgs {
+    /// The log: a CSV with `t_s`, inputs, pressures and speed (README, "Measured data").
+    pub log: PathBuf,
+    /// The scenario whose [plant] (and [engine], [[disturbance]]) the log drives: a built-in name or a TOML file.
+    #[arg(long, default_value = "nominal")]
+    pub scenario: String,
+    #[command(flatten)]
+    pub overrides: Overrides,
+    /// What drives the plant (default: the angles where the log has them, else the commands).
+    #[arg(long, value_enum)]
+    pub drive: Option<DriveArg>,
+    /// Use the rows from this time on, s.
+    #[arg(long)]
+    pub from_s: Option<f64>,
+    /// Use the rows up to this time, s.
+    #[arg(long)]
+    pub to_s: Option<f64>,
+}
+
+/// `--drive`.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum DriveArg {
+    /// The valve commands `u_p`, `u_m` through the actuators.
+    Commands,
+    /// The measured angles `alpha_p`, `alpha_m`.
+    Angles,
+}
+
+/// `hst replay`.
+#[derive(Args)]
+pub struct ReplayArgs {
+    #[command(flatten)]
+    pub log: LogArgs,
+    /// Output directory (default: out/replay-<log name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `hst fit`.
+#[derive(Args)]
+pub struct FitArgs {
+    #[command(flatten)]
+    pub log: LogArgs,
+    /// The [plant] keys to fit, comma-separated, each `KEY` (bounds: a tenth to ten times the scenario's value) or `KEY=LO:HI`.
+    #[arg(long, required = true)]
+    pub params: Vec<String>,
+    /// Output directory (default: out/fit-<log name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// `--set KEY=VALUE`, repeatable: scenario keys overridden on top of the file.

@@ -22,6 +22,8 @@ fn main() -> ExitCode {
         cli::Command::Compare(args) => commands::compare::compare(&args),
         cli::Command::Sweep(args) => commands::sweep::sweep(&args),
         cli::Command::Merge(args) => commands::sweep::merge(&args),
+        cli::Command::Replay(args) => commands::measured::replay(&args),
+        cli::Command::Fit(args) => commands::measured::fit(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

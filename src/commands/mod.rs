@@ -3,13 +3,17 @@
 //! through [`out!`], so that a closed pipe ends the program quietly.
 
 pub mod compare;
+pub mod measured;
 pub mod run;
 pub mod sweep;
 pub mod tune;
 
 use crate::cli::ShowArgs;
+use hst_report::measured::MeasuredOutputError;
 use hst_report::output::OutputError;
 use hst_sim::compare::CompareError;
+use hst_sim::measured::fit::FitError;
+use hst_sim::measured::replay::ReplayError;
 use hst_sim::scenario::{ControllerKind, Scenario, ScenarioError, ScenarioSource, BUILTIN};
 use hst_sim::sweep::SweepError;
 use hst_sim::tune::TuneError;
@@ -55,6 +59,11 @@ pub fn exit_status(e: &anyhow::Error) -> u8 {
                 .is_some_and(CompareError::is_input)
             || c.downcast_ref::<OutputError>()
                 .is_some_and(OutputError::is_input)
+            || c.downcast_ref::<MeasuredOutputError>()
+                .is_some_and(MeasuredOutputError::is_input)
+            || c.downcast_ref::<ReplayError>()
+                .is_some_and(ReplayError::is_input)
+            || c.downcast_ref::<FitError>().is_some_and(FitError::is_input)
     });
     if input {
         2

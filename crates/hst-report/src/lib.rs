@@ -22,6 +22,7 @@
 pub mod comparison;
 pub mod html;
 mod line_figure;
+pub mod measured;
 pub mod output;
 pub mod overlay;
 pub mod paper_figures;

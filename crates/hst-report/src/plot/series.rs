@@ -117,7 +117,7 @@ pub(crate) fn series(
     Series {
         label: label.to_string(),
         style,
-        points: trace.lines[quantity as usize].points(),
+        points: trace.signals.points(quantity as usize),
     }
 }
 
@@ -127,26 +127,18 @@ pub(crate) fn series(
 /// run's length, as long as the run has the rows it was created for.
 #[derive(Clone, Debug)]
 pub struct TraceSeries {
-    rows: u64,
-    /// Rows per time bucket.
-    bucket_rows: u64,
-    t_bounds: Option<(f64, f64)>,
     /// Whether the reference was re-timed (a row with a delay).
     retimed: bool,
-    lines: Vec<Line>,
+    signals: SignalSeries,
 }
 
 impl TraceSeries {
     /// For a run of `rows` rows (`Scenario::samples`); it decides the length
     /// of the time buckets.
     pub fn new(rows: u64) -> Self {
-        let buckets = (MAX_POINTS_PER_SERIES / 2) as u64;
         Self {
-            rows: 0,
-            bucket_rows: rows.div_ceil(buckets).max(1),
-            t_bounds: None,
             retimed: false,
-            lines: Quantity::ALL.map(|_| Line::default()).to_vec(),
+            signals: SignalSeries::new(Quantity::ALL.len(), rows),
         }
     }
 
@@ -159,7 +151,7 @@ impl TraceSeries {
 
     /// Rows taken.
     pub fn rows(&self) -> u64 {
-        self.rows
+        self.signals.rows
     }
 
     /// Whether the reference of a row taken was re-timed, so that it differs
@@ -169,36 +161,75 @@ impl TraceSeries {
     }
 }
 
+/// Signals taken row by row, each decimated as [`TraceSeries`]'s (module
+/// docs): for figures of anything that streams (a replayed log).
+#[derive(Clone, Debug)]
+pub struct SignalSeries {
+    rows: u64,
+    /// Rows per time bucket.
+    bucket_rows: u64,
+    t_bounds: Option<(f64, f64)>,
+    lines: Vec<Line>,
+}
+
+impl SignalSeries {
+    /// `signals` signals over `rows` rows (which decides the buckets).
+    pub fn new(signals: usize, rows: u64) -> Self {
+        let buckets = (MAX_POINTS_PER_SERIES / 2) as u64;
+        Self {
+            rows: 0,
+            bucket_rows: rows.div_ceil(buckets).max(1),
+            t_bounds: None,
+            lines: vec![Line::default(); signals],
+        }
+    }
+
+    /// The row at `t_s` with each signal's value (non-finite: skipped).
+    pub fn push(&mut self, t_s: f64, values: impl IntoIterator<Item = f64>) {
+        let k = self.rows;
+        self.rows += 1;
+        if !t_s.is_finite() {
+            return;
+        }
+        self.t_bounds = Some(match self.t_bounds {
+            None => (t_s, t_s),
+            Some((lo, hi)) => (lo.min(t_s), hi.max(t_s)),
+        });
+        let bucket = k / self.bucket_rows;
+        for (line, y) in self.lines.iter_mut().zip(values) {
+            if y.is_finite() {
+                line.push(bucket, k, (t_s, y));
+            }
+        }
+    }
+
+    /// The points of signal `i` (none for a signal it does not have).
+    pub(crate) fn points(&self, i: usize) -> Vec<(f64, f64)> {
+        self.lines.get(i).map(Line::points).unwrap_or_default()
+    }
+
+    /// The time axis of its rows.
+    pub(crate) fn time_range(&self) -> (f64, f64) {
+        time_range(self.t_bounds.into_iter().flat_map(|(lo, hi)| [lo, hi]))
+    }
+}
+
 /// The time axis over the finite times of all `traces`; `0..1` when there
 /// is nothing to show.
 pub(crate) fn time_range_of<'a>(traces: impl IntoIterator<Item = &'a TraceSeries>) -> (f64, f64) {
     time_range(
         traces
             .into_iter()
-            .filter_map(|t| t.t_bounds)
+            .filter_map(|t| t.signals.t_bounds)
             .flat_map(|(lo, hi)| [lo, hi]),
     )
 }
 
 impl TraceSink for TraceSeries {
     fn push(&mut self, r: &TraceRow) {
-        let k = self.rows;
-        self.rows += 1;
         self.retimed |= r.reference_delay_s > 0.0;
-        if !r.t_s.is_finite() {
-            return;
-        }
-        self.t_bounds = Some(match self.t_bounds {
-            None => (r.t_s, r.t_s),
-            Some((lo, hi)) => (lo.min(r.t_s), hi.max(r.t_s)),
-        });
-        let bucket = k / self.bucket_rows;
-        for (line, q) in self.lines.iter_mut().zip(Quantity::ALL) {
-            let y = q.value(r);
-            if y.is_finite() {
-                line.push(bucket, k, (r.t_s, y));
-            }
-        }
+        self.signals
+            .push(r.t_s, Quantity::ALL.iter().map(|q| q.value(r)));
     }
 }
 
@@ -295,14 +326,14 @@ mod tests {
     fn decimation_keeps_extremes_and_bounds_the_count() {
         let alternating = (0..10_001).map(|i| if i % 2 == 0 { 1.0 } else { -1.0 } * i as f64);
         let trace = TraceSeries::from_rows(&rows(alternating));
-        let reduced = trace.lines[Quantity::Dp as usize].points();
+        let reduced = trace.signals.points(Quantity::Dp as usize);
         assert!(reduced.len() <= MAX_POINTS_PER_SERIES);
         assert!(reduced.windows(2).all(|w| w[0].0 < w[1].0), "time order");
         let max = reduced.iter().map(|p| p.1).fold(f64::MIN, f64::max);
         let min = reduced.iter().map(|p| p.1).fold(f64::MAX, f64::min);
         assert_eq!((min, max), (-9999.0, 10_000.0));
         let short = TraceSeries::from_rows(&rows((0..50).map(f64::from)));
-        let kept = short.lines[Quantity::Dp as usize].points();
+        let kept = short.signals.points(Quantity::Dp as usize);
         assert_eq!(
             kept,
             (0..50).map(|i| (i as f64, i as f64)).collect::<Vec<_>>()
@@ -315,7 +346,7 @@ mod tests {
         // and the minimum last.
         let ys = (0..4000).map(|i| [0.0, 2.0, 2.0, -1.0][i % 4]);
         let trace = TraceSeries::from_rows(&rows(ys));
-        let points = trace.lines[Quantity::Dp as usize].points();
+        let points = trace.signals.points(Quantity::Dp as usize);
         assert_eq!(points.len(), 2000);
         assert_eq!(
             &points[..4],
@@ -334,8 +365,8 @@ mod tests {
             });
         }
         assert_eq!(trace.rows(), 1_000_000);
-        assert_eq!(trace.t_bounds, Some((0.0, 999.999)));
-        for line in &trace.lines {
+        assert_eq!(trace.signals.t_bounds, Some((0.0, 999.999)));
+        for line in &trace.signals.lines {
             assert!(line.all.capacity() <= MAX_POINTS_PER_SERIES);
             assert!(line.decimated.len() <= MAX_POINTS_PER_SERIES);
         }
@@ -359,6 +390,9 @@ mod tests {
         let trace = TraceSeries::from_rows(&rows);
         let s = series(&trace, "Δp", style, Quantity::Dp);
         assert_eq!(s.points, [(0.0, 0.0), (3.0, 3.0)]);
-        assert_eq!((trace.rows(), trace.t_bounds), (4, Some((0.0, 3.0))));
+        assert_eq!(
+            (trace.rows(), trace.signals.t_bounds),
+            (4, Some((0.0, 3.0)))
+        );
     }
 }

@@ -178,6 +178,23 @@ pub struct FitReport {
     pub lag_rows: usize,
     /// Residuals (rows × channels compared).
     pub residuals: usize,
+    /// The channels over the log, for figures.
+    pub series: FitSeries,
+}
+
+/// The channels of a fit over the log's rows, channel-major (at most
+/// [`MAX_FIT_ROWS`] rows): measured, simulated at the start and at the
+/// estimate (NaN where there is no value).
+#[derive(Clone, Debug, Default)]
+pub struct FitSeries {
+    /// The rows' times, s.
+    pub t_s: Vec<f64>,
+    /// Measured.
+    pub measured: Vec<Vec<f64>>,
+    /// Simulated from the scenario's values.
+    pub before: Vec<Vec<f64>>,
+    /// Simulated from the estimate.
+    pub after: Vec<Vec<f64>>,
 }
 
 impl FitReport {
@@ -553,6 +570,12 @@ pub fn fit(spec: &FitSpec, progress: &(dyn Fn(usize, f64) + Sync)) -> Result<Fit
     };
     let (nrmse_before, nrmse_after) = (nrmse(&before), nrmse(&after));
     let (fitted, correlation, lag_rows, residuals) = uncertainty(&problem, &w);
+    let series = FitSeries {
+        t_s: rows.iter().map(|r| r.t_s).collect(),
+        measured: problem.measured.clone(),
+        before,
+        after,
+    };
     Ok(FitReport {
         scan: scan.clone(),
         channels: chans,
@@ -564,6 +587,7 @@ pub fn fit(spec: &FitSpec, progress: &(dyn Fn(usize, f64) + Sync)) -> Result<Fit
         termination: format!("{:?}", report.termination),
         lag_rows,
         residuals,
+        series,
     })
 }
 
