@@ -5,8 +5,8 @@
 //! the reference vehicle: mass +35 %, internal leakage −35 %, bulk modulus
 //! +25 %, pump servo −30 %, motor servo +30 %.
 //!
-//! `cargo run --release --example rig_log -- [FILE [SEED]]` (default
-//! `out/rig-log.csv`, seed 1).
+//! `cargo run --release --example rig_log -- [FILE [SEED [DURATION_S]]]`
+//! (default `out/rig-log.csv`, seed 1, 12 s).
 
 #[path = "../crates/hst-sim/tests/rig/mod.rs"]
 mod rig;
@@ -22,6 +22,14 @@ fn main() -> anyhow::Result<()> {
             .map_err(|_| anyhow::anyhow!("the seed `{s}` is not a whole number"))?,
         None => 1,
     };
+    let duration_s: f64 = match args.next() {
+        Some(s) => s
+            .parse()
+            .ok()
+            .filter(|d: &f64| d.is_finite() && *d > 0.0 && *d <= 1e5)
+            .ok_or_else(|| anyhow::anyhow!("the duration `{s}` is not a time in (0, 1e5] s"))?,
+        None => 12.0,
+    };
     let reference = Machine::reference();
     let machine = Machine {
         mass_kg: reference.mass_kg * 1.35,
@@ -35,6 +43,7 @@ fn main() -> anyhow::Result<()> {
         &machine,
         &Logging {
             seed,
+            duration_s,
             ..Logging::default()
         },
     );
@@ -43,8 +52,8 @@ fn main() -> anyhow::Result<()> {
     }
     std::fs::write(&path, &csv)?;
     println!(
-        "wrote {} ({} rows): vehicle_mass_kg {}, internal_leakage_m3_per_s_pa {:e}, \
-         bulk_modulus_bar {}, pump_time_constant_s {}, motor_time_constant_s {}",
+        "wrote {} ({} rows): vehicle_mass_kg {:.0}, internal_leakage_m3_per_s_pa {:.4e}, \
+         bulk_modulus_bar {:.0}, pump_time_constant_s {:.3}, motor_time_constant_s {:.3}",
         path.display(),
         csv.lines().count() - 1,
         machine.mass_kg,

@@ -157,6 +157,80 @@ fn a_fit_recovers_the_machine_within_its_intervals() {
 }
 
 #[test]
+fn a_fit_on_another_grid_with_the_angles_and_a_swinging_engine() {
+    // 2 ms rows with 40 % jitter, Δp and the speed logged, the engine's speed
+    // swinging by ±150 rpm and logged, the measured angles driving
+    let dir = tempfile::tempdir().unwrap();
+    let machine = different_machine();
+    let log = write_log(
+        dir.path(),
+        "rig.csv",
+        &machine,
+        &Logging {
+            interval_s: 2e-3,
+            jitter: 0.4,
+            dp_only: true,
+            encoder: false,
+            pump_speed_swing_rpm: 150.0,
+            seed: 3,
+            ..Logging::default()
+        },
+    );
+    let truth = [
+        ("plant.vehicle_mass_kg", machine.mass_kg),
+        (
+            "plant.internal_leakage_m3_per_s_pa",
+            machine.internal_leakage,
+        ),
+        ("plant.bulk_modulus_bar", machine.bulk_modulus_bar),
+    ];
+    let keys: Vec<&str> = truth.iter().map(|t| t.0).collect();
+    let report = fit(&fit_spec(&log, &keys.join(","), None), &|_, _| {}).unwrap();
+    assert_eq!(report.scan.drive, Drive::Angles);
+    for (p, (key, true_value)) in report.params.iter().zip(truth) {
+        let (lo, hi) = p.interval_95;
+        eprintln!(
+            "{key}: {:.5e} (true {true_value:.5e}) [{lo:.5e}, {hi:.5e}]",
+            p.value
+        );
+        assert!(
+            (p.value / true_value - 1.0).abs() < 0.10,
+            "{key}: {}",
+            p.value
+        );
+        assert!(
+            lo <= true_value && true_value <= hi,
+            "{key}: {true_value} outside [{lo}, {hi}]"
+        );
+    }
+}
+
+#[test]
+fn a_fit_does_not_depend_on_the_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = write_log(
+        dir.path(),
+        "rig.csv",
+        &different_machine(),
+        &Logging {
+            duration_s: 4.0,
+            ..Logging::default()
+        },
+    );
+    let spec = fit_spec(&log, "plant.vehicle_mass_kg,plant.bulk_modulus_bar", None);
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+    };
+    let one = pool(1).install(|| fit(&spec, &|_, _| {})).unwrap();
+    let two = pool(2).install(|| fit(&spec, &|_, _| {})).unwrap();
+    assert_eq!(one.params, two.params);
+    assert_eq!(one.simulations, two.simulations);
+}
+
+#[test]
 fn a_log_that_cannot_tell_a_parameter_says_so() {
     let dir = tempfile::tempdir().unwrap();
     let log = write_log(

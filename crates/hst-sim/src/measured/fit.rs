@@ -76,6 +76,11 @@ pub const MAX_CORRELATION: f64 = 0.95;
 /// Simulations the search may take, per parameter (MINPACK's patience).
 const PATIENCE: usize = 100;
 
+/// The first trust region, relative to the scaled start (MINPACK's
+/// `factor`, 100 by default): a log's plant is far from linear in its
+/// parameters, and a first step into divergence would only be shrunk back.
+const STEP_BOUND: f64 = 1.0;
+
 /// A parameter to fit: a numeric `[plant]` key and its bounds.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FitParam {
@@ -316,14 +321,19 @@ const STEP_LOG: f64 = 1e-4;
 const STEP_DP_BAR: f64 = 1e-2;
 const STEP_OMEGA_RAD_S: f64 = 1e-3;
 
+/// Where the search's coordinates z have the start (module docs: z − 1 in
+/// the formulas): MINPACK sizes its first trust region relative to ‖D z‖,
+/// which at z = 0 would be no step at all.
+const Z_ORIGIN: f64 = 1.0;
+
 impl Problem<'_> {
     /// w at z: θ within its bounds (module docs), the offsets as they are.
     fn w_of_z(&self, z: &[f64]) -> Vec<f64> {
         let n = self.params.len();
-        let mut w = z.to_vec();
-        for (wi, (p, &zi)) in w.iter_mut().zip(self.params.iter().zip(z)) {
+        let mut w: Vec<f64> = z.iter().map(|zi| zi - Z_ORIGIN).collect();
+        for (wi, p) in w.iter_mut().zip(self.params.iter()) {
             let (a, b) = (p.lower.ln(), p.upper.ln());
-            *wi = a + (b - a) * logistic(zi);
+            *wi = a + (b - a) * logistic(*wi);
         }
         debug_assert_eq!(w.len(), n + INITIAL_OFFSETS);
         w
@@ -337,7 +347,7 @@ impl Problem<'_> {
             let s = ((wi - a) / (b - a)).clamp(1e-12, 1.0 - 1e-12);
             *zi = (s / (1.0 - s)).ln();
         }
-        z
+        z.iter().map(|zi| zi + Z_ORIGIN).collect()
     }
 
     /// The simulated channels at w, channel-major; NaN where the simulation
@@ -474,7 +484,7 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Search<'_> {
         let w = self.problem.w_of_z(self.z.as_slice());
         let mut j = self.problem.jacobian_in_w(&w);
         for (col, (p, &z)) in self.problem.params.iter().zip(self.z.iter()).enumerate() {
-            let s = logistic(z);
+            let s = logistic(z - Z_ORIGIN);
             let du_dz = (p.upper.ln() - p.lower.ln()) * s * (1.0 - s);
             j.column_mut(col).scale_mut(du_dz);
         }
@@ -553,6 +563,7 @@ pub fn fit(spec: &FitSpec, progress: &(dyn Fn(usize, f64) + Sync)) -> Result<Fit
     };
     let (search, report) = LevenbergMarquardt::new()
         .with_patience(PATIENCE)
+        .with_stepbound(STEP_BOUND)
         .minimize(search);
     let w = problem.w_of_z(search.z.as_slice());
     let (after, _) = problem.simulate(&w);
@@ -584,11 +595,33 @@ pub fn fit(spec: &FitSpec, progress: &(dyn Fn(usize, f64) + Sync)) -> Result<Fit
         nrmse_before,
         nrmse_after,
         simulations: simulations.load(Ordering::Relaxed),
-        termination: format!("{:?}", report.termination),
+        termination: termination_words(&report.termination),
         lag_rows,
         residuals,
         series,
     })
+}
+
+/// How MINPACK's search ended, in words.
+fn termination_words(t: &levenberg_marquardt::TerminationReason) -> String {
+    use levenberg_marquardt::TerminationReason as T;
+    match t {
+        T::Converged { ftol, xtol } => format!(
+            "converged ({})",
+            match (ftol, xtol) {
+                (true, true) => "the cost and the parameters no longer change",
+                (true, false) => "the cost no longer changes",
+                _ => "the parameters no longer change",
+            }
+        ),
+        T::Orthogonal => "converged (the gradient vanishes)".into(),
+        T::ResidualsZero => "converged (the residuals are zero)".into(),
+        T::LostPatience => format!(
+            "stopped: {PATIENCE} simulations per parameter without converging (the \
+             estimate is the best found)"
+        ),
+        other => format!("stopped: {other:?}"),
+    }
 }
 
 /// The log's rows in the window, in memory (at most [`MAX_FIT_ROWS`]).

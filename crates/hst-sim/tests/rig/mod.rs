@@ -89,6 +89,9 @@ pub struct Logging {
     pub commands: bool,
     /// Log the angles `alpha_p`, `alpha_m`.
     pub angles: bool,
+    /// The engine's speed swings by this much (0.3 Hz sine), rpm; logged as
+    /// `pump_speed_rpm` when not 0.
+    pub pump_speed_swing_rpm: f64,
     pub seed: u64,
 }
 
@@ -105,6 +108,7 @@ impl Default for Logging {
             dp_only: false,
             commands: true,
             angles: true,
+            pump_speed_swing_rpm: 0.0,
             seed: 1,
         }
     }
@@ -181,7 +185,6 @@ type State = [f64; 3];
 struct Si {
     vp: f64,
     vm: f64,
-    wp: f64,
     c: f64,
     pc: f64,
     k_il: f64,
@@ -202,7 +205,6 @@ impl Si {
         Self {
             vp: m.pump_cc * 1e-6 / TAU,
             vm: m.motor_cc * 1e-6 / TAU,
-            wp: m.pump_rpm * TAU / 60.0,
             c: m.line_volume_l * 1e-3 / (m.bulk_modulus_bar * 1e5),
             pc: m.charge_bar * 1e5,
             k_il: m.internal_leakage,
@@ -220,8 +222,8 @@ impl Si {
         }
     }
 
-    /// eq. 11, 12, 15 with the angles given.
-    fn rate(&self, x: &State, ap: f64, am: f64) -> State {
+    /// eq. 11, 12, 15 with the angles and the pump speed given.
+    fn rate(&self, x: &State, ap: f64, am: f64, wp: f64) -> State {
         let (dp, w) = (x[0], x[1]);
         let pa = self.pc + dp.max(0.0);
         let pb = self.pc + (-dp).max(0.0);
@@ -230,7 +232,7 @@ impl Si {
             + self.fg * (w / (self.ig * self.eps)).tanh()
             + self.load;
         [
-            (2.0 * (self.vp * ap * self.wp - self.vm * am * w) - q_u) / self.c,
+            (2.0 * (self.vp * ap * wp - self.vm * am * w) - q_u) / self.c,
             (self.vm * dp * am - self.d * w - tau_u) / self.j,
             w,
         ]
@@ -257,6 +259,7 @@ pub fn log(machine: &Machine, logging: &Logging) -> (String, Vec<(f64, f64)>) {
         (logging.dp_only, "dp_bar"),
         (logging.encoder, "encoder_count"),
         (!logging.encoder, "omega_m_rad_s"),
+        (logging.pump_speed_swing_rpm != 0.0, "pump_speed_rpm"),
     ] {
         if on {
             csv.push(',');
@@ -302,6 +305,11 @@ pub fn log(machine: &Machine, logging: &Logging) -> (String, Vec<(f64, f64)>) {
         } else {
             write!(row, ",{:.6}", x[1]).unwrap();
         }
+        let swing = logging.pump_speed_swing_rpm;
+        let wp_rpm = |t: f64| machine.pump_rpm + swing * (TAU * 0.3 * t).sin();
+        if swing != 0.0 {
+            write!(row, ",{:.4}", wp_rpm(t)).unwrap();
+        }
         csv.push_str(&row);
         csv.push('\n');
         truth.push((x[0] * 1e-5, x[1]));
@@ -318,7 +326,7 @@ pub fn log(machine: &Machine, logging: &Logging) -> (String, Vec<(f64, f64)>) {
             let tau = k as f64 * h;
             let f = |tau: f64, x: &State| {
                 let (a, b) = angles(tau);
-                si.rate(x, a, b)
+                si.rate(x, a, b, wp_rpm(t + tau) * TAU / 60.0)
             };
             let add =
                 |x: &State, k: &State, s: f64| [x[0] + s * k[0], x[1] + s * k[1], x[2] + s * k[2]];
