@@ -3,8 +3,9 @@
 //!
 //! # Time scaling
 //!
-//! The re-timed reference is the plan p (a [`SpeedTrajectory`]) at the plan
-//! time σ(t), σ̇ = λ ∈ [λ_min, 1]:
+//! The re-timed reference is the plan p (a [`SpeedPlan`]: the segments of a
+//! [`SpeedTrajectory`](crate::trajectory::SpeedTrajectory), a smoothed
+//! measured cycle) at the plan time σ(t), σ̇ = λ ∈ [λ_min, 1]:
 //!
 //! ω_Md = p(σ),  ω̇_Md = p′λ,  ω̈_Md = p″λ² + p′λ̇,  ω⃛_Md = p‴λ³ + 3p″λλ̇ + p′λ̈
 //!
@@ -49,7 +50,14 @@
 //! λ* = max(λ_min, min(1, min over σ′ of [λ_max(σ′) + r_down · max(0, σ′ − σ − D)]))
 //!
 //! evaluated at [`LOOKAHEAD_POINTS`] + 1 plan times over the horizon
-//! σ′ − σ ∈ [0, D + 1/r_down] (beyond it the bracket exceeds 1). With τ̂_U,
+//! σ′ − σ ∈ [0, D + 1/r_down] (beyond it the bracket exceeds 1), unless the
+//! plan's box over the horizon ([`SpeedPlan::bounds`]: ω ∈ [ω_lo, ω_hi],
+//! ω̇ ∈ [ω̇_lo, ω̇_hi]) already shows λ_max = 1 throughout:
+//!
+//! J_V ω̇_hi + d_V ω_hi + τ̂_U ≤ L (if ω̇_hi > 0),  J_V |ω̇_lo| − d_V ω_lo − τ̂_U ≤ L (if ω̇_lo < 0),
+//! |Ṽ_M u_Md ω + q̂_U/2| ≤ (1 − m_q) Ṽ_P |ω_P| at ω_lo and ω_hi
+//!
+//! (then λ* = 1 without the look-ahead: the same answer, sooner). With τ̂_U,
 //! q̂_U and ω_P as they are now, λ is then at most λ_max when the plan
 //! arrives, to within what the lags have not yet settled (≈ 0.25 r_down τ
 //! after a ramp): the margins cover it and the estimates' changes.
@@ -63,18 +71,15 @@
 //! state) holds the command where it is.
 //!
 //! A feasible plan (λ* = 1 throughout) never leaves λ = 1: the references
-//! are then [`SpeedTrajectory::at`] bit for bit.
+//! are then [`SpeedPlan::at`] bit for bit.
 
 use crate::controller::ControllerConfig;
 use crate::math::clamp;
-use crate::trajectory::{SpeedReference, SpeedTrajectory};
+use crate::trajectory::{SpeedPlan, SpeedReference};
 use core::fmt;
 
 /// Plan times the look-ahead evaluates beyond the current one.
 pub const LOOKAHEAD_POINTS: usize = 16;
-
-/// The largest rate of the rest-to-rest polynomial, max p′(σ) = 35/16 at σ = ½.
-const PEAK_RATE: f64 = 35.0 / 16.0;
 
 /// The lags' delay D that the look-ahead allows for, in time constants τ.
 const LAG_DELAY_TAU: f64 = 3.0;
@@ -345,7 +350,12 @@ impl ReferenceGovernor {
     /// One sample at `t_s` (the samples `sample_time_s` apart): the plan
     /// re-timed. Total: the answer is finite for a finite plan and time,
     /// whatever the input.
-    pub fn step(&mut self, plan: &SpeedTrajectory, t_s: f64, input: &GovernorInput) -> Retimed {
+    pub fn step<P: SpeedPlan + ?Sized>(
+        &mut self,
+        plan: &P,
+        t_s: f64,
+        input: &GovernorInput,
+    ) -> Retimed {
         let known = input.tau_u_hat_nm.is_finite()
             && input.q_u_hat_m3_s.is_finite()
             && input.pump_speed_rad_s.is_finite();
@@ -454,7 +464,7 @@ impl ReferenceGovernor {
     }
 
     /// λ* at plan time `sigma` ([module docs](self)).
-    fn target(&self, plan: &SpeedTrajectory, sigma: f64, input: &GovernorInput) -> f64 {
+    fn target<P: SpeedPlan + ?Sized>(&self, plan: &P, sigma: f64, input: &GovernorInput) -> f64 {
         let c = &self.cfg;
         let lag = LAG_DELAY_TAU * c.smoothing_s;
         // the plan runs no faster than the fastest of command and lags
@@ -479,44 +489,38 @@ impl ReferenceGovernor {
         clamp(target, c.lambda_min, 1.0)
     }
 
-    /// Whether λ_max = 1 at every plan time in [`from`, `to`], by a bound
-    /// per segment that overlaps it: the peak acceleration of the
-    /// 7th-order move, 35/16 |Δω|/T, with the largest steady torque in the
-    /// direction of the move, and the largest flow, within the limits.
-    /// (Sufficient only; the look-ahead decides where it fails.)
-    fn clear(
+    /// Whether λ_max = 1 at every plan time in [`from`, `to`], by the
+    /// plan's box there ([module docs](self)): the largest acceleration
+    /// with the largest steady torque in its direction, and the flow at both
+    /// ends of the speed range, within the limits. (Sufficient only; the
+    /// look-ahead decides where it fails. A box that is not finite fails.)
+    fn clear<P: SpeedPlan + ?Sized>(
         &self,
-        plan: &SpeedTrajectory,
+        plan: &P,
         from: f64,
         to: f64,
         input: &GovernorInput,
         flow_limit: f64,
     ) -> bool {
-        let mut level = plan.initial_omega_rad_s;
-        for s in plan.segments {
-            let delta = s.omega_rad_s - level;
-            let (lo, hi) = (level.min(s.omega_rad_s), level.max(s.omega_rad_s));
-            level = s.omega_rad_s;
-            if s.to_s <= from || s.from_s >= to || delta == 0.0 {
-                continue;
-            }
-            let accelerating =
-                self.inertia_kg_m2 * PEAK_RATE * libm::fabs(delta) / (s.to_s - s.from_s);
-            let steady = if delta > 0.0 {
-                self.damping_nm_s_per_rad * hi + self.tau_filtered_nm
-            } else {
-                -(self.damping_nm_s_per_rad * lo + self.tau_filtered_nm)
-            };
-            let flow =
-                |w: f64| libm::fabs(self.motor_flow_m3_per_rad * w + 0.5 * input.q_u_hat_m3_s);
-            if !(accelerating + steady <= self.torque_limit_nm
-                && flow(lo) <= flow_limit
-                && flow(hi) <= flow_limit)
-            {
-                return false;
-            }
+        let b = plan.bounds(from, to);
+        if b.omega_dot_min_rad_s2 == 0.0 && b.omega_dot_max_rad_s2 == 0.0 {
+            return true;
         }
-        true
+        let (j, d, limit) = (
+            self.inertia_kg_m2,
+            self.damping_nm_s_per_rad,
+            self.torque_limit_nm,
+        );
+        let speeding_up = b.omega_dot_max_rad_s2 <= 0.0
+            || j * b.omega_dot_max_rad_s2 + (d * b.omega_max_rad_s + self.tau_filtered_nm) <= limit;
+        let slowing_down = b.omega_dot_min_rad_s2 >= 0.0
+            || j * -b.omega_dot_min_rad_s2 - (d * b.omega_min_rad_s + self.tau_filtered_nm)
+                <= limit;
+        let flow = |w: f64| libm::fabs(self.motor_flow_m3_per_rad * w + 0.5 * input.q_u_hat_m3_s);
+        speeding_up
+            && slowing_down
+            && flow(b.omega_min_rad_s) <= flow_limit
+            && flow(b.omega_max_rad_s) <= flow_limit
     }
 
     /// λ_max at a point of the plan: the pressure limit, then the flow's.

@@ -5,6 +5,11 @@
 //! `from_s` and `to_s` along ω(σ) = ω₀ + Δω (35σ⁴ − 84σ⁵ + 70σ⁶ − 20σ⁷),
 //! σ = (t − t₀)/T: velocity, acceleration *and jerk* of ω are zero at both
 //! ends, so the pressure reference, which needs ω⃛_Md (eq. 45), is continuous.
+//!
+//! Whatever the controller tracks and the reference governor re-times is a
+//! [`SpeedPlan`]: ω_Md with its three derivatives at any time, and a box
+//! that holds it over a stretch. [`SpeedTrajectory`] is one; hst-sim's
+//! smoothed measured cycle is another.
 
 /// One rest-to-rest move of the speed reference.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -29,6 +34,57 @@ pub struct SpeedReference {
     /// ω⃛_Md, rad/s⁴.
     pub omega_dddot: f64,
 }
+
+/// A plan of the desired motor speed ω_Md that can be evaluated at any
+/// time: what the controller tracks, and what the reference governor
+/// ([`crate::governor`]) re-times, evaluating it at plan times σ ≤ t and
+/// ahead of σ in any order.
+pub trait SpeedPlan {
+    /// ω_Md and its first three time derivatives at `t_s`, each the exact
+    /// derivative of the one above, ω⃛_Md continuous; finite for a finite
+    /// `t_s`.
+    fn at(&self, t_s: f64) -> SpeedReference;
+
+    /// A box that holds (ω_Md, ω̇_Md) at every time of [`from_s`, `to_s`]
+    /// (`from_s` ≤ `to_s`), at most as costly as a few [`Self::at`]: the
+    /// governor's test that a stretch of the plan needs no re-timing.
+    /// [`PlanBounds::UNKNOWN`] is always a correct answer (the governor then
+    /// looks ahead point by point).
+    fn bounds(&self, from_s: f64, to_s: f64) -> PlanBounds;
+}
+
+/// Where a plan stays over a stretch of time: ω_Md ∈ [`omega_min_rad_s`,
+/// `omega_max_rad_s`] and ω̇_Md ∈ [`omega_dot_min_rad_s2`,
+/// `omega_dot_max_rad_s2`].
+///
+/// [`omega_min_rad_s`]: Self::omega_min_rad_s
+/// [`omega_max_rad_s`]: Self::omega_max_rad_s
+/// [`omega_dot_min_rad_s2`]: Self::omega_dot_min_rad_s2
+/// [`omega_dot_max_rad_s2`]: Self::omega_dot_max_rad_s2
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanBounds {
+    /// The lowest ω_Md, rad/s.
+    pub omega_min_rad_s: f64,
+    /// The highest ω_Md, rad/s.
+    pub omega_max_rad_s: f64,
+    /// The lowest ω̇_Md, rad/s².
+    pub omega_dot_min_rad_s2: f64,
+    /// The highest ω̇_Md, rad/s².
+    pub omega_dot_max_rad_s2: f64,
+}
+
+impl PlanBounds {
+    /// No bound at all: every value is possible.
+    pub const UNKNOWN: PlanBounds = PlanBounds {
+        omega_min_rad_s: f64::NEG_INFINITY,
+        omega_max_rad_s: f64::INFINITY,
+        omega_dot_min_rad_s2: f64::NEG_INFINITY,
+        omega_dot_max_rad_s2: f64::INFINITY,
+    };
+}
+
+/// The largest rate of the rest-to-rest polynomial, max p′(σ) = 35/16 at σ = ½.
+const PEAK_RATE: f64 = 35.0 / 16.0;
 
 /// The normalised rest-to-rest polynomial p(σ) = 35σ⁴ − 84σ⁵ + 70σ⁶ − 20σ⁷ and
 /// its first three derivatives with respect to σ, for σ ∈ [0, 1].
@@ -143,6 +199,54 @@ impl<'a> SpeedTrajectory<'a> {
             omega_rad_s: level,
             ..SpeedReference::default()
         }
+    }
+}
+
+impl SpeedPlan for SpeedTrajectory<'_> {
+    /// [`SpeedTrajectory::at`].
+    fn at(&self, t_s: f64) -> SpeedReference {
+        SpeedTrajectory::at(self, t_s)
+    }
+
+    /// The hull of the segments that overlap [`from_s`, `to_s`], each moving
+    /// between its two levels at a rate of at most its peak 35/16 |Δω|/T
+    /// (of the sign of its move); the level held there if none does.
+    fn bounds(&self, from_s: f64, to_s: f64) -> PlanBounds {
+        let mut level = self.initial_omega_rad_s;
+        let mut hull: Option<PlanBounds> = None;
+        for s in self.segments {
+            if s.from_s >= to_s {
+                break;
+            }
+            let start = level;
+            level = s.omega_rad_s;
+            if s.to_s <= from_s {
+                continue;
+            }
+            let rate = PEAK_RATE * (level - start) / (s.to_s - s.from_s);
+            let (lo, hi) = (start.min(level), start.max(level));
+            let (slow, fast) = (rate.min(0.0), rate.max(0.0));
+            hull = Some(match hull {
+                None => PlanBounds {
+                    omega_min_rad_s: lo,
+                    omega_max_rad_s: hi,
+                    omega_dot_min_rad_s2: slow,
+                    omega_dot_max_rad_s2: fast,
+                },
+                Some(b) => PlanBounds {
+                    omega_min_rad_s: b.omega_min_rad_s.min(lo),
+                    omega_max_rad_s: b.omega_max_rad_s.max(hi),
+                    omega_dot_min_rad_s2: b.omega_dot_min_rad_s2.min(slow),
+                    omega_dot_max_rad_s2: b.omega_dot_max_rad_s2.max(fast),
+                },
+            });
+        }
+        hull.unwrap_or(PlanBounds {
+            omega_min_rad_s: level,
+            omega_max_rad_s: level,
+            omega_dot_min_rad_s2: 0.0,
+            omega_dot_max_rad_s2: 0.0,
+        })
     }
 }
 
@@ -322,6 +426,55 @@ mod tests {
             35.0 / 16.0 * 120.0 / 5.0,
             epsilon = 1e-9
         );
+    }
+
+    #[test]
+    fn the_bounds_hold_the_plan_over_any_stretch() {
+        let segs = [
+            Segment {
+                from_s: 0.5,
+                to_s: 5.5,
+                omega_rad_s: 120.0,
+            },
+            Segment {
+                from_s: 6.5,
+                to_s: 9.5,
+                omega_rad_s: 40.0,
+            },
+        ];
+        let traj = SpeedTrajectory::new(10.0, &segs).unwrap();
+        let stretches = [
+            (0.0, 0.4),
+            (0.0, 2.0),
+            (3.0, 7.0),
+            (5.6, 6.4),
+            (9.0, 12.0),
+            (10.0, 11.0),
+        ];
+        for (from, to) in stretches {
+            let b = SpeedPlan::bounds(&traj, from, to);
+            for i in 0..=2000 {
+                let r = traj.at(from + (to - from) * f64::from(i) / 2000.0);
+                assert!(
+                    r.omega_rad_s >= b.omega_min_rad_s
+                        && r.omega_rad_s <= b.omega_max_rad_s
+                        && r.omega_dot >= b.omega_dot_min_rad_s2 - 1e-12
+                        && r.omega_dot <= b.omega_dot_max_rad_s2 + 1e-12,
+                    "[{from}, {to}]: {r:?} outside {b:?}"
+                );
+            }
+        }
+        // a hold is a point at rest; a move has the peak rate of its segment
+        let rest = SpeedPlan::bounds(&traj, 5.6, 6.4);
+        assert_eq!((rest.omega_min_rad_s, rest.omega_max_rad_s), (120.0, 120.0));
+        assert_eq!(
+            (rest.omega_dot_min_rad_s2, rest.omega_dot_max_rad_s2),
+            (0.0, 0.0)
+        );
+        let both = SpeedPlan::bounds(&traj, 3.0, 7.0);
+        assert_eq!((both.omega_min_rad_s, both.omega_max_rad_s), (10.0, 120.0));
+        assert_relative_eq!(both.omega_dot_max_rad_s2, 35.0 / 16.0 * 110.0 / 5.0);
+        assert_relative_eq!(both.omega_dot_min_rad_s2, -35.0 / 16.0 * 80.0 / 3.0);
     }
 
     #[test]
