@@ -11,6 +11,7 @@
 
 pub mod atomic;
 pub mod compare;
+pub mod cycle;
 pub mod input;
 pub mod metrics;
 pub mod runner;

@@ -61,6 +61,35 @@ impl fmt::Display for SeriesError {
 
 impl std::error::Error for SeriesError {}
 
+/// The most rows a caller takes from a series file it holds in memory (an
+/// input table, a smoothed cycle), and the setting that says so, for the
+/// error: the reader itself streams any length.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RowLimit<'a> {
+    /// The most rows (or values made of them).
+    pub max: u64,
+    /// The setting that gives it, as the user names it (`limits.max_samples`).
+    pub setting: &'a str,
+}
+
+impl RowLimit<'_> {
+    /// Ok while `count` ≤ [`Self::max`]; else the error of `reader`'s file:
+    /// more `what` than the limit, named by its setting.
+    pub fn check(&self, reader: &SeriesReader, count: u64, what: &str) -> Result<(), SeriesError> {
+        if count <= self.max {
+            return Ok(());
+        }
+        Err(reader.error(
+            None,
+            None,
+            format!(
+                "more than {} {what}, the limit of {} (raise it for a longer file)",
+                self.max, self.setting
+            ),
+        ))
+    }
+}
+
 /// A reader that refuses a line longer than [`MAX_LINE_BYTES`], so that the
 /// CSV parser never buffers more than that for one record.
 struct LineLimited<R> {
