@@ -149,6 +149,87 @@ fn bad_input_exits_with_status_2_and_says_why() {
     assert!(!Path::new("/nonexistent").exists());
 }
 
+/// `hst args` run in the folder `cwd`, which must succeed; its stdout.
+fn hst_in(cwd: &Path, args: &[&str]) -> String {
+    let o = Command::new(env!("CARGO_BIN_EXE_hst"))
+        .current_dir(cwd)
+        .args(args)
+        .output()
+        .expect("hst runs");
+    assert!(o.status.success(), "hst {}: {}", args.join(" "), stderr(&o));
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+#[test]
+fn the_example_cycle_runs_from_its_scenario_file_or_an_override_and_reruns_anywhere() {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let out = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    // the cycle beside the scenario file that names it, run from elsewhere
+    let file = repo.join("examples/cycles/loader-cycle.toml");
+    let stdout = hst_in(
+        dir.path(),
+        &["run", file.to_str().unwrap(), "--out", &out("file")],
+    );
+    assert!(
+        stdout.contains("scenario loader-cycle") && stdout.contains("in 40001 samples"),
+        "{stdout}"
+    );
+    let trace = |name: &str| std::fs::read(dir.path().join(name).join("trace.csv")).unwrap();
+    // an override is relative to the current folder
+    hst_in(
+        repo,
+        &[
+            "run",
+            "paper",
+            "--set",
+            "reference.csv=examples/cycles/loader-cycle.csv",
+            "--set",
+            "reference.segments=[]",
+            "--set",
+            "duration_s=40.0",
+            "--out",
+            &out("set"),
+        ],
+    );
+    assert_eq!(trace("file"), trace("set"));
+    // the scenario.toml it wrote names the cycle absolute: moved, it reruns
+    let moved = dir.path().join("moved.toml");
+    std::fs::copy(dir.path().join("file/scenario.toml"), &moved).unwrap();
+    let written = std::fs::read_to_string(&moved).unwrap();
+    let csv = repo.join("examples/cycles/loader-cycle.csv");
+    assert!(
+        written.contains(&format!(
+            "csv = \"{}\"\ncsv_smoothing_s = 0.1\n",
+            csv.display()
+        )),
+        "{written}"
+    );
+    hst_in(
+        Path::new("/"),
+        &["run", moved.to_str().unwrap(), "--out", &out("again")],
+    );
+    assert_eq!(trace("file"), trace("again"));
+    // a bad cycle is bad input, named by key, file, line and column
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(&bad, "t_s,omega_ref_rad_s\n0,0\n0.1,fast\n").unwrap();
+    let set = format!("reference.csv={}", bad.display());
+    assert_input_error(
+        &[
+            "run",
+            "paper",
+            "--set",
+            &set,
+            "--set",
+            "reference.segments=[]",
+        ],
+        &format!(
+            "paper: `reference.csv`: {}, line 3, column `omega_ref_rad_s`: `fast` is not a number",
+            bad.display()
+        ),
+    );
+}
+
 #[test]
 fn a_diverging_run_exits_with_status_1_naming_time_and_state() {
     let dir = tempfile::tempdir().unwrap();

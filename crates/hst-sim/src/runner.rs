@@ -6,12 +6,17 @@
 //! the commands held (zero-order hold): the actuators in closed form
 //! ([`ActuatorPath`]), Δp, ω_M and θ_M by RK4 or DP5, restarted every sample.
 //!
-//! With `reference.retime` the controller tracks the plan through the
-//! reference governor ([`ReferenceGovernor`]), which takes what the ECU
-//! has at the sample: the time, the previous step's τ̂_U and q̂_U, and the
-//! measured pump speed.
+//! The plan is a [`SpeedPlan`]: the scenario's segments, or its measured
+//! cycle smoothed (`reference.csv`, [`crate::cycle`]). With
+//! `reference.retime` the controller tracks the plan through the reference
+//! governor ([`ReferenceGovernor`]), which takes what the ECU has at the
+//! sample: the time, the previous step's τ̂_U and q̂_U, and the measured
+//! pump speed. Open loop applies the scenario's input tables (inline or
+//! `controller.inputs_csv`, [`table_value`]).
 
-use crate::scenario::{ControllerKind, EngineModel, IntegratorMethod, Scenario};
+use crate::scenario::{
+    ControllerKind, EngineModel, InputTable, IntegratorMethod, NotLoaded, Scenario,
+};
 use crate::sensors::{FaultInjector, Sensors, TrueOutputs};
 use crate::trace::TraceRow;
 use crate::truth::{
@@ -24,7 +29,7 @@ use hst_core::engine::EngineParams;
 use hst_core::governor::{GovernorError, GovernorInput, ReferenceGovernor};
 use hst_core::integrate::{Dopri5, IntegrateError, Rk4};
 use hst_core::model::{self, line_pressures};
-use hst_core::trajectory::{pressure_reference, SpeedTrajectory};
+use hst_core::trajectory::{pressure_reference, SpeedPlan, SpeedTrajectory};
 
 /// Why a run stopped.
 #[derive(Debug, thiserror::Error)]
@@ -35,6 +40,9 @@ pub enum RunError {
     /// The reference governor's settings were rejected by the core.
     #[error("reference governor: {0}")]
     Governor(GovernorError),
+    /// A file the scenario names was not read as it now stands.
+    #[error(transparent)]
+    NotLoaded(NotLoaded),
     /// The simulation left the physically meaningful region.
     #[error("simulation diverged at t = {t_s:.4} s: {reason} (Δp = {dp_bar:.3} bar, ω_M = {omega_rad_s:.4} rad/s, α̃_P = {alpha_p:.4}, α̃_M = {alpha_m:.4})")]
     Diverged {
@@ -85,13 +93,29 @@ pub fn table_value(table: &[[f64; 2]], t: f64) -> f64 {
 /// to `limits.max_plant_evaluations` here, as they go: beyond it the run
 /// stops with [`RunError::Diverged`], naming the time and the state.
 pub fn run_with<F: FnMut(&TraceRow)>(scenario: &Scenario, sink: F) -> Result<RunStats, RunError> {
+    let segments = scenario.reference.core_segments();
+    let trajectory = SpeedTrajectory {
+        initial_omega_rad_s: scenario.reference.initial_omega_rad_s,
+        segments: &segments,
+    };
+    let plan: &dyn SpeedPlan = match scenario.reference.cycle().map_err(RunError::NotLoaded)? {
+        Some(cycle) => cycle,
+        None => &trajectory,
+    };
+    let inputs = Inputs {
+        plan,
+        tables: scenario
+            .controller
+            .input_tables()
+            .map_err(RunError::NotLoaded)?,
+    };
     let truth_v = scenario.truth_params();
     let engine = match scenario.engine.model {
         EngineModel::Constant => None,
         EngineModel::Governed => Some(scenario.engine.to_engine_params()),
     };
     let init = &scenario.initial;
-    let dp0 = initial_dp(scenario);
+    let dp0 = initial_dp(scenario, plan);
     let it = &scenario.integrator;
     let (tol_p, tol_w) = (it.abs_tol_dp_bar * 1e5, it.abs_tol_omega_rad_s);
     match truth_v.model {
@@ -108,6 +132,7 @@ pub fn run_with<F: FnMut(&TraceRow)>(scenario: &Scenario, sink: F) -> Result<Run
             );
             simulate(
                 scenario,
+                &inputs,
                 &truth,
                 [dp0, init.omega_rad_s, 0.0, wp0],
                 [tol_p, tol_w, tol_w, tol_w],
@@ -125,6 +150,7 @@ pub fn run_with<F: FnMut(&TraceRow)>(scenario: &Scenario, sink: F) -> Result<Run
             let truth = TwoLine { params, engine };
             simulate(
                 scenario,
+                &inputs,
                 &truth,
                 [pa, pb, init.omega_rad_s, 0.0, wp0],
                 [tol_p, tol_p, tol_w, tol_w, tol_w],
@@ -136,28 +162,29 @@ pub fn run_with<F: FnMut(&TraceRow)>(scenario: &Scenario, sink: F) -> Result<Run
 
 /// Δp at t = 0: the pressure reference's first value (eq. 43 with the
 /// observer's initial estimate, the nominal τ_U), or `initial.dp_bar`.
-fn initial_dp(scenario: &Scenario) -> f64 {
+fn initial_dp(scenario: &Scenario, plan: &dyn SpeedPlan) -> f64 {
     let init = &scenario.initial;
     if !init.dp_from_reference {
         return init.dp_bar * 1e5;
     }
     let nominal = scenario.plant.to_drive_params();
     let cfg = scenario.controller_config();
-    let segments = scenario.reference.core_segments();
-    let trajectory = SpeedTrajectory {
-        initial_omega_rad_s: scenario.reference.initial_omega_rad_s,
-        segments: &segments,
-    };
     pressure_reference(
         nominal.inertia_kg_m2,
         nominal.damping_nm_s_per_rad,
         nominal.motor_displacement_m3_per_rad,
         cfg.u_md,
         model::disturbance_torque(&nominal, init.omega_rad_s),
-        &trajectory.at(0.0),
+        &plan.at(0.0),
         cfg.dp_ref_max_pa,
     )
     .dp_pa
+}
+
+/// What a run follows: the plan, and the open-loop tables (u_P, u_M).
+struct Inputs<'a> {
+    plan: &'a dyn SpeedPlan,
+    tables: (&'a InputTable, &'a InputTable),
 }
 
 /// ω_P at t = 0: the constant pump speed, or the governed engine's steady
@@ -172,6 +199,7 @@ fn initial_pump_speed(
 
 fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
     scenario: &Scenario,
+    inputs: &Inputs,
     truth: &T,
     x0: [f64; N],
     abs_tol: [f64; N],
@@ -191,11 +219,7 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
         .map_err(RunError::Governor)?;
     // the previous step's estimates (none before the first)
     let mut estimates = (f64::NAN, f64::NAN);
-    let segments = scenario.reference.core_segments();
-    let trajectory = SpeedTrajectory {
-        initial_omega_rad_s: scenario.reference.initial_omega_rad_s,
-        segments: &segments,
-    };
+    let (plan, (u_p_table, u_m_table)) = (inputs.plan, inputs.tables);
     let mut sensors = Sensors::new(&scenario.sensors);
     let mut faults = FaultInjector::new(&scenario.fault);
     let decays = stage_decays(
@@ -247,11 +271,11 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
                 pump_speed_rad_s: y.pump_speed_rad_s,
             }),
         );
-        let plan = trajectory.at(t);
+        let planned = plan.at(t);
         let (reference, delay_s) = match governor.as_mut() {
             Some(g) => {
                 let r = g.step(
-                    &trajectory,
+                    plan,
                     t,
                     &GovernorInput {
                         tau_u_hat_nm: estimates.1,
@@ -261,15 +285,12 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
                 );
                 (r.reference, r.delay_s)
             }
-            None => (plan, 0.0),
+            None => (planned, 0.0),
         };
         let out = controller.step(&meas, &reference);
         estimates = (out.disturbance.q_u_m3_s, out.disturbance.tau_u_nm);
         let (u_p, u_m) = if open_loop {
-            (
-                table_value(&scenario.controller.u_p, t),
-                table_value(&scenario.controller.u_m, t),
-            )
+            (table_value(u_p_table, t), table_value(u_m_table, t))
         } else {
             (out.u_p, out.u_m)
         };
@@ -298,7 +319,7 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
             omega_ref_dot_rad_s2: reference.omega_dot,
             omega_ref_ddot_rad_s3: reference.omega_ddot,
             omega_ref_dddot_rad_s4: reference.omega_dddot,
-            omega_plan_rad_s: plan.omega_rad_s,
+            omega_plan_rad_s: planned.omega_rad_s,
             reference_delay_s: delay_s,
             omega_rad_s: y.omega_m_rad_s,
             omega_meas_rad_s: out.omega_hat_rad_s,

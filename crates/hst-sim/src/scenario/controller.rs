@@ -1,5 +1,5 @@
 //! The `[controller]` section: the kind, the sample time, the open-loop
-//! tables, and the settings of every law and of the shared front end
+//! tables (inline, or a CSV file: `inputs_csv`, read in `files.rs`), and the settings of every law and of the shared front end
 //! (observer, speed estimator, pressure reference, supervision), in
 //! data-sheet units. The rules of the gains and settings are the core's
 //! ([`hst_core::controller::ControllerConfig::validate`], translated to these
@@ -7,6 +7,7 @@
 //! scenario knows.
 
 use super::error::Check;
+use super::files::{InputTables, Loaded};
 use super::ScenarioError;
 use serde::{Deserialize, Serialize};
 
@@ -83,6 +84,10 @@ pub struct Controller {
     pub u_p: Vec<[f64; 2]>,
     /// Open loop: u_M over time as `[[t_s, value], ...]`.
     pub u_m: Vec<[f64; 2]>,
+    /// Open loop: both tables from a CSV file instead (columns `t_s`,
+    /// `u_p`, `u_m`; [`InputTables`]), its path as `reference.csv`'s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inputs_csv: Option<String>,
     /// Sliding-mode gains (smc-observer, smc, inverse-dynamics, super-twisting).
     pub smc: SmcGains,
     /// Super-twisting gains.
@@ -99,6 +104,9 @@ pub struct Controller {
     pub pressure_reference: PressureReferenceSettings,
     /// Plausibility checks and the safe reaction.
     pub supervision: SupervisionSettings,
+    /// The tables of `inputs_csv` as read when the scenario was built.
+    #[serde(skip)]
+    pub(super) inputs: Option<Loaded<InputTables>>,
 }
 
 impl Default for Controller {
@@ -109,6 +117,7 @@ impl Default for Controller {
             estimator: EstimatorKind::Kalman,
             u_p: Vec::new(),
             u_m: Vec::new(),
+            inputs_csv: None,
             smc: SmcGains::default(),
             super_twisting: SuperTwistingGains::default(),
             pi: PiGains::default(),
@@ -117,16 +126,43 @@ impl Default for Controller {
             kalman: KalmanSettings::default(),
             pressure_reference: PressureReferenceSettings::default(),
             supervision: SupervisionSettings::default(),
+            inputs: None,
         }
     }
 }
 
 impl Controller {
-    /// The open-loop tables (present, times increasing, finite) for
-    /// `open-loop` and absent otherwise, and the largest plausible motor
-    /// speed > 0 (the core sees only the encoder step it gives).
+    /// The open-loop tables (present, times increasing, finite; or
+    /// `inputs_csv` instead, never both) for `open-loop` and absent
+    /// otherwise, and the largest plausible motor speed > 0 (the core sees
+    /// only the encoder step it gives).
     pub(super) fn validate(&self, at: &Check) -> Result<(), ScenarioError> {
+        if let Some(csv) = &self.inputs_csv {
+            if self.kind != ControllerKind::OpenLoop {
+                return Err(at.invalid(
+                    "controller.inputs_csv",
+                    &format!("\"{csv}\""),
+                    "input tables belong to kind = \"open-loop\"",
+                ));
+            }
+            if csv.is_empty() {
+                return Err(at.invalid("controller.inputs_csv", &"\"\"", "must name a CSV file"));
+            }
+            for (key, table) in [("controller.u_p", &self.u_p), ("controller.u_m", &self.u_m)] {
+                if !table.is_empty() {
+                    return Err(at.invalid(
+                        key,
+                        &"[...]",
+                        "controller.inputs_csv gives the input tables: give them inline \
+                         (controller.u_p, controller.u_m) or in controller.inputs_csv, not both",
+                    ));
+                }
+            }
+        }
         for (key, table) in [("controller.u_p", &self.u_p), ("controller.u_m", &self.u_m)] {
+            if self.inputs_csv.is_some() {
+                break;
+            }
             if self.kind != ControllerKind::OpenLoop {
                 if !table.is_empty() {
                     return Err(at.invalid(
@@ -141,7 +177,7 @@ impl Controller {
                 return Err(at.invalid(
                     key,
                     &"[]",
-                    "open-loop needs at least one [t_s, value] point",
+                    "open-loop needs at least one [t_s, value] point (or controller.inputs_csv)",
                 ));
             }
             for (i, w) in table.windows(2).enumerate() {

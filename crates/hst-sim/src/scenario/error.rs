@@ -2,6 +2,7 @@
 //! builds the errors of a value that breaks a rule.
 
 use crate::input::{printable, TomlError};
+use crate::timeseries::SeriesError;
 use hst_core::controller::Requirement;
 use std::fmt::Display;
 
@@ -60,6 +61,18 @@ pub enum ScenarioError {
         path: String,
         /// Why.
         reason: String,
+    },
+    /// A series file the scenario names (`reference.csv`,
+    /// `controller.inputs_csv`) cannot be read or is not a valid series:
+    /// the key, then the file, line, column and why.
+    #[error("{}: `{key}`: {}", printable(.source_name), printable(&.error.to_string()))]
+    Series {
+        /// File or scenario name.
+        source_name: String,
+        /// Dotted key that names the file.
+        key: String,
+        /// What is wrong with the file.
+        error: Box<SeriesError>,
     },
     /// An `include` cannot be resolved.
     #[error("{}: include `{}`: {}", printable(.source_name), printable(.include), printable(.reason))]

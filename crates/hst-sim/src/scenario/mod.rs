@@ -14,7 +14,8 @@
 //! `controller.rs`; `reference.rs`; `simulation.rs`: `[integrator]`,
 //! `[initial]`, `[metrics]`; `limits.rs`: `[limits]`, the size of a run),
 //! the errors (`error.rs`), where the TOML comes from and how it is layered
-//! (`source.rs`), the format and the migration of files of earlier
+//! (`source.rs`), the files it names, read once when it is built
+//! (`files.rs`: a measured cycle, open-loop inputs), the format and the migration of files of earlier
 //! releases (`format.rs`), the embedded tables (`builtin.rs`), the conversion to the
 //! core's types and back (`conversion.rs`), and the validation of the whole
 //! (`validate.rs`).
@@ -23,6 +24,7 @@ mod builtin;
 mod controller;
 mod conversion;
 mod error;
+mod files;
 mod format;
 mod limits;
 mod plant;
@@ -39,10 +41,11 @@ pub use controller::{
     SuperTwistingGains, SupervisionSettings, SwitchingKind, TorqueFilterKind,
 };
 pub use error::ScenarioError;
+pub use files::{InputTable, InputTables, NotLoaded};
 pub use format::{defaults_of_format, FORMAT};
 pub use limits::Limits;
 pub use plant::{Disturbance, Engine, EngineModel, TruthSettings};
-pub use reference::{Reference, SegmentConfig};
+pub use reference::{Reference, SegmentConfig, DEFAULT_CSV_SMOOTHING_S};
 pub use sensors::{Fault, FaultKind, SensorName, Sensors};
 pub use simulation::{Initial, Integrator, IntegratorMethod, MetricsSettings, MAX_SUBSTEPS};
 pub use source::ScenarioSource;

@@ -85,7 +85,9 @@ pub struct Initial {
     pub alpha_p: f64,
     /// α̃_M at t = 0.
     pub alpha_m: f64,
-    /// ω_M at t = 0, rad/s.
+    /// ω_M at t = 0, rad/s: the plant's, independent of the reference (a
+    /// measured cycle that does not start at rest starts ω_Md at its
+    /// smoothed value at 0, which this may or may not match).
     pub omega_rad_s: f64,
     /// Start Δp at the pressure reference's first value (the paper) instead of `dp_bar`.
     pub dp_from_reference: bool,

@@ -2,7 +2,7 @@
 //! or file, `base = "..."` (a built-in) and `include = [...]` (files, or the
 //! shipped `"gains:<kind>"`) resolved into one table, further layers on top
 //! ([`ScenarioSource::with_tuned_gains`]), then `key=value` overrides; the
-//! result deserialised and validated ([`ScenarioSource::build`]).
+//! result deserialised, validated and its files read ([`ScenarioSource::build`]).
 //!
 //! Files are read through [`crate::input`]: regular files only, of at most
 //! [`MAX_FILE_BYTES`](crate::input::MAX_FILE_BYTES), never echoed when they
@@ -10,9 +10,12 @@
 //! that names it, or absolute; it may leave that folder (`../shared.toml`,
 //! gains kept for several projects). One scenario is made of at most
 //! [`MAX_SCENARIO_LAYERS`] layers (itself, every `base` and `include`,
-//! nested, in all), nested at most [`MAX_INCLUDE_DEPTH`] deep.
+//! nested, in all), nested at most [`MAX_INCLUDE_DEPTH`] deep. The CSV
+//! files a layer names (`reference.csv`, `controller.inputs_csv`) are
+//! relative to its folder too (`files.rs`).
 
 use super::builtin::{builtin, tuned_gains, TUNED_GAINS};
+use super::files::resolve_file_keys;
 use super::{ControllerKind, Scenario, ScenarioError};
 use crate::input::{read_text, toml_message, TomlError, MAX_INCLUDE_DEPTH, MAX_SCENARIO_LAYERS};
 use std::path::{Path, PathBuf};
@@ -91,6 +94,9 @@ fn resolve(
             "base/include",
             &format!("nested more than {MAX_INCLUDE_DEPTH} deep (a cycle?)"),
         ));
+    }
+    if let Some(dir) = dir {
+        resolve_file_keys(&mut table, dir);
     }
     let mut resolved = toml::Table::new();
     if let Some(base) = table.remove("base") {
@@ -245,20 +251,22 @@ impl ScenarioSource {
     }
 
     /// Applies the overrides (`key=value`: a dotted key, the value parsed as
-    /// TOML, a bare word as a string), deserialises and validates.
+    /// TOML, a bare word as a string), deserialises, validates, and reads
+    /// the files the scenario names ([`Scenario::load_files`]).
     pub fn build(&self, overrides: &[String]) -> Result<Scenario, ScenarioError> {
         let mut table = self.table.clone();
         for o in overrides {
             apply_override(&mut table, o)?;
         }
         let source_name = &self.name;
-        let scenario: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table))
+        let mut scenario: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table))
             .map_err(|e| ScenarioError::Schema {
                 source_name: source_name.to_string(),
                 key: e.path().to_string(),
                 message: toml_message(e.inner()),
             })?;
         scenario.validate(source_name)?;
+        scenario.load_files(source_name)?;
         Ok(scenario)
     }
 }
