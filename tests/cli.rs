@@ -197,7 +197,7 @@ fn the_example_cycle_runs_from_its_scenario_file_or_an_override_and_reruns_anywh
     let moved = dir.path().join("moved.toml");
     std::fs::copy(dir.path().join("file/scenario.toml"), &moved).unwrap();
     let written = std::fs::read_to_string(&moved).unwrap();
-    let csv = repo.join("examples/cycles/loader-cycle.csv");
+    let csv = std::fs::canonicalize(repo.join("examples/cycles/loader-cycle.csv")).unwrap();
     assert!(
         written.contains(&format!(
             "csv = \"{}\"\ncsv_smoothing_s = 0.1\n",

@@ -280,7 +280,7 @@ fn relative_paths_are_relative_to_the_file_that_names_them_and_stored_absolute()
         .and_then(|s| s.build(&[]))
         .unwrap();
     let absolute = |p: PathBuf| {
-        std::path::absolute(p)
+        std::fs::canonicalize(p)
             .unwrap()
             .to_str()
             .unwrap()
@@ -288,10 +288,9 @@ fn relative_paths_are_relative_to_the_file_that_names_them_and_stored_absolute()
     };
     assert_eq!(sc.reference.csv, Some(absolute(sub.join("cycle.csv"))));
     assert_eq!(sc.reference.csv_smoothing_s, Some(0.1));
-    assert_eq!(
-        sc.controller.inputs_csv,
-        Some(absolute(sub.join("../shared/inputs.csv")))
-    );
+    let inputs = absolute(sub.join("../shared/inputs.csv"));
+    assert!(!inputs.contains(".."), "{inputs}");
+    assert_eq!(sc.controller.inputs_csv, Some(inputs));
     // the scenario as written reruns, from anywhere, to the same trace
     let rows = run_rows(&sc, "study");
     let again = ScenarioSource::from_toml(&sc.to_toml(), "scenario.toml", Some(Path::new("/")))

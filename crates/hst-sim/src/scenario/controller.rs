@@ -1,6 +1,7 @@
 //! The `[controller]` section: the kind, the sample time, the open-loop
-//! tables (inline, or a CSV file: `inputs_csv`, read in `files.rs`), and the settings of every law and of the shared front end
-//! (observer, speed estimator, pressure reference, supervision), in
+//! tables (inline, or a CSV file: `inputs_csv`, read in `files.rs`), and
+//! the settings of every law and of the shared front end (observer, speed
+//! estimator, pressure reference, supervision), in
 //! data-sheet units. The rules of the gains and settings are the core's
 //! ([`hst_core::controller::ControllerConfig::validate`], translated to these
 //! keys in `validate.rs`); [`Controller::validate`] holds the rules only the
@@ -137,32 +138,44 @@ impl Controller {
     /// otherwise, and the largest plausible motor speed > 0 (the core sees
     /// only the encoder step it gives).
     pub(super) fn validate(&self, at: &Check) -> Result<(), ScenarioError> {
-        if let Some(csv) = &self.inputs_csv {
-            if self.kind != ControllerKind::OpenLoop {
-                return Err(at.invalid(
-                    "controller.inputs_csv",
-                    &format!("\"{csv}\""),
-                    "input tables belong to kind = \"open-loop\"",
-                ));
-            }
-            if csv.is_empty() {
-                return Err(at.invalid("controller.inputs_csv", &"\"\"", "must name a CSV file"));
-            }
-            for (key, table) in [("controller.u_p", &self.u_p), ("controller.u_m", &self.u_m)] {
-                if !table.is_empty() {
-                    return Err(at.invalid(
-                        key,
-                        &"[...]",
-                        "controller.inputs_csv gives the input tables: give them inline \
-                         (controller.u_p, controller.u_m) or in controller.inputs_csv, not both",
-                    ));
-                }
-            }
+        match &self.inputs_csv {
+            Some(csv) => self.validate_inputs_csv(csv, at)?,
+            None => self.validate_tables(at)?,
+        }
+        at.positive(
+            "controller.supervision.motor_speed_max_rad_s",
+            self.supervision.motor_speed_max_rad_s,
+        )
+    }
+
+    /// `inputs_csv`: open loop only, a path, and no inline table besides.
+    fn validate_inputs_csv(&self, csv: &str, at: &Check) -> Result<(), ScenarioError> {
+        if self.kind != ControllerKind::OpenLoop {
+            return Err(at.invalid(
+                "controller.inputs_csv",
+                &format!("\"{csv}\""),
+                "input tables belong to kind = \"open-loop\"",
+            ));
+        }
+        if csv.is_empty() {
+            return Err(at.invalid("controller.inputs_csv", &"\"\"", "must name a CSV file"));
         }
         for (key, table) in [("controller.u_p", &self.u_p), ("controller.u_m", &self.u_m)] {
-            if self.inputs_csv.is_some() {
-                break;
+            if !table.is_empty() {
+                return Err(at.invalid(
+                    key,
+                    &"[...]",
+                    "controller.inputs_csv gives the input tables: give them inline \
+                     (controller.u_p, controller.u_m) or in controller.inputs_csv, not both",
+                ));
             }
+        }
+        Ok(())
+    }
+
+    /// The inline tables: open loop only, present, times increasing, finite.
+    fn validate_tables(&self, at: &Check) -> Result<(), ScenarioError> {
+        for (key, table) in [("controller.u_p", &self.u_p), ("controller.u_m", &self.u_m)] {
             if self.kind != ControllerKind::OpenLoop {
                 if !table.is_empty() {
                     return Err(at.invalid(
@@ -193,10 +206,7 @@ impl Controller {
                 return Err(at.invalid(key, &"…", "every time and value must be finite"));
             }
         }
-        at.positive(
-            "controller.supervision.motor_speed_max_rad_s",
-            self.supervision.motor_speed_max_rad_s,
-        )
+        Ok(())
     }
 }
 

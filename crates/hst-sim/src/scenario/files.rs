@@ -7,8 +7,9 @@
 //!   file (or include) that names it, as an `include` is
 //!   ([`resolve_file_keys`], while the layers are resolved); in an override
 //!   (`--set reference.csv=…`) or a text without a folder, to the current
-//!   folder. Once built, the scenario holds the path absolute, so that the
-//!   `scenario.toml` a run writes reruns from any folder to the same trace.
+//!   folder. Once built, the scenario holds the path absolute and canonical,
+//!   so that the `scenario.toml` a run writes reruns from any folder to the
+//!   same trace, and a campaign's scenario names its file one way.
 //! * **Read once.** [`Scenario::load_files`] reads them when the scenario is
 //!   built (after it is validated): what a run uses is what was checked, and
 //!   clones share it. A bad file is [`ScenarioError::Series`]: the key, then
@@ -139,9 +140,13 @@ impl InputTables {
     }
 }
 
-/// `path` absolute (a relative one against the current folder), as text.
+/// `path` absolute (a relative one against the current folder), as text:
+/// canonical (no `.`, `..` or symbolic link: one name per file, whichever
+/// way it was named), or, for a path that cannot be resolved (a file that
+/// does not exist), as given made absolute, for the reader to refuse.
 fn absolute(at: &Check, key: &str, path: &str) -> Result<String, ScenarioError> {
-    let full = std::path::absolute(path)
+    let full = std::fs::canonicalize(path)
+        .or_else(|_| std::path::absolute(path))
         .map_err(|e| at.invalid(key, &path, &format!("cannot be made absolute: {e}")))?;
     full.into_os_string()
         .into_string()

@@ -15,10 +15,10 @@
 //! `[initial]`, `[metrics]`; `limits.rs`: `[limits]`, the size of a run),
 //! the errors (`error.rs`), where the TOML comes from and how it is layered
 //! (`source.rs`), the files it names, read once when it is built
-//! (`files.rs`: a measured cycle, open-loop inputs), the format and the migration of files of earlier
-//! releases (`format.rs`), the embedded tables (`builtin.rs`), the conversion to the
-//! core's types and back (`conversion.rs`), and the validation of the whole
-//! (`validate.rs`).
+//! (`files.rs`: a measured cycle, open-loop inputs), the format and the
+//! migration of files of earlier releases (`format.rs`), the embedded tables
+//! (`builtin.rs`), the conversion to the core's types and back
+//! (`conversion.rs`), and the validation of the whole (`validate.rs`).
 
 mod builtin;
 mod controller;

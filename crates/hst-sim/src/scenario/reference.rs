@@ -189,9 +189,7 @@ impl Reference {
         })?;
         Ok(())
     }
-}
 
-impl Reference {
     /// The rules of `csv` and `csv_smoothing_s` (the file itself is read
     /// when the scenario is built).
     fn validate_cycle(&self, at: &Check) -> Result<(), ScenarioError> {
