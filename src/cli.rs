@@ -90,6 +90,9 @@ pub struct FitArgs {
     /// The [plant] keys to fit, comma-separated, each `KEY` (bounds: a tenth to ten times the scenario's value) or `KEY=LO:HI`.
     #[arg(long, required = true)]
     pub params: Vec<String>,
+    /// Shooting segments: 1 is single shooting; N > 1 cuts the log into N, each from its own fitted initial state, continuity as residuals.
+    #[arg(long, default_value_t = 1)]
+    pub segments: usize,
     /// Output directory (default: out/fit-<log name>).
     #[arg(long)]
     pub out: Option<PathBuf>,

@@ -109,6 +109,7 @@ pub fn fit(args: &FitArgs) -> anyhow::Result<()> {
         drive: drive(args.log.drive),
         window: window(&args.log)?,
         params: args.params.clone(),
+        segments: args.segments,
     };
     let bar = indicatif::ProgressBar::new_spinner();
     bar.set_style(

@@ -93,6 +93,7 @@ fn fit_spec(log: &Path, params: &str, drive: Option<Drive>) -> FitSpec {
         drive,
         window: Window::default(),
         params: vec![params.to_string()],
+        segments: 1,
     }
 }
 
@@ -203,6 +204,55 @@ fn a_fit_on_another_grid_with_the_angles_and_a_swinging_engine() {
             "{key}: {true_value} outside [{lo}, {hi}]"
         );
     }
+}
+
+#[test]
+fn multiple_shooting_follows_where_single_shooting_fails() {
+    // a start at 30 t: simulated from the first row alone the plant passes
+    // 450 bar within 1.3 s; in 12 segments it converges to the truth
+    let dir = tempfile::tempdir().unwrap();
+    let machine = different_machine();
+    let log = write_log(dir.path(), "rig.csv", &machine, &Logging::default());
+    let keys = "plant.vehicle_mass_kg,plant.internal_leakage_m3_per_s_pa,plant.bulk_modulus_bar";
+    let mut spec = fit_spec(&log, keys, None);
+    spec.overrides = vec!["plant.vehicle_mass_kg=30000".into()];
+    let e = fit(&spec, &|_, _| {}).unwrap_err().to_string();
+    assert!(
+        e.contains("does not replay the log") && e.contains("--segments"),
+        "{e}"
+    );
+    spec.segments = 12;
+    let report = fit(&spec, &|_, _| {}).unwrap();
+    let truth = [
+        machine.mass_kg,
+        machine.internal_leakage,
+        machine.bulk_modulus_bar,
+    ];
+    for (p, true_value) in report.params.iter().zip(truth) {
+        let (lo, hi) = p.interval_95;
+        eprintln!(
+            "{}: {:.5e} (true {true_value:.5e}) [{lo:.5e}, {hi:.5e}]",
+            p.param.key, p.value
+        );
+        assert!(
+            (p.value / true_value - 1.0).abs() < 0.10,
+            "{}: {}",
+            p.param.key,
+            p.value
+        );
+        assert!(
+            lo <= true_value && true_value <= hi,
+            "{}: {true_value} outside [{lo}, {hi}]",
+            p.param.key
+        );
+    }
+    // too many segments for the log
+    spec.segments = 1000;
+    let e = fit(&spec, &|_, _| {}).unwrap_err().to_string();
+    assert!(
+        e.contains("--segments 1000") && e.contains("between 1 (single shooting) and"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -13,6 +13,18 @@
 //! crate) with the Jacobian by central differences (each column two
 //! simulations, in parallel).
 //!
+//! # Multiple shooting
+//!
+//! With `segments` = N > 1 the log is cut into N segments of equal rows
+//! (at least [`MIN_SEGMENT_ROWS`] each), each simulated from its own initial
+//! Δp and ω_M (estimated from its first rows, offsets fitted as nuisance
+//! parameters) with the angles, shaft angle and pump speed carried on; the
+//! residuals gain the continuity defects at each boundary, (x̂_end − x_start)
+//! in the channels' spreads, weighted by √(rows per segment). A segment
+//! cannot drift far from the log, so a start that single shooting cannot
+//! follow (it diverges, or lands in a local minimum of a long log) still
+//! converges; at the estimate the defects are at the level of the noise.
+//!
 //! # Bounds
 //!
 //! A parameter θ ∈ [lo, hi] (default [θ₀/10, 10 θ₀]) is searched as z with
@@ -42,7 +54,9 @@
 //! an estimate at its bound, or a direction of J that is flat (singular
 //! value below 10⁻⁸ of the largest).
 
-use super::channels::{channels, Channel, Comparator, FitStats};
+use super::channels::{
+    channels, initial_state, Channel, Comparator, FitStats, INITIAL_WINDOW_ROWS,
+};
 use super::log::LogRow;
 use super::plant::{Drive, LogPlant, LogSimulator, Simulated};
 use super::replay::{scan, LogScan, LogSpec, ReplayError, Window};
@@ -60,6 +74,12 @@ pub const MAX_FIT_ROWS: u64 = 1_000_000;
 
 /// The most parameters fitted at once.
 pub const MAX_PARAMS: usize = 16;
+
+/// The most shooting segments.
+pub const MAX_SEGMENTS: usize = 200;
+
+/// The fewest rows of a shooting segment.
+pub const MIN_SEGMENT_ROWS: usize = 50;
 
 /// The residual of a row the simulation did not reach.
 pub const PENALTY: f64 = 10.0;
@@ -109,6 +129,9 @@ pub struct FitSpec {
     pub window: Window,
     /// `KEY` or `KEY=LO:HI`, comma-separated or one per entry.
     pub params: Vec<String>,
+    /// Shooting segments: 1 is single shooting; more cut the log into that
+    /// many (module docs, "Multiple shooting").
+    pub segments: usize,
 }
 
 /// Why a fit did not run.
@@ -306,15 +329,23 @@ struct Problem<'a> {
     measured: Vec<Vec<f64>>,
     /// s_c.
     scale: Vec<f64>,
+    /// The first row of each shooting segment, and the log's length last.
+    bounds: Vec<usize>,
+    /// The state each segment starts from before its offsets (the first:
+    /// the scan's initial state).
+    starts: Vec<LogRow>,
+    /// The defects' weight: √(rows per segment).
+    defect_weight: f64,
     simulations: &'a AtomicUsize,
     progress: &'a (dyn Fn(usize, f64) + Sync),
 }
 
-/// The working coordinates w of a fit: ln θ of each parameter, then the
-/// offsets of the initial Δp (bar) and ω_M (rad/s) from their estimates
-/// (nuisance parameters: the initial state is estimated with θ, as an
-/// output-error fit of a lightly damped system needs).
-const INITIAL_OFFSETS: usize = 2;
+/// The working coordinates w of a fit: ln θ of each parameter, then for
+/// each shooting segment the offsets of its initial Δp (bar) and ω_M
+/// (rad/s) from their estimates (nuisance parameters: the initial state is
+/// estimated with θ, as an output-error fit of a lightly damped system
+/// needs).
+const OFFSETS_PER_SEGMENT: usize = 2;
 
 /// The central-difference steps in w: relative in θ, then bar and rad/s.
 const STEP_LOG: f64 = 1e-4;
@@ -335,7 +366,7 @@ impl Problem<'_> {
             let (a, b) = (p.lower.ln(), p.upper.ln());
             *wi = a + (b - a) * logistic(*wi);
         }
-        debug_assert_eq!(w.len(), n + INITIAL_OFFSETS);
+        debug_assert_eq!(w.len(), n + OFFSETS_PER_SEGMENT * self.starts.len());
         w
     }
 
@@ -350,14 +381,31 @@ impl Problem<'_> {
         z.iter().map(|zi| zi + Z_ORIGIN).collect()
     }
 
-    /// The simulated channels at w, channel-major; NaN where the simulation
-    /// did not get, and why it stopped (it diverged, or the scenario
-    /// refused θ).
-    fn simulate(&self, w: &[f64]) -> (Vec<Vec<f64>>, Option<String>) {
+    /// The state segment `k` starts from at w.
+    fn start_of(&self, k: usize, w: &[f64]) -> LogRow {
+        let at = self.params.len() + OFFSETS_PER_SEGMENT * k;
+        let mut x = self.starts[k];
+        let dp_offset_pa = w.get(at).copied().unwrap_or(0.0) * 1e5;
+        x.dp_pa += dp_offset_pa;
+        x.p_a_pa += 0.5 * dp_offset_pa;
+        x.p_b_pa -= 0.5 * dp_offset_pa;
+        x.omega_m_rad_s += w.get(at + 1).copied().unwrap_or(0.0);
+        x
+    }
+
+    /// The simulated channels at w, channel-major (NaN where the simulation
+    /// did not get); the state (Δp in Pa, ω_M) each segment but the last
+    /// ends in at the next one's first row; and why a segment stopped (it
+    /// diverged, or the scenario refused θ).
+    fn simulate(&self, w: &[f64]) -> Simulation {
         self.simulations.fetch_add(1, Ordering::Relaxed);
         let n = self.rows.len();
-        let k = self.params.len();
-        let mut out = vec![vec![f64::NAN; n]; self.channels.len()];
+        let segments = self.starts.len();
+        let mut out = Simulation {
+            values: vec![vec![f64::NAN; n]; self.channels.len()],
+            ends: vec![None; segments - 1],
+            stopped: None,
+        };
         let mut overrides = self.spec.overrides.clone();
         overrides.extend(
             self.params
@@ -367,45 +415,74 @@ impl Problem<'_> {
         );
         let scenario = match self.spec.source.build(&overrides) {
             Ok(s) => s,
-            Err(e) => return (out, Some(e.to_string())),
+            Err(e) => {
+                out.stopped = Some(e.to_string());
+                return out;
+            }
         };
         let plant = LogPlant::of(&scenario);
-        let mut initial = self.scan.initial;
-        let dp_offset_pa = w.get(k).copied().unwrap_or(0.0) * 1e5;
-        initial.dp_pa += dp_offset_pa;
-        initial.p_a_pa += 0.5 * dp_offset_pa;
-        initial.p_b_pa -= 0.5 * dp_offset_pa;
-        initial.omega_m_rad_s += w.get(k + 1).copied().unwrap_or(0.0);
         let mut compare = Comparator::new(
             self.channels.clone(),
             self.scan.columns.speed,
             self.counts_per_rev,
         );
-        let mut sim = LogSimulator::new(&plant, self.scan.drive, &initial);
-        let mut y = sim.outputs();
-        for i in 0..n {
-            if i > 0 {
-                match sim.advance(&self.rows[i - 1], &self.rows[i]) {
-                    Ok(next) => y = next,
-                    Err(e) => return (out, Some(e.to_string())),
+        let mut sim = LogSimulator::new(&plant, self.scan.drive, &self.start_of(0, w));
+        for k in 0..segments {
+            let (a, b) = (self.bounds[k], self.bounds[k + 1]);
+            if k > 0 {
+                sim.restart(&self.start_of(k, w));
+            }
+            let mut y = sim.outputs();
+            let mut failed = None;
+            for i in a..b {
+                if i > a {
+                    match sim.advance(&self.rows[i - 1], &self.rows[i]) {
+                        Ok(next) => y = next,
+                        Err(e) => {
+                            failed = Some(e.to_string());
+                            break;
+                        }
+                    }
+                }
+                let values = compare.compare(&self.rows[i], &y);
+                for (c, (_, v)) in values.iter().take(self.channels.len()).enumerate() {
+                    out.values[c][i] = *v;
                 }
             }
-            let values = compare.compare(&self.rows[i], &y);
-            for (c, (_, v)) in values.iter().take(self.channels.len()).enumerate() {
-                out[c][i] = *v;
+            if failed.is_none() && k + 1 < segments {
+                match sim.advance(&self.rows[b - 1], &self.rows[b]) {
+                    Ok(end) => out.ends[k] = Some((end.dp_pa(), end.omega_m_rad_s)),
+                    Err(e) => failed = Some(e.to_string()),
+                }
+            }
+            if let Some(why) = failed {
+                out.stopped.get_or_insert(why);
+                // the next segment from a fresh plant (this one left physics)
+                if k + 1 < segments {
+                    sim = LogSimulator::new(&plant, self.scan.drive, &self.start_of(k + 1, w));
+                    compare = Comparator::new(
+                        self.channels.clone(),
+                        self.scan.columns.speed,
+                        self.counts_per_rev,
+                    );
+                } else {
+                    break;
+                }
             }
         }
-        (out, None)
+        out
     }
 
-    /// The residual vector at w.
+    /// The residual vector at w: the channels', then each segment
+    /// boundary's continuity defects of Δp and ω_M (in the channels'
+    /// spreads, times the defect weight).
     fn residuals_at(&self, w: &[f64]) -> DVector<f64> {
-        let (sim, _) = self.simulate(w);
+        let sim = self.simulate(w);
         let mut r = Vec::with_capacity(self.measured.iter().map(Vec::len).sum());
         for (c, meas) in self.measured.iter().enumerate() {
             for (k, &m) in meas.iter().enumerate() {
                 if m.is_finite() {
-                    let s = sim[c][k];
+                    let s = sim.values[c][k];
                     r.push(if s.is_finite() {
                         (s - m) / self.scale[c]
                     } else {
@@ -414,7 +491,26 @@ impl Problem<'_> {
                 }
             }
         }
+        let (s_dp, s_w) = (self.scale_of(Channel::Dp), self.scale_of(Channel::Omega));
+        for (k, end) in sim.ends.iter().enumerate() {
+            let next = self.start_of(k + 1, w);
+            match end {
+                Some((dp, omega)) if dp.is_finite() && omega.is_finite() => {
+                    r.push((dp - next.dp_pa) * 1e-5 / s_dp * self.defect_weight);
+                    r.push((omega - next.omega_m_rad_s) / s_w * self.defect_weight);
+                }
+                _ => r.extend([PENALTY * self.defect_weight; 2]),
+            }
+        }
         DVector::from_vec(r)
+    }
+
+    /// The spread of a channel (1 where it is not compared).
+    fn scale_of(&self, channel: Channel) -> f64 {
+        self.channels
+            .iter()
+            .position(|&c| c == channel)
+            .map_or(1.0, |i| self.scale[i])
     }
 
     /// ∂r/∂w by central differences, columns in parallel.
@@ -425,7 +521,7 @@ impl Problem<'_> {
             .map(|j| {
                 let h = match j.checked_sub(k) {
                     None => STEP_LOG,
-                    Some(0) => STEP_DP_BAR,
+                    Some(o) if o % OFFSETS_PER_SEGMENT == 0 => STEP_DP_BAR,
                     Some(_) => STEP_OMEGA_RAD_S,
                 };
                 let at = |sign: f64| {
@@ -438,6 +534,13 @@ impl Problem<'_> {
             .collect();
         DMatrix::from_columns(&cols)
     }
+}
+
+/// One simulation of the log (see [`Problem::simulate`]).
+struct Simulation {
+    values: Vec<Vec<f64>>,
+    ends: Vec<Option<(f64, f64)>>,
+    stopped: Option<String>,
 }
 
 fn logistic(z: f64) -> f64 {
@@ -537,6 +640,8 @@ pub fn fit(spec: &FitSpec, progress: &(dyn Fn(usize, f64) + Sync)) -> Result<Fit
             s.std_dev().filter(|&d| d > 0.0).unwrap_or(1.0)
         })
         .collect();
+    let (bounds, starts) = segments(spec.segments, &rows, &scan, counts_per_rev)?;
+    let defect_weight = ((rows.len() / starts.len()) as f64).sqrt();
     let simulations = AtomicUsize::new(0);
     let problem = Problem {
         spec,
@@ -547,15 +652,22 @@ pub fn fit(spec: &FitSpec, progress: &(dyn Fn(usize, f64) + Sync)) -> Result<Fit
         channels: chans.clone(),
         measured,
         scale,
+        bounds,
+        starts,
+        defect_weight,
         simulations: &simulations,
         progress,
     };
     let mut start: Vec<f64> = params.iter().map(|p| p.start.ln()).collect();
-    start.extend([0.0; INITIAL_OFFSETS]);
-    let (before, stopped) = problem.simulate(&start);
-    if let Some(why) = stopped {
-        return Err(FitError::Start(why));
+    start.extend(vec![0.0; OFFSETS_PER_SEGMENT * problem.starts.len()]);
+    let first = problem.simulate(&start);
+    if let (Some(why), 1) = (&first.stopped, problem.starts.len()) {
+        return Err(FitError::Start(format!(
+            "{why} (multiple shooting, --segments N, follows a log that single shooting \
+             cannot; or start closer with --set)"
+        )));
     }
+    let before = first.values;
     let search = Search {
         problem: &problem,
         z: DVector::from_vec(problem.z_of_w(&start)),
@@ -566,7 +678,7 @@ pub fn fit(spec: &FitSpec, progress: &(dyn Fn(usize, f64) + Sync)) -> Result<Fit
         .with_stepbound(STEP_BOUND)
         .minimize(search);
     let w = problem.w_of_z(search.z.as_slice());
-    let (after, _) = problem.simulate(&w);
+    let after = problem.simulate(&w).values;
     let nrmse = |sim: &[Vec<f64>]| -> Vec<Option<f64>> {
         problem
             .measured
@@ -600,6 +712,37 @@ pub fn fit(spec: &FitSpec, progress: &(dyn Fn(usize, f64) + Sync)) -> Result<Fit
         residuals,
         series,
     })
+}
+
+/// The shooting segments of `rows`: their first rows (and the log's length
+/// last), and the state each starts from (the first: the scan's; the others
+/// estimated from their own first rows as the scan estimates the first).
+fn segments(
+    segments: usize,
+    rows: &[LogRow],
+    scan: &LogScan,
+    counts_per_rev: f64,
+) -> Result<(Vec<usize>, Vec<LogRow>), FitError> {
+    let n = rows.len();
+    let most = (n / MIN_SEGMENT_ROWS).clamp(1, MAX_SEGMENTS);
+    if segments == 0 || segments > most {
+        return Err(FitError::Param {
+            param: format!("--segments {segments}"),
+            message: format!(
+                "between 1 (single shooting) and {most} for this log ({n} rows, at least \
+                 {MIN_SEGMENT_ROWS} per segment, at most {MAX_SEGMENTS} segments)"
+            ),
+        });
+    }
+    let mut bounds: Vec<usize> = (0..segments).map(|k| k * n / segments).collect();
+    bounds.push(n);
+    let mut starts = vec![scan.initial];
+    for &b in &bounds[1..segments] {
+        let head = rows.get(b..).unwrap_or_default();
+        let head = &head[..head.len().min(INITIAL_WINDOW_ROWS)];
+        starts.push(initial_state(head, counts_per_rev).unwrap_or(rows[b]));
+    }
+    Ok((bounds, starts))
 }
 
 /// How MINPACK's search ended, in words.
@@ -648,6 +791,8 @@ fn uncertainty(problem: &Problem, w: &[f64]) -> (Vec<FittedParam>, Vec<Vec<f64>>
         ranges.push(at..at + n);
         at += n;
     }
+    // the continuity defects: each its own (no lag between them)
+    ranges.extend((at..m).map(|i| i..i + 1));
     let lag = newey_west_lag(&r, &ranges);
     let a = j.transpose() * &j;
     let mut b = DMatrix::<f64>::zeros(p, p);

@@ -212,6 +212,28 @@ impl LogSimulator {
         }
     }
 
+    /// Starts anew from the Δp (or p_A, p_B) and the speed of `state` (an
+    /// estimate as [`Self::new`] takes), keeping the angles, the shaft
+    /// angle and the pump speed: a segment of multiple shooting.
+    pub fn restart(&mut self, state: &LogRow) {
+        match &mut self.model {
+            Model::ControlOriented(s) => {
+                s.x[0] = state.dp_pa;
+                s.x[1] = state.omega_m_rad_s;
+            }
+            Model::TwoLine(s) => {
+                let (pa, pb) = if state.p_a_pa.is_finite() {
+                    (state.p_a_pa, state.p_b_pa)
+                } else {
+                    line_pressures(state.dp_pa, s.truth.params.base.charge_pressure_pa)
+                };
+                s.x[0] = pa;
+                s.x[1] = pb;
+                s.x[2] = state.omega_m_rad_s;
+            }
+        }
+    }
+
     /// Integrates from row `from` to row `to` (`to.t_s > from.t_s`) under
     /// `from`'s commands (or the angles, pump speed and load between the
     /// two rows); a state that leaves physics stops with the time and the
