@@ -157,6 +157,9 @@ pub fn fit(args: &FitArgs) -> anyhow::Result<()> {
             out!("    warning: {w}\n");
         }
     }
+    for w in &report.warnings {
+        out!("  warning: {w}\n");
+    }
     out!("  NRMSE before -> after:");
     for (c, (b, a)) in report
         .channels

@@ -326,6 +326,9 @@ pub fn fit_toml(report: &FitReport, command: &str) -> String {
         out.push_str(&format!(" {} {} -> {};", c.name(), opt(*b), opt(*a)));
     }
     out.pop();
+    for w in &report.warnings {
+        out.push_str(&format!("\n# WARNING: {w}"));
+    }
     out.push_str("\n# Include it in a scenario: include = [\"fit.toml\"]\n[plant]\n");
     for p in &report.params {
         let key = p.param.key.trim_start_matches("plant.");
@@ -387,6 +390,7 @@ pub fn fit_json(report: &FitReport, seconds: f64) -> String {
         "termination": report.termination,
         "newey_west_lag_rows": report.lag_rows,
         "residuals": report.residuals,
+        "warnings": report.warnings,
         "fit_time_s": seconds,
     });
     serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"

@@ -37,11 +37,13 @@
 //!
 //! At the estimate, the Jacobian J in u = ln θ gives the covariance of û by
 //! the sandwich A⁻¹ B A⁻¹, A = JᵀJ, with B the Newey–West estimate of the
-//! scores' covariance (Bartlett weights up to a lag L): residuals of a
+//! covariance of the scores g_k = Σ_c J_{c,k}ᵀ r_{c,k} of the log's rows k
+//! (summed over the channels, which share a row's noise: Δp is p_A − p_B;
+//! Bartlett weights up to a lag L): residuals of a
 //! real log are not white (sensor filters, the encoder's difference
 //! quotient, what the model leaves out), and the plain σ² A⁻¹ would then
 //! claim far too much. L is twice the lag beyond which every channel's
-//! residual autocorrelation stays below 0.1 (at least 1, at most
+//! residual autocorrelation stays within ±0.1 (at least 1, at most
 //! [`MAX_LAG_ROWS`] and a tenth of the rows). The 95 % interval of θ is
 //! θ̂ exp(±1.96 se(û)) (positive, as θ is), its standard error θ̂ se(û).
 //!
@@ -95,6 +97,12 @@ pub const MAX_CORRELATION: f64 = 0.95;
 
 /// Simulations the search may take, per parameter (MINPACK's patience).
 const PATIENCE: usize = 100;
+
+/// The most searches from the estimate of the one before.
+const MAX_PASSES: usize = 4;
+
+/// The relative lowering of the cost a pass must bring for another.
+const PASS_IMPROVEMENT: f64 = 1e-6;
 
 /// The first trust region, relative to the scaled start (MINPACK's
 /// `factor`, 100 by default): a log's plant is far from linear in its
@@ -208,6 +216,9 @@ pub struct FitReport {
     pub residuals: usize,
     /// The channels over the log, for figures.
     pub series: FitSeries,
+    /// What makes the whole fit doubtful (empty: nothing): the plant at the
+    /// estimate does not follow the log to its end.
+    pub warnings: Vec<String>,
 }
 
 /// The channels of a fit over the log's rows, channel-major (at most
@@ -477,6 +488,11 @@ impl Problem<'_> {
     /// boundary's continuity defects of Δp and ω_M (in the channels'
     /// spreads, times the defect weight).
     fn residuals_at(&self, w: &[f64]) -> DVector<f64> {
+        self.residuals_and_stop(w).0
+    }
+
+    /// [`Self::residuals_at`], and why the simulation stopped, if it did.
+    fn residuals_and_stop(&self, w: &[f64]) -> (DVector<f64>, Option<String>) {
         let sim = self.simulate(w);
         let mut r = Vec::with_capacity(self.measured.iter().map(Vec::len).sum());
         for (c, meas) in self.measured.iter().enumerate() {
@@ -502,7 +518,7 @@ impl Problem<'_> {
                 _ => r.extend([PENALTY * self.defect_weight; 2]),
             }
         }
-        DVector::from_vec(r)
+        (DVector::from_vec(r), sim.stopped)
     }
 
     /// The spread of a channel (1 where it is not compared).
@@ -515,8 +531,14 @@ impl Problem<'_> {
 
     /// ∂r/∂w by central differences, columns in parallel.
     fn jacobian_in_w(&self, w: &[f64]) -> DMatrix<f64> {
+        self.jacobian_and_stop(w).0
+    }
+
+    /// [`Self::jacobian_in_w`], and why a simulation of a column stopped
+    /// (the first column's that did), if one did.
+    fn jacobian_and_stop(&self, w: &[f64]) -> (DMatrix<f64>, Option<String>) {
         let k = self.params.len();
-        let cols: Vec<DVector<f64>> = (0..w.len())
+        let cols: Vec<(DVector<f64>, Option<String>)> = (0..w.len())
             .into_par_iter()
             .map(|j| {
                 let h = match j.checked_sub(k) {
@@ -527,12 +549,15 @@ impl Problem<'_> {
                 let at = |sign: f64| {
                     let mut v = w.to_vec();
                     v[j] += sign * h;
-                    self.residuals_at(&v)
+                    self.residuals_and_stop(&v)
                 };
-                (at(1.0) - at(-1.0)) / (2.0 * h)
+                let ((up, s1), (down, s2)) = (at(1.0), at(-1.0));
+                ((up - down) / (2.0 * h), s1.or(s2))
             })
             .collect();
-        DMatrix::from_columns(&cols)
+        let stop = cols.iter().find_map(|(_, s)| s.clone());
+        let columns: Vec<DVector<f64>> = cols.into_iter().map(|(c, _)| c).collect();
+        (DMatrix::from_columns(&columns), stop)
     }
 }
 
@@ -668,17 +693,39 @@ pub fn fit(spec: &FitSpec, progress: &(dyn Fn(usize, f64) + Sync)) -> Result<Fit
         )));
     }
     let before = first.values;
-    let search = Search {
+    let mut search = Search {
         problem: &problem,
         z: DVector::from_vec(problem.z_of_w(&start)),
         best: std::cell::Cell::new(f64::INFINITY),
     };
-    let (search, report) = LevenbergMarquardt::new()
-        .with_patience(PATIENCE)
-        .with_stepbound(STEP_BOUND)
-        .minimize(search);
+    // MINPACK stops where its trust region has shrunk; a fresh one from
+    // the estimate goes on while that still lowers the cost
+    let mut cost = f64::INFINITY;
+    let mut termination = String::new();
+    for _ in 0..MAX_PASSES {
+        let (done, report) = LevenbergMarquardt::new()
+            .with_patience(PATIENCE)
+            .with_stepbound(STEP_BOUND)
+            .minimize(search);
+        search = done;
+        termination = termination_words(&report.termination);
+        let improved = report.objective_function < cost * (1.0 - PASS_IMPROVEMENT);
+        cost = cost.min(report.objective_function);
+        if !improved || !report.termination.was_successful() {
+            break;
+        }
+    }
     let w = problem.w_of_z(search.z.as_slice());
-    let after = problem.simulate(&w).values;
+    let last = problem.simulate(&w);
+    let mut warnings = Vec::new();
+    if let Some(why) = &last.stopped {
+        warnings.push(format!(
+            "at the estimate the plant does not follow the log: {why}; the values and \
+             intervals are not a fit (a log beyond the model's range: plant.model = \
+             \"two-line\" for one that reaches the relief valves)"
+        ));
+    }
+    let after = last.values;
     let nrmse = |sim: &[Vec<f64>]| -> Vec<Option<f64>> {
         problem
             .measured
@@ -692,7 +739,20 @@ pub fn fit(spec: &FitSpec, progress: &(dyn Fn(usize, f64) + Sync)) -> Result<Fit
             .collect()
     };
     let (nrmse_before, nrmse_after) = (nrmse(&before), nrmse(&after));
-    let (fitted, correlation, lag_rows, residuals) = uncertainty(&problem, &w);
+    let Uncertainty {
+        params: fitted,
+        correlation,
+        lag_rows,
+        residuals,
+        edge,
+    } = uncertainty(&problem, &w);
+    if let (Some(why), true) = (edge, warnings.is_empty()) {
+        warnings.push(format!(
+            "the estimate lies at the edge of the model's range (next to it the plant \
+             does not follow the log: {why}): its intervals are not to be trusted (a log \
+             that reaches the relief valves needs plant.model = \"two-line\")"
+        ));
+    }
     let series = FitSeries {
         t_s: rows.iter().map(|r| r.t_s).collect(),
         measured: problem.measured.clone(),
@@ -707,10 +767,11 @@ pub fn fit(spec: &FitSpec, progress: &(dyn Fn(usize, f64) + Sync)) -> Result<Fit
         nrmse_before,
         nrmse_after,
         simulations: simulations.load(Ordering::Relaxed),
-        termination: termination_words(&report.termination),
+        termination,
         lag_rows,
         residuals,
         series,
+        warnings,
     })
 }
 
@@ -777,11 +838,11 @@ fn load_rows(spec: &LogSpec, scan: &LogScan) -> Result<Vec<LogRow>, ReplayError>
 /// The estimate's uncertainty and warnings, the correlation matrix (of the
 /// parameters; the initial offsets are marginalised), the lag L and the
 /// number of residuals.
-fn uncertainty(problem: &Problem, w: &[f64]) -> (Vec<FittedParam>, Vec<Vec<f64>>, usize, usize) {
+fn uncertainty(problem: &Problem, w: &[f64]) -> Uncertainty {
     let p = w.len();
     let n = problem.params.len();
     let r = problem.residuals_at(w);
-    let j = problem.jacobian_in_w(w);
+    let (j, edge) = problem.jacobian_and_stop(w);
     let m = r.len();
     // the residual index ranges of each channel (rows with a measured value)
     let mut ranges = Vec::new();
@@ -795,21 +856,36 @@ fn uncertainty(problem: &Problem, w: &[f64]) -> (Vec<FittedParam>, Vec<Vec<f64>>
     ranges.extend((at..m).map(|i| i..i + 1));
     let lag = newey_west_lag(&r, &ranges);
     let a = j.transpose() * &j;
-    let mut b = DMatrix::<f64>::zeros(p, p);
-    for range in &ranges {
-        let g: Vec<DVector<f64>> = range.clone().map(|i| j.row(i).transpose() * r[i]).collect();
-        for gi in &g {
-            b.ger(1.0, gi, gi, 1.0);
-        }
-        let mut s = DMatrix::<f64>::zeros(p, p);
-        for l in 1..=lag.min(g.len().saturating_sub(1)) {
-            let w = 1.0 - l as f64 / (lag as f64 + 1.0);
-            s.fill(0.0);
-            for k in l..g.len() {
-                s.ger(1.0, &g[k], &g[k - l], 1.0);
+    // the scores per log row, summed over the channels (the channels of a
+    // row share its noise: Δp is p_A − p_B), then Newey–West over the rows;
+    // each continuity defect a score of its own
+    let rows = problem.rows.len();
+    let mut scores = vec![DVector::<f64>::zeros(p); rows];
+    let mut at = 0;
+    for meas in &problem.measured {
+        for (k, m) in meas.iter().enumerate() {
+            if m.is_finite() {
+                scores[k] += j.row(at).transpose() * r[at];
+                at += 1;
             }
-            b += (&s + s.transpose()) * w;
         }
+    }
+    let mut b = DMatrix::<f64>::zeros(p, p);
+    for i in at..m {
+        let g = j.row(i).transpose() * r[i];
+        b.ger(1.0, &g, &g, 1.0);
+    }
+    for g in &scores {
+        b.ger(1.0, g, g, 1.0);
+    }
+    let mut s = DMatrix::<f64>::zeros(p, p);
+    for l in 1..=lag.min(rows.saturating_sub(1)) {
+        let weight = 1.0 - l as f64 / (lag as f64 + 1.0);
+        s.fill(0.0);
+        for k in l..rows {
+            s.ger(1.0, &scores[k], &scores[k - l], 1.0);
+        }
+        b += (&s + s.transpose()) * weight;
     }
     let svd = a.clone().svd(true, true);
     let smax = svd.singular_values.max();
@@ -892,11 +968,28 @@ fn uncertainty(problem: &Problem, w: &[f64]) -> (Vec<FittedParam>, Vec<Vec<f64>>
             }
         })
         .collect();
-    (fitted, correlation, lag, m)
+    Uncertainty {
+        params: fitted,
+        correlation,
+        lag_rows: lag,
+        residuals: m,
+        edge,
+    }
+}
+
+/// What [`uncertainty`] finds.
+struct Uncertainty {
+    params: Vec<FittedParam>,
+    correlation: Vec<Vec<f64>>,
+    lag_rows: usize,
+    residuals: usize,
+    /// Why a simulation next to the estimate stopped, if one did.
+    edge: Option<String>,
 }
 
 /// Twice the lag beyond which every channel's residual autocorrelation
-/// stays below 0.1 (module docs).
+/// stays within ±0.1 (module docs; an encoder's difference quotient over M
+/// rows correlates its residuals negatively at lag M).
 fn newey_west_lag(r: &DVector<f64>, ranges: &[std::ops::Range<usize>]) -> usize {
     let mut lag = 1;
     for range in ranges {
@@ -918,7 +1011,7 @@ fn newey_west_lag(r: &DVector<f64>, ranges: &[std::ops::Range<usize>]) -> usize 
                 break;
             }
             let c: f64 = (l..n).map(|k| (x[k] - mean) * (x[k - l] - mean)).sum();
-            if c / var >= 0.1 {
+            if (c / var).abs() >= 0.1 {
                 last_high = l;
             }
         }
