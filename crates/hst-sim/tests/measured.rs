@@ -383,9 +383,9 @@ fn machines_drawn_from_the_40_percent_box_are_recovered() {
     // (a fixed-seed generator), logs with their own seeds. Every estimate
     // within 10 %. A 95 % interval misses the truth one time in twenty by
     // its nature; these miss more often (16 of 20 held when this was
-    // written, the misses by at most 1.1 more half-widths: the intervals
-    // are somewhat optimistic on some logs), so at least 15 must hold and
-    // a miss be by at most one more half-width
+    // written, the misses within a quarter of a half-width beyond them: the
+    // intervals are somewhat optimistic on some logs), so at least 15 must
+    // hold and a miss be by at most one more half-width
     let dir = tempfile::tempdir().unwrap();
     let (mut inside, mut intervals) = (0, 0);
     let mut state = 0x2545_F491_4F6C_DD1Du64;
