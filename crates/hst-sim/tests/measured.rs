@@ -487,3 +487,28 @@ fn a_fit_whose_plant_leaves_the_model_says_so() {
         Err(e) => assert!(e.to_string().contains("relief"), "{e}"),
     }
 }
+
+#[test]
+fn a_log_replays_through_the_two_line_plant_and_a_governed_engine() {
+    // the rig is the control-oriented model: the two-line plant (tan/sin
+    // displacements, charge circuit) replays it, worse but to the end
+    let dir = tempfile::tempdir().unwrap();
+    let log = write_log(
+        dir.path(),
+        "rig.csv",
+        &Machine::reference(),
+        &Logging::default(),
+    );
+    let same = replayed(&log, &nominal(&[]), None);
+    for scenario in [
+        nominal(&["plant.model=two-line"]),
+        Scenario::builtin("paper-two-line", &[]).unwrap().unwrap(),
+    ] {
+        let r = replayed(&log, &scenario, None);
+        let (dp, w) = (nrmse(&r, Channel::Dp), nrmse(&r, Channel::Omega));
+        assert!(dp.is_finite() && w.is_finite());
+        assert!(dp > nrmse(&same, Channel::Dp), "{dp}");
+        // every row compared: the replay got to the end
+        assert_eq!(r.channels[0].1.rows, r.scan.rows);
+    }
+}
