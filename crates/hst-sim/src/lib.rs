@@ -3,7 +3,8 @@
 //! Everything around the `no_std` core that a simulation study needs:
 //! scenarios as TOML ([`scenario`], [`vehicle`]), the sensors ([`sensors`]),
 //! the simulated plants ([`truth`]), the sampled-data loop ([`runner`]), its
-//! rows ([`trace`]) and figures of merit ([`metrics`]); and the studies made
+//! rows ([`trace`]) and figures of merit ([`metrics`]), the truth stepped by
+//! a caller's own controller ([`stepper`]); and the studies made
 //! of many runs: comparing controllers ([`compare`]), tuning their gains
 //! ([`tune`]) and campaigns over uncertain plants ([`sweep`]). Every finished
 //! file is written through [`atomic`], every input file read through
@@ -18,6 +19,7 @@ pub mod metrics;
 pub mod runner;
 pub mod scenario;
 pub mod sensors;
+pub mod stepper;
 pub mod sweep;
 pub mod timeseries;
 pub mod trace;

@@ -30,6 +30,7 @@ use hst_core::governor::{GovernorError, GovernorInput, ReferenceGovernor};
 use hst_core::integrate::{Dopri5, IntegrateError, Rk4};
 use hst_core::model::{self, line_pressures};
 use hst_core::trajectory::{pressure_reference, SpeedPlan, SpeedTrajectory};
+use std::ops::ControlFlow;
 
 /// Why a run stopped.
 #[derive(Debug, thiserror::Error)]
@@ -43,6 +44,12 @@ pub enum RunError {
     /// A file the scenario names was not read as it now stands.
     #[error(transparent)]
     NotLoaded(NotLoaded),
+    /// The caller's sink asked the run to stop ([`run_until`]).
+    #[error("the run was stopped by its caller at t = {t_s:.4} s")]
+    Stopped {
+        /// The time of the last row taken, s.
+        t_s: f64,
+    },
     /// The simulation left the physically meaningful region.
     #[error("simulation diverged at t = {t_s:.4} s: {reason} (Δp = {dp_bar:.3} bar, ω_M = {omega_rad_s:.4} rad/s, α̃_P = {alpha_p:.4}, α̃_M = {alpha_m:.4})")]
     Diverged {
@@ -92,7 +99,23 @@ pub fn table_value(table: &[[f64; 2]], t: f64) -> f64 {
 /// evaluations to the scenario's `[limits]`; DP5's adaptive steps are held
 /// to `limits.max_plant_evaluations` here, as they go: beyond it the run
 /// stops with [`RunError::Diverged`], naming the time and the state.
-pub fn run_with<F: FnMut(&TraceRow)>(scenario: &Scenario, sink: F) -> Result<RunStats, RunError> {
+pub fn run_with<F: FnMut(&TraceRow)>(
+    scenario: &Scenario,
+    mut sink: F,
+) -> Result<RunStats, RunError> {
+    run_until(scenario, |row| {
+        sink(row);
+        ControlFlow::Continue(())
+    })
+}
+
+/// [`run_with`], with a sink that may stop the run: after a row for which
+/// it returns [`ControlFlow::Break`], the run ends with
+/// [`RunError::Stopped`] (an interrupted caller, say).
+pub fn run_until<F: FnMut(&TraceRow) -> ControlFlow<()>>(
+    scenario: &Scenario,
+    sink: F,
+) -> Result<RunStats, RunError> {
     let segments = scenario.reference.core_segments();
     let trajectory = SpeedTrajectory {
         initial_omega_rad_s: scenario.reference.initial_omega_rad_s,
@@ -109,53 +132,71 @@ pub fn run_with<F: FnMut(&TraceRow)>(scenario: &Scenario, sink: F) -> Result<Run
             .input_tables()
             .map_err(RunError::NotLoaded)?,
     };
-    let truth_v = scenario.truth_params();
-    let engine = match scenario.engine.model {
-        EngineModel::Constant => None,
-        EngineModel::Governed => Some(scenario.engine.to_engine_params()),
-    };
-    let init = &scenario.initial;
-    let dp0 = initial_dp(scenario, plan);
-    let it = &scenario.integrator;
-    let (tol_p, tol_w) = (it.abs_tol_dp_bar * 1e5, it.abs_tol_omega_rad_s);
-    match truth_v.model {
-        PlantModel::ControlOriented => {
-            let truth = ControlOriented {
-                params: truth_v.to_drive_params(),
-                engine,
-                relief_pa: truth_v.relief_pressure_pa(),
-            };
-            let wp0 = initial_pump_speed(
-                &truth_v,
-                engine.as_ref(),
-                truth.params.pump_displacement_m3_per_rad * init.alpha_p * dp0,
-            );
-            simulate(
-                scenario,
-                &inputs,
-                &truth,
-                [dp0, init.omega_rad_s, 0.0, wp0],
-                [tol_p, tol_w, tol_w, tol_w],
-                sink,
-            )
+    match TruthSetup::of(scenario, plan) {
+        TruthSetup::ControlOriented(truth, x0, abs_tol) => {
+            simulate(scenario, &inputs, &truth, x0, abs_tol, sink)
         }
-        PlantModel::TwoLine => {
-            let params = truth_v.to_two_line_params();
-            let (pa, pb) = line_pressures(dp0, params.base.charge_pressure_pa);
-            let wp0 = initial_pump_speed(
-                &truth_v,
-                engine.as_ref(),
-                params.pump_displacement(init.alpha_p) * dp0,
-            );
-            let truth = TwoLine { params, engine };
-            simulate(
-                scenario,
-                &inputs,
-                &truth,
-                [pa, pb, init.omega_rad_s, 0.0, wp0],
-                [tol_p, tol_p, tol_w, tol_w, tol_w],
-                sink,
-            )
+        TruthSetup::TwoLine(truth, x0, abs_tol) => {
+            simulate(scenario, &inputs, &truth, x0, abs_tol, sink)
+        }
+    }
+}
+
+/// A scenario's truth with its state at t = 0 and the absolute tolerances
+/// of DP5 per state: what a run integrates ([`run_with`]), and what
+/// [`crate::stepper`] steps.
+pub(crate) enum TruthSetup {
+    /// [`ControlOriented`], state [Δp, ω_M, θ_M, ω_P].
+    ControlOriented(ControlOriented, [f64; 4], [f64; 4]),
+    /// [`TwoLine`], state [p_A, p_B, ω_M, θ_M, ω_P].
+    TwoLine(TwoLine, [f64; 5], [f64; 5]),
+}
+
+impl TruthSetup {
+    /// The truth of `scenario` (`plant.model`, `[truth]`, `[engine]`) and
+    /// its initial state (`[initial]`, Δp from the reference of `plan`).
+    pub(crate) fn of(scenario: &Scenario, plan: &dyn SpeedPlan) -> Self {
+        let truth_v = scenario.truth_params();
+        let engine = match scenario.engine.model {
+            EngineModel::Constant => None,
+            EngineModel::Governed => Some(scenario.engine.to_engine_params()),
+        };
+        let init = &scenario.initial;
+        let dp0 = initial_dp(scenario, plan);
+        let it = &scenario.integrator;
+        let (tol_p, tol_w) = (it.abs_tol_dp_bar * 1e5, it.abs_tol_omega_rad_s);
+        match truth_v.model {
+            PlantModel::ControlOriented => {
+                let truth = ControlOriented {
+                    params: truth_v.to_drive_params(),
+                    engine,
+                    relief_pa: truth_v.relief_pressure_pa(),
+                };
+                let wp0 = initial_pump_speed(
+                    &truth_v,
+                    engine.as_ref(),
+                    truth.params.pump_displacement_m3_per_rad * init.alpha_p * dp0,
+                );
+                Self::ControlOriented(
+                    truth,
+                    [dp0, init.omega_rad_s, 0.0, wp0],
+                    [tol_p, tol_w, tol_w, tol_w],
+                )
+            }
+            PlantModel::TwoLine => {
+                let params = truth_v.to_two_line_params();
+                let (pa, pb) = line_pressures(dp0, params.base.charge_pressure_pa);
+                let wp0 = initial_pump_speed(
+                    &truth_v,
+                    engine.as_ref(),
+                    params.pump_displacement(init.alpha_p) * dp0,
+                );
+                Self::TwoLine(
+                    TwoLine { params, engine },
+                    [pa, pb, init.omega_rad_s, 0.0, wp0],
+                    [tol_p, tol_p, tol_w, tol_w, tol_w],
+                )
+            }
         }
     }
 }
@@ -197,7 +238,7 @@ pub(crate) fn initial_pump_speed(
     engine.map_or(truth.pump_speed_rad_s(), |e| e.steady_speed(pump_torque_nm))
 }
 
-fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
+fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow) -> ControlFlow<()>>(
     scenario: &Scenario,
     inputs: &Inputs,
     truth: &T,
@@ -313,7 +354,7 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
             - nominal.damping_nm_s_per_rad * y.omega_m_rad_s
             - nominal.inertia_kg_m2 * omega_dot;
 
-        sink(&TraceRow {
+        let flow = sink(&TraceRow {
             t_s: t,
             omega_ref_rad_s: reference.omega_rad_s,
             omega_ref_dot_rad_s2: reference.omega_dot,
@@ -344,6 +385,9 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow)>(
             fault: f64::from(out.status.fault),
         });
         stats.samples += 1;
+        if flow.is_break() {
+            return Err(RunError::Stopped { t_s: t });
+        }
         if k == n_samples {
             break;
         }

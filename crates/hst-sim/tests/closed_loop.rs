@@ -439,3 +439,92 @@ fn the_pressure_references_rate_is_the_rate_of_the_reference_it_tracks() {
     assert!(consistent < 0.05, "{consistent} bar/s");
     assert!(neglected > 30.0, "{neglected} bar/s");
 }
+
+/// hst's controller closed around [`PlantStepper`] as a caller would close
+/// it (the plan re-timed by the governor where the scenario says so), one
+/// sample at a time: the rows the runner gives, bit for bit.
+fn stepped_rows(sc: &hst_sim::scenario::Scenario) -> Vec<[f64; 6]> {
+    use hst_core::controller::DriveController;
+    use hst_core::governor::{GovernorInput, ReferenceGovernor};
+    use hst_core::trajectory::SpeedTrajectory;
+    use hst_sim::stepper::PlantStepper;
+
+    let cfg = sc.controller_config();
+    let mut controller = DriveController::new(cfg).unwrap();
+    let mut governor = sc
+        .reference
+        .retime
+        .then(|| ReferenceGovernor::new(&cfg, sc.reference.governor.to_core()).unwrap());
+    let segments = sc.reference.core_segments();
+    let plan = SpeedTrajectory {
+        initial_omega_rad_s: sc.reference.initial_omega_rad_s,
+        segments: &segments,
+    };
+    let (mut plant, mut reading) = PlantStepper::new(sc).unwrap();
+    let mut estimates = (f64::NAN, f64::NAN);
+    let mut rows = Vec::new();
+    for k in 0..=sc.sample_intervals() {
+        let t = k as f64 * plant.sample_time_s();
+        assert_eq!(reading.t_s, t);
+        let reference = match governor.as_mut() {
+            Some(g) => {
+                let input = GovernorInput {
+                    tau_u_hat_nm: estimates.1,
+                    q_u_hat_m3_s: estimates.0,
+                    pump_speed_rad_s: reading.measurements.pump_speed_rad_s,
+                };
+                g.step(&plan, t, &input).reference
+            }
+            None => plan.at(t),
+        };
+        let out = controller.step(&reading.measurements, &reference);
+        estimates = (out.disturbance.q_u_m3_s, out.disturbance.tau_u_nm);
+        let y = reading.outputs;
+        rows.push([
+            t,
+            y.omega_m_rad_s,
+            y.dp_pa() * 1e-5,
+            reading.alpha_p,
+            out.u_p,
+            out.u_m,
+        ]);
+        if k < sc.sample_intervals() {
+            reading = plant.step(out.u_p, out.u_m, plant.sample_time_s()).unwrap();
+        }
+    }
+    rows
+}
+
+#[test]
+fn the_stepped_plant_under_hsts_controller_is_the_run_bit_for_bit() {
+    for (name, sets) in [
+        ("paper", &[][..]),
+        ("paper-two-line", &["duration_s=1.0"][..]),
+        ("paper-leak", &["duration_s=6.0"][..]),
+        (
+            "paper",
+            &[
+                "duration_s=2.0",
+                "fault=[{kind=\"sensor-dropout\",sensor=\"encoder\",at_s=1.0}]",
+            ][..],
+        ),
+        (
+            "paper",
+            &["integrator.method=\"dopri5\"", "duration_s=1.0"][..],
+        ),
+    ] {
+        let sc = scenario(name, sets);
+        let stepped = stepped_rows(&sc);
+        let (rows, _) = run(&sc).unwrap();
+        assert_eq!(rows.len(), stepped.len(), "{name} {sets:?}");
+        for (r, s) in rows.iter().zip(&stepped) {
+            let want = [r.t_s, r.omega_rad_s, r.dp_bar, r.alpha_p, r.u_p, r.u_m];
+            assert_eq!(
+                want.map(f64::to_bits),
+                s.map(f64::to_bits),
+                "{name} {sets:?} at {}",
+                r.t_s
+            );
+        }
+    }
+}

@@ -1,0 +1,301 @@
+"""hst in Python: simulation and robust control of hydrostatic drive trains.
+
+Built from the same Rust crates as the ``hst`` command line, so every number
+is the one ``hst`` computes:
+
+* :func:`list_scenarios`, :func:`show` -- the built-in scenarios and the
+  complete TOML of any scenario (as ``hst list``, ``hst show``).
+* :func:`run` -- one run as ``hst run`` runs it: the trace as numpy arrays
+  keyed by the ``trace.csv`` columns, the metrics as ``metrics.json``.
+* :class:`Controller` -- the deployable controller of a scenario, for a
+  loop closed around your own plant.
+* :class:`Plant` -- the scenario's simulated truth, for your own controller.
+
+A scenario is named as on the command line: a built-in name (``"paper"``),
+a path to a TOML file, or TOML text (anything with a ``=`` or a line break
+that is not a file). Overrides ``set`` are a dict ``{"dotted.key": value}``,
+as ``--set dotted.key=value``: a ``str`` is taken as TOML (a bare word is a
+string), ``bool``, ``int``, ``float`` and lists of them are written as TOML.
+
+Bad input raises :class:`ScenarioError` (a ``ValueError``) with the message
+``hst`` prints; a run that leaves physics raises :class:`SimulationError`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import Any, Dict, List, Mapping, Optional, Union
+
+from . import _native
+from ._native import ScenarioError, SimulationError
+
+__all__ = [
+    "TRACE_COLUMNS",
+    "Controller",
+    "Plant",
+    "Run",
+    "ScenarioError",
+    "SimulationError",
+    "list_scenarios",
+    "run",
+    "show",
+]
+
+#: The columns of ``trace.csv`` (and the keys of :attr:`Run.trace`), in order.
+TRACE_COLUMNS: List[str] = list(_native.TRACE_COLUMNS)
+
+ScenarioLike = Union[str, "os.PathLike[str]"]
+
+
+def _toml_value(key: str, value: Any) -> str:
+    """``value`` as the TOML text of an override of ``key``."""
+    if isinstance(value, str):
+        return value
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(key, v) for v in value) + "]"
+    raise ScenarioError(
+        f"override `{key}`: a value must be a str (TOML), bool, int, float "
+        f"or a list of them, not {type(value).__name__}"
+    )
+
+
+def _overrides(set: Optional[Mapping[str, Any]]) -> List[str]:
+    """The overrides as the command line's ``key=value`` strings."""
+    if set is None:
+        return []
+    if not isinstance(set, Mapping):
+        raise ScenarioError(
+            f"set: expected a dict of key -> value, not {type(set).__name__}"
+        )
+    out = []
+    for key, value in set.items():
+        if not isinstance(key, str):
+            raise ScenarioError(f"set: a key must be a str, not {key!r}")
+        out.append(f"{key}={_toml_value(key, value)}")
+    return out
+
+
+def _scenario_arg(scenario: ScenarioLike) -> str:
+    """A scenario argument as the text the Rust side resolves."""
+    if isinstance(scenario, str):
+        return scenario
+    if isinstance(scenario, os.PathLike):
+        return os.fspath(scenario)
+    raise ScenarioError(
+        "scenario: expected a built-in name, a path or TOML text, "
+        f"not {type(scenario).__name__}"
+    )
+
+
+def list_scenarios() -> List[str]:
+    """The names of the built-in scenarios, in ``hst list`` order."""
+    return _native.list_scenarios()
+
+
+def show(scenario: ScenarioLike, set: Optional[Mapping[str, Any]] = None) -> str:
+    """The complete TOML of a scenario, every key, as ``hst show`` prints it."""
+    return _native.show(_scenario_arg(scenario), _overrides(set))
+
+
+class Run:
+    """The result of :func:`run`.
+
+    Attributes:
+        name: the scenario's short name (the built-in's, the file's stem,
+            or ``"scenario"`` for TOML text), as ``hst run`` names its folder.
+        trace: ``{column: numpy.ndarray}``, 1-D float64, one value per
+            controller sample, keyed by the ``trace.csv`` columns
+            (:data:`TRACE_COLUMNS`; units in the names).
+        metrics: the metrics as ``metrics.json`` holds them.
+        scenario: the resolved scenario's complete TOML (``scenario.toml``).
+        stats: ``samples``, ``rate_evaluations`` (of the plant's right-hand
+            side) and ``rejected_steps`` (DP5).
+    """
+
+    __slots__ = ("name", "trace", "metrics", "scenario", "stats")
+
+    def __init__(self, result: Dict[str, Any]) -> None:
+        self.name: str = result["name"]
+        self.trace: Dict[str, Any] = result["trace"]
+        self.metrics: Dict[str, Any] = result["metrics"]
+        self.scenario: str = result["scenario"]
+        self.stats: Dict[str, int] = result["stats"]
+
+    def to_pandas(self) -> Any:
+        """The trace as a ``pandas.DataFrame`` indexed by ``t_s``.
+
+        Raises ``ImportError`` if pandas is not installed.
+        """
+        import pandas as pd
+
+        frame = pd.DataFrame({c: self.trace[c] for c in TRACE_COLUMNS})
+        return frame.set_index("t_s")
+
+    def __repr__(self) -> str:
+        n = len(self.trace["t_s"])
+        return f"<hst_drive.Run {self.name!r}: {n} samples>"
+
+
+def run(scenario: ScenarioLike, set: Optional[Mapping[str, Any]] = None) -> Run:
+    """Runs a scenario as ``hst run`` does (the same numbers, bit for bit).
+
+    Args:
+        scenario: a built-in name, a path or TOML text.
+        set: overrides ``{"dotted.key": value}``, as ``--set``.
+
+    The GIL is released while it runs; Ctrl-C stops it within 10000
+    samples (``KeyboardInterrupt``).
+
+    Raises:
+        ScenarioError: the scenario cannot be used (the CLI's message).
+        SimulationError: the run left physics (time and state in the
+            message and as attributes).
+    """
+    return Run(_native.run(_scenario_arg(scenario), _overrides(set)))
+
+
+class Controller:
+    """The deployable controller of a scenario (``DriveController``, the
+    code an ECU runs), configured from the scenario's ``[controller]``.
+
+    Call :meth:`step` every :attr:`sample_time_s` with what the ECU
+    measures. The reference is either given, or taken from the scenario's
+    plan at ``t_s`` (re-timed by the reference governor where the scenario
+    says ``reference.retime``, as ``hst run`` does).
+    """
+
+    __slots__ = ("_native",)
+
+    def __init__(
+        self, scenario: ScenarioLike, set: Optional[Mapping[str, Any]] = None
+    ) -> None:
+        self._native = _native.Controller(_scenario_arg(scenario), _overrides(set))
+
+    @property
+    def sample_time_s(self) -> float:
+        """The sample time T_s, s."""
+        return self._native.sample_time_s
+
+    def step(
+        self,
+        *,
+        p_a_pa: float,
+        p_b_pa: float,
+        encoder_count: int,
+        alpha_p: float,
+        alpha_m: float,
+        pump_speed_rad_s: float,
+        t_s: Optional[float] = None,
+        reference: Optional[tuple] = None,
+    ) -> Dict[str, Any]:
+        """One sample, from the measurements to the commands.
+
+        Args:
+            p_a_pa, p_b_pa: the line pressures, Pa (gauge).
+            encoder_count: the motor encoder's counter (may wrap, i32).
+            alpha_p, alpha_m: the measured normalised tilt angles.
+            pump_speed_rad_s: the pump (engine) speed, rad/s.
+            t_s: the sample's time, to track the scenario's plan at t.
+            reference: or the reference itself, ``(omega_rad_s,
+                omega_dot_rad_s2, omega_ddot_rad_s3, omega_dddot_rad_s4)``.
+                Exactly one of ``t_s`` and ``reference``.
+
+        Returns a dict: ``u_p``, ``u_m`` (the valve commands, to hold until
+        the next sample), ``dp_ref_pa`` (Δp_d) with ``dp_ref_dot_pa_s``,
+        ``dp_ref_ddot_pa_s2``, ``dp_pa`` (Δp the law used),
+        ``omega_hat_rad_s``, ``s_p_pa_s``, ``s_m_rad_s2`` (sliding
+        variables), ``q_u_hat_m3_s``, ``tau_u_hat_nm`` (disturbance
+        estimates), the reference tracked (``omega_ref_rad_s`` and its
+        derivatives, ``reference_delay_s``) and the status flags
+        ``pump_saturated``, ``motor_saturated``, ``dp_ref_limited``,
+        ``speed_valid`` (bools), ``rejected``, ``fault`` (sensor bit masks;
+        ``fault`` non-zero: the latched safe state).
+        """
+        return self._native.step(
+            p_a_pa=p_a_pa,
+            p_b_pa=p_b_pa,
+            encoder_count=encoder_count,
+            alpha_p=alpha_p,
+            alpha_m=alpha_m,
+            pump_speed_rad_s=pump_speed_rad_s,
+            t_s=t_s,
+            reference=reference,
+        )
+
+    def reset(self) -> None:
+        """Back to the state after construction: estimators, integrals, the
+        latched faults and the reference governor."""
+        self._native.reset()
+
+
+class Plant:
+    """The simulated truth of a scenario (``plant.model``, ``[truth]``,
+    ``[engine]``, ``[[disturbance]]``, its sensors and sensor faults, its
+    integrator), stepped by your controller.
+
+    Stepped every :attr:`sample_time_s` under hst's own :class:`Controller`
+    it is the truth of ``hst run``, bit for bit. A reading (:attr:`reading`,
+    and what :meth:`step` returns) is ``{"t_s": t, "state": {...},
+    "sensors": {...}}``: the true ``p_a_pa``, ``p_b_pa``, ``dp_pa``,
+    ``omega_m_rad_s``, ``theta_m_rad``, ``omega_p_rad_s``, ``alpha_p``,
+    ``alpha_m``; and the measurements, the keyword arguments of
+    :meth:`Controller.step`. The sensors are read once per instant (the
+    noise advances per step).
+    """
+
+    __slots__ = ("_native",)
+
+    def __init__(
+        self, scenario: ScenarioLike, set: Optional[Mapping[str, Any]] = None
+    ) -> None:
+        self._native = _native.Plant(_scenario_arg(scenario), _overrides(set))
+
+    @property
+    def sample_time_s(self) -> float:
+        """The scenario's sample time T_s, s (the default step)."""
+        return self._native.sample_time_s
+
+    @property
+    def t_s(self) -> float:
+        """The current time, s."""
+        return self._native.t_s
+
+    @property
+    def state_names(self) -> List[str]:
+        """The names of the integrated state's components: ``dp_pa,
+        omega_m_rad_s, theta_m_rad, omega_p_rad_s`` (control-oriented
+        model) or ``p_a_pa, p_b_pa, omega_m_rad_s, theta_m_rad,
+        omega_p_rad_s`` (two-line)."""
+        return self._native.state_names
+
+    @property
+    def state(self) -> List[float]:
+        """The integrated state, in the order of :attr:`state_names`."""
+        return self._native.state
+
+    @property
+    def reading(self) -> Dict[str, Any]:
+        """The reading at the current time (at t = 0 the first)."""
+        return self._native.reading
+
+    def step(self, u_p: float, u_m: float, dt_s: Optional[float] = None) -> Dict[str, Any]:
+        """Holds the valve commands ``u_p``, ``u_m`` over ``dt_s`` (default
+        the sample time), integrates, and returns the reading at the end.
+
+        Raises:
+            ValueError: ``dt_s`` not finite and > 0.
+            SimulationError: the state left physics (or a command is not
+                finite); the plant is then not to be stepped further.
+        """
+        return self._native.step(u_p, u_m, dt_s)

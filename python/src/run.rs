@@ -1,0 +1,111 @@
+//! `run`: one scenario run as `hst run` runs it, the trace into numpy
+//! arrays, with the GIL released and Ctrl-C honoured.
+
+use crate::errors::{run_error, scenario_error};
+use crate::scenario::build;
+use hst_sim::metrics::MetricsAccumulator;
+use hst_sim::runner::{run_until, RunError, RunStats};
+use hst_sim::scenario::ScenarioError;
+use hst_sim::trace::TRACE_COLUMNS;
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::ops::ControlFlow;
+
+/// Rows between two looks for a pending signal (Ctrl-C): at most this many
+/// samples (a few milliseconds of computing) run after the signal.
+const SIGNAL_CHECK_ROWS: u64 = 10_000;
+
+/// Why a run gave no result.
+enum Failure {
+    Scenario(ScenarioError),
+    Run(String, RunError),
+    /// A signal handler raised (KeyboardInterrupt for Ctrl-C).
+    Interrupted(PyErr),
+}
+
+/// What a finished run hands to Python.
+struct Finished {
+    name: String,
+    columns: Vec<Vec<f64>>,
+    metrics_json: String,
+    toml: String,
+    stats: RunStats,
+}
+
+/// Builds and runs the scenario without the GIL; every
+/// [`SIGNAL_CHECK_ROWS`] rows it takes the GIL for a moment to run the
+/// signal handlers, and stops the run if one raised.
+fn run_detached(scenario: &str, set: &[String]) -> Result<Finished, Failure> {
+    let (name, sc) = build(scenario, set).map_err(Failure::Scenario)?;
+    let n = usize::try_from(sc.samples()).unwrap_or(0);
+    let mut columns: Vec<Vec<f64>> = Vec::with_capacity(TRACE_COLUMNS.len());
+    for _ in TRACE_COLUMNS {
+        let mut c = Vec::new();
+        // A failed reservation only means that the column grows as it comes.
+        let _ = c.try_reserve_exact(n);
+        columns.push(c);
+    }
+    let mut acc = MetricsAccumulator::for_scenario(&sc);
+    let mut rows: u64 = 0;
+    let mut interrupted: Option<PyErr> = None;
+    let result = run_until(&sc, |row| {
+        for (c, v) in columns.iter_mut().zip(row.values()) {
+            c.push(v);
+        }
+        acc.push(row);
+        rows += 1;
+        if rows.is_multiple_of(SIGNAL_CHECK_ROWS) {
+            if let Err(e) = Python::attach(|py| py.check_signals()) {
+                interrupted = Some(e);
+                return ControlFlow::Break(());
+            }
+        }
+        ControlFlow::Continue(())
+    });
+    match (result, interrupted) {
+        (_, Some(e)) => Err(Failure::Interrupted(e)),
+        (Err(e), None) => Err(Failure::Run(name, e)),
+        (Ok(stats), None) => Ok(Finished {
+            name,
+            columns,
+            metrics_json: serde_json::to_string(&acc.finish()).unwrap_or_default(),
+            toml: sc.to_toml(),
+            stats,
+        }),
+    }
+}
+
+/// Runs a scenario (a built-in name, a file path or TOML text) with the
+/// `key=value` overrides; a dict with `name`, `trace` (column name → 1-D
+/// float64 array), `metrics` (as `metrics.json`), `scenario` (the resolved
+/// TOML) and `stats` (samples, plant evaluations, rejected DP5 steps).
+#[pyfunction]
+#[pyo3(signature = (scenario, set = Vec::new()))]
+pub fn run<'py>(py: Python<'py>, scenario: &str, set: Vec<String>) -> PyResult<Bound<'py, PyDict>> {
+    let done = py
+        .detach(|| run_detached(scenario, &set))
+        .map_err(|f| match f {
+            Failure::Scenario(e) => scenario_error(&e),
+            Failure::Run(name, e) => run_error(py, &name, &e),
+            Failure::Interrupted(e) => e,
+        })?;
+    let trace = PyDict::new(py);
+    for (name, column) in TRACE_COLUMNS.iter().zip(done.columns) {
+        trace.set_item(name, PyArray1::from_vec(py, column))?;
+    }
+    let metrics = py
+        .import("json")?
+        .call_method1("loads", (done.metrics_json,))?;
+    let stats = PyDict::new(py);
+    stats.set_item("samples", done.stats.samples)?;
+    stats.set_item("rate_evaluations", done.stats.rate_evaluations)?;
+    stats.set_item("rejected_steps", done.stats.rejected_steps)?;
+    let out = PyDict::new(py);
+    out.set_item("name", done.name)?;
+    out.set_item("trace", trace)?;
+    out.set_item("metrics", metrics)?;
+    out.set_item("scenario", done.toml)?;
+    out.set_item("stats", stats)?;
+    Ok(out)
+}
