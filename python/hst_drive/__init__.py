@@ -10,6 +10,8 @@ is the one ``hst`` computes:
 * :class:`Controller` -- the deployable controller of a scenario, for a
   loop closed around your own plant.
 * :class:`Plant` -- the scenario's simulated truth, for your own controller.
+* :func:`linearize` -- A, B, C, D of the model at an operating point, exact
+  Jacobians (for ``control.ss`` of python-control).
 
 A scenario is named as on the command line: a built-in name (``"paper"``),
 a path to a TOML file, or TOML text (anything with a ``=`` or a line break
@@ -25,18 +27,22 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Any, Dict, List, Mapping, Optional, Union
+from typing import Any, Dict, List, Mapping, Optional, Tuple, Union
 
 from . import _native
 from ._native import ScenarioError, SimulationError
 
 __all__ = [
+    "LINEAR_INPUTS",
+    "LINEAR_OUTPUTS",
+    "LINEAR_STATES",
     "TRACE_COLUMNS",
     "Controller",
     "Plant",
     "Run",
     "ScenarioError",
     "SimulationError",
+    "linearize",
     "list_scenarios",
     "run",
     "show",
@@ -44,6 +50,13 @@ __all__ = [
 
 #: The columns of ``trace.csv`` (and the keys of :attr:`Run.trace`), in order.
 TRACE_COLUMNS: List[str] = list(_native.TRACE_COLUMNS)
+
+#: The state of :func:`linearize`'s model, in the order of A's rows and columns.
+LINEAR_STATES: List[str] = list(_native.LINEAR_STATES)
+#: Its inputs, in the order of B's columns.
+LINEAR_INPUTS: List[str] = list(_native.LINEAR_INPUTS)
+#: Its outputs, in the order of C's rows.
+LINEAR_OUTPUTS: List[str] = list(_native.LINEAR_OUTPUTS)
 
 ScenarioLike = Union[str, "os.PathLike[str]"]
 
@@ -299,3 +312,46 @@ class Plant:
                 finite); the plant is then not to be stepped further.
         """
         return self._native.step(u_p, u_m, dt_s)
+
+
+def linearize(
+    scenario: ScenarioLike,
+    t_s: Optional[float] = None,
+    state: Optional[Mapping[str, float]] = None,
+    inputs: Optional[Mapping[str, float]] = None,
+    set: Optional[Mapping[str, Any]] = None,
+) -> Tuple[Any, Any, Any, Any]:
+    """The linearised control-oriented model (paper eq. 16) at an operating
+    point: numpy matrices ``(A, B, C, D)`` of ``ẋ = A x + B u``,
+    ``y = C x + D u`` (deviations from the point), from the exact,
+    analytic Jacobians of eq. 11-16.
+
+    * state ``x`` = :data:`LINEAR_STATES` = ``[alpha_p, alpha_m, dp_pa,
+      omega_m_rad_s]`` (the actuators of eq. 13-14, Δp, ω_M);
+    * input ``u`` = :data:`LINEAR_INPUTS` = ``[u_p, u_m]``;
+    * output ``y`` = :data:`LINEAR_OUTPUTS` = ``[dp_pa, omega_m_rad_s]``;
+      ``D`` is zero.
+
+    The model is the scenario's nominal one (``[plant]``, what the
+    controllers are designed on), not its truth. The operating point is
+    the run's at the first sample at or after ``t_s`` (default 0): its true
+    α̃_P, α̃_M, Δp, ω_M, pump speed and commands; ``state`` (keys of
+    :data:`LINEAR_STATES` and ``omega_p_rad_s``) and ``inputs`` (``u_p``,
+    ``u_m``) replace entries of it. The commands matter only where an
+    actuator sits at a stop: held there, it has no dynamics (its row is 0).
+    The pump speed is held (a parameter). The leakage's slope is one-sided
+    at Δp = 0 (line A taken as the high-pressure line).
+
+    Raises:
+        ScenarioError: the scenario cannot be used.
+        ValueError: a key or value of ``state``/``inputs``, or ``t_s``
+            outside the run.
+        SimulationError: the run diverged before ``t_s``.
+    """
+    return _native.linearize(
+        _scenario_arg(scenario),
+        _overrides(set),
+        t_s,
+        None if state is None else dict(state),
+        None if inputs is None else dict(inputs),
+    )

@@ -12,6 +12,7 @@
 
 mod controller;
 mod errors;
+mod linearize;
 mod run;
 mod scenario;
 
@@ -27,6 +28,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenario::list_scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::show, m)?)?;
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
+    m.add_function(wrap_pyfunction!(linearize::linearize, m)?)?;
+    m.add("LINEAR_STATES", linearize::STATES.to_vec())?;
+    m.add("LINEAR_INPUTS", linearize::INPUTS.to_vec())?;
+    m.add("LINEAR_OUTPUTS", linearize::OUTPUTS.to_vec())?;
     m.add_class::<controller::Controller>()?;
     m.add_class::<controller::Plant>()?;
     Ok(())

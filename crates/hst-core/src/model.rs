@@ -176,9 +176,80 @@ pub fn hydro_mech_rate(
     }
 }
 
+/// An operating point of eq. 16 (the actuators and the hydraulic-mechanical
+/// states, the pump speed and the valve commands), SI.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct OperatingPoint {
+    /// α̃_P.
+    pub alpha_p: f64,
+    /// α̃_M.
+    pub alpha_m: f64,
+    /// Δp, Pa.
+    pub dp_pa: f64,
+    /// ω_M, rad/s.
+    pub omega_m_rad_s: f64,
+    /// ω_P, rad/s (held: a parameter of the linearisation).
+    pub pump_speed_rad_s: f64,
+    /// u_P: with α̃_P at a stop, whether the actuator is held there.
+    pub u_p: f64,
+    /// u_M: likewise for α̃_M.
+    pub u_m: f64,
+}
+
+/// The Jacobians of eq. 16 at an operating point: ẋ = f(x, u) with the
+/// state x = [α̃_P, α̃_M, Δp, ω_M] and the input u = [u_P, u_M]
+/// (the actuators T α̇ + α = u of eq. 13–14, Δṗ of eq. 11 with q_U of
+/// eq. 12, ω̇_M of eq. 15 with τ_U); `a` = ∂f/∂x, `b` = ∂f/∂u.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Jacobians {
+    /// ∂f/∂x, rows and columns in the order of the state.
+    pub a: [[f64; 4]; 4],
+    /// ∂f/∂u, rows in the order of the state, columns [u_P, u_M].
+    pub b: [[f64; 2]; 4],
+}
+
+/// Whether an actuator at `alpha` under `u` stays at a stop of
+/// [min, max] (the limited integrator of eq. 13–14 holds it there).
+fn held(alpha: f64, u: f64, min: f64, max: f64) -> bool {
+    (alpha >= max && u >= max) || (alpha <= min && u <= min)
+}
+
+/// The exact Jacobians of eq. 16 ([`Jacobians`]) at `x` for the model `p`,
+/// with the analytic slopes of q_U ([`leakage_flow_slope`]: one-sided at
+/// Δp = 0, line A taken as the high line) and τ_U
+/// ([`disturbance_torque_and_slope`]). An actuator held at its stop
+/// contributes no dynamics (its row is zero); time constants are > 0.
+pub fn jacobians(p: &DriveParams, x: &OperatingPoint) -> Jacobians {
+    let mut a = [[0.0; 4]; 4];
+    let mut b = [[0.0; 2]; 4];
+    if !held(x.alpha_p, x.u_p, -1.0, 1.0) {
+        a[0][0] = -1.0 / p.pump_time_constant_s;
+        b[0][0] = 1.0 / p.pump_time_constant_s;
+    }
+    if !held(x.alpha_m, x.u_m, p.motor_min_displacement, 1.0) {
+        a[1][1] = -1.0 / p.motor_time_constant_s;
+        b[1][1] = 1.0 / p.motor_time_constant_s;
+    }
+    let c = p.capacitance_m3_per_pa;
+    let (vp, vm) = (
+        p.pump_displacement_m3_per_rad,
+        p.motor_displacement_m3_per_rad,
+    );
+    a[2][0] = 2.0 * vp * x.pump_speed_rad_s / c;
+    a[2][1] = -2.0 * vm * x.omega_m_rad_s / c;
+    a[2][2] = -leakage_flow_slope(p, x.dp_pa) / c;
+    a[2][3] = -2.0 * vm * x.alpha_m / c;
+    let j = p.inertia_kg_m2;
+    let (_, tau_slope) = disturbance_torque_and_slope(p, x.omega_m_rad_s);
+    a[3][1] = vm * x.dp_pa / j;
+    a[3][2] = vm * x.alpha_m / j;
+    a[3][3] = -(p.damping_nm_s_per_rad + tau_slope) / j;
+    Jacobians { a, b }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::smooth_sign;
+    use super::*;
 
     #[test]
     fn smooth_sign_is_tanh_to_the_last_bit() {
@@ -186,5 +257,89 @@ mod tests {
             let x = k as f64 * 0.01;
             assert_eq!(smooth_sign(x), libm::tanh(x), "x = {x}");
         }
+    }
+
+    /// f of eq. 16 as [`jacobians`] differentiates it, from the model's
+    /// own functions.
+    fn f(p: &DriveParams, x: &[f64; 4], u: &[f64; 2], pump_speed: f64) -> [f64; 4] {
+        let s = HydroMechState {
+            dp_pa: x[2],
+            omega_m_rad_s: x[3],
+            theta_m_rad: 0.0,
+        };
+        let r = hydro_mech_rate(p, &ExtraDisturbance::default(), x[0], x[1], pump_speed, &s);
+        [
+            (u[0] - x[0]) / p.pump_time_constant_s,
+            (u[1] - x[1]) / p.motor_time_constant_s,
+            r.dp_pa,
+            r.omega_m_rad_s,
+        ]
+    }
+
+    #[test]
+    fn the_jacobians_are_the_central_differences_of_the_model() {
+        let p = DriveParams::REFERENCE;
+        // turning and at rest (the friction's steep slope), Δp of both signs
+        for (dp, w) in [(8.0e6, 40.0), (-3.0e6, 0.02), (1.5e7, -5.0)] {
+            let x = [0.4, 0.7, dp, w];
+            let u = [0.5, 0.6];
+            let op = OperatingPoint {
+                alpha_p: x[0],
+                alpha_m: x[1],
+                dp_pa: x[2],
+                omega_m_rad_s: x[3],
+                pump_speed_rad_s: 200.0,
+                u_p: u[0],
+                u_m: u[1],
+            };
+            let jac = jacobians(&p, &op);
+            let scale = [1.0, 1.0, 1.0e7, 10.0];
+            for k in 0..4 {
+                let h = 1e-6 * scale[k];
+                let (mut xp, mut xm) = (x, x);
+                xp[k] += h;
+                xm[k] -= h;
+                let (fp, fm) = (f(&p, &xp, &u, 200.0), f(&p, &xm, &u, 200.0));
+                for i in 0..4 {
+                    let fd = (fp[i] - fm[i]) / (2.0 * h);
+                    let exact = jac.a[i][k];
+                    let tol = 1e-6 * (exact.abs() + fd.abs()) + 1e-9;
+                    assert!(
+                        (fd - exact).abs() <= tol,
+                        "A[{i}][{k}] at {x:?}: {exact} vs {fd}"
+                    );
+                }
+            }
+            for k in 0..2 {
+                let (mut up, mut um) = (u, u);
+                up[k] += 1e-6;
+                um[k] -= 1e-6;
+                let (fp, fm) = (f(&p, &x, &up, 200.0), f(&p, &x, &um, 200.0));
+                for i in 0..4 {
+                    let fd = (fp[i] - fm[i]) / 2e-6;
+                    assert!(
+                        (fd - jac.b[i][k]).abs() <= 1e-6 * fd.abs() + 1e-9,
+                        "B[{i}][{k}]"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn an_actuator_held_at_its_stop_has_no_dynamics() {
+        let p = DriveParams::REFERENCE;
+        let op = OperatingPoint {
+            alpha_p: 1.0,
+            alpha_m: 1.0,
+            dp_pa: 1.0e7,
+            omega_m_rad_s: 50.0,
+            pump_speed_rad_s: 200.0,
+            u_p: 1.0,
+            u_m: 0.5,
+        };
+        let jac = jacobians(&p, &op);
+        assert_eq!((jac.a[0][0], jac.b[0][0]), (0.0, 0.0));
+        assert!(jac.a[1][1] < 0.0 && jac.b[1][1] > 0.0);
     }
 }

@@ -1,0 +1,232 @@
+"""Type stubs of hst_drive: hst (hydrostatic drive trains) in Python.
+
+Units are SI unless a name says otherwise (``_bar``, ``_rpm``); the unit is
+in every name. A scenario is a built-in name, a path, or TOML text; ``set``
+is ``{"dotted.key": value}`` as ``hst run --set dotted.key=value``.
+"""
+
+import os
+from typing import Any, Dict, List, Mapping, Optional, Tuple, TypedDict, Union
+
+import numpy as np
+import numpy.typing as npt
+
+#: The state of :func:`linearize`'s model: A's rows and columns.
+LINEAR_STATES: List[str]
+#: Its inputs: B's columns.
+LINEAR_INPUTS: List[str]
+#: Its outputs: C's rows.
+LINEAR_OUTPUTS: List[str]
+
+ScenarioLike = Union[str, "os.PathLike[str]"]
+Overrides = Optional[Mapping[str, Any]]
+
+#: The columns of ``trace.csv`` and the keys of :attr:`Run.trace`, in order.
+TRACE_COLUMNS: List[str]
+
+class ScenarioError(ValueError):
+    """A scenario, file, TOML text or override that cannot be used; the
+    message is the one ``hst`` prints (after ``error: ``)."""
+
+class SimulationError(RuntimeError):
+    """A run (or a Plant) that left physics, or a configuration the core
+    rejected. For a diverged state the attributes hold it (else None)."""
+
+    #: The time, s.
+    t_s: Optional[float]
+    #: What was wrong.
+    reason: Optional[str]
+    #: Δp, bar.
+    dp_bar: Optional[float]
+    #: ω_M, rad/s.
+    omega_rad_s: Optional[float]
+    #: α̃_P.
+    alpha_p: Optional[float]
+    #: α̃_M.
+    alpha_m: Optional[float]
+
+def list_scenarios() -> List[str]:
+    """The names of the built-in scenarios, in ``hst list`` order."""
+
+def show(scenario: ScenarioLike, set: Overrides = None) -> str:
+    """The complete TOML of a scenario, every key, as ``hst show`` prints it.
+
+    Raises:
+        ScenarioError: the scenario cannot be used.
+    """
+
+class RunStats(TypedDict):
+    """The counters of a run."""
+
+    samples: int
+    rate_evaluations: int
+    rejected_steps: int
+
+class Run:
+    """A finished run (:func:`run`)."""
+
+    #: The scenario's short name: the built-in's, the file's stem, or
+    #: ``"scenario"`` for TOML text.
+    name: str
+    #: Column of ``trace.csv`` -> 1-D float64 array, one value per sample.
+    trace: Dict[str, npt.NDArray[np.float64]]
+    #: The metrics, as ``metrics.json``.
+    metrics: Dict[str, Optional[float]]
+    #: The resolved scenario's complete TOML, as ``scenario.toml``.
+    scenario: str
+    #: The counters.
+    stats: RunStats
+    def to_pandas(self) -> Any:
+        """The trace as a ``pandas.DataFrame`` indexed by ``t_s``
+        (``ImportError`` without pandas)."""
+
+def run(scenario: ScenarioLike, set: Overrides = None) -> Run:
+    """Runs a scenario as ``hst run`` does: the same numbers, bit for bit.
+
+    The GIL is released while it runs; Ctrl-C raises ``KeyboardInterrupt``
+    within 10000 samples.
+
+    Raises:
+        ScenarioError: the scenario cannot be used (the CLI's message).
+        SimulationError: the run left physics (time and state).
+    """
+
+class StepOutput(TypedDict):
+    """What :meth:`Controller.step` returns."""
+
+    #: Pump valve command u_P ∈ [−1, 1], to hold until the next sample.
+    u_p: float
+    #: Motor valve command u_M ∈ [ε_M, 1].
+    u_m: float
+    #: Δp_d, Pa, and its derivatives, Pa/s, Pa/s².
+    dp_ref_pa: float
+    dp_ref_dot_pa_s: float
+    dp_ref_ddot_pa_s2: float
+    #: Δp the law used, Pa (as measured, or the Kalman filter's estimate).
+    dp_pa: float
+    #: ω̂_M, rad/s.
+    omega_hat_rad_s: float
+    #: Sliding variables s_P, Pa/s, and s_M, rad/s² (0 for the PI).
+    s_p_pa_s: float
+    s_m_rad_s2: float
+    #: Disturbance estimates q̂_U, m³/s, and τ̂_U, N·m.
+    q_u_hat_m3_s: float
+    tau_u_hat_nm: float
+    #: The reference tracked: ω_Md and its derivatives.
+    omega_ref_rad_s: float
+    omega_ref_dot_rad_s2: float
+    omega_ref_ddot_rad_s3: float
+    omega_ref_dddot_rad_s4: float
+    #: How much later than planned the reference follows the plan, s.
+    reference_delay_s: float
+    pump_saturated: bool
+    motor_saturated: bool
+    dp_ref_limited: bool
+    speed_valid: bool
+    #: Sensors rejected at this sample (bits of hst_core::supervisor::sensor).
+    rejected: int
+    #: Sensors rejected since the last reset: non-zero = the safe state.
+    fault: int
+
+class Controller:
+    """The deployable controller (``DriveController``) of a scenario."""
+
+    def __init__(self, scenario: ScenarioLike, set: Overrides = None) -> None: ...
+    @property
+    def sample_time_s(self) -> float:
+        """T_s, s: call :meth:`step` every T_s."""
+    def step(
+        self,
+        *,
+        p_a_pa: float,
+        p_b_pa: float,
+        encoder_count: int,
+        alpha_p: float,
+        alpha_m: float,
+        pump_speed_rad_s: float,
+        t_s: Optional[float] = None,
+        reference: Optional[Tuple[float, float, float, float]] = None,
+    ) -> StepOutput:
+        """One sample: measurements to commands. Exactly one of ``t_s``
+        (the scenario's plan at t, re-timed with ``reference.retime``) and
+        ``reference`` ``(ω, ω̇, ω̈, ω⃛)`` in rad/s, rad/s², rad/s³, rad/s⁴."""
+    def reset(self) -> None:
+        """Back to the state after construction."""
+
+class PlantState(TypedDict):
+    """The true quantities at an instant."""
+
+    p_a_pa: float
+    p_b_pa: float
+    dp_pa: float
+    omega_m_rad_s: float
+    theta_m_rad: float
+    omega_p_rad_s: float
+    alpha_p: float
+    alpha_m: float
+
+class Sensors(TypedDict):
+    """What the sensors read: the keyword arguments of :meth:`Controller.step`."""
+
+    p_a_pa: float
+    p_b_pa: float
+    encoder_count: int
+    alpha_p: float
+    alpha_m: float
+    pump_speed_rad_s: float
+
+class Reading(TypedDict):
+    """A plant's reading at an instant."""
+
+    t_s: float
+    state: PlantState
+    sensors: Sensors
+
+class Plant:
+    """The simulated truth of a scenario, stepped by the caller; under hst's
+    :class:`Controller` every T_s, the truth of ``hst run`` bit for bit."""
+
+    def __init__(self, scenario: ScenarioLike, set: Overrides = None) -> None: ...
+    @property
+    def sample_time_s(self) -> float:
+        """The scenario's T_s, s (the default step)."""
+    @property
+    def t_s(self) -> float:
+        """The current time, s."""
+    @property
+    def state_names(self) -> List[str]:
+        """The names of the integrated state's components."""
+    @property
+    def state(self) -> List[float]:
+        """The integrated state, in the order of :attr:`state_names`."""
+    @property
+    def reading(self) -> Reading:
+        """The reading at the current time."""
+    def step(self, u_p: float, u_m: float, dt_s: Optional[float] = None) -> Reading:
+        """Holds u_P, u_M over ``dt_s`` (default T_s); the reading at the end.
+
+        Raises:
+            ValueError: ``dt_s`` not finite and > 0.
+            SimulationError: the state left physics, or a command is not finite.
+        """
+
+Matrix = npt.NDArray[np.float64]
+
+def linearize(
+    scenario: ScenarioLike,
+    t_s: Optional[float] = None,
+    state: Optional[Mapping[str, float]] = None,
+    inputs: Optional[Mapping[str, float]] = None,
+    set: Overrides = None,
+) -> Tuple[Matrix, Matrix, Matrix, Matrix]:
+    """(A, B, C, D) of eq. 16 of the scenario's nominal model at the run's
+    operating point at ``t_s`` (default 0; entries of ``state`` and
+    ``inputs`` replace the run's): state ``[alpha_p, alpha_m, dp_pa,
+    omega_m_rad_s]``, input ``[u_p, u_m]``, output ``[dp_pa,
+    omega_m_rad_s]``; exact Jacobians.
+
+    Raises:
+        ScenarioError: the scenario cannot be used.
+        ValueError: a bad key or value of ``state``/``inputs``, or ``t_s``.
+        SimulationError: the run diverged before ``t_s``.
+    """
