@@ -10,6 +10,7 @@ is the one ``hst`` computes:
 * :class:`Controller` -- the deployable controller of a scenario, for a
   loop closed around your own plant.
 * :class:`Plant` -- the scenario's simulated truth, for your own controller.
+* :func:`sweep` -- a campaign's runs as ``hst sweep`` runs them, as columns.
 * :func:`linearize` -- A, B, C, D of the model at an operating point, exact
   Jacobians (for ``control.ss`` of python-control).
 
@@ -46,6 +47,8 @@ __all__ = [
     "list_scenarios",
     "run",
     "show",
+    "sweep",
+    "Campaign",
 ]
 
 #: The columns of ``trace.csv`` (and the keys of :attr:`Run.trace`), in order.
@@ -355,3 +358,57 @@ def linearize(
         None if state is None else dict(state),
         None if inputs is None else dict(inputs),
     )
+
+
+class Campaign:
+    """The result of :func:`sweep`.
+
+    Attributes:
+        name: the spec's short name (the built-in's, the file's stem, or
+            ``"sweep"`` for TOML text).
+        spec: the spec's TOML.
+        runs: the columns of ``runs.csv`` (but its checksum), one entry per
+            run in index order: ``index``, ``seed`` (uint64 arrays), each
+            varied key (a float64 array, or a list of str for non-numbers),
+            ``status`` (list of str: ``ok``, ``diverged``, ``invalid``,
+            ``failed``), each metric (float64, NaN where the run did not
+            finish) and ``error`` (list of str, empty where ok).
+    """
+
+    __slots__ = ("name", "spec", "runs")
+
+    def __init__(self, result: Dict[str, Any]) -> None:
+        self.name: str = result["name"]
+        self.spec: str = result["spec"]
+        self.runs: Dict[str, Any] = result["runs"]
+
+    def to_pandas(self) -> Any:
+        """The runs as a ``pandas.DataFrame`` indexed by ``index``
+        (``ImportError`` without pandas)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.runs).set_index("index")
+
+    def __repr__(self) -> str:
+        return f"<hst_drive.Campaign {self.name!r}: {len(self.runs['index'])} runs>"
+
+
+def sweep(spec: Union[str, "os.PathLike[str]"], threads: Optional[int] = None) -> Campaign:
+    """Runs a campaign as ``hst sweep`` runs it: every run's row is the
+    row of its ``runs.csv``, the same whatever ``threads`` (default: one
+    per core). The rows are held in memory (at most 10^6 runs; a larger
+    campaign is for ``hst sweep``, which streams them to its folder). No
+    files are written, no summary or figures made.
+
+    Args:
+        spec: a built-in sweep name, a spec file, or the spec's TOML text.
+        threads: worker threads (>= 1).
+
+    The GIL is released while it runs; Ctrl-C stops it within a few runs
+    per thread (``KeyboardInterrupt``).
+
+    Raises:
+        ScenarioError: the spec or its scenario cannot be used.
+        ValueError: ``threads`` = 0, or a campaign too large to hold.
+    """
+    return Campaign(_native.sweep(_scenario_arg(spec), threads))

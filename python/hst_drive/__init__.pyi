@@ -230,3 +230,28 @@ def linearize(
         ValueError: a bad key or value of ``state``/``inputs``, or ``t_s``.
         SimulationError: the run diverged before ``t_s``.
     """
+
+class Campaign:
+    """A campaign's runs (:func:`sweep`)."""
+
+    #: The spec's short name.
+    name: str
+    #: The spec's TOML.
+    spec: str
+    #: The columns of ``runs.csv`` (but the checksum), in index order:
+    #: ``index``, ``seed`` (uint64), each varied key (float64, or list of
+    #: str), ``status`` (list of str), each metric (float64, NaN where not
+    #: finished), ``error`` (list of str).
+    runs: Dict[str, Union[npt.NDArray[Any], List[str]]]
+    def to_pandas(self) -> Any:
+        """The runs as a ``pandas.DataFrame`` indexed by ``index``."""
+
+def sweep(spec: ScenarioLike, threads: Optional[int] = None) -> Campaign:
+    """Runs a campaign as ``hst sweep`` runs it (the rows of its
+    ``runs.csv``, whatever the thread count), held in memory (at most 10^6
+    runs). The GIL is released; Ctrl-C raises ``KeyboardInterrupt``.
+
+    Raises:
+        ScenarioError: the spec or its scenario cannot be used.
+        ValueError: ``threads`` = 0, or a campaign too large to hold.
+    """

@@ -15,6 +15,7 @@ mod errors;
 mod linearize;
 mod run;
 mod scenario;
+mod sweep;
 
 use pyo3::prelude::*;
 
@@ -29,6 +30,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenario::show, m)?)?;
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
     m.add_function(wrap_pyfunction!(linearize::linearize, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add("LINEAR_STATES", linearize::STATES.to_vec())?;
     m.add("LINEAR_INPUTS", linearize::INPUTS.to_vec())?;
     m.add("LINEAR_OUTPUTS", linearize::OUTPUTS.to_vec())?;
