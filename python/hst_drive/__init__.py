@@ -10,6 +10,7 @@ is the one ``hst`` computes:
 * :class:`Controller` -- the deployable controller of a scenario, for a
   loop closed around your own plant.
 * :class:`Plant` -- the scenario's simulated truth, for your own controller.
+* :func:`compare` -- controllers on scenarios as ``hst compare`` runs them.
 * :func:`sweep` -- a campaign's runs as ``hst sweep`` runs them, as columns.
 * :func:`linearize` -- A, B, C, D of the model at an operating point, exact
   Jacobians (for ``control.ss`` of python-control).
@@ -49,6 +50,7 @@ __all__ = [
     "show",
     "sweep",
     "Campaign",
+    "compare",
 ]
 
 #: The columns of ``trace.csv`` (and the keys of :attr:`Run.trace`), in order.
@@ -412,3 +414,34 @@ def sweep(spec: Union[str, "os.PathLike[str]"], threads: Optional[int] = None) -
         ValueError: ``threads`` = 0, or a campaign too large to hold.
     """
     return Campaign(_native.sweep(_scenario_arg(spec), threads))
+
+
+def compare(
+    scenarios: Optional[List[ScenarioLike]] = None,
+    controllers: Optional[List[str]] = None,
+    set: Optional[Mapping[str, Any]] = None,
+) -> List[Dict[str, Any]]:
+    """Runs every controller on every scenario as ``hst compare`` does:
+    each kind with its shipped tuned gains, then the overrides ``set``,
+    the same seed; in parallel, in a fixed order.
+
+    Args:
+        scenarios: built-in names, paths or TOML texts (default: every
+            built-in closed-loop study).
+        controllers: controller kinds (default: every closed-loop kind).
+        set: overrides, as ``--set``.
+
+    Returns one dict per (scenario, controller), in order: the keys of a
+    ``comparison.json`` row (``scenario``, ``controller``, the compared
+    metrics -- None where the run failed -- and ``status``: ``"ok"`` or
+    the error), ``trace`` (the run's columns as in :attr:`Run.trace`, up to
+    a failure) and ``scenario_toml``. The GIL is released; Ctrl-C takes
+    effect when the runs have finished.
+
+    Raises:
+        ScenarioError: a scenario, a controller kind or an override that
+            cannot be used (the CLI's message).
+    """
+    names = None if scenarios is None else [_scenario_arg(s) for s in scenarios]
+    kinds = None if controllers is None else list(controllers)
+    return _native.compare(names, kinds, _overrides(set))

@@ -255,3 +255,18 @@ def sweep(spec: ScenarioLike, threads: Optional[int] = None) -> Campaign:
         ScenarioError: the spec or its scenario cannot be used.
         ValueError: ``threads`` = 0, or a campaign too large to hold.
     """
+
+def compare(
+    scenarios: Optional[List[ScenarioLike]] = None,
+    controllers: Optional[List[str]] = None,
+    set: Overrides = None,
+) -> List[Dict[str, Any]]:
+    """Every controller on every scenario as ``hst compare`` runs them: per
+    (scenario, controller) the keys of a ``comparison.json`` row
+    (``scenario``, ``controller``, the compared metrics or None, ``status``),
+    ``trace`` (columns as :attr:`Run.trace`) and ``scenario_toml``.
+
+    Raises:
+        ScenarioError: a scenario, controller kind or override that cannot
+            be used.
+    """

@@ -10,6 +10,7 @@
 //! [`ScenarioError`] (a `ValueError`) with the message the CLI prints, a
 //! run that leaves physics is [`SimulationError`].
 
+mod compare;
 mod controller;
 mod errors;
 mod linearize;
@@ -31,6 +32,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
     m.add_function(wrap_pyfunction!(linearize::linearize, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
     m.add("LINEAR_STATES", linearize::STATES.to_vec())?;
     m.add("LINEAR_INPUTS", linearize::INPUTS.to_vec())?;
     m.add("LINEAR_OUTPUTS", linearize::OUTPUTS.to_vec())?;

@@ -186,10 +186,14 @@ def test_ctrl_c_interrupts_a_long_run():
     script = textwrap.dedent(
         """
         import os, signal, threading, time, hst_drive
+        # Python's own Ctrl-C handler, also where SIGINT was inherited
+        # ignored (a CI job started in the background, say)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
         t0 = time.monotonic()
         try:
             hst_drive.run("paper", set={"duration_s": 300.0, "integrator.substeps": 100})
+            print("finished after", time.monotonic() - t0)
         except KeyboardInterrupt:
             print("interrupted after", time.monotonic() - t0)
         """
