@@ -3,7 +3,7 @@
 
 use crate::errors::{run_error, scenario_error};
 use crate::scenario::build;
-use hst_sim::metrics::MetricsAccumulator;
+use hst_sim::metrics::{Metrics, MetricsAccumulator, METRIC_TABLE};
 use hst_sim::runner::{run_until, RunError, RunStats};
 use hst_sim::scenario::ScenarioError;
 use hst_sim::trace::TRACE_COLUMNS;
@@ -28,7 +28,7 @@ enum Failure {
 struct Finished {
     name: String,
     columns: Vec<Vec<f64>>,
-    metrics_json: String,
+    metrics: Metrics,
     toml: String,
     stats: RunStats,
 }
@@ -69,11 +69,24 @@ fn run_detached(scenario: &str, set: &[String]) -> Result<Finished, Failure> {
         (Ok(stats), None) => Ok(Finished {
             name,
             columns,
-            metrics_json: serde_json::to_string(&acc.finish()).unwrap_or_default(),
+            metrics: acc.finish(),
             toml: sc.to_toml(),
             stats,
         }),
     }
+}
+
+/// The metrics as `metrics.json` holds them: `from_s`, then every metric
+/// of [`METRIC_TABLE`] in its order; a value that is not finite is None
+/// (`null` in the JSON).
+pub fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let finite = |v: f64| v.is_finite().then_some(v);
+    d.set_item("from_s", finite(m.from_s))?;
+    for info in &METRIC_TABLE {
+        d.set_item(info.name, finite((info.value)(m)))?;
+    }
+    Ok(d)
 }
 
 /// Runs a scenario (a built-in name, a file path or TOML text) with the
@@ -94,9 +107,7 @@ pub fn run<'py>(py: Python<'py>, scenario: &str, set: Vec<String>) -> PyResult<B
     for (name, column) in TRACE_COLUMNS.iter().zip(done.columns) {
         trace.set_item(name, PyArray1::from_vec(py, column))?;
     }
-    let metrics = py
-        .import("json")?
-        .call_method1("loads", (done.metrics_json,))?;
+    let metrics = metrics_dict(py, &done.metrics)?;
     let stats = PyDict::new(py);
     stats.set_item("samples", done.stats.samples)?;
     stats.set_item("rate_evaluations", done.stats.rate_evaluations)?;
