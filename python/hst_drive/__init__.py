@@ -11,6 +11,7 @@ is the one ``hst`` computes:
   loop closed around your own plant.
 * :class:`Plant` -- the scenario's simulated truth, for your own controller.
 * :func:`compare` -- controllers on scenarios as ``hst compare`` runs them.
+* :func:`fit` -- ``[plant]`` keys fitted to a measured log, as ``hst fit``.
 * :func:`sweep` -- a campaign's runs as ``hst sweep`` runs them, as columns.
 * :func:`linearize` -- A, B, C, D of the model at an operating point, exact
   Jacobians (for ``control.ss`` of python-control).
@@ -51,6 +52,7 @@ __all__ = [
     "sweep",
     "Campaign",
     "compare",
+    "fit",
 ]
 
 #: The columns of ``trace.csv`` (and the keys of :attr:`Run.trace`), in order.
@@ -445,3 +447,43 @@ def compare(
     names = None if scenarios is None else [_scenario_arg(s) for s in scenarios]
     kinds = None if controllers is None else list(controllers)
     return _native.compare(names, kinds, _overrides(set))
+
+
+def fit(
+    log: Union[str, "os.PathLike[str]"],
+    scenario: ScenarioLike,
+    params: Union[str, List[str]],
+    set: Optional[Mapping[str, Any]] = None,
+    drive: Optional[str] = None,
+    from_s: Optional[float] = None,
+    to_s: Optional[float] = None,
+    segments: int = 1,
+) -> Dict[str, Any]:
+    """Fits keys of the scenario's ``[plant]`` to a measured log, as
+    ``hst fit LOG --scenario SCENARIO --params PARAMS`` does (output-error
+    least squares; the same numbers).
+
+    Args:
+        log: the log's CSV file (columns as ``hst replay`` reads them).
+        scenario: a built-in name, a path or TOML text.
+        params: ``"KEY"`` or ``"KEY=LO:HI"``, a list or comma-separated.
+        set: overrides of the scenario, as ``--set``.
+        drive: ``"commands"`` or ``"angles"`` (default: what the log has).
+        from_s, to_s: the window of the log used, s.
+        segments: multiple shooting's segments (1: single shooting).
+
+    Returns a dict with the keys of ``fit.json`` (``params``: per key its
+    ``value``, ``standard_error``, ``interval_95``, ``warnings``;
+    ``correlation``, ``nrmse_before``, ``nrmse_after``, ``simulations``,
+    ``termination``, ...), ``overrides`` (the fitted values as
+    ``key=value``) and ``scenario`` (the fitted scenario's TOML). The GIL is
+    released; a fit is not interrupted by Ctrl-C before it ends.
+
+    Raises:
+        ScenarioError: the scenario, the log or a parameter cannot be used.
+    """
+    names = [params] if isinstance(params, str) else list(params)
+    return _native.fit(
+        os.fspath(log), _scenario_arg(scenario), names, _overrides(set), drive, from_s, to_s,
+        segments,
+    )

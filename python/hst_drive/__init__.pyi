@@ -270,3 +270,21 @@ def compare(
         ScenarioError: a scenario, controller kind or override that cannot
             be used.
     """
+
+def fit(
+    log: Union[str, "os.PathLike[str]"],
+    scenario: ScenarioLike,
+    params: Union[str, List[str]],
+    set: Overrides = None,
+    drive: Optional[str] = None,
+    from_s: Optional[float] = None,
+    to_s: Optional[float] = None,
+    segments: int = 1,
+) -> Dict[str, Any]:
+    """``[plant]`` keys (``KEY`` or ``KEY=LO:HI``) fitted to a measured log
+    as ``hst fit`` fits them: the keys of ``fit.json``, ``overrides`` and
+    the fitted ``scenario`` TOML.
+
+    Raises:
+        ScenarioError: the scenario, the log or a parameter cannot be used.
+    """

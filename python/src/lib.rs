@@ -13,6 +13,7 @@
 mod compare;
 mod controller;
 mod errors;
+mod fit;
 mod linearize;
 mod run;
 mod scenario;
@@ -33,6 +34,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(linearize::linearize, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
+    m.add_function(wrap_pyfunction!(fit::fit, m)?)?;
     m.add("LINEAR_STATES", linearize::STATES.to_vec())?;
     m.add("LINEAR_INPUTS", linearize::INPUTS.to_vec())?;
     m.add("LINEAR_OUTPUTS", linearize::OUTPUTS.to_vec())?;
