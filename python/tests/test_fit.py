@@ -70,5 +70,7 @@ def test_bad_fits_are_errors(log):
         hst_drive.fit(log, "paper", "plant.nope")
     with pytest.raises(hst_drive.ScenarioError):
         hst_drive.fit(log.parent / "missing.csv", "paper", "plant.vehicle_mass_kg")
+    with pytest.raises(hst_drive.ScenarioError, match="segments 0"):
+        hst_drive.fit(log, "paper", "plant.vehicle_mass_kg", segments=0)
     with pytest.raises(ValueError, match="drive"):
         hst_drive.fit(log, "paper", "plant.vehicle_mass_kg", drive="wishes")
