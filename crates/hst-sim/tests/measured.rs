@@ -85,6 +85,26 @@ fn different_machine() -> Machine {
     }
 }
 
+/// The five keys a rig log identifies with the commands driving, and
+/// `machine`'s true values of them.
+fn five_keys(machine: &Machine) -> [(&'static str, f64); 5] {
+    [
+        ("plant.vehicle_mass_kg", machine.mass_kg),
+        (
+            "plant.internal_leakage_m3_per_s_pa",
+            machine.internal_leakage,
+        ),
+        ("plant.bulk_modulus_bar", machine.bulk_modulus_bar),
+        ("plant.pump_time_constant_s", machine.pump_time_constant_s),
+        ("plant.motor_time_constant_s", machine.motor_time_constant_s),
+    ]
+}
+
+/// `keys` as `--params` takes them.
+fn params_of(keys: &[(&str, f64)]) -> String {
+    keys.iter().map(|k| k.0).collect::<Vec<_>>().join(",")
+}
+
 fn fit_spec(log: &Path, params: &str, drive: Option<Drive>) -> FitSpec {
     FitSpec {
         source: ScenarioSource::builtin("nominal").unwrap().unwrap(),
@@ -101,16 +121,7 @@ fn fit_spec(log: &Path, params: &str, drive: Option<Drive>) -> FitSpec {
 fn a_fit_recovers_the_machine_within_its_intervals() {
     let dir = tempfile::tempdir().unwrap();
     let machine = different_machine();
-    let truth = [
-        ("plant.vehicle_mass_kg", machine.mass_kg),
-        (
-            "plant.internal_leakage_m3_per_s_pa",
-            machine.internal_leakage,
-        ),
-        ("plant.bulk_modulus_bar", machine.bulk_modulus_bar),
-        ("plant.pump_time_constant_s", machine.pump_time_constant_s),
-        ("plant.motor_time_constant_s", machine.motor_time_constant_s),
-    ];
+    let truth = five_keys(&machine);
     for seed in [1, 2] {
         let log = write_log(
             dir.path(),
@@ -121,13 +132,9 @@ fn a_fit_recovers_the_machine_within_its_intervals() {
                 ..Logging::default()
             },
         );
-        let keys: Vec<&str> = truth.iter().map(|t| t.0).collect();
+        let keys = params_of(&truth);
         let started = std::time::Instant::now();
-        let report = fit(
-            &fit_spec(&log, &keys.join(","), Some(Drive::Commands)),
-            &|_, _| {},
-        )
-        .unwrap();
+        let report = fit(&fit_spec(&log, &keys, Some(Drive::Commands)), &|_, _| {}).unwrap();
         eprintln!(
             "seed {seed}: {} simulations, {:.1} s, lag {} rows, {}; NRMSE {:?} -> {:?}",
             report.simulations,
@@ -177,18 +184,11 @@ fn a_fit_on_another_grid_with_the_angles_and_a_swinging_engine() {
             ..Logging::default()
         },
     );
-    let truth = [
-        ("plant.vehicle_mass_kg", machine.mass_kg),
-        (
-            "plant.internal_leakage_m3_per_s_pa",
-            machine.internal_leakage,
-        ),
-        ("plant.bulk_modulus_bar", machine.bulk_modulus_bar),
-    ];
-    let keys: Vec<&str> = truth.iter().map(|t| t.0).collect();
-    let report = fit(&fit_spec(&log, &keys.join(","), None), &|_, _| {}).unwrap();
+    let truth = &five_keys(&machine)[..3];
+    let keys = params_of(truth);
+    let report = fit(&fit_spec(&log, &keys, None), &|_, _| {}).unwrap();
     assert_eq!(report.scan.drive, Drive::Angles);
-    for (p, (key, true_value)) in report.params.iter().zip(truth) {
+    for (p, &(key, true_value)) in report.params.iter().zip(truth) {
         let (lo, hi) = p.interval_95;
         eprintln!(
             "{key}: {:.5e} (true {true_value:.5e}) [{lo:.5e}, {hi:.5e}]",
@@ -213,8 +213,8 @@ fn multiple_shooting_follows_where_single_shooting_fails() {
     let dir = tempfile::tempdir().unwrap();
     let machine = different_machine();
     let log = write_log(dir.path(), "rig.csv", &machine, &Logging::default());
-    let keys = "plant.vehicle_mass_kg,plant.internal_leakage_m3_per_s_pa,plant.bulk_modulus_bar";
-    let mut spec = fit_spec(&log, keys, None);
+    let truth = &five_keys(&machine)[..3];
+    let mut spec = fit_spec(&log, &params_of(truth), None);
     spec.overrides = vec!["plant.vehicle_mass_kg=30000".into()];
     let e = fit(&spec, &|_, _| {}).unwrap_err().to_string();
     assert!(
@@ -223,12 +223,7 @@ fn multiple_shooting_follows_where_single_shooting_fails() {
     );
     spec.segments = 12;
     let report = fit(&spec, &|_, _| {}).unwrap();
-    let truth = [
-        machine.mass_kg,
-        machine.internal_leakage,
-        machine.bulk_modulus_bar,
-    ];
-    for (p, true_value) in report.params.iter().zip(truth) {
+    for (p, &(_, true_value)) in report.params.iter().zip(truth) {
         let (lo, hi) = p.interval_95;
         eprintln!(
             "{}: {:.5e} (true {true_value:.5e}) [{lo:.5e}, {hi:.5e}]",
@@ -414,22 +409,10 @@ fn machines_drawn_from_the_40_percent_box_are_recovered() {
                 ..Logging::default()
             },
         );
-        let truth = [
-            ("plant.vehicle_mass_kg", machine.mass_kg),
-            (
-                "plant.internal_leakage_m3_per_s_pa",
-                machine.internal_leakage,
-            ),
-            ("plant.bulk_modulus_bar", machine.bulk_modulus_bar),
-            ("plant.pump_time_constant_s", machine.pump_time_constant_s),
-            ("plant.motor_time_constant_s", machine.motor_time_constant_s),
-        ];
-        let keys: Vec<&str> = truth.iter().map(|t| t.0).collect();
-        let report = fit(
-            &fit_spec(&log, &keys.join(","), Some(Drive::Commands)),
-            &|_, _| {},
-        )
-        .unwrap_or_else(|e| panic!("case {case}: {e}"));
+        let truth = five_keys(&machine);
+        let keys = params_of(&truth);
+        let report = fit(&fit_spec(&log, &keys, Some(Drive::Commands)), &|_, _| {})
+            .unwrap_or_else(|e| panic!("case {case}: {e}"));
         for (p, (key, true_value)) in report.params.iter().zip(truth) {
             let (lo, hi) = p.interval_95;
             eprintln!(
@@ -472,9 +455,11 @@ fn a_fit_whose_plant_leaves_the_model_says_so() {
             ..Logging::default()
         },
     );
-    let keys = "plant.vehicle_mass_kg,plant.internal_leakage_m3_per_s_pa,plant.bulk_modulus_bar,\
-                plant.pump_time_constant_s,plant.motor_time_constant_s";
-    let spec = fit_spec(&log, keys, Some(Drive::Commands));
+    let spec = fit_spec(
+        &log,
+        &params_of(&five_keys(&different_machine())),
+        Some(Drive::Commands),
+    );
     match fit(&spec, &|_, _| {}) {
         Ok(report) => {
             eprintln!("{:?}", report.warnings);
