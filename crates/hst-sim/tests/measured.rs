@@ -5,7 +5,7 @@
 mod rig;
 
 use hst_sim::measured::channels::Channel;
-use hst_sim::measured::fit::{fit, FitSpec};
+use hst_sim::measured::fit::{fit, FitSpec, FittedParam};
 use hst_sim::measured::plant::Drive;
 use hst_sim::measured::replay::{replay, scan, LogSpec, ReplayReport, Window};
 use hst_sim::scenario::{Scenario, ScenarioSource};
@@ -105,6 +105,42 @@ fn params_of(keys: &[(&str, f64)]) -> String {
     keys.iter().map(|k| k.0).collect::<Vec<_>>().join(",")
 }
 
+/// Each fitted parameter against its truth: printed, within 10 % (asserted),
+/// and how far outside its 95 % interval the truth lies, in half-widths of
+/// the interval (`None`: inside).
+fn recovered(label: &str, params: &[FittedParam], truth: &[(&str, f64)]) -> Vec<Option<f64>> {
+    params
+        .iter()
+        .zip(truth)
+        .map(|(p, &(key, true_value))| {
+            assert_eq!(p.param.key, key);
+            let (lo, hi) = p.interval_95;
+            eprintln!(
+                "{label} {key}: {:.5e} (true {true_value:.5e}, start {:.5e}) 95 % [{lo:.5e}, {hi:.5e}] {:?}",
+                p.value, p.param.start, p.warnings
+            );
+            assert!(
+                (p.value / true_value - 1.0).abs() < 0.10,
+                "{label}, {key}: {} against {true_value}",
+                p.value
+            );
+            (!(lo <= true_value && true_value <= hi)).then(|| {
+                let half = (hi / lo).ln() / 2.0;
+                ((true_value / p.value).ln().abs() - half) / half
+            })
+        })
+        .collect()
+}
+
+/// [`recovered`], every truth inside its interval.
+fn all_recovered(label: &str, params: &[FittedParam], truth: &[(&str, f64)]) {
+    let misses = recovered(label, params, truth);
+    assert!(
+        misses.iter().all(Option::is_none),
+        "{label}: outside by {misses:?} half-widths"
+    );
+}
+
 fn fit_spec(log: &Path, params: &str, drive: Option<Drive>) -> FitSpec {
     FitSpec {
         source: ScenarioSource::builtin("nominal").unwrap().unwrap(),
@@ -144,22 +180,9 @@ fn a_fit_recovers_the_machine_within_its_intervals() {
             report.nrmse_before,
             report.nrmse_after
         );
-        for (p, (key, true_value)) in report.params.iter().zip(truth) {
-            let (lo, hi) = p.interval_95;
-            eprintln!(
-                "  {key}: {:.5e} (true {true_value:.5e}, start {:.5e}) 95 % [{lo:.5e}, {hi:.5e}] {:?}",
-                p.value, p.param.start, p.warnings
-            );
-            assert!(
-                (p.value / true_value - 1.0).abs() < 0.10,
-                "seed {seed}, {key}: {} against {true_value}",
-                p.value
-            );
-            assert!(
-                lo <= true_value && true_value <= hi,
-                "seed {seed}, {key}: the truth {true_value} outside [{lo}, {hi}]"
-            );
-            assert!(p.warnings.is_empty(), "{key}: {:?}", p.warnings);
+        all_recovered(&format!("seed {seed}"), &report.params, &truth);
+        for p in &report.params {
+            assert!(p.warnings.is_empty(), "{}: {:?}", p.param.key, p.warnings);
         }
     }
 }
@@ -188,22 +211,7 @@ fn a_fit_on_another_grid_with_the_angles_and_a_swinging_engine() {
     let keys = params_of(truth);
     let report = fit(&fit_spec(&log, &keys, None), &|_, _| {}).unwrap();
     assert_eq!(report.scan.drive, Drive::Angles);
-    for (p, &(key, true_value)) in report.params.iter().zip(truth) {
-        let (lo, hi) = p.interval_95;
-        eprintln!(
-            "{key}: {:.5e} (true {true_value:.5e}) [{lo:.5e}, {hi:.5e}]",
-            p.value
-        );
-        assert!(
-            (p.value / true_value - 1.0).abs() < 0.10,
-            "{key}: {}",
-            p.value
-        );
-        assert!(
-            lo <= true_value && true_value <= hi,
-            "{key}: {true_value} outside [{lo}, {hi}]"
-        );
-    }
+    all_recovered("2 ms grid", &report.params, truth);
 }
 
 #[test]
@@ -223,24 +231,7 @@ fn multiple_shooting_follows_where_single_shooting_fails() {
     );
     spec.segments = 12;
     let report = fit(&spec, &|_, _| {}).unwrap();
-    for (p, &(_, true_value)) in report.params.iter().zip(truth) {
-        let (lo, hi) = p.interval_95;
-        eprintln!(
-            "{}: {:.5e} (true {true_value:.5e}) [{lo:.5e}, {hi:.5e}]",
-            p.param.key, p.value
-        );
-        assert!(
-            (p.value / true_value - 1.0).abs() < 0.10,
-            "{}: {}",
-            p.param.key,
-            p.value
-        );
-        assert!(
-            lo <= true_value && true_value <= hi,
-            "{}: {true_value} outside [{lo}, {hi}]",
-            p.param.key
-        );
-    }
+    all_recovered("12 segments", &report.params, truth);
     // too many segments for the log
     spec.segments = 1000;
     let e = fit(&spec, &|_, _| {}).unwrap_err().to_string();
@@ -413,27 +404,11 @@ fn machines_drawn_from_the_40_percent_box_are_recovered() {
         let keys = params_of(&truth);
         let report = fit(&fit_spec(&log, &keys, Some(Drive::Commands)), &|_, _| {})
             .unwrap_or_else(|e| panic!("case {case}: {e}"));
-        for (p, (key, true_value)) in report.params.iter().zip(truth) {
-            let (lo, hi) = p.interval_95;
-            eprintln!(
-                "case {case} {key}: {:.5e} (true {true_value:.5e}) [{lo:.5e}, {hi:.5e}]",
-                p.value
-            );
-            assert!(
-                (p.value / true_value - 1.0).abs() < 0.10,
-                "case {case}, {key}: {}",
-                p.value
-            );
+        for miss in recovered(&format!("case {case}"), &report.params, &truth) {
             intervals += 1;
-            if lo <= true_value && true_value <= hi {
-                inside += 1;
-            } else {
-                let half = (hi / lo).ln() / 2.0;
-                let miss = (true_value / p.value).ln().abs();
-                assert!(
-                    miss < 2.0 * half,
-                    "case {case}, {key}: {true_value} far outside [{lo}, {hi}]"
-                );
+            match miss {
+                None => inside += 1,
+                Some(beyond) => assert!(beyond < 1.0, "case {case}: {beyond} half-widths beyond"),
             }
         }
     }
