@@ -4,77 +4,32 @@
 
 use crate::errors::{run_error, scenario_error};
 use crate::scenario::build;
-use hst_core::controller::{DriveController, Measurements, StepOutput};
-use hst_core::governor::{GovernorInput, ReferenceGovernor};
-use hst_core::trajectory::{Segment, SpeedPlan, SpeedReference, SpeedTrajectory};
+use hst_core::controller::Measurements;
+use hst_core::trajectory::{Segment, SpeedReference};
 use hst_sim::scenario::Scenario;
-use hst_sim::stepper::{PlantStepper, Reading};
+use hst_sim::stepper::{ControllerStep, PlantStepper, Reading, ScenarioController, Tracked};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// The deployable controller configured from a scenario
-/// (`Scenario::controller_config`), stepped once per sample.
+/// (`Scenario::controller_config`), stepped once per sample as the runner
+/// steps it ([`ScenarioController`]).
 #[pyclass(module = "hst_drive._native")]
 pub struct Controller {
-    controller: DriveController,
-    /// The reference governor (`reference.retime`), for a reference taken
-    /// from the plan.
-    governor: Option<ReferenceGovernor>,
-    /// q̂_U, τ̂_U of the previous step (NaN before the first): what the
-    /// governor takes.
-    estimates: (f64, f64),
+    controller: ScenarioController,
     scenario: Scenario,
     segments: Vec<Segment>,
 }
 
-impl Controller {
-    /// The plan at `t_s`, re-timed by the governor where the scenario says
-    /// so, fed as the runner feeds it; and the delay.
-    fn planned(&mut self, t_s: f64, pump_speed_rad_s: f64) -> PyResult<(SpeedReference, f64)> {
-        let trajectory = SpeedTrajectory {
-            initial_omega_rad_s: self.scenario.reference.initial_omega_rad_s,
-            segments: &self.segments,
-        };
-        let cycle = self
-            .scenario
-            .reference
-            .cycle()
-            .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        let plan: &dyn SpeedPlan = match cycle {
-            Some(c) => c,
-            None => &trajectory,
-        };
-        Ok(match self.governor.as_mut() {
-            Some(g) => {
-                let r = g.step(
-                    plan,
-                    t_s,
-                    &GovernorInput {
-                        tau_u_hat_nm: self.estimates.1,
-                        q_u_hat_m3_s: self.estimates.0,
-                        pump_speed_rad_s,
-                    },
-                );
-                (r.reference, r.delay_s)
-            }
-            None => (plan.at(t_s), 0.0),
-        })
-    }
-}
-
 /// A step's output as a dict (SI, units in the keys).
-fn step_dict<'py>(
-    py: Python<'py>,
-    out: &StepOutput,
-    reference: &SpeedReference,
-    delay_s: f64,
-) -> PyResult<Bound<'py, PyDict>> {
+fn step_dict<'py>(py: Python<'py>, step: &ControllerStep) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
+    let (out, reference, delay_s) = (&step.output, &step.reference, step.delay_s);
     let s = &out.status;
     let floats = [
-        ("u_p", out.u_p),
-        ("u_m", out.u_m),
+        ("u_p", step.u_p),
+        ("u_m", step.u_m),
         ("dp_ref_pa", out.dp_ref.dp_pa),
         ("dp_ref_dot_pa_s", out.dp_ref.dp_dot),
         ("dp_ref_ddot_pa_s2", out.dp_ref.dp_ddot),
@@ -110,21 +65,10 @@ impl Controller {
     #[pyo3(signature = (scenario, set = Vec::new()))]
     fn new(scenario: &str, set: Vec<String>) -> PyResult<Self> {
         let (_, sc) = build(scenario, &set).map_err(|e| scenario_error(&e))?;
-        let cfg = sc.controller_config();
-        // A validated scenario's configuration passes the core's check;
-        // should it not, the core's message says which field.
-        let controller = DriveController::new(cfg)
-            .map_err(|e| PyValueError::new_err(format!("controller configuration: {e}")))?;
-        let governor = sc
-            .reference
-            .retime
-            .then(|| ReferenceGovernor::new(&cfg, sc.reference.governor.to_core()))
-            .transpose()
-            .map_err(|e| PyValueError::new_err(format!("reference governor: {e}")))?;
+        let controller =
+            ScenarioController::new(&sc).map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(Self {
             controller,
-            governor,
-            estimates: (f64::NAN, f64::NAN),
             segments: sc.reference.core_segments(),
             scenario: sc,
         })
@@ -157,17 +101,30 @@ impl Controller {
         t_s: Option<f64>,
         reference: Option<(f64, f64, f64, f64)>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let (reference, delay_s) = match (t_s, reference) {
+        let m = Measurements {
+            p_a_pa,
+            p_b_pa,
+            encoder_count,
+            alpha_p,
+            alpha_m,
+            pump_speed_rad_s,
+        };
+        let plan = self
+            .scenario
+            .reference
+            .plan(&self.segments)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let (t, tracked) = match (t_s, reference) {
             (None, Some((w, wd, wdd, wddd))) => (
-                SpeedReference {
+                0.0,
+                Tracked::Given(SpeedReference {
                     omega_rad_s: w,
                     omega_dot: wd,
                     omega_ddot: wdd,
                     omega_dddot: wddd,
-                },
-                0.0,
+                }),
             ),
-            (Some(t), None) if t.is_finite() => self.planned(t, pump_speed_rad_s)?,
+            (Some(t), None) if t.is_finite() => (t, Tracked::Plan(&plan)),
             (Some(t), None) => {
                 return Err(PyValueError::new_err(format!(
                     "t_s = {t}: the time of a sample must be finite"
@@ -180,27 +137,19 @@ impl Controller {
                 ))
             }
         };
-        let m = Measurements {
-            p_a_pa,
-            p_b_pa,
-            encoder_count,
-            alpha_p,
-            alpha_m,
-            pump_speed_rad_s,
-        };
-        let out = self.controller.step(&m, &reference);
-        self.estimates = (out.disturbance.q_u_m3_s, out.disturbance.tau_u_nm);
-        step_dict(py, &out, &reference, delay_s)
+        let tables = self
+            .scenario
+            .controller
+            .input_tables()
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let step = self.controller.step(t, &m, tracked, tables);
+        step_dict(py, &step)
     }
 
     /// Back to the state after construction (estimators, integrals, the
     /// latched faults, the governor).
     fn reset(&mut self) {
         self.controller.reset();
-        if let Some(g) = self.governor.as_mut() {
-            g.reset();
-        }
-        self.estimates = (f64::NAN, f64::NAN);
     }
 }
 

@@ -14,22 +14,22 @@
 //! pump speed. Open loop applies the scenario's input tables (inline or
 //! `controller.inputs_csv`, [`table_value`]).
 
-use crate::scenario::{
-    ControllerKind, EngineModel, InputTable, IntegratorMethod, NotLoaded, Scenario,
-};
+use crate::scenario::{EngineModel, InputTable, IntegratorMethod, NotLoaded, Scenario};
 use crate::sensors::{FaultInjector, Sensors, TrueOutputs};
+use crate::stepper::{ControllerStep, ScenarioController, Tracked};
 use crate::trace::TraceRow;
 use crate::truth::{
-    extra_disturbance, stage_decays, ControlOriented, SampleSystem, Truth, TwoLine,
+    extra_disturbance, stage_decays, ControlOriented, Outputs, SampleSystem, Truth, TwoLine,
 };
 use crate::vehicle::{PlantModel, VehicleParams};
 use hst_core::actuator::ActuatorPath;
-use hst_core::controller::{ConfigError, DriveController};
+use hst_core::controller::ConfigError;
 use hst_core::engine::EngineParams;
-use hst_core::governor::{GovernorError, GovernorInput, ReferenceGovernor};
+use hst_core::governor::GovernorError;
 use hst_core::integrate::{Dopri5, IntegrateError, Rk4};
 use hst_core::model::{self, line_pressures};
-use hst_core::trajectory::{pressure_reference, SpeedPlan, SpeedTrajectory};
+use hst_core::params::DriveParams;
+use hst_core::trajectory::{pressure_reference, SpeedPlan};
 use std::ops::ControlFlow;
 
 /// Why a run stopped.
@@ -117,22 +117,18 @@ pub fn run_until<F: FnMut(&TraceRow) -> ControlFlow<()>>(
     sink: F,
 ) -> Result<RunStats, RunError> {
     let segments = scenario.reference.core_segments();
-    let trajectory = SpeedTrajectory {
-        initial_omega_rad_s: scenario.reference.initial_omega_rad_s,
-        segments: &segments,
-    };
-    let plan: &dyn SpeedPlan = match scenario.reference.cycle().map_err(RunError::NotLoaded)? {
-        Some(cycle) => cycle,
-        None => &trajectory,
-    };
+    let plan = scenario
+        .reference
+        .plan(&segments)
+        .map_err(RunError::NotLoaded)?;
     let inputs = Inputs {
-        plan,
+        plan: &plan,
         tables: scenario
             .controller
             .input_tables()
             .map_err(RunError::NotLoaded)?,
     };
-    match TruthSetup::of(scenario, plan) {
+    match TruthSetup::of(scenario, &plan) {
         TruthSetup::ControlOriented(truth, x0, abs_tol) => {
             simulate(scenario, &inputs, &truth, x0, abs_tol, sink)
         }
@@ -238,6 +234,68 @@ pub(crate) fn initial_pump_speed(
     engine.map_or(truth.pump_speed_rad_s(), |e| e.steady_speed(pump_torque_nm))
 }
 
+/// The lumped disturbances q_U (eq. 12) and τ_U (eq. 15) of the truth as the
+/// nominal model sees them, m³/s and N·m: what the observer estimates. From
+/// the true outputs, the tilt angles and the truth's (Δṗ, ω̇_M).
+pub fn true_disturbances(
+    nominal: &DriveParams,
+    y: &Outputs,
+    (alpha_p, alpha_m): (f64, f64),
+    (dp_dot, omega_dot): (f64, f64),
+) -> (f64, f64) {
+    let dp = y.dp_pa();
+    let q_u = 2.0
+        * (nominal.pump_displacement_m3_per_rad * alpha_p * y.pump_speed_rad_s
+            - nominal.motor_displacement_m3_per_rad * alpha_m * y.omega_m_rad_s)
+        - nominal.capacitance_m3_per_pa * dp_dot;
+    let tau_u = nominal.motor_displacement_m3_per_rad * alpha_m * dp
+        - nominal.damping_nm_s_per_rad * y.omega_m_rad_s
+        - nominal.inertia_kg_m2 * omega_dot;
+    (q_u, tau_u)
+}
+
+/// The trace row of a sample at `t_s`: the controller's step, the truth's
+/// outputs and tilt angles, and its [`true_disturbances`] (q_U, τ_U).
+pub fn trace_row(
+    t_s: f64,
+    step: &ControllerStep,
+    y: &Outputs,
+    (alpha_p, alpha_m): (f64, f64),
+    (q_u_true, tau_u_true): (f64, f64),
+) -> TraceRow {
+    let (out, reference, planned) = (&step.output, &step.reference, &step.planned);
+    TraceRow {
+        t_s,
+        omega_ref_rad_s: reference.omega_rad_s,
+        omega_ref_dot_rad_s2: reference.omega_dot,
+        omega_ref_ddot_rad_s3: reference.omega_ddot,
+        omega_ref_dddot_rad_s4: reference.omega_dddot,
+        omega_plan_rad_s: planned.omega_rad_s,
+        reference_delay_s: step.delay_s,
+        omega_rad_s: y.omega_m_rad_s,
+        omega_meas_rad_s: out.omega_hat_rad_s,
+        dp_ref_bar: out.dp_ref.dp_pa * 1e-5,
+        dp_ref_dot_bar_s: out.dp_ref.dp_dot * 1e-5,
+        dp_ref_ddot_bar_s2: out.dp_ref.dp_ddot * 1e-5,
+        dp_bar: y.dp_pa() * 1e-5,
+        dp_meas_bar: out.dp_pa * 1e-5,
+        p_a_bar: y.p_a_pa * 1e-5,
+        p_b_bar: y.p_b_pa * 1e-5,
+        omega_p_rad_s: y.pump_speed_rad_s,
+        alpha_p,
+        alpha_m,
+        u_p: step.u_p,
+        u_m: step.u_m,
+        s_p: out.s_p * 1e-5,
+        s_m: out.s_m,
+        q_u_true_m3_s: q_u_true,
+        q_u_hat_m3_s: out.disturbance.q_u_m3_s,
+        tau_u_true_nm: tau_u_true,
+        tau_u_hat_nm: out.disturbance.tau_u_nm,
+        fault: f64::from(out.status.fault),
+    }
+}
+
 fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow) -> ControlFlow<()>>(
     scenario: &Scenario,
     inputs: &Inputs,
@@ -250,17 +308,7 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow) -> ControlFlow<()>>
     let truth_params = scenario.truth_params().to_drive_params();
     let ts = scenario.controller.sample_time_s;
     let n_samples = scenario.sample_intervals();
-    let cfg = scenario.controller_config();
-    let mut controller = DriveController::new(cfg).map_err(RunError::Config)?;
-    let mut governor = scenario
-        .reference
-        .retime
-        .then(|| ReferenceGovernor::new(&cfg, scenario.reference.governor.to_core()))
-        .transpose()
-        .map_err(RunError::Governor)?;
-    // the previous step's estimates (none before the first)
-    let mut estimates = (f64::NAN, f64::NAN);
-    let (plan, (u_p_table, u_m_table)) = (inputs.plan, inputs.tables);
+    let mut controller = ScenarioController::new(scenario)?;
     let mut sensors = Sensors::new(&scenario.sensors);
     let mut faults = FaultInjector::new(&scenario.fault);
     let decays = stage_decays(
@@ -280,7 +328,6 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow) -> ControlFlow<()>>
     let max_evaluations = scenario.limits.max_plant_evaluations;
     let mut stats = RunStats::default();
     let events = &scenario.disturbance;
-    let open_loop = scenario.controller.kind == ControllerKind::OpenLoop;
 
     for k in 0..=n_samples {
         let t = k as f64 * ts;
@@ -312,78 +359,24 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow) -> ControlFlow<()>>
                 pump_speed_rad_s: y.pump_speed_rad_s,
             }),
         );
-        let planned = plan.at(t);
-        let (reference, delay_s) = match governor.as_mut() {
-            Some(g) => {
-                let r = g.step(
-                    plan,
-                    t,
-                    &GovernorInput {
-                        tau_u_hat_nm: estimates.1,
-                        q_u_hat_m3_s: estimates.0,
-                        pump_speed_rad_s: meas.pump_speed_rad_s,
-                    },
-                );
-                (r.reference, r.delay_s)
-            }
-            None => (planned, 0.0),
-        };
-        let out = controller.step(&meas, &reference);
-        estimates = (out.disturbance.q_u_m3_s, out.disturbance.tau_u_nm);
-        let (u_p, u_m) = if open_loop {
-            (table_value(u_p_table, t), table_value(u_m_table, t))
-        } else {
-            (out.u_p, out.u_m)
-        };
+        let step = controller.step(t, &meas, Tracked::Plan(inputs.plan), inputs.tables);
+        let (u_p, u_m) = (step.u_p, step.u_m);
         if !(u_p.is_finite() && u_m.is_finite()) {
             return Err(diverged(
                 "the controller returned a non-finite command".into(),
             ));
         }
 
-        // The true disturbances as the nominal model sees them: what the observer estimates.
-        // (this rate is also the integrator's first stage)
+        // The true disturbances as the nominal model sees them: what the
+        // observer estimates (this rate is also the integrator's first stage).
         let rate0 = truth.rate(&x, alpha_p, alpha_m, &extra);
-        let (dp_dot, omega_dot) = truth.dp_and_omega_rate(&rate0);
-        let dp = y.dp_pa();
-        let q_u_true = 2.0
-            * (nominal.pump_displacement_m3_per_rad * alpha_p * y.pump_speed_rad_s
-                - nominal.motor_displacement_m3_per_rad * alpha_m * y.omega_m_rad_s)
-            - nominal.capacitance_m3_per_pa * dp_dot;
-        let tau_u_true = nominal.motor_displacement_m3_per_rad * alpha_m * dp
-            - nominal.damping_nm_s_per_rad * y.omega_m_rad_s
-            - nominal.inertia_kg_m2 * omega_dot;
-
-        let flow = sink(&TraceRow {
-            t_s: t,
-            omega_ref_rad_s: reference.omega_rad_s,
-            omega_ref_dot_rad_s2: reference.omega_dot,
-            omega_ref_ddot_rad_s3: reference.omega_ddot,
-            omega_ref_dddot_rad_s4: reference.omega_dddot,
-            omega_plan_rad_s: planned.omega_rad_s,
-            reference_delay_s: delay_s,
-            omega_rad_s: y.omega_m_rad_s,
-            omega_meas_rad_s: out.omega_hat_rad_s,
-            dp_ref_bar: out.dp_ref.dp_pa * 1e-5,
-            dp_ref_dot_bar_s: out.dp_ref.dp_dot * 1e-5,
-            dp_ref_ddot_bar_s2: out.dp_ref.dp_ddot * 1e-5,
-            dp_bar: dp * 1e-5,
-            dp_meas_bar: out.dp_pa * 1e-5,
-            p_a_bar: y.p_a_pa * 1e-5,
-            p_b_bar: y.p_b_pa * 1e-5,
-            omega_p_rad_s: y.pump_speed_rad_s,
-            alpha_p,
-            alpha_m,
-            u_p,
-            u_m,
-            s_p: out.s_p * 1e-5,
-            s_m: out.s_m,
-            q_u_true_m3_s: q_u_true,
-            q_u_hat_m3_s: out.disturbance.q_u_m3_s,
-            tau_u_true_nm: tau_u_true,
-            tau_u_hat_nm: out.disturbance.tau_u_nm,
-            fault: f64::from(out.status.fault),
-        });
+        let disturbances = true_disturbances(
+            &nominal,
+            &y,
+            (alpha_p, alpha_m),
+            truth.dp_and_omega_rate(&rate0),
+        );
+        let flow = sink(&trace_row(t, &step, &y, (alpha_p, alpha_m), disturbances));
         stats.samples += 1;
         if flow.is_break() {
             return Err(RunError::Stopped { t_s: t });

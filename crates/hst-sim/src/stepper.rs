@@ -1,27 +1,37 @@
-//! A scenario's truth plant stepped by its caller, one interval at a time:
-//! for a controller that is not hst's (the Python package's `Plant`).
+//! A scenario's truth plant and its controller, each stepped by its caller,
+//! one interval at a time: for a controller or a plant that is not hst's
+//! (the Python package's `Plant` and `Controller`, the FMUs).
 //!
-//! The pieces are the runner's ([`crate::runner`]): the truth and its
-//! initial state ([`TruthSetup`]), the sensors and the scenario's sensor
-//! faults, the disturbance events, the actuators in closed form under the
-//! held command ([`SampleSystem`]), RK4 or DP5 over the interval, the
-//! projection and the divergence checks. Stepped every
+//! [`PlantStepper`]: the pieces are the runner's ([`crate::runner`]): the
+//! truth and its initial state ([`TruthSetup`]), the sensors and the
+//! scenario's sensor faults, the disturbance events, the actuators in closed
+//! form under the held command ([`SampleSystem`]), RK4 or DP5 over the
+//! interval, the projection and the divergence checks. Stepped every
 //! `controller.sample_time_s` with the commands of hst's own controller, it
 //! gives the run's truth bit for bit (a test closes the loop both ways).
 //!
 //! A reading is taken once per instant, as the runner does: at t = 0 by
 //! [`PlantStepper::new`], then after each [`PlantStepper::step`] (the noise
 //! streams advance once per reading).
+//!
+//! [`ScenarioController`]: the deployable controller of a scenario with what
+//! the runner puts around it at every sample: the plan re-timed by the
+//! reference governor (fed with the previous step's estimates and the
+//! measured pump speed), or a reference the caller gives, and the open-loop
+//! tables. The runner steps one itself.
 
-use crate::runner::{RunError, RunStats, TruthSetup};
-use crate::scenario::{Disturbance, IntegratorMethod, Scenario};
+use crate::runner::{table_value, trace_row, true_disturbances, RunError, RunStats, TruthSetup};
+use crate::scenario::{ControllerKind, Disturbance, InputTable, IntegratorMethod, Scenario};
 use crate::sensors::{FaultInjector, Sensors, TrueOutputs};
-use crate::truth::{extra_disturbance, stage_decays, Outputs, SampleSystem, Truth};
+use crate::trace::TraceRow;
+use crate::truth::{extra_disturbance, stage_decays, with_load, Outputs, SampleSystem, Truth};
 use hst_core::actuator::ActuatorPath;
-use hst_core::controller::Measurements;
+use hst_core::controller::{DriveController, Measurements, StepOutput};
+use hst_core::governor::{GovernorInput, ReferenceGovernor};
 use hst_core::integrate::{Dopri5, IntegrateError, Rk4};
 use hst_core::params::DriveParams;
-use hst_core::trajectory::{SpeedPlan, SpeedTrajectory};
+use hst_core::trajectory::{Segment, SpeedPlan, SpeedReference};
+use std::sync::Arc;
 
 /// What the plant is at an instant, and what its sensors read.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,6 +57,7 @@ enum Clock {
 }
 
 /// One truth model stepped ([`PlantStepper`] holds one of the two).
+#[derive(Clone)]
 struct Stepped<const N: usize, T: Truth<N>> {
     truth: T,
     x: [f64; N],
@@ -55,7 +66,9 @@ struct Stepped<const N: usize, T: Truth<N>> {
     dp5_max_steps: u32,
 }
 
-/// The scenario's truth as the caller steps it.
+/// The scenario's truth as the caller steps it. Plain data: a clone is a
+/// snapshot.
+#[derive(Clone)]
 pub struct PlantStepper {
     model: Model,
     events: Vec<Disturbance>,
@@ -72,9 +85,12 @@ pub struct PlantStepper {
     max_evaluations: u64,
     stats: RunStats,
     clock: Clock,
+    /// The caller's load torque at the motor shaft beyond the events', N·m.
+    load_torque_nm: f64,
 }
 
 /// The truth model and its state.
+#[derive(Clone)]
 enum Model {
     ControlOriented(Stepped<4, crate::truth::ControlOriented>),
     TwoLine(Stepped<5, crate::truth::TwoLine>),
@@ -111,16 +127,30 @@ fn diverged(t_s: f64, y: &Outputs, alpha_p: f64, alpha_m: f64, reason: String) -
 impl PlantStepper {
     /// The truth of a validated scenario at t = 0, and its first reading.
     pub fn new(scenario: &Scenario) -> Result<(Self, Reading), RunError> {
+        Self::starting(scenario, None)
+    }
+
+    /// [`PlantStepper::new`] with the pump held at `pump_speed_rad_s`
+    /// instead of the scenario's constant speed (then
+    /// [`PlantStepper::set_pump_speed_rad_s`] moves it); an error with the
+    /// governed engine, which drives the pump itself.
+    pub fn with_pump_speed(
+        scenario: &Scenario,
+        pump_speed_rad_s: f64,
+    ) -> Result<(Self, Reading), RunError> {
+        Self::starting(scenario, Some(pump_speed_rad_s))
+    }
+
+    fn starting(
+        scenario: &Scenario,
+        pump_speed_rad_s: Option<f64>,
+    ) -> Result<(Self, Reading), RunError> {
         let segments = scenario.reference.core_segments();
-        let trajectory = SpeedTrajectory {
-            initial_omega_rad_s: scenario.reference.initial_omega_rad_s,
-            segments: &segments,
-        };
-        let plan: &dyn SpeedPlan = match scenario.reference.cycle().map_err(RunError::NotLoaded)? {
-            Some(cycle) => cycle,
-            None => &trajectory,
-        };
-        let model = match TruthSetup::of(scenario, plan) {
+        let plan = scenario
+            .reference
+            .plan(&segments)
+            .map_err(RunError::NotLoaded)?;
+        let model = match TruthSetup::of(scenario, &plan) {
             TruthSetup::ControlOriented(truth, x0, tol) => {
                 Model::ControlOriented(Stepped::new(truth, x0, tol, scenario))
             }
@@ -150,7 +180,11 @@ impl PlantStepper {
             max_evaluations: scenario.limits.max_plant_evaluations,
             stats: RunStats::default(),
             clock: Clock::Samples(0),
+            load_torque_nm: 0.0,
         };
+        if let Some(w) = pump_speed_rad_s {
+            plant.set_pump_speed_rad_s(w)?;
+        }
         let first = plant.read()?;
         Ok((plant, first))
     }
@@ -188,6 +222,65 @@ impl PlantStepper {
                 "omega_p_rad_s",
             ],
         }
+    }
+
+    /// A load torque at the motor shaft beyond the scenario's events, N·m,
+    /// held over the following steps (finite: the caller's to check).
+    pub fn set_load_torque_nm(&mut self, load_torque_nm: f64) {
+        self.load_torque_nm = load_torque_nm;
+    }
+
+    /// Whether the pump's speed is the governed engine's (a state of the
+    /// plant) rather than held where the scenario or the caller puts it.
+    pub fn has_engine(&self) -> bool {
+        match &self.model {
+            Model::ControlOriented(m) => m.truth.engine.is_some(),
+            Model::TwoLine(m) => m.truth.engine.is_some(),
+        }
+    }
+
+    /// Holds the pump at `pump_speed_rad_s` (> 0, finite) from now on:
+    /// the speed of a pump driven by a caller's engine model. An error with
+    /// the governed engine of the scenario, which drives the pump itself.
+    pub fn set_pump_speed_rad_s(&mut self, pump_speed_rad_s: f64) -> Result<(), RunError> {
+        if self.has_engine() {
+            let y = self.outputs();
+            return Err(diverged(
+                self.t_s(),
+                &y,
+                self.alpha_p,
+                self.alpha_m,
+                "the pump speed is the governed engine's (engine.model = \"governed\"): \
+                 it cannot be set from outside"
+                    .into(),
+            ));
+        }
+        match &mut self.model {
+            Model::ControlOriented(m) => m.x[3] = pump_speed_rad_s,
+            Model::TwoLine(m) => m.x[4] = pump_speed_rad_s,
+        }
+        Ok(())
+    }
+
+    /// The lumped disturbances (q_U, τ_U) of the truth now, as the nominal
+    /// model `nominal` sees them ([`crate::runner::true_disturbances`]): what
+    /// the trace's `q_u_true_m3_s`, `tau_u_true_nm` hold.
+    pub fn true_disturbances(&self, nominal: &DriveParams) -> (f64, f64) {
+        let extra = with_load(
+            extra_disturbance(&self.events, self.t_s()),
+            self.load_torque_nm,
+        );
+        let angles = (self.alpha_p, self.alpha_m);
+        let y = self.outputs();
+        let rates = match &self.model {
+            Model::ControlOriented(m) => m
+                .truth
+                .dp_and_omega_rate(&m.truth.rate(&m.x, angles.0, angles.1, &extra)),
+            Model::TwoLine(m) => m
+                .truth
+                .dp_and_omega_rate(&m.truth.rate(&m.x, angles.0, angles.1, &extra)),
+        };
+        true_disturbances(nominal, &y, angles, rates)
     }
 
     /// The integrated state, in the order of [`PlantStepper::state_names`].
@@ -239,7 +332,7 @@ impl PlantStepper {
         let angles = match &mut self.model {
             Model::ControlOriented(m) => advance(
                 m,
-                &self.events,
+                (&self.events, self.load_torque_nm),
                 t,
                 dt_s,
                 (pump, motor, decays),
@@ -248,7 +341,7 @@ impl PlantStepper {
             ),
             Model::TwoLine(m) => advance(
                 m,
-                &self.events,
+                (&self.events, self.load_torque_nm),
                 t,
                 dt_s,
                 (pump, motor, decays),
@@ -326,15 +419,16 @@ fn project_and_check<const N: usize, T: Truth<N>>(
 /// left); the angles at the end.
 fn advance<const N: usize, T: Truth<N>>(
     m: &mut Stepped<N, T>,
-    events: &[Disturbance],
+    (events, load_torque_nm): (&[Disturbance], f64),
     t: f64,
     dt: f64,
     (pump, motor, decays): (ActuatorPath, ActuatorPath, [(f64, f64, f64); 2]),
     (method, max_evaluations, stats): (IntegratorMethod, u64, &mut RunStats),
     (alpha_p, alpha_m): (f64, f64),
 ) -> Result<(f64, f64), RunError> {
-    let extra = extra_disturbance(events, t);
-    let sys = SampleSystem::new(&m.truth, events, t, pump, motor, decays);
+    let extra = with_load(extra_disturbance(events, t), load_torque_nm);
+    let mut sys = SampleSystem::new(&m.truth, events, t, pump, motor, decays);
+    sys.load_torque_nm = load_torque_nm;
     let fail = |m: &Stepped<N, T>, reason: String| {
         diverged(t, &m.truth.outputs(&m.x), alpha_p, alpha_m, reason)
     };
@@ -371,4 +465,238 @@ fn advance<const N: usize, T: Truth<N>>(
     };
     stats.samples += 1;
     Ok(sys.angles(dt))
+}
+
+/// What the controller tracks at a sample.
+#[derive(Clone, Copy)]
+pub enum Tracked<'a> {
+    /// The scenario's plan at the sample's time, re-timed by the governor
+    /// where `reference.retime` says so.
+    Plan(&'a dyn SpeedPlan),
+    /// A reference the caller gives (ω_Md and three derivatives).
+    Given(SpeedReference),
+}
+
+/// One sample of a [`ScenarioController`].
+#[derive(Clone, Copy, Debug)]
+pub struct ControllerStep {
+    /// The commands to hold until the next sample: the controller's, or
+    /// the open-loop tables' at the sample's time.
+    pub u_p: f64,
+    /// See `u_p`.
+    pub u_m: f64,
+    /// Everything the controller returned.
+    pub output: StepOutput,
+    /// The reference tracked (re-timed, or the caller's).
+    pub reference: SpeedReference,
+    /// The plan at the sample's time before re-timing (the caller's
+    /// reference where given).
+    pub planned: SpeedReference,
+    /// The governor's delay t − σ, s (0 without it).
+    pub delay_s: f64,
+}
+
+/// The controller of a scenario as the runner steps it ([module docs](self)).
+/// Plain data: a clone is a snapshot.
+#[derive(Clone, Debug)]
+pub struct ScenarioController {
+    controller: DriveController,
+    /// The reference governor (`reference.retime`).
+    governor: Option<ReferenceGovernor>,
+    /// q̂_U, τ̂_U of the previous step (NaN before the first): what the
+    /// governor takes.
+    estimates: (f64, f64),
+    open_loop: bool,
+}
+
+impl ScenarioController {
+    /// The controller of a validated scenario (`Scenario::controller_config`).
+    pub fn new(scenario: &Scenario) -> Result<Self, RunError> {
+        let cfg = scenario.controller_config();
+        let controller = DriveController::new(cfg).map_err(RunError::Config)?;
+        let governor = scenario
+            .reference
+            .retime
+            .then(|| ReferenceGovernor::new(&cfg, scenario.reference.governor.to_core()))
+            .transpose()
+            .map_err(RunError::Governor)?;
+        Ok(Self {
+            controller,
+            governor,
+            estimates: (f64::NAN, f64::NAN),
+            open_loop: scenario.controller.kind == ControllerKind::OpenLoop,
+        })
+    }
+
+    /// The sample at `t_s` (the samples T_s apart, from 0): the
+    /// measurements and what to track in, the commands out. `tables` are
+    /// the scenario's open-loop inputs (`Controller::input_tables`), read
+    /// for `controller.kind = "open-loop"` only.
+    pub fn step(
+        &mut self,
+        t_s: f64,
+        measurements: &Measurements,
+        tracked: Tracked<'_>,
+        tables: (&InputTable, &InputTable),
+    ) -> ControllerStep {
+        let (planned, reference, delay_s) = match tracked {
+            Tracked::Given(r) => (r, r, 0.0),
+            Tracked::Plan(plan) => {
+                let planned = plan.at(t_s);
+                match self.governor.as_mut() {
+                    Some(g) => {
+                        let r = g.step(
+                            plan,
+                            t_s,
+                            &GovernorInput {
+                                tau_u_hat_nm: self.estimates.1,
+                                q_u_hat_m3_s: self.estimates.0,
+                                pump_speed_rad_s: measurements.pump_speed_rad_s,
+                            },
+                        );
+                        (planned, r.reference, r.delay_s)
+                    }
+                    None => (planned, planned, 0.0),
+                }
+            }
+        };
+        let output = self.controller.step(measurements, &reference);
+        self.estimates = (output.disturbance.q_u_m3_s, output.disturbance.tau_u_nm);
+        let (u_p, u_m) = if self.open_loop {
+            (table_value(tables.0, t_s), table_value(tables.1, t_s))
+        } else {
+            (output.u_p, output.u_m)
+        };
+        ControllerStep {
+            u_p,
+            u_m,
+            output,
+            reference,
+            planned,
+            delay_s,
+        }
+    }
+
+    /// Back to the state after construction (estimators, integrals, the
+    /// latched faults, the governor).
+    pub fn reset(&mut self) {
+        self.controller.reset();
+        if let Some(g) = self.governor.as_mut() {
+            g.reset();
+        }
+        self.estimates = (f64::NAN, f64::NAN);
+    }
+}
+
+/// The whole closed loop of a scenario, stepped one sample at a time by its
+/// caller: [`PlantStepper`] under [`ScenarioController`], the runner's loop
+/// (a test holds them equal bit for bit), with its rows. Plain data: a
+/// clone is a snapshot.
+#[derive(Clone)]
+pub struct ClosedLoop {
+    scenario: Arc<Scenario>,
+    segments: Arc<[Segment]>,
+    nominal: DriveParams,
+    plant: PlantStepper,
+    controller: ScenarioController,
+    reading: Reading,
+    /// The step at the current sample: its commands are held over the next.
+    step: ControllerStep,
+    row: TraceRow,
+}
+
+impl ClosedLoop {
+    /// The loop of a validated scenario at t = 0, its first sample taken.
+    pub fn new(scenario: &Scenario) -> Result<Self, RunError> {
+        let (plant, reading) = PlantStepper::new(scenario)?;
+        let mut controller = ScenarioController::new(scenario)?;
+        let segments: Arc<[Segment]> = scenario.reference.core_segments().into();
+        let nominal = scenario.plant.to_drive_params();
+        let step = {
+            let plan = scenario
+                .reference
+                .plan(&segments)
+                .map_err(RunError::NotLoaded)?;
+            let tables = scenario
+                .controller
+                .input_tables()
+                .map_err(RunError::NotLoaded)?;
+            controller.step(0.0, &reading.measurements, Tracked::Plan(&plan), tables)
+        };
+        let mut lp = Self {
+            scenario: Arc::new(scenario.clone()),
+            segments,
+            nominal,
+            plant,
+            controller,
+            reading,
+            step,
+            row: TraceRow::default(),
+        };
+        lp.row = lp.row_now()?;
+        Ok(lp)
+    }
+
+    /// The row of the current sample (as `trace.csv` has it).
+    pub fn row(&self) -> &TraceRow {
+        &self.row
+    }
+
+    /// The plant's reading at the current sample.
+    pub fn reading(&self) -> &Reading {
+        &self.reading
+    }
+
+    /// The scenario's sample time T_s, s.
+    pub fn sample_time_s(&self) -> f64 {
+        self.plant.sample_time_s()
+    }
+
+    /// The caller's load torque at the motor shaft beyond the events', N·m
+    /// ([`PlantStepper::set_load_torque_nm`]).
+    pub fn set_load_torque_nm(&mut self, load_torque_nm: f64) {
+        self.plant.set_load_torque_nm(load_torque_nm);
+    }
+
+    fn row_now(&self) -> Result<TraceRow, RunError> {
+        let r = &self.reading;
+        if !(self.step.u_p.is_finite() && self.step.u_m.is_finite()) {
+            return Err(RunError::Diverged {
+                t_s: r.t_s,
+                reason: "the controller returned a non-finite command".into(),
+                dp_bar: r.outputs.dp_pa() * 1e-5,
+                omega_rad_s: r.outputs.omega_m_rad_s,
+                alpha_p: r.alpha_p,
+                alpha_m: r.alpha_m,
+            });
+        }
+        Ok(trace_row(
+            r.t_s,
+            &self.step,
+            &r.outputs,
+            (r.alpha_p, r.alpha_m),
+            self.plant.true_disturbances(&self.nominal),
+        ))
+    }
+
+    /// One sample: the current commands held over T_s, then the sensors
+    /// and the controller at the next instant; its row.
+    pub fn step(&mut self) -> Result<&TraceRow, RunError> {
+        let ts = self.plant.sample_time_s();
+        self.reading = self.plant.step(self.step.u_p, self.step.u_m, ts)?;
+        let sc = &self.scenario;
+        let plan = sc
+            .reference
+            .plan(&self.segments)
+            .map_err(RunError::NotLoaded)?;
+        let tables = sc.controller.input_tables().map_err(RunError::NotLoaded)?;
+        self.step = self.controller.step(
+            self.reading.t_s,
+            &self.reading.measurements,
+            Tracked::Plan(&plan),
+            tables,
+        );
+        self.row = self.row_now()?;
+        Ok(&self.row)
+    }
 }

@@ -37,6 +37,15 @@ pub fn extra_disturbance(events: &[Disturbance], t_s: f64) -> ExtraDisturbance {
     e
 }
 
+/// `extra` with a caller's load torque added (none added for 0: a run's
+/// sums stay as they are, bit for bit).
+pub fn with_load(mut extra: ExtraDisturbance, load_torque_nm: f64) -> ExtraDisturbance {
+    if load_torque_nm != 0.0 {
+        extra.load_torque_nm += load_torque_nm;
+    }
+    extra
+}
+
 /// What the sensors and the trace read off a truth state.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Outputs {
@@ -80,6 +89,7 @@ fn engine_rate(engine: Option<&EngineParams>, omega_p: f64, pump_torque_nm: f64)
 }
 
 /// The control-oriented model as the truth.
+#[derive(Clone, Debug)]
 pub struct ControlOriented {
     /// Truth parameters.
     pub params: DriveParams,
@@ -139,6 +149,7 @@ impl Truth<4> for ControlOriented {
 }
 
 /// The two-line model as the truth.
+#[derive(Clone, Debug)]
 pub struct TwoLine {
     /// Truth parameters.
     pub params: TwoLineParams,
@@ -230,6 +241,9 @@ pub struct SampleSystem<'a, T> {
     cache: core::cell::Cell<(f64, f64, f64)>,
     /// Known decays (τ, e^{−τ/T_P}, e^{−τ/T_M}) for the integrator's stage times.
     decays: [(f64, f64, f64); 2],
+    /// A load torque at the motor shaft beyond the events', N·m (a caller's
+    /// input, [`crate::stepper::PlantStepper::set_load_torque_nm`]; 0 in a run).
+    pub load_torque_nm: f64,
 }
 
 /// The decays e^{−τ/T} of both actuators at the midpoint and the end of a
@@ -268,6 +282,7 @@ impl<'a, T> SampleSystem<'a, T> {
             motor,
             cache: core::cell::Cell::new((f64::NAN, 0.0, 0.0)),
             decays,
+            load_torque_nm: 0.0,
         }
     }
 
@@ -297,7 +312,7 @@ impl<const N: usize, T: Truth<N>> OdeSystem<N> for SampleSystem<'_, T> {
     #[inline]
     fn rate(&self, t: f64, x: &[f64; N]) -> [f64; N] {
         let (alpha_p, alpha_m) = self.angles(t - self.t0);
-        let extra = extra_disturbance(self.events, t);
+        let extra = with_load(extra_disturbance(self.events, t), self.load_torque_nm);
         self.truth.rate(x, alpha_p, alpha_m, &extra)
     }
 }

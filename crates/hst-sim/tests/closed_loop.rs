@@ -440,56 +440,36 @@ fn the_pressure_references_rate_is_the_rate_of_the_reference_it_tracks() {
     assert!(neglected > 30.0, "{neglected} bar/s");
 }
 
-/// hst's controller closed around [`PlantStepper`] as a caller would close
-/// it (the plan re-timed by the governor where the scenario says so), one
-/// sample at a time: the rows the runner gives, bit for bit.
+/// hst's controller ([`ScenarioController`]: the plan re-timed by the
+/// governor where the scenario says so) closed around [`PlantStepper`] as a
+/// caller would close them, one sample at a time: the rows the runner
+/// gives, bit for bit.
 fn stepped_rows(sc: &hst_sim::scenario::Scenario) -> Vec<[f64; 6]> {
-    use hst_core::controller::DriveController;
-    use hst_core::governor::{GovernorInput, ReferenceGovernor};
-    use hst_core::trajectory::SpeedTrajectory;
-    use hst_sim::stepper::PlantStepper;
+    use hst_sim::stepper::{PlantStepper, ScenarioController, Tracked};
 
-    let cfg = sc.controller_config();
-    let mut controller = DriveController::new(cfg).unwrap();
-    let mut governor = sc
-        .reference
-        .retime
-        .then(|| ReferenceGovernor::new(&cfg, sc.reference.governor.to_core()).unwrap());
+    let mut controller = ScenarioController::new(sc).unwrap();
     let segments = sc.reference.core_segments();
-    let plan = SpeedTrajectory {
-        initial_omega_rad_s: sc.reference.initial_omega_rad_s,
-        segments: &segments,
-    };
+    let plan = sc.reference.plan(&segments).unwrap();
+    let tables = sc.controller.input_tables().unwrap();
     let (mut plant, mut reading) = PlantStepper::new(sc).unwrap();
-    let mut estimates = (f64::NAN, f64::NAN);
     let mut rows = Vec::new();
     for k in 0..=sc.sample_intervals() {
         let t = k as f64 * plant.sample_time_s();
         assert_eq!(reading.t_s, t);
-        let reference = match governor.as_mut() {
-            Some(g) => {
-                let input = GovernorInput {
-                    tau_u_hat_nm: estimates.1,
-                    q_u_hat_m3_s: estimates.0,
-                    pump_speed_rad_s: reading.measurements.pump_speed_rad_s,
-                };
-                g.step(&plan, t, &input).reference
-            }
-            None => plan.at(t),
-        };
-        let out = controller.step(&reading.measurements, &reference);
-        estimates = (out.disturbance.q_u_m3_s, out.disturbance.tau_u_nm);
+        let step = controller.step(t, &reading.measurements, Tracked::Plan(&plan), tables);
         let y = reading.outputs;
         rows.push([
             t,
             y.omega_m_rad_s,
             y.dp_pa() * 1e-5,
             reading.alpha_p,
-            out.u_p,
-            out.u_m,
+            step.u_p,
+            step.u_m,
         ]);
         if k < sc.sample_intervals() {
-            reading = plant.step(out.u_p, out.u_m, plant.sample_time_s()).unwrap();
+            reading = plant
+                .step(step.u_p, step.u_m, plant.sample_time_s())
+                .unwrap();
         }
     }
     rows
@@ -512,6 +492,15 @@ fn the_stepped_plant_under_hsts_controller_is_the_run_bit_for_bit() {
             "paper",
             &["integrator.method=\"dopri5\"", "duration_s=1.0"][..],
         ),
+        (
+            "nominal",
+            &[
+                "duration_s=1.0",
+                "controller.kind=\"open-loop\"",
+                "controller.u_p=[[0.0, 0.0], [0.5, 0.1]]",
+                "controller.u_m=[[0.0, 1.0], [0.8, 0.9]]",
+            ][..],
+        ),
     ] {
         let sc = scenario(name, sets);
         let stepped = stepped_rows(&sc);
@@ -522,6 +511,40 @@ fn the_stepped_plant_under_hsts_controller_is_the_run_bit_for_bit() {
             assert_eq!(
                 want.map(f64::to_bits),
                 s.map(f64::to_bits),
+                "{name} {sets:?} at {}",
+                r.t_s
+            );
+        }
+    }
+}
+
+#[test]
+fn the_stepped_closed_loop_gives_every_column_of_the_run_bit_for_bit() {
+    use hst_sim::stepper::ClosedLoop;
+    for (name, sets) in [
+        ("paper", &["duration_s=3.0"][..]),
+        ("paper-two-line", &["duration_s=1.0"][..]),
+        ("paper-leak", &["duration_s=5.0"][..]),
+        (
+            "nominal",
+            &[
+                "duration_s=0.8",
+                "controller.kind=\"open-loop\"",
+                "controller.u_p=[[0.0, 0.0], [0.5, 0.1]]",
+                "controller.u_m=[[0.0, 1.0]]",
+            ][..],
+        ),
+    ] {
+        let sc = scenario(name, sets);
+        let (rows, _) = run(&sc).unwrap();
+        let mut lp = ClosedLoop::new(&sc).unwrap();
+        for (k, r) in rows.iter().enumerate() {
+            if k > 0 {
+                lp.step().unwrap();
+            }
+            assert_eq!(
+                r.values().map(f64::to_bits),
+                lp.row().values().map(f64::to_bits),
                 "{name} {sets:?} at {}",
                 r.t_s
             );

@@ -24,6 +24,7 @@ use super::{Controller, Reference, Scenario, ScenarioError};
 use crate::cycle::SmoothedCycle;
 use crate::input::printable;
 use crate::timeseries::{RowLimit, SeriesError, SeriesReader};
+use hst_core::trajectory::{PlanBounds, Segment, SpeedPlan, SpeedReference, SpeedTrajectory};
 use std::fmt;
 use std::path::Path;
 use std::sync::Arc;
@@ -218,6 +219,46 @@ impl Reference {
                 path: csv.clone(),
             }),
         }
+    }
+}
+
+/// A scenario's plan: its segments, or its measured cycle
+/// ([`Reference::plan`]).
+pub enum Plan<'a> {
+    /// The 7th-order segments (`reference.segments`).
+    Segments(SpeedTrajectory<'a>),
+    /// The smoothed cycle of `reference.csv`.
+    Cycle(&'a SmoothedCycle),
+}
+
+impl SpeedPlan for Plan<'_> {
+    fn at(&self, t_s: f64) -> SpeedReference {
+        match self {
+            Plan::Segments(s) => s.at(t_s),
+            Plan::Cycle(c) => c.at(t_s),
+        }
+    }
+
+    fn bounds(&self, from_s: f64, to_s: f64) -> PlanBounds {
+        match self {
+            Plan::Segments(s) => s.bounds(from_s, to_s),
+            Plan::Cycle(c) => c.bounds(from_s, to_s),
+        }
+    }
+}
+
+impl Reference {
+    /// What the controller tracks: the cycle of `csv` where there is one
+    /// ([`Reference::cycle`]), else the trajectory of `segments`, given as
+    /// [`Reference::core_segments`] (the caller holds them).
+    pub fn plan<'a>(&'a self, segments: &'a [Segment]) -> Result<Plan<'a>, NotLoaded> {
+        Ok(match self.cycle()? {
+            Some(cycle) => Plan::Cycle(cycle),
+            None => Plan::Segments(SpeedTrajectory {
+                initial_omega_rad_s: self.initial_omega_rad_s,
+                segments,
+            }),
+        })
     }
 }
 

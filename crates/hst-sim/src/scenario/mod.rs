@@ -41,7 +41,7 @@ pub use controller::{
     SuperTwistingGains, SupervisionSettings, SwitchingKind, TorqueFilterKind,
 };
 pub use error::ScenarioError;
-pub use files::{InputTable, InputTables, NotLoaded};
+pub use files::{InputTable, InputTables, NotLoaded, Plan};
 pub use format::{defaults_of_format, FORMAT};
 pub use limits::Limits;
 pub use plant::{Disturbance, Engine, EngineModel, TruthSettings};
