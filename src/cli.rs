@@ -39,6 +39,38 @@ pub enum Command {
     Replay(ReplayArgs),
     /// Fit [plant] keys of a scenario to a test-rig log (Levenberg–Marquardt, 95 % intervals).
     Fit(FitArgs),
+    /// Export the plant, the controller or the closed loop of a scenario as an FMI 2.0 Co-Simulation FMU.
+    Fmu(FmuArgs),
+}
+
+/// The part of the drive an FMU holds.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum PartArg {
+    /// The truth plant with its sensors: u_p, u_m in; line pressures, encoder, angles out.
+    Plant,
+    /// The deployable controller: the measurements (and a reference) in; u_p, u_m and its status out.
+    Controller,
+    /// The whole `hst run`: the loop closed inside, the trace columns out.
+    ClosedLoop,
+}
+
+/// `hst fmu`.
+#[derive(Args)]
+pub struct FmuArgs {
+    /// What the FMU holds.
+    #[arg(long, value_enum)]
+    pub part: PartArg,
+    /// The scenario: a built-in name or a TOML file.
+    #[arg(long, default_value = "paper")]
+    pub scenario: String,
+    #[command(flatten)]
+    pub overrides: Overrides,
+    /// The FMU to write (replaced if it exists).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The shared library to pack (default: libhst_fmu beside hst, where cargo builds it).
+    #[arg(long)]
+    pub library: Option<PathBuf>,
 }
 
 /// What a log is replayed or fitted with: the scenario, what drives the

@@ -24,6 +24,7 @@ fn main() -> ExitCode {
         cli::Command::Merge(args) => commands::sweep::merge(&args),
         cli::Command::Replay(args) => commands::measured::replay(&args),
         cli::Command::Fit(args) => commands::measured::fit(&args),
+        cli::Command::Fmu(args) => commands::fmu::fmu(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -3,6 +3,7 @@
 //! through [`out!`], so that a closed pipe ends the program quietly.
 
 pub mod compare;
+pub mod fmu;
 pub mod measured;
 pub mod run;
 pub mod sweep;

@@ -1,0 +1,778 @@
+//! The variables of each FMU: what `modelDescription.xml` declares and what
+//! the shared library serves, from one list ([`variables`]) computed from the
+//! part and the scenario, so that the two always agree on names and value
+//! references.
+//!
+//! Names connect by themselves: the plant's sensor outputs and the
+//! controller's measurement inputs are the C interface's `hst_measurements`
+//! (`p_a_pa`, `p_b_pa`, `encoder_count`, `alpha_p`, `alpha_m`,
+//! `pump_speed_rad_s`), the commands are `u_p`, `u_m` on both sides, the true
+//! values are named as the `trace.csv` columns, and every parameter by its
+//! scenario key (`plant.vehicle_mass_kg`, `controller.smc.lambda_p_per_s`).
+
+use hst_sim::scenario::{EngineModel, Scenario};
+use hst_sim::trace::TRACE_COLUMNS;
+
+/// Which part of the drive an FMU is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Part {
+    /// The truth plant with its sensors: commands in, readings out.
+    Plant,
+    /// The deployable controller: readings (and a reference) in, commands out.
+    Controller,
+    /// The whole `hst run`: the loop closed inside.
+    ClosedLoop,
+}
+
+impl Part {
+    /// Every part, in the order the command line lists them.
+    pub const ALL: [Part; 3] = [Part::Plant, Part::Controller, Part::ClosedLoop];
+
+    /// The name on the command line and in `resources/fmu.toml`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Part::Plant => "plant",
+            Part::Controller => "controller",
+            Part::ClosedLoop => "closed-loop",
+        }
+    }
+
+    /// The part of a name, if it is one.
+    pub fn from_name(name: &str) -> Option<Part> {
+        Part::ALL.into_iter().find(|p| p.name() == name)
+    }
+
+    /// The FMI `modelIdentifier`: the shared library's file name in the
+    /// FMU (`binaries/linux64/<id>.so`).
+    pub fn model_identifier(self) -> &'static str {
+        match self {
+            Part::Plant => "hst_plant",
+            Part::Controller => "hst_controller",
+            Part::ClosedLoop => "hst_closed_loop",
+        }
+    }
+
+    /// The scenario sections whose values are the FMU's parameters.
+    fn sections(self) -> &'static [&'static str] {
+        const PLANT: &[&str] = &[
+            "plant",
+            "truth",
+            "engine",
+            "sensors",
+            "initial",
+            "integrator",
+        ];
+        const CONTROLLER: &[&str] = &["controller", "reference"];
+        const BOTH: &[&str] = &[
+            "plant",
+            "truth",
+            "engine",
+            "sensors",
+            "initial",
+            "integrator",
+            "controller",
+            "reference",
+        ];
+        match self {
+            Part::Plant => PLANT,
+            Part::Controller => CONTROLLER,
+            Part::ClosedLoop => BOTH,
+        }
+    }
+}
+
+/// An FMI base type with its value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Value {
+    /// `fmi2Real`.
+    Real(f64),
+    /// `fmi2Integer`.
+    Integer(i32),
+    /// `fmi2Boolean`.
+    Boolean(bool),
+}
+
+/// FMI causality.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    /// Set by the master before and between steps.
+    Input,
+    /// Computed by the FMU.
+    Output,
+    /// Fixed before the run (set in initialisation mode at the latest).
+    Parameter,
+}
+
+/// What a variable carries at run time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    /// A plant input ([`PlantInput`]).
+    PlantInput(PlantInput),
+    /// A controller input ([`ControllerInput`]).
+    ControllerInput(ControllerInput),
+    /// A plant output ([`PlantOutput`]).
+    PlantOutput(PlantOutput),
+    /// A controller output ([`ControllerOutput`]).
+    ControllerOutput(ControllerOutput),
+    /// A column of `trace.csv` (its index in [`TRACE_COLUMNS`]).
+    Trace(usize),
+    /// A scenario key, the parameter's name.
+    ScenarioKey,
+    /// `reference_from_inputs`: track the `omega_md_*` inputs instead of
+    /// the scenario's plan.
+    ReferenceFromInputs,
+}
+
+/// The plant's inputs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlantInput {
+    /// u_P.
+    UP,
+    /// u_M.
+    UM,
+    /// A load torque at the motor shaft beyond the scenario's, N·m.
+    LoadTorque,
+    /// The pump's speed, rpm (with a constant-speed engine only).
+    PumpSpeed,
+}
+
+/// The controller's inputs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ControllerInput {
+    /// A measurement ([`hst_core::controller::Measurements`]).
+    PA,
+    /// See `PA`.
+    PB,
+    /// See `PA`.
+    Encoder,
+    /// See `PA`.
+    AlphaP,
+    /// See `PA`.
+    AlphaM,
+    /// See `PA`.
+    PumpSpeed,
+    /// ω_Md and its derivatives (with `reference_from_inputs`), index 0–3.
+    Reference(usize),
+}
+
+/// The plant's outputs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlantOutput {
+    /// The sensor readings.
+    PA,
+    /// See `PA`.
+    PB,
+    /// See `PA`.
+    Encoder,
+    /// See `PA`.
+    AlphaP,
+    /// See `PA`.
+    AlphaM,
+    /// See `PA`.
+    PumpSpeed,
+    /// True values: ω_M, rad/s.
+    Omega,
+    /// Δp, bar.
+    Dp,
+    /// p_A, bar.
+    PaBar,
+    /// p_B, bar.
+    PbBar,
+    /// ω_P, rad/s.
+    OmegaP,
+    /// θ_M, rad.
+    Theta,
+    /// α̃_P (true).
+    AlphaPTrue,
+    /// α̃_M (true).
+    AlphaMTrue,
+}
+
+/// The controller's outputs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ControllerOutput {
+    /// u_P.
+    UP,
+    /// u_M.
+    UM,
+    /// Δp_d, bar.
+    DpRef,
+    /// ω_Md tracked, rad/s.
+    OmegaRef,
+    /// The plan at t, rad/s.
+    OmegaPlan,
+    /// The governor's delay, s.
+    Delay,
+    /// ω̂_M, rad/s.
+    OmegaHat,
+    /// Δp used by the law, bar.
+    DpMeas,
+    /// s_P, bar/s.
+    SP,
+    /// s_M, rad/s².
+    SM,
+    /// q̂_U, m³/s.
+    QU,
+    /// τ̂_U, N·m.
+    TauU,
+    /// The latched fault mask.
+    Fault,
+    /// Status flags.
+    PumpSaturated,
+    /// See `PumpSaturated`.
+    MotorSaturated,
+    /// See `PumpSaturated`.
+    DpRefLimited,
+    /// See `PumpSaturated`.
+    SpeedValid,
+    /// See `PumpSaturated`.
+    Rejected,
+}
+
+/// One variable of an FMU.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variable {
+    /// Its name (a scenario key for a parameter).
+    pub name: String,
+    /// Its FMI value reference: its index in the list.
+    pub value_reference: u32,
+    /// Input, output or parameter.
+    pub causality: Causality,
+    /// The start value (inputs and parameters), or the type of an output
+    /// (its value unused).
+    pub start: Value,
+    /// The unit's name ([`unit_of`]), if it has one.
+    pub unit: Option<&'static str>,
+    /// What it is.
+    pub description: String,
+    /// What it carries.
+    pub role: Role,
+}
+
+/// A unit with its SI base-unit exponents (kg, m, s, rad) and factor, as
+/// `<UnitDefinitions>` declares it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Unit {
+    /// The unit's name, as in the variables' `unit` attribute.
+    pub name: &'static str,
+    /// Exponents of kg, m, s, rad.
+    pub exponents: [i8; 4],
+    /// value_SI = factor × value.
+    pub factor: f64,
+}
+
+const PI: f64 = core::f64::consts::PI;
+
+/// The units that name suffixes give, the longest matching suffix winning
+/// (`None`: a suffix that names no unit of this list, such as
+/// `_per_sqrt_s`).
+const SUFFIXES: [(&str, Option<Unit>); 34] = [
+    ("_m3_per_s_pa", Some(unit("m3/(s.Pa)", [-1, 4, 1, 0], 1.0))),
+    (
+        "_l_min_per_bar",
+        Some(unit("l/(min.bar)", [-1, 4, 1, 0], 1e-3 / 60.0 / 1e5)),
+    ),
+    ("_per_sqrt_s", None),
+    ("_per_bar", Some(unit("1/bar", [-1, 1, 2, 0], 1e-5))),
+    ("_l_min", Some(unit("l/min", [0, 3, -1, 0], 1e-3 / 60.0))),
+    ("_m3_s", Some(unit("m3/s", [0, 3, -1, 0], 1.0))),
+    ("_kg_m2", Some(unit("kg.m2", [1, 2, 0, 0], 1.0))),
+    (
+        "_nm_s_per_rad",
+        Some(unit("N.m.s/rad", [1, 2, -1, -1], 1.0)),
+    ),
+    ("_nm", Some(unit("N.m", [1, 2, -2, 0], 1.0))),
+    ("_rad_s4", Some(unit("rad/s4", [0, 0, -4, 1], 1.0))),
+    ("_rad_s3", Some(unit("rad/s3", [0, 0, -3, 1], 1.0))),
+    ("_rad_s2", Some(unit("rad/s2", [0, 0, -2, 1], 1.0))),
+    ("_rad_per_s4", Some(unit("rad/s4", [0, 0, -4, 1], 1.0))),
+    ("_rad_per_s3", Some(unit("rad/s3", [0, 0, -3, 1], 1.0))),
+    ("_rad_per_s2", Some(unit("rad/s2", [0, 0, -2, 1], 1.0))),
+    ("_rad_s", Some(unit("rad/s", [0, 0, -1, 1], 1.0))),
+    ("_rad", Some(unit("rad", [0, 0, 0, 1], 1.0))),
+    ("_bar_per_s3", Some(unit("bar/s3", [1, -1, -5, 0], 1e5))),
+    ("_bar_per_s2", Some(unit("bar/s2", [1, -1, -4, 0], 1e5))),
+    ("_bar_per_s", Some(unit("bar/s", [1, -1, -3, 0], 1e5))),
+    ("_bar_s2", Some(unit("bar/s2", [1, -1, -4, 0], 1e5))),
+    ("_bar_s", Some(unit("bar/s", [1, -1, -3, 0], 1e5))),
+    ("_bar", Some(unit("bar", [1, -1, -2, 0], 1e5))),
+    ("_pa", Some(unit("Pa", [1, -1, -2, 0], 1.0))),
+    ("_rpm", Some(unit("rpm", [0, 0, -1, 1], 2.0 * PI / 60.0))),
+    ("_per_s", Some(unit("1/s", [0, 0, -1, 0], 1.0))),
+    ("_cc", Some(unit("cm3", [0, 3, 0, 0], 1e-6))),
+    ("_deg", Some(unit("deg", [0, 0, 0, 1], PI / 180.0))),
+    ("_kg", Some(unit("kg", [1, 0, 0, 0], 1.0))),
+    ("_m", Some(unit("m", [0, 1, 0, 0], 1.0))),
+    ("_l", Some(unit("l", [0, 3, 0, 0], 1e-3))),
+    ("_s", Some(unit("s", [0, 0, 1, 0], 1.0))),
+    ("_m3", Some(unit("m3", [0, 3, 0, 0], 1.0))),
+    ("_pa_s", Some(unit("Pa/s", [1, -1, -3, 0], 1.0))),
+];
+
+const fn unit(name: &'static str, exponents: [i8; 4], factor: f64) -> Unit {
+    Unit {
+        name,
+        exponents,
+        factor,
+    }
+}
+
+/// The unit a variable's name gives by its suffix (`dp_bar` → bar): the
+/// longest matching suffix. None for a factor of `[truth.scale]` (the
+/// factor of a value, not the value).
+pub fn unit_of(name: &str) -> Option<&'static Unit> {
+    if name.starts_with("truth.scale.") {
+        return None;
+    }
+    SUFFIXES
+        .iter()
+        .filter(|(suffix, _)| name.ends_with(suffix))
+        .max_by_key(|(suffix, _)| suffix.len())
+        .and_then(|(_, u)| u.as_ref())
+}
+
+/// What a section's values are, for a parameter's description.
+fn section_description(key: &str) -> String {
+    let (head, rest) = key.split_once('.').unwrap_or((key, ""));
+    let what = match head {
+        "plant" => "nominal parameter (the controller's model; the truth before [truth] scales it)",
+        "truth" => match rest.split_once('.') {
+            Some(("scale", k)) => {
+                return format!("factor of the simulated truth on plant.{k}");
+            }
+            _ => "how the simulated truth deviates from the nominal model",
+        },
+        "engine" => "the engine driving the pump",
+        "sensors" => "the sensors between plant and controller",
+        "initial" => "initial state of the plant",
+        "integrator" => "how the plant is integrated between samples",
+        "controller" => "the controller",
+        "reference" => "the reference (the plan the controller tracks)",
+        _ => "scenario value",
+    };
+    format!("scenario key {key}: {what}")
+}
+
+/// The numeric and boolean values of a scenario's sections, in the order of
+/// its TOML, with their dotted keys: the parameters. Arrays and strings
+/// are not parameters (set them in the scenario the FMU is made from), nor
+/// integers beyond the range of `fmi2Integer`, nor values that are not
+/// finite.
+fn scenario_values(scenario: &Scenario, part: Part) -> Vec<(String, Value)> {
+    fn walk(prefix: &str, table: &toml::Table, out: &mut Vec<(String, Value)>) {
+        for (k, v) in table {
+            let key = format!("{prefix}.{k}");
+            match v {
+                toml::Value::Float(x) if x.is_finite() => out.push((key, Value::Real(*x))),
+                toml::Value::Integer(i) => {
+                    if let Ok(i) = i32::try_from(*i) {
+                        out.push((key, Value::Integer(i)));
+                    }
+                }
+                toml::Value::Boolean(b) => out.push((key, Value::Boolean(*b))),
+                toml::Value::Table(t) => walk(&key, t, out),
+                _ => {}
+            }
+        }
+    }
+    let mut out = Vec::new();
+    // A scenario always serialises (`Scenario::to_toml`); should it not,
+    // it has no parameters.
+    let Ok(toml::Value::Table(root)) = toml::Value::try_from(scenario) else {
+        return out;
+    };
+    for section in part.sections() {
+        if let Some(toml::Value::Table(t)) = root.get(*section) {
+            walk(section, t, &mut out);
+        }
+    }
+    out
+}
+
+/// The FMU's variables for `part` made from `scenario`, value reference =
+/// index: inputs, outputs, then parameters.
+pub fn variables(part: Part, scenario: &Scenario) -> Vec<Variable> {
+    let mut list = Vec::new();
+    let mut add =
+        |name: &str, causality: Causality, start: Value, description: &str, role: Role| {
+            let value_reference = list.len() as u32;
+            list.push(Variable {
+                name: name.to_string(),
+                value_reference,
+                causality,
+                start,
+                unit: unit_of(name).map(|u| u.name),
+                description: description.to_string(),
+                role,
+            })
+        };
+    use Causality::{Input, Output, Parameter};
+    let init = &scenario.initial;
+    let truth = scenario.truth_params();
+    match part {
+        Part::Plant => {
+            use PlantInput as I;
+            use PlantOutput as O;
+            let r = |i| Role::PlantInput(i);
+            add(
+                "u_p",
+                Input,
+                Value::Real(init.alpha_p),
+                "pump valve command u_P (−1…1), held over the step",
+                r(I::UP),
+            );
+            add(
+                "u_m",
+                Input,
+                Value::Real(init.alpha_m),
+                "motor valve command u_M, held over the step",
+                r(I::UM),
+            );
+            add("load_torque_nm", Input, Value::Real(0.0), "load torque at the motor shaft beyond the scenario's (grade, rolling, events), N·m", r(I::LoadTorque));
+            if scenario.engine.model == EngineModel::Constant {
+                add(
+                    "pump_speed_rpm",
+                    Input,
+                    Value::Real(truth.pump_speed_rpm),
+                    "pump (engine) speed, rpm, held over the step",
+                    r(I::PumpSpeed),
+                );
+            }
+            let o = |o| Role::PlantOutput(o);
+            let real = Value::Real(0.0);
+            add(
+                "p_a_pa",
+                Output,
+                real,
+                "line A pressure as measured (gauge), Pa",
+                o(O::PA),
+            );
+            add(
+                "p_b_pa",
+                Output,
+                real,
+                "line B pressure as measured (gauge), Pa",
+                o(O::PB),
+            );
+            add(
+                "encoder_count",
+                Output,
+                Value::Integer(0),
+                "motor encoder count (wraps through the i32 register)",
+                o(O::Encoder),
+            );
+            add(
+                "alpha_p",
+                Output,
+                real,
+                "pump tilt angle α̃_P as measured (normalised)",
+                o(O::AlphaP),
+            );
+            add(
+                "alpha_m",
+                Output,
+                real,
+                "motor tilt angle α̃_M as measured (normalised)",
+                o(O::AlphaM),
+            );
+            add(
+                "pump_speed_rad_s",
+                Output,
+                real,
+                "pump speed as measured, rad/s",
+                o(O::PumpSpeed),
+            );
+            add(
+                "omega_rad_s",
+                Output,
+                real,
+                "true motor speed ω_M, rad/s",
+                o(O::Omega),
+            );
+            add(
+                "dp_bar",
+                Output,
+                real,
+                "true pressure difference Δp = p_A − p_B, bar",
+                o(O::Dp),
+            );
+            add(
+                "p_a_bar",
+                Output,
+                real,
+                "true line A pressure (gauge), bar",
+                o(O::PaBar),
+            );
+            add(
+                "p_b_bar",
+                Output,
+                real,
+                "true line B pressure (gauge), bar",
+                o(O::PbBar),
+            );
+            add(
+                "omega_p_rad_s",
+                Output,
+                real,
+                "true pump speed ω_P, rad/s",
+                o(O::OmegaP),
+            );
+            add(
+                "theta_m_rad",
+                Output,
+                real,
+                "true motor shaft angle θ_M, rad",
+                o(O::Theta),
+            );
+            add(
+                "alpha_p_true",
+                Output,
+                real,
+                "true pump tilt angle α̃_P (the trace's alpha_p)",
+                o(O::AlphaPTrue),
+            );
+            add(
+                "alpha_m_true",
+                Output,
+                real,
+                "true motor tilt angle α̃_M (the trace's alpha_m)",
+                o(O::AlphaMTrue),
+            );
+        }
+        Part::Controller => {
+            use ControllerInput as I;
+            use ControllerOutput as O;
+            let r = |i| Role::ControllerInput(i);
+            let (pa0, pb0) = hst_core::model::line_pressures(
+                if init.dp_from_reference {
+                    0.0
+                } else {
+                    init.dp_bar * 1e5
+                },
+                truth.charge_pressure_bar * 1e5,
+            );
+            add(
+                "p_a_pa",
+                Input,
+                Value::Real(pa0),
+                "line A pressure as measured (gauge), Pa",
+                r(I::PA),
+            );
+            add(
+                "p_b_pa",
+                Input,
+                Value::Real(pb0),
+                "line B pressure as measured (gauge), Pa",
+                r(I::PB),
+            );
+            add(
+                "encoder_count",
+                Input,
+                Value::Integer(0),
+                "motor encoder count",
+                r(I::Encoder),
+            );
+            add(
+                "alpha_p",
+                Input,
+                Value::Real(init.alpha_p),
+                "pump tilt angle α̃_P as measured",
+                r(I::AlphaP),
+            );
+            add(
+                "alpha_m",
+                Input,
+                Value::Real(init.alpha_m),
+                "motor tilt angle α̃_M as measured",
+                r(I::AlphaM),
+            );
+            add(
+                "pump_speed_rad_s",
+                Input,
+                Value::Real(truth.pump_speed_rad_s()),
+                "pump speed as measured, rad/s",
+                r(I::PumpSpeed),
+            );
+            for (i, (name, what)) in [
+                ("omega_md_rad_s", "desired motor speed ω_Md, rad/s"),
+                ("omega_md_dot_rad_s2", "its first derivative, rad/s²"),
+                ("omega_md_ddot_rad_s3", "its second derivative, rad/s³"),
+                ("omega_md_dddot_rad_s4", "its third derivative, rad/s⁴"),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                add(
+                    name,
+                    Input,
+                    Value::Real(0.0),
+                    &format!("{what} (with reference_from_inputs)"),
+                    r(I::Reference(i)),
+                );
+            }
+            let o = |o| Role::ControllerOutput(o);
+            let real = Value::Real(0.0);
+            let flag = Value::Boolean(false);
+            add(
+                "u_p",
+                Output,
+                real,
+                "pump valve command u_P, to hold until the next sample",
+                o(O::UP),
+            );
+            add(
+                "u_m",
+                Output,
+                real,
+                "motor valve command u_M, to hold until the next sample",
+                o(O::UM),
+            );
+            add(
+                "dp_ref_bar",
+                Output,
+                real,
+                "desired pressure difference Δp_d (eq. 43), bar",
+                o(O::DpRef),
+            );
+            add(
+                "omega_ref_rad_s",
+                Output,
+                real,
+                "the reference tracked ω_Md (re-timed where infeasible), rad/s",
+                o(O::OmegaRef),
+            );
+            add(
+                "omega_plan_rad_s",
+                Output,
+                real,
+                "the plan at t, rad/s",
+                o(O::OmegaPlan),
+            );
+            add(
+                "reference_delay_s",
+                Output,
+                real,
+                "how much later than planned the reference follows the plan, s",
+                o(O::Delay),
+            );
+            add(
+                "omega_meas_rad_s",
+                Output,
+                real,
+                "motor speed as the controller estimates it, rad/s",
+                o(O::OmegaHat),
+            );
+            add(
+                "dp_meas_bar",
+                Output,
+                real,
+                "Δp used by the law, bar",
+                o(O::DpMeas),
+            );
+            add(
+                "s_p",
+                Output,
+                real,
+                "sliding variable s_P (eq. 21), bar/s",
+                o(O::SP),
+            );
+            add(
+                "s_m",
+                Output,
+                real,
+                "sliding variable s_M (eq. 22), rad/s²",
+                o(O::SM),
+            );
+            add(
+                "q_u_hat_m3_s",
+                Output,
+                real,
+                "estimated lumped leakage flow q̂_U, m³/s",
+                o(O::QU),
+            );
+            add(
+                "tau_u_hat_nm",
+                Output,
+                real,
+                "estimated lumped disturbance torque τ̂_U, N·m",
+                o(O::TauU),
+            );
+            add(
+                "fault",
+                Output,
+                Value::Integer(0),
+                "latched fault mask (0: healthy)",
+                o(O::Fault),
+            );
+            add(
+                "pump_saturated",
+                Output,
+                flag,
+                "the pump command is at its limit",
+                o(O::PumpSaturated),
+            );
+            add(
+                "motor_saturated",
+                Output,
+                flag,
+                "the motor command is at its limit",
+                o(O::MotorSaturated),
+            );
+            add(
+                "dp_ref_limited",
+                Output,
+                flag,
+                "Δp_d is limited to its maximum",
+                o(O::DpRefLimited),
+            );
+            add(
+                "speed_valid",
+                Output,
+                flag,
+                "the speed estimate is valid",
+                o(O::SpeedValid),
+            );
+            add("rejected", Output, Value::Integer(0), "sensors whose measurement was rejected at this sample (bits of hst_core::supervisor::sensor)", o(O::Rejected));
+            add(
+                "reference_from_inputs",
+                Parameter,
+                Value::Boolean(false),
+                "track the omega_md_* inputs instead of the scenario's plan",
+                Role::ReferenceFromInputs,
+            );
+        }
+        Part::ClosedLoop => {
+            add(
+                "load_torque_nm",
+                Input,
+                Value::Real(0.0),
+                "load torque at the motor shaft beyond the scenario's, N·m",
+                Role::PlantInput(PlantInput::LoadTorque),
+            );
+            for (i, name) in TRACE_COLUMNS.iter().enumerate().skip(1) {
+                let start = if *name == "fault" {
+                    Value::Integer(0)
+                } else {
+                    Value::Real(0.0)
+                };
+                add(
+                    name,
+                    Output,
+                    start,
+                    &format!("trace.csv column {name}"),
+                    Role::Trace(i),
+                );
+            }
+        }
+    }
+    for (key, start) in scenario_values(scenario, part) {
+        add(
+            &key,
+            Parameter,
+            start,
+            &section_description(&key),
+            Role::ScenarioKey,
+        );
+    }
+    list
+}
