@@ -210,8 +210,49 @@ pub struct Jacobians {
 
 /// Whether an actuator at `alpha` under `u` stays at a stop of
 /// [min, max] (the limited integrator of eq. 13–14 holds it there).
-fn held(alpha: f64, u: f64, min: f64, max: f64) -> bool {
+pub(crate) fn held(alpha: f64, u: f64, min: f64, max: f64) -> bool {
     (alpha >= max && u >= max) || (alpha <= min && u <= min)
+}
+
+/// α̇ of an actuator (eq. 13–14, T α̇ + α = u) at `alpha` under `u` as its
+/// limited integrator: 0 while it is held at a stop of [min, 1].
+pub(crate) fn actuator_rate(alpha: f64, u: f64, min: f64, time_constant_s: f64) -> f64 {
+    if held(alpha, u, min, 1.0) {
+        0.0
+    } else {
+        (u - alpha) / time_constant_s
+    }
+}
+
+/// f(x, u) of eq. 16 ([`Jacobians`]) at `x`: the actuators of eq. 13–14 as
+/// their limited integrators (0 for one held at its stop), Δṗ of eq. 11
+/// and ω̇_M of eq. 15 ([`hydro_mech_rate`], no extra disturbance). Units:
+/// 1/s, 1/s, Pa/s, rad/s².
+pub fn rate(p: &DriveParams, x: &OperatingPoint) -> [f64; 4] {
+    let s = HydroMechState {
+        dp_pa: x.dp_pa,
+        omega_m_rad_s: x.omega_m_rad_s,
+        theta_m_rad: 0.0,
+    };
+    let r = hydro_mech_rate(
+        p,
+        &ExtraDisturbance::default(),
+        x.alpha_p,
+        x.alpha_m,
+        x.pump_speed_rad_s,
+        &s,
+    );
+    [
+        actuator_rate(x.alpha_p, x.u_p, -1.0, p.pump_time_constant_s),
+        actuator_rate(
+            x.alpha_m,
+            x.u_m,
+            p.motor_min_displacement,
+            p.motor_time_constant_s,
+        ),
+        r.dp_pa,
+        r.omega_m_rad_s,
+    ]
 }
 
 /// The exact Jacobians of eq. 16 ([`Jacobians`]) at `x` for the model `p`,
@@ -324,6 +365,29 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn rate_is_the_f_the_jacobians_differentiate() {
+        let p = DriveParams::REFERENCE;
+        let x = [0.4, 0.7, 8.0e6, 40.0];
+        let op = OperatingPoint {
+            alpha_p: x[0],
+            alpha_m: x[1],
+            dp_pa: x[2],
+            omega_m_rad_s: x[3],
+            pump_speed_rad_s: 200.0,
+            u_p: 0.5,
+            u_m: 0.6,
+        };
+        assert_eq!(rate(&p, &op), f(&p, &x, &[0.5, 0.6], 200.0));
+        // held at its stop: no motion
+        let held = OperatingPoint {
+            alpha_p: 1.0,
+            u_p: 1.2,
+            ..op
+        };
+        assert_eq!(rate(&p, &held)[0], 0.0);
     }
 
     #[test]

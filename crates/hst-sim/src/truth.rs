@@ -161,15 +161,9 @@ impl Truth<5> for TwoLine {
     #[inline]
     fn rate(&self, x: &[f64; 5], alpha_p: f64, alpha_m: f64, extra: &ExtraDisturbance) -> [f64; 5] {
         let s = Self::state(x);
-        let q = self
+        let (pa_dot, pb_dot, omega_dot) = self
             .params
-            .flows(&s, alpha_p, alpha_m, x[4], extra.cross_leakage_m3_per_s_pa);
-        let (pa_dot, pb_dot) = self.params.pressure_rates(&s, &q);
-        let omega_dot = if extra.shaft_locked {
-            0.0
-        } else {
-            self.params.omega_rate(&s, alpha_m, extra.load_torque_nm)
-        };
+            .hydro_mech_rate(&s, alpha_p, alpha_m, x[4], extra);
         let pump_torque = self.params.pump_torque(&s, alpha_p);
         [
             pa_dot,
