@@ -10,10 +10,12 @@
 //! [`TraceSink`] (the figures' series, say): never the rows themselves.
 
 use crate::metrics::{Metrics, MetricsAccumulator};
-use crate::runner::run_with;
+use crate::runner::run_until;
 use crate::scenario::{ControllerKind, Scenario, ScenarioError, ScenarioSource, BUILTIN};
 use crate::trace::TraceSink;
 use rayon::prelude::*;
+use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Why a comparison cannot start. Every variant is bad input.
 #[derive(Debug, thiserror::Error)]
@@ -117,22 +119,106 @@ impl Comparison {
     ) -> Vec<ComparedRun<T>> {
         self.jobs
             .par_iter()
-            .map(|(scenario, kind, sc)| {
-                let mut trace = sink_for(sc);
-                let mut acc = MetricsAccumulator::for_scenario(sc);
-                let outcome = run_with(sc, |r| {
-                    trace.push(r);
-                    acc.push(r);
-                });
-                ComparedRun {
-                    scenario: scenario.clone(),
-                    kind: *kind,
-                    trace,
-                    metrics: acc.finish(),
-                    scenario_toml: sc.to_toml(),
-                    failure: outcome.err().map(|e| e.to_string()),
-                }
-            })
+            .map(|job| run_job(job, &sink_for, None))
             .collect()
+    }
+
+    /// [`Self::run`] that gives up once `cancel` is set (by another thread:
+    /// a Ctrl-C handler, say): no run starts after it, the runs under way
+    /// stop at their next sample, and the result is `None`.
+    pub fn run_cancellable<T: TraceSink + Send>(
+        &self,
+        sink_for: impl Fn(&Scenario) -> T + Sync,
+        cancel: &AtomicBool,
+    ) -> Option<Vec<ComparedRun<T>>> {
+        let runs: Vec<Option<ComparedRun<T>>> = self
+            .jobs
+            .par_iter()
+            .map(|job| (!is_set(cancel)).then(|| run_job(job, &sink_for, Some(cancel))))
+            .collect();
+        if is_set(cancel) {
+            return None;
+        }
+        runs.into_iter().collect()
+    }
+}
+
+fn is_set(cancel: &AtomicBool) -> bool {
+    cancel.load(Ordering::Relaxed)
+}
+
+/// One (scenario, controller) of a comparison into its sink; with `cancel`
+/// set it stops at the next sample (its failure: stopped).
+fn run_job<T: TraceSink>(
+    (scenario, kind, sc): &(String, ControllerKind, Scenario),
+    sink_for: &impl Fn(&Scenario) -> T,
+    cancel: Option<&AtomicBool>,
+) -> ComparedRun<T> {
+    let mut trace = sink_for(sc);
+    let mut acc = MetricsAccumulator::for_scenario(sc);
+    let outcome = run_until(sc, |r| {
+        trace.push(r);
+        acc.push(r);
+        if cancel.is_some_and(is_set) {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    });
+    ComparedRun {
+        scenario: scenario.clone(),
+        kind: *kind,
+        trace,
+        metrics: acc.finish(),
+        scenario_toml: sc.to_toml(),
+        failure: outcome.err().map(|e| e.to_string()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trace::TraceRow;
+
+    /// Counts rows; sets `stop` at row `stop_at`.
+    struct Count<'a> {
+        rows: usize,
+        stop_at: usize,
+        stop: &'a AtomicBool,
+    }
+
+    impl TraceSink for Count<'_> {
+        fn push(&mut self, _: &TraceRow) {
+            self.rows += 1;
+            if self.rows == self.stop_at {
+                self.stop.store(true, Ordering::Relaxed);
+            }
+        }
+    }
+
+    #[test]
+    fn a_cancelled_comparison_stops_its_runs_and_gives_none() {
+        let (name, src) = ScenarioSource::from_arg("paper").unwrap();
+        let kinds = &ControllerKind::CLOSED_LOOP[..1];
+        let c = Comparison::new(&[(name, src)], kinds, &["duration_s=1.0".into()]).unwrap();
+        let flag = AtomicBool::new(false);
+        let sink = |stop_at: usize| {
+            let flag = &flag;
+            move |_: &Scenario| Count {
+                rows: 0,
+                stop_at,
+                stop: flag,
+            }
+        };
+        let plain = c.run(sink(usize::MAX));
+        let same = c.run_cancellable(sink(usize::MAX), &flag).unwrap();
+        assert_eq!(plain.len(), 1);
+        assert_eq!(same[0].trace.rows, plain[0].trace.rows);
+        assert_eq!(same[0].failure, None);
+        assert!(plain[0].trace.rows > 100);
+        // set by the sink at row 50: the run stops at its next sample
+        assert!(c.run_cancellable(sink(50), &flag).is_none());
+        // set before: no run starts
+        assert!(c.run_cancellable(sink(usize::MAX), &flag).is_none());
     }
 }

@@ -5,12 +5,13 @@
 mod rig;
 
 use hst_sim::measured::channels::Channel;
-use hst_sim::measured::fit::{fit, FitSpec, FittedParam};
+use hst_sim::measured::fit::{fit, fit_cancellable, FitError, FitSpec, FittedParam};
 use hst_sim::measured::plant::Drive;
 use hst_sim::measured::replay::{replay, scan, LogSpec, ReplayReport, Window};
 use hst_sim::scenario::{Scenario, ScenarioSource};
 use rig::{Logging, Machine};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 fn write_log(dir: &Path, name: &str, machine: &Machine, logging: &Logging) -> PathBuf {
     let (csv, _) = rig::log(machine, logging);
@@ -264,6 +265,42 @@ fn a_fit_does_not_depend_on_the_thread_count() {
     let two = pool(2).install(|| fit(&spec, &|_, _| {})).unwrap();
     assert_eq!(one.params, two.params);
     assert_eq!(one.simulations, two.simulations);
+}
+
+#[test]
+fn a_cancelled_fit_stops_at_once_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = write_log(
+        dir.path(),
+        "rig.csv",
+        &different_machine(),
+        &Logging {
+            duration_s: 4.0,
+            ..Logging::default()
+        },
+    );
+    let spec = fit_spec(&log, "plant.vehicle_mass_kg,plant.bulk_modulus_bar", None);
+    let whole = fit(&spec, &|_, _| {}).unwrap();
+    // never set: the fit itself
+    let flag = AtomicBool::new(false);
+    let same = fit_cancellable(&spec, &|_, _| {}, &flag).unwrap();
+    assert_eq!(same.params, whole.params);
+    // set after the first evaluation of the search: no further one
+    let evaluations = AtomicUsize::new(0);
+    let cancelled = fit_cancellable(
+        &spec,
+        &|_, _| {
+            evaluations.fetch_add(1, Ordering::Relaxed);
+            flag.store(true, Ordering::Relaxed);
+        },
+        &flag,
+    );
+    assert!(
+        matches!(cancelled, Err(FitError::Cancelled)),
+        "{cancelled:?}"
+    );
+    assert_eq!(evaluations.load(Ordering::Relaxed), 1);
+    assert!(whole.simulations > 10, "{}", whole.simulations);
 }
 
 #[test]

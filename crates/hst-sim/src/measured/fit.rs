@@ -68,7 +68,7 @@ use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{storage::Owned, DMatrix, DVector, Dyn};
 use rayon::prelude::*;
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// The most log rows a fit holds in memory (a fit simulates the log many
 /// times): a longer log is fitted on a window (`--from-s`, `--to-s`).
@@ -162,6 +162,9 @@ pub enum FitError {
     /// The simulation at the start failed: nothing to fit from.
     #[error("the plant at the start does not replay the log: {0}")]
     Start(String),
+    /// The caller's cancel flag was set ([`fit_cancellable`]).
+    #[error("the fit was cancelled")]
+    Cancelled,
 }
 
 impl FitError {
@@ -171,7 +174,7 @@ impl FitError {
             FitError::Scenario(e) => e.is_input(),
             FitError::Log(e) => e.is_input(),
             FitError::Param { .. } => true,
-            FitError::Start(_) => false,
+            FitError::Start(_) | FitError::Cancelled => false,
         }
     }
 }
@@ -349,6 +352,8 @@ struct Problem<'a> {
     defect_weight: f64,
     simulations: &'a AtomicUsize,
     progress: &'a (dyn Fn(usize, f64) + Sync),
+    /// Once set, every simulation stops at its next row and the search ends.
+    cancel: Option<&'a AtomicBool>,
 }
 
 /// The working coordinates w of a fit: ln θ of each parameter, then for
@@ -369,6 +374,11 @@ const STEP_OMEGA_RAD_S: f64 = 1e-3;
 const Z_ORIGIN: f64 = 1.0;
 
 impl Problem<'_> {
+    /// Whether the caller has cancelled the fit.
+    fn cancelled(&self) -> bool {
+        self.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+    }
+
     /// w at z: θ within its bounds (module docs), the offsets as they are.
     fn w_of_z(&self, z: &[f64]) -> Vec<f64> {
         let n = self.params.len();
@@ -446,6 +456,10 @@ impl Problem<'_> {
             let mut y = sim.outputs();
             let mut failed = None;
             for i in a..b {
+                if self.cancelled() {
+                    failed = Some(FitError::Cancelled.to_string());
+                    break;
+                }
                 if i > a {
                     match sim.advance(&self.rows[i - 1], &self.rows[i]) {
                         Ok(next) => y = next,
@@ -593,6 +607,9 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Search<'_> {
     }
 
     fn residuals(&self) -> Option<DVector<f64>> {
+        if self.problem.cancelled() {
+            return None;
+        }
         let w = self.problem.w_of_z(self.z.as_slice());
         let r = self.problem.residuals_at(&w);
         let cost = 0.5 * r.norm_squared();
@@ -611,6 +628,9 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Search<'_> {
         // offsets are z themselves
         let w = self.problem.w_of_z(self.z.as_slice());
         let mut j = self.problem.jacobian_in_w(&w);
+        if self.problem.cancelled() {
+            return None;
+        }
         for (col, (p, &z)) in self.problem.params.iter().zip(self.z.iter()).enumerate() {
             let s = logistic(z - Z_ORIGIN);
             let du_dz = (p.upper.ln() - p.lower.ln()) * s * (1.0 - s);
@@ -624,6 +644,25 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Search<'_> {
 /// Deterministic: the same spec gives the same result, whatever the thread
 /// count.
 pub fn fit(spec: &FitSpec, progress: &(dyn Fn(usize, f64) + Sync)) -> Result<FitReport, FitError> {
+    fit_until(spec, progress, None)
+}
+
+/// [`fit`] that gives up once `cancel` is set (by another thread: a Ctrl-C
+/// handler, say): every simulation stops at its next row, the search ends,
+/// and the result is [`FitError::Cancelled`]. Unset, it is [`fit`].
+pub fn fit_cancellable(
+    spec: &FitSpec,
+    progress: &(dyn Fn(usize, f64) + Sync),
+    cancel: &AtomicBool,
+) -> Result<FitReport, FitError> {
+    fit_until(spec, progress, Some(cancel))
+}
+
+fn fit_until(
+    spec: &FitSpec,
+    progress: &(dyn Fn(usize, f64) + Sync),
+    cancel: Option<&AtomicBool>,
+) -> Result<FitReport, FitError> {
     let scenario = spec.source.build(&spec.overrides)?;
     let params = parse_params(&spec.params, &scenario)?;
     let log_spec = LogSpec {
@@ -682,10 +721,19 @@ pub fn fit(spec: &FitSpec, progress: &(dyn Fn(usize, f64) + Sync)) -> Result<Fit
         defect_weight,
         simulations: &simulations,
         progress,
+        cancel,
+    };
+    let check = |problem: &Problem| {
+        if problem.cancelled() {
+            Err(FitError::Cancelled)
+        } else {
+            Ok(())
+        }
     };
     let mut start: Vec<f64> = params.iter().map(|p| p.start.ln()).collect();
     start.extend(vec![0.0; OFFSETS_PER_SEGMENT * problem.starts.len()]);
     let first = problem.simulate(&start);
+    check(&problem)?;
     if let (Some(why), 1) = (&first.stopped, problem.starts.len()) {
         return Err(FitError::Start(format!(
             "{why} (multiple shooting, --segments N, follows a log that single shooting \
@@ -715,6 +763,7 @@ pub fn fit(spec: &FitSpec, progress: &(dyn Fn(usize, f64) + Sync)) -> Result<Fit
             break;
         }
     }
+    check(&problem)?;
     let w = problem.w_of_z(search.z.as_slice());
     let last = problem.simulate(&w);
     let mut warnings = Vec::new();
@@ -746,6 +795,7 @@ pub fn fit(spec: &FitSpec, progress: &(dyn Fn(usize, f64) + Sync)) -> Result<Fit
         residuals,
         edge,
     } = uncertainty(&problem, &w);
+    check(&problem)?;
     if let (Some(why), true) = (edge, warnings.is_empty()) {
         warnings.push(format!(
             "the estimate lies at the edge of the model's range (next to it the plant \
