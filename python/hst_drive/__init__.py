@@ -13,8 +13,9 @@ is the one ``hst`` computes:
 * :func:`compare` -- controllers on scenarios as ``hst compare`` runs them.
 * :func:`fit` -- ``[plant]`` keys fitted to a measured log, as ``hst fit``.
 * :func:`sweep` -- a campaign's runs as ``hst sweep`` runs them, as columns.
-* :func:`linearize` -- A, B, C, D of the model at an operating point, exact
-  Jacobians (for ``control.ss`` of python-control).
+* :func:`linearize` -- A, B, C, D of the plant (eq. 16, or the two-line
+  plant) at an operating point, exact Jacobians (for ``control.ss`` of
+  python-control), with the names of states, inputs and outputs.
 
 A scenario is named as on the command line: a built-in name (``"paper"``),
 a path to a TOML file, or TOML text (anything with a ``=`` or a line break
@@ -38,7 +39,10 @@ from ._native import ScenarioError, SimulationError
 __all__ = [
     "LINEAR_INPUTS",
     "LINEAR_OUTPUTS",
+    "LINEAR_OUTPUTS_TWO_LINE",
     "LINEAR_STATES",
+    "LINEAR_STATES_TWO_LINE",
+    "Linearization",
     "TRACE_COLUMNS",
     "Controller",
     "Plant",
@@ -58,12 +62,17 @@ __all__ = [
 #: The columns of ``trace.csv`` (and the keys of :attr:`Run.trace`), in order.
 TRACE_COLUMNS: List[str] = list(_native.TRACE_COLUMNS)
 
-#: The state of :func:`linearize`'s model, in the order of A's rows and columns.
+#: The state of :func:`linearize`'s eq. 16 (``model="control-oriented"``),
+#: in the order of A's rows and columns.
 LINEAR_STATES: List[str] = list(_native.LINEAR_STATES)
-#: Its inputs, in the order of B's columns.
+#: The inputs of either model, in the order of B's columns.
 LINEAR_INPUTS: List[str] = list(_native.LINEAR_INPUTS)
-#: Its outputs, in the order of C's rows.
+#: The outputs of eq. 16's, in the order of C's rows.
 LINEAR_OUTPUTS: List[str] = list(_native.LINEAR_OUTPUTS)
+#: The state of the two-line plant's (``model="two-line"``).
+LINEAR_STATES_TWO_LINE: List[str] = list(_native.LINEAR_STATES_TWO_LINE)
+#: The outputs of the two-line plant's.
+LINEAR_OUTPUTS_TWO_LINE: List[str] = list(_native.LINEAR_OUTPUTS_TWO_LINE)
 
 ScenarioLike = Union[str, "os.PathLike[str]"]
 
@@ -174,8 +183,8 @@ def run(scenario: ScenarioLike, set: Optional[Mapping[str, Any]] = None) -> Run:
         scenario: a built-in name, a path or TOML text.
         set: overrides ``{"dotted.key": value}``, as ``--set``.
 
-    The GIL is released while it runs; Ctrl-C stops it within 10000
-    samples (``KeyboardInterrupt``).
+    The GIL is released while it runs; Ctrl-C stops it at once
+    (``KeyboardInterrupt``; the signal is looked for every 50 ms).
 
     Raises:
         ScenarioError: the scenario cannot be used (the CLI's message).
@@ -321,46 +330,133 @@ class Plant:
         return self._native.step(u_p, u_m, dt_s)
 
 
+class Linearization(tuple):
+    """The result of :func:`linearize`: the tuple ``(A, B, C, D)`` (so
+    ``A, B, C, D = linearize(...)`` and ``control.ss(*linearize(...))``
+    work), with the names and the point.
+
+    Attributes:
+        A, B, C, D: the matrices (numpy float64), also ``self[0]`` to
+            ``self[3]``.
+        model: ``"control-oriented"`` (eq. 16) or ``"two-line"``.
+        states: the names of the state, A's rows and columns
+            (:data:`LINEAR_STATES` or :data:`LINEAR_STATES_TWO_LINE`).
+        inputs: of the inputs, B's columns (:data:`LINEAR_INPUTS`).
+        outputs: of the outputs, C's rows (:data:`LINEAR_OUTPUTS` or
+            :data:`LINEAR_OUTPUTS_TWO_LINE`).
+        x0: the state at the point (in the order of ``states``, SI).
+        u0: the commands at the point.
+        rate: ẋ = f(x0, u0), the right-hand side at the point (zero only
+            at an equilibrium): near it ẋ ≈ rate + A (x − x0) + B (u − u0).
+        omega_p_rad_s: the pump speed, held.
+        t_s: the time of the run's sample the point was taken at, s.
+    """
+
+    def __new__(cls, result: Dict[str, Any]) -> "Linearization":
+        self = super().__new__(cls, (result["a"], result["b"], result["c"], result["d"]))
+        self.model = result["model"]
+        self.states = list(result["states"])
+        self.inputs = list(result["inputs"])
+        self.outputs = list(result["outputs"])
+        self.x0 = result["x0"]
+        self.u0 = result["u0"]
+        self.rate = result["rate"]
+        self.omega_p_rad_s = result["omega_p_rad_s"]
+        self.t_s = result["t_s"]
+        return self
+
+    @property
+    def A(self) -> Any:
+        """∂f/∂x, rows and columns in the order of :attr:`states`."""
+        return self[0]
+
+    @property
+    def B(self) -> Any:
+        """∂f/∂u, rows of :attr:`states`, columns of :attr:`inputs`."""
+        return self[1]
+
+    @property
+    def C(self) -> Any:
+        """The outputs over the state: rows of :attr:`outputs`."""
+        return self[2]
+
+    @property
+    def D(self) -> Any:
+        """Zero: no input reaches an output directly."""
+        return self[3]
+
+    def __repr__(self) -> str:
+        return (
+            f"<hst_drive.Linearization {self.model} at t = {self.t_s:g} s: "
+            f"states {self.states}, inputs {self.inputs}, outputs {self.outputs}>"
+        )
+
+
 def linearize(
     scenario: ScenarioLike,
     t_s: Optional[float] = None,
     state: Optional[Mapping[str, float]] = None,
     inputs: Optional[Mapping[str, float]] = None,
     set: Optional[Mapping[str, Any]] = None,
-) -> Tuple[Any, Any, Any, Any]:
-    """The linearised control-oriented model (paper eq. 16) at an operating
-    point: numpy matrices ``(A, B, C, D)`` of ``ẋ = A x + B u``,
-    ``y = C x + D u`` (deviations from the point), from the exact,
-    analytic Jacobians of eq. 11-16.
+    model: Optional[str] = None,
+) -> Linearization:
+    """The linearised plant at an operating point: ``(A, B, C, D)`` of
+    ``ẋ = A x + B u``, ``y = C x + D u`` (deviations from the point), from
+    the exact, analytic Jacobians, as a :class:`Linearization` (a tuple of
+    the four numpy matrices that also carries the names and the point).
 
-    * state ``x`` = :data:`LINEAR_STATES` = ``[alpha_p, alpha_m, dp_pa,
-      omega_m_rad_s]`` (the actuators of eq. 13-14, Δp, ω_M);
-    * input ``u`` = :data:`LINEAR_INPUTS` = ``[u_p, u_m]``;
-    * output ``y`` = :data:`LINEAR_OUTPUTS` = ``[dp_pa, omega_m_rad_s]``;
-      ``D`` is zero.
+    The plant is the scenario's ``[plant]``: its parameters (not the
+    ``[truth]`` deviations; ``[engine]`` and ``[[disturbance]]`` do not
+    enter) and its ``plant.model``, unless ``model`` names one:
 
-    The model is the scenario's nominal one (``[plant]``, what the
-    controllers are designed on), not its truth. The operating point is
-    the run's at the first sample at or after ``t_s`` (default 0): its true
-    α̃_P, α̃_M, Δp, ω_M, pump speed and commands; ``state`` (keys of
-    :data:`LINEAR_STATES` and ``omega_p_rad_s``) and ``inputs`` (``u_p``,
-    ``u_m``) replace entries of it. The commands matter only where an
-    actuator sits at a stop: held there, it has no dynamics (its row is 0).
-    The pump speed is held (a parameter). The leakage's slope is one-sided
-    at Δp = 0 (line A taken as the high-pressure line).
+    * ``"control-oriented"``: eq. 11-16 (``hst_core::model::jacobians``),
+      what the controllers are designed on. State :data:`LINEAR_STATES` =
+      ``[alpha_p, alpha_m, dp_pa, omega_m_rad_s]`` (the actuators of
+      eq. 13-14, Δp, ω_M), output :data:`LINEAR_OUTPUTS` = ``[dp_pa,
+      omega_m_rad_s]``. The leakage's slope is one-sided at Δp = 0 (line A
+      taken as the high-pressure line).
+    * ``"two-line"``: the two-line plant (``hst_core::two_line::jacobians``:
+      both line pressures, the tan/sin displacement laws of eq. 1 and 3,
+      the charge circuit, flushing and relief valves, the vapour floor,
+      entrained air). State :data:`LINEAR_STATES_TWO_LINE` = ``[alpha_p,
+      alpha_m, p_a_pa, p_b_pa, omega_m_rad_s]`` (gauge pressures), output
+      :data:`LINEAR_OUTPUTS_TWO_LINE` = ``[dp_pa, omega_m_rad_s, p_a_pa,
+      p_b_pa]`` (Δp = p_A − p_B). At a kink the slope is one-sided, that of
+      the branch the plant takes at the point: a relief valve exactly at
+      its setting is closed; a line exactly at the charge pressure (as the
+      control-oriented model's low line) takes the side below (its check
+      valve open, the flushing valve closed); the charge pump exactly at
+      its limit is limited; a line at the vapour floor whose pressure
+      would fall is held (its row is 0).
+
+    Input :data:`LINEAR_INPUTS` = ``[u_p, u_m]``; ``D`` is zero; the pump
+    speed is held (a parameter; θ_M, which no rate depends on, is not a
+    state). An actuator at a stop under a command at or beyond it is held
+    there and has no dynamics (its row is 0).
+
+    The operating point is the run's at the first sample at or after
+    ``t_s`` (default 0): its true angles, Δp and line pressures, ω_M, pump
+    speed and commands; ``state`` (keys of the model's states and
+    ``omega_p_rad_s``) and ``inputs`` (``u_p``, ``u_m``) replace entries of
+    it. The GIL is released while the run goes to ``t_s``; Ctrl-C stops it
+    (``KeyboardInterrupt``).
 
     Raises:
-        ScenarioError: the scenario cannot be used.
-        ValueError: a key or value of ``state``/``inputs``, or ``t_s``
-            outside the run.
+        ScenarioError: the scenario cannot be used; ``model`` is not one of
+            the two; a key of ``state``/``inputs`` that is not the model's,
+            a value that is not finite, a tilt angle beyond its stops, a
+            line pressure below the vapour floor; ``t_s`` outside the run.
         SimulationError: the run diverged before ``t_s``.
     """
-    return _native.linearize(
-        _scenario_arg(scenario),
-        _overrides(set),
-        t_s,
-        None if state is None else dict(state),
-        None if inputs is None else dict(inputs),
+    return Linearization(
+        _native.linearize(
+            _scenario_arg(scenario),
+            _overrides(set),
+            t_s,
+            None if state is None else dict(state),
+            None if inputs is None else dict(inputs),
+            model,
+        )
     )
 
 
@@ -437,8 +533,9 @@ def compare(
     ``comparison.json`` row (``scenario``, ``controller``, the compared
     metrics -- None where the run failed -- and ``status``: ``"ok"`` or
     the error), ``trace`` (the run's columns as in :attr:`Run.trace`, up to
-    a failure) and ``scenario_toml``. The GIL is released; Ctrl-C takes
-    effect when the runs have finished.
+    a failure) and ``scenario_toml``. The GIL is released; Ctrl-C stops
+    the runs under way at their next sample (``KeyboardInterrupt``; the
+    signal is looked for every 50 ms).
 
     Raises:
         ScenarioError: a scenario, a controller kind or an override that
@@ -477,7 +574,8 @@ def fit(
     ``correlation``, ``nrmse_before``, ``nrmse_after``, ``simulations``,
     ``termination``, ...), ``overrides`` (the fitted values as
     ``key=value``) and ``scenario`` (the fitted scenario's TOML). The GIL is
-    released; a fit is not interrupted by Ctrl-C before it ends.
+    released; Ctrl-C stops the fit within a row of its simulations
+    (``KeyboardInterrupt``; the signal is looked for every 50 ms).
 
     Raises:
         ScenarioError: the scenario, the log or a parameter cannot be used.

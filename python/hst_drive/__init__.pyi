@@ -11,12 +11,17 @@ from typing import Any, Dict, List, Mapping, Optional, Tuple, TypedDict, Union
 import numpy as np
 import numpy.typing as npt
 
-#: The state of :func:`linearize`'s model: A's rows and columns.
+#: The state of :func:`linearize`'s eq. 16: A's rows and columns.
 LINEAR_STATES: List[str]
-#: Its inputs: B's columns.
+#: The inputs of either model: B's columns.
 LINEAR_INPUTS: List[str]
-#: Its outputs: C's rows.
+#: The outputs of eq. 16's: C's rows.
 LINEAR_OUTPUTS: List[str]
+#: The state of the two-line plant's: ``alpha_p, alpha_m, p_a_pa, p_b_pa,
+#: omega_m_rad_s``.
+LINEAR_STATES_TWO_LINE: List[str]
+#: The outputs of the two-line plant's: ``dp_pa, omega_m_rad_s, p_a_pa, p_b_pa``.
+LINEAR_OUTPUTS_TWO_LINE: List[str]
 
 ScenarioLike = Union[str, "os.PathLike[str]"]
 Overrides = Optional[Mapping[str, Any]]
@@ -84,7 +89,7 @@ def run(scenario: ScenarioLike, set: Overrides = None) -> Run:
     """Runs a scenario as ``hst run`` does: the same numbers, bit for bit.
 
     The GIL is released while it runs; Ctrl-C raises ``KeyboardInterrupt``
-    within 10000 samples.
+    at once (looked for every 50 ms).
 
     Raises:
         ScenarioError: the scenario cannot be used (the CLI's message).
@@ -212,22 +217,56 @@ class Plant:
 
 Matrix = npt.NDArray[np.float64]
 
+class Linearization(Tuple[Matrix, Matrix, Matrix, Matrix]):
+    """``(A, B, C, D)`` of :func:`linearize`, with the names and the point."""
+
+    #: ``"control-oriented"`` (eq. 16) or ``"two-line"``.
+    model: str
+    #: A's rows and columns.
+    states: List[str]
+    #: B's columns.
+    inputs: List[str]
+    #: C's rows.
+    outputs: List[str]
+    #: The state at the point (order of ``states``, SI).
+    x0: Matrix
+    #: The commands at the point.
+    u0: Matrix
+    #: ẋ = f(x0, u0) at the point.
+    rate: Matrix
+    #: The pump speed, held, rad/s.
+    omega_p_rad_s: float
+    #: The time of the run's sample the point was taken at, s.
+    t_s: float
+    @property
+    def A(self) -> Matrix: ...
+    @property
+    def B(self) -> Matrix: ...
+    @property
+    def C(self) -> Matrix: ...
+    @property
+    def D(self) -> Matrix: ...
+
 def linearize(
     scenario: ScenarioLike,
     t_s: Optional[float] = None,
     state: Optional[Mapping[str, float]] = None,
     inputs: Optional[Mapping[str, float]] = None,
     set: Overrides = None,
-) -> Tuple[Matrix, Matrix, Matrix, Matrix]:
-    """(A, B, C, D) of eq. 16 of the scenario's nominal model at the run's
+    model: Optional[str] = None,
+) -> Linearization:
+    """(A, B, C, D) of the scenario's ``[plant]`` (its ``plant.model``, or
+    ``model``: ``"control-oriented"``, eq. 16; ``"two-line"``) at the run's
     operating point at ``t_s`` (default 0; entries of ``state`` and
-    ``inputs`` replace the run's): state ``[alpha_p, alpha_m, dp_pa,
-    omega_m_rad_s]``, input ``[u_p, u_m]``, output ``[dp_pa,
-    omega_m_rad_s]``; exact Jacobians.
+    ``inputs`` replace the run's); exact Jacobians. eq. 16: state
+    ``[alpha_p, alpha_m, dp_pa, omega_m_rad_s]``, output ``[dp_pa,
+    omega_m_rad_s]``; two-line: state ``[alpha_p, alpha_m, p_a_pa, p_b_pa,
+    omega_m_rad_s]``, output ``[dp_pa, omega_m_rad_s, p_a_pa, p_b_pa]``;
+    input ``[u_p, u_m]``. Ctrl-C raises ``KeyboardInterrupt``.
 
     Raises:
-        ScenarioError: the scenario cannot be used.
-        ValueError: a bad key or value of ``state``/``inputs``, or ``t_s``.
+        ScenarioError: the scenario cannot be used, an unknown ``model``, a
+            bad key or value of ``state``/``inputs``, or ``t_s``.
         SimulationError: the run diverged before ``t_s``.
     """
 
@@ -264,7 +303,9 @@ def compare(
     """Every controller on every scenario as ``hst compare`` runs them: per
     (scenario, controller) the keys of a ``comparison.json`` row
     (``scenario``, ``controller``, the compared metrics or None, ``status``),
-    ``trace`` (columns as :attr:`Run.trace`) and ``scenario_toml``.
+    ``trace`` (columns as :attr:`Run.trace`) and ``scenario_toml``. The
+    GIL is released; Ctrl-C raises ``KeyboardInterrupt``, the runs under
+    way stopped at their next sample.
 
     Raises:
         ScenarioError: a scenario, controller kind or override that cannot
@@ -283,7 +324,8 @@ def fit(
 ) -> Dict[str, Any]:
     """``[plant]`` keys (``KEY`` or ``KEY=LO:HI``) fitted to a measured log
     as ``hst fit`` fits them: the keys of ``fit.json``, ``overrides`` and
-    the fitted ``scenario`` TOML.
+    the fitted ``scenario`` TOML. The GIL is released; Ctrl-C raises
+    ``KeyboardInterrupt`` within a row of the fit's simulations.
 
     Raises:
         ScenarioError: the scenario, the log or a parameter cannot be used.

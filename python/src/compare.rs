@@ -1,16 +1,21 @@
 //! `compare`: controllers on scenarios as `hst compare` runs them (the
 //! shipped tuned gains of each kind, then the overrides; the same seed),
-//! each run's trace as columns and its row of `comparison.json`.
+//! each run's trace as columns and its row of `comparison.json`; Ctrl-C
+//! stops the runs under way at their next sample
+//! ([`crate::signals::interruptible`], `Comparison::run_cancellable`).
 
 use crate::errors::ScenarioError;
 use crate::scenario::source;
+use crate::signals::interruptible;
 use hst_sim::compare::{default_scenarios, CompareError, Comparison};
 use hst_sim::metrics::METRIC_TABLE;
 use hst_sim::scenario::{ControllerKind, ScenarioError as LibScenarioError};
 use hst_sim::trace::{TraceRow, TraceSink, TRACE_COLUMNS};
 use numpy::PyArray1;
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::sync::atomic::AtomicBool;
 
 /// A run's rows as columns of [`TRACE_COLUMNS`].
 struct Columns(Vec<Vec<f64>>);
@@ -23,17 +28,21 @@ impl TraceSink for Columns {
     }
 }
 
-/// Why a comparison cannot start.
+/// Why a comparison gave no result.
 enum Failure {
     Scenario(LibScenarioError),
     Compare(CompareError),
+    /// The cancel flag was set (the caller raises the signal's error).
+    Cancelled,
 }
 
-/// Resolves and runs the comparison (in parallel, in a fixed order).
+/// Resolves and runs the comparison (in parallel, in a fixed order) until
+/// `cancel` is set.
 fn compare_detached(
     scenarios: Option<&[String]>,
     controllers: Option<&[String]>,
     set: &[String],
+    cancel: &AtomicBool,
 ) -> Result<Vec<hst_sim::compare::ComparedRun<Columns>>, Failure> {
     let names: Vec<String> = match scenarios {
         Some(s) => s.to_vec(),
@@ -53,20 +62,24 @@ fn compare_detached(
         .collect::<Result<Vec<_>, _>>()
         .map_err(Failure::Scenario)?;
     let comparison = Comparison::new(&sources, &kinds, set).map_err(Failure::Compare)?;
-    Ok(comparison.run(|sc| {
-        let n = usize::try_from(sc.samples()).unwrap_or(0);
-        Columns(
-            TRACE_COLUMNS
-                .iter()
-                .map(|_| {
-                    let mut c = Vec::new();
-                    // A failed reservation only means that the column grows.
-                    let _ = c.try_reserve_exact(n);
-                    c
-                })
-                .collect(),
-        )
-    }))
+    let runs = comparison.run_cancellable(
+        |sc| {
+            let n = usize::try_from(sc.samples()).unwrap_or(0);
+            Columns(
+                TRACE_COLUMNS
+                    .iter()
+                    .map(|_| {
+                        let mut c = Vec::new();
+                        // A failed reservation only means that the column grows.
+                        let _ = c.try_reserve_exact(n);
+                        c
+                    })
+                    .collect(),
+            )
+        },
+        cancel,
+    );
+    runs.ok_or(Failure::Cancelled)
 }
 
 /// Runs every controller on every scenario as `hst compare` does: a list
@@ -82,12 +95,15 @@ pub fn compare<'py>(
     controllers: Option<Vec<String>>,
     set: Vec<String>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    let runs = py
-        .detach(|| compare_detached(scenarios.as_deref(), controllers.as_deref(), &set))
-        .map_err(|f| match f {
-            Failure::Scenario(e) => ScenarioError::new_err(e.to_string()),
-            Failure::Compare(e) => ScenarioError::new_err(e.to_string()),
-        })?;
+    let runs = interruptible(py, |cancel| {
+        compare_detached(scenarios.as_deref(), controllers.as_deref(), &set, cancel)
+    })?
+    .map_err(|f| match f {
+        Failure::Scenario(e) => ScenarioError::new_err(e.to_string()),
+        Failure::Compare(e) => ScenarioError::new_err(e.to_string()),
+        // set only with a signal's error, which `interruptible` raised
+        Failure::Cancelled => PyRuntimeError::new_err("the comparison was cancelled"),
+    })?;
     let mut out = Vec::with_capacity(runs.len());
     for run in runs {
         let d = PyDict::new(py);

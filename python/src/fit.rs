@@ -1,10 +1,12 @@
 //! `fit`: a scenario's `[plant]` keys fitted to a measured log as `hst fit`
 //! fits them (output-error least squares, `hst_sim::measured::fit`), the
-//! result as `fit.json` holds it.
+//! result as `fit.json` holds it; Ctrl-C stops it within a simulation's
+//! row ([`crate::signals::interruptible`], `fit_cancellable`).
 
 use crate::errors::ScenarioError;
 use crate::scenario::source;
-use hst_sim::measured::fit::{fit as fit_log, FitError, FitReport, FitSpec};
+use crate::signals::interruptible;
+use hst_sim::measured::fit::{fit_cancellable, FitError, FitReport, FitSpec};
 use hst_sim::measured::plant::Drive;
 use hst_sim::measured::replay::Window;
 use hst_sim::scenario::ScenarioError as LibScenarioError;
@@ -76,7 +78,7 @@ pub fn fit<'py>(
             window.from_s, window.to_s
         )));
     }
-    let result = py.detach(|| {
+    let result = interruptible(py, |cancel| {
         let (_, src) = source(scenario).map_err(Failure::Scenario)?;
         let spec = FitSpec {
             source: src.clone(),
@@ -88,13 +90,13 @@ pub fn fit<'py>(
             segments,
         };
         let started = std::time::Instant::now();
-        let report = fit_log(&spec, &|_, _| {}).map_err(Failure::Fit)?;
+        let report = fit_cancellable(&spec, &|_, _| {}, cancel).map_err(Failure::Fit)?;
         let seconds = started.elapsed().as_secs_f64();
         let mut overrides = set.clone();
         overrides.extend(report.overrides());
         let fitted = src.build(&overrides).map_err(Failure::Scenario)?;
         Ok((report, seconds, fitted.to_toml()))
-    });
+    })?;
     let (r, seconds, fitted) = result.map_err(|f| match f {
         Failure::Scenario(e) => ScenarioError::new_err(e.to_string()),
         Failure::Fit(e) if e.is_input() => ScenarioError::new_err(e.to_string()),

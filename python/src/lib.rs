@@ -17,6 +17,7 @@ mod fit;
 mod linearize;
 mod run;
 mod scenario;
+mod signals;
 mod sweep;
 
 use pyo3::prelude::*;
@@ -38,6 +39,14 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("LINEAR_STATES", linearize::STATES.to_vec())?;
     m.add("LINEAR_INPUTS", linearize::INPUTS.to_vec())?;
     m.add("LINEAR_OUTPUTS", linearize::OUTPUTS.to_vec())?;
+    m.add(
+        "LINEAR_STATES_TWO_LINE",
+        linearize::TWO_LINE_STATES.to_vec(),
+    )?;
+    m.add(
+        "LINEAR_OUTPUTS_TWO_LINE",
+        linearize::TWO_LINE_OUTPUTS.to_vec(),
+    )?;
     m.add_class::<controller::Controller>()?;
     m.add_class::<controller::Plant>()?;
     Ok(())

@@ -1,8 +1,10 @@
 //! `run`: one scenario run as `hst run` runs it, the trace into numpy
-//! arrays, with the GIL released and Ctrl-C honoured.
+//! arrays, with the GIL released and Ctrl-C honoured
+//! ([`crate::signals::interruptible`]).
 
 use crate::errors::{run_error, scenario_error};
 use crate::scenario::build;
+use crate::signals::{cancelled, interruptible};
 use hst_sim::metrics::{Metrics, MetricsAccumulator, METRIC_TABLE};
 use hst_sim::runner::{run_until, RunError, RunStats};
 use hst_sim::scenario::ScenarioError;
@@ -11,17 +13,12 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::ops::ControlFlow;
-
-/// Rows between two looks for a pending signal (Ctrl-C): at most this many
-/// samples (a few milliseconds of computing) run after the signal.
-const SIGNAL_CHECK_ROWS: u64 = 10_000;
+use std::sync::atomic::AtomicBool;
 
 /// Why a run gave no result.
 enum Failure {
     Scenario(ScenarioError),
     Run(String, RunError),
-    /// A signal handler raised (KeyboardInterrupt for Ctrl-C).
-    Interrupted(PyErr),
 }
 
 /// What a finished run hands to Python.
@@ -33,10 +30,9 @@ struct Finished {
     stats: RunStats,
 }
 
-/// Builds and runs the scenario without the GIL; every
-/// [`SIGNAL_CHECK_ROWS`] rows it takes the GIL for a moment to run the
-/// signal handlers, and stops the run if one raised.
-fn run_detached(scenario: &str, set: &[String]) -> Result<Finished, Failure> {
+/// Builds and runs the scenario (without the GIL); the run stops at the
+/// next sample once `cancel` is set ([`crate::signals::interruptible`]).
+fn run_detached(scenario: &str, set: &[String], cancel: &AtomicBool) -> Result<Finished, Failure> {
     let (name, sc) = build(scenario, set).map_err(Failure::Scenario)?;
     let n = usize::try_from(sc.samples()).unwrap_or(0);
     let mut columns: Vec<Vec<f64>> = Vec::with_capacity(TRACE_COLUMNS.len());
@@ -47,26 +43,20 @@ fn run_detached(scenario: &str, set: &[String]) -> Result<Finished, Failure> {
         columns.push(c);
     }
     let mut acc = MetricsAccumulator::for_scenario(&sc);
-    let mut rows: u64 = 0;
-    let mut interrupted: Option<PyErr> = None;
     let result = run_until(&sc, |row| {
         for (c, v) in columns.iter_mut().zip(row.values()) {
             c.push(v);
         }
         acc.push(row);
-        rows += 1;
-        if rows.is_multiple_of(SIGNAL_CHECK_ROWS) {
-            if let Err(e) = Python::attach(|py| py.check_signals()) {
-                interrupted = Some(e);
-                return ControlFlow::Break(());
-            }
+        if cancelled(cancel) {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
         }
-        ControlFlow::Continue(())
     });
-    match (result, interrupted) {
-        (_, Some(e)) => Err(Failure::Interrupted(e)),
-        (Err(e), None) => Err(Failure::Run(name, e)),
-        (Ok(stats), None) => Ok(Finished {
+    match result {
+        Err(e) => Err(Failure::Run(name, e)),
+        Ok(stats) => Ok(Finished {
             name,
             columns,
             metrics: acc.finish(),
@@ -96,12 +86,10 @@ pub fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, Py
 #[pyfunction]
 #[pyo3(signature = (scenario, set = Vec::new()))]
 pub fn run<'py>(py: Python<'py>, scenario: &str, set: Vec<String>) -> PyResult<Bound<'py, PyDict>> {
-    let done = py
-        .detach(|| run_detached(scenario, &set))
-        .map_err(|f| match f {
+    let done =
+        interruptible(py, |cancel| run_detached(scenario, &set, cancel))?.map_err(|f| match f {
             Failure::Scenario(e) => scenario_error(&e),
             Failure::Run(name, e) => run_error(py, &name, &e),
-            Failure::Interrupted(e) => e,
         })?;
     let trace = PyDict::new(py);
     for (name, column) in TRACE_COLUMNS.iter().zip(done.columns) {

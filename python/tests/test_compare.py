@@ -48,3 +48,12 @@ def test_bad_input_is_a_scenario_error():
         hst_drive.compare(["paper"], ["open-loop"])
     with pytest.raises(hst_drive.ScenarioError, match="no scenario to compare"):
         hst_drive.compare([], ["smc"])
+
+
+def test_ctrl_c_interrupts_a_long_comparison(interrupted_after):
+    # two runs of 300 s at 100 substeps in parallel: some 8 s of computing
+    seconds = interrupted_after(
+        'hst_drive.compare(["paper"], ["pi-scheduled", "smc"], '
+        'set={"duration_s": 300.0, "integrator.substeps": 100})'
+    )
+    assert seconds < 1.0, seconds

@@ -74,3 +74,26 @@ def test_bad_fits_are_errors(log):
         hst_drive.fit(log, "paper", "plant.vehicle_mass_kg", segments=0)
     with pytest.raises(ValueError, match="drive"):
         hst_drive.fit(log, "paper", "plant.vehicle_mass_kg", drive="wishes")
+
+
+def test_ctrl_c_interrupts_a_long_fit(interrupted_after, tmp_path):
+    # a log of 60 s and three keys: many simulations of 60 000 rows
+    log = tmp_path / "long.csv"
+    setup = "\n".join([
+        "import csv",
+        'run = hst_drive.run("paper", set={"duration_s": 60.0, '
+        '"truth.scale.vehicle_mass_kg": 1.2, "sensors.pressure_noise_std_bar": 0.0})',
+        f"cols = {LOG_COLUMNS!r}",
+        f"with open({str(log)!r}, 'w', newline='') as f:",
+        "    w = csv.writer(f)",
+        "    w.writerow([c if c != 'omega_rad_s' else 'omega_m_rad_s' for c in cols])",
+        "    for row in zip(*(run.trace[c] for c in cols)):",
+        "        w.writerow([repr(float(v)) for v in row])",
+    ])
+    seconds = interrupted_after(
+        f'hst_drive.fit({str(log)!r}, "paper", "plant.vehicle_mass_kg,plant.bulk_modulus_bar,'
+        'plant.motor_friction_nm", drive="commands")',
+        setup=setup,
+        delay_s=0.5,
+    )
+    assert seconds < 1.0, seconds
