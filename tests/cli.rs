@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{assert_input_error, hst, stderr};
+use common::{assert_input_error, hst, hst_ok, p, stderr};
 use hst_sim::scenario::ControllerKind;
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -374,4 +374,76 @@ fn a_closed_stdout_ends_quietly() {
         assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
         assert!(o.stderr.is_empty(), "{args:?}: {}", stderr(&o));
     }
+}
+
+#[test]
+fn hst_fmu_writes_an_fmu_or_says_why_not_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = dir.path().join("plant.fmu");
+    let stdout = String::from_utf8(hst_ok(&[
+        "fmu",
+        "--part",
+        "plant",
+        "--scenario",
+        "nominal",
+        "--out",
+        p(&fmu),
+    ]))
+    .unwrap();
+    assert!(
+        stdout.contains("plant of scenario nominal") && stdout.contains("4 inputs, 14 outputs"),
+        "{stdout}"
+    );
+    let bytes = std::fs::read(&fmu).unwrap();
+    assert_eq!(&bytes[..2], b"PK", "a zip");
+    let bad = dir.path().join("bad.fmu");
+    assert_input_error(
+        &[
+            "fmu",
+            "--part",
+            "plant",
+            "--scenario",
+            "nominal",
+            "--out",
+            p(&dir.path().join("x.zip")),
+        ],
+        "ends in .fmu",
+    );
+    assert_input_error(
+        &[
+            "fmu",
+            "--part",
+            "controller",
+            "--scenario",
+            "nominal",
+            "--set",
+            "plant.vehicle_mass_kg=-5",
+            "--out",
+            p(&bad),
+        ],
+        "vehicle_mass_kg",
+    );
+    let o = hst(&[
+        "fmu",
+        "--part",
+        "closed-loop",
+        "--scenario",
+        "nominal",
+        "--library",
+        p(&dir.path().join("none.so")),
+        "--out",
+        p(&bad),
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("none.so"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!bad.exists());
+    // nothing but the one FMU in the folder: no temporary left behind
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, ["plant.fmu"]);
 }

@@ -127,10 +127,7 @@ struct ControllerSim {
 /// What an instance simulates.
 #[derive(Clone)]
 enum Sim {
-    Plant {
-        stepper: PlantStepper,
-        reading: Reading,
-    },
+    Plant(Box<(PlantStepper, Reading)>),
     Controller(Box<ControllerSim>),
     ClosedLoop(Box<ClosedLoop>),
 }
@@ -360,7 +357,7 @@ impl Instance {
                     None => PlantStepper::new(&sc),
                 }
                 .map_err(run_error)?;
-                Sim::Plant { stepper, reading }
+                Sim::Plant(Box::new((stepper, reading)))
             }
             Part::Controller => Sim::Controller(Box::new(ControllerSim {
                 controller: ScenarioController::new(&sc).map_err(run_error)?,
@@ -423,7 +420,8 @@ impl Instance {
         };
         let mut out: Vec<(usize, Value)> = Vec::new();
         match sim {
-            Sim::Plant { reading, .. } => {
+            Sim::Plant(p) => {
+                let reading = &p.1;
                 for (i, v) in self.fmu.variables.iter().enumerate() {
                     if let Role::PlantOutput(o) = v.role {
                         out.push((i, plant_output(reading, o)));
@@ -511,7 +509,8 @@ impl Instance {
             return Err("the simulation is not built".into());
         };
         match sim {
-            Sim::Plant { stepper, reading } => {
+            Sim::Plant(p) => {
+                let (stepper, reading) = &mut **p;
                 let ts = stepper.sample_time_s();
                 let n = samples_in(h_s, ts, self.fmu.base.limits.max_samples, false)?;
                 let dt = if n == 1 && (h_s - ts).abs() <= 1e-12 * ts {

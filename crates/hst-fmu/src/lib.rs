@@ -16,9 +16,10 @@
 //!   description and the library.
 //! * [`model_description`]: `modelDescription.xml` and the GUID.
 //! * [`package`]: the `.fmu` (what `hst fmu` calls).
-//! * `instance`, `fmi2`: the running FMU.
+//! * [`fmi2`]: the C functions of the running FMU (`instance`: what they
+//!   drive).
 
-mod fmi2;
+pub mod fmi2;
 mod instance;
 pub mod model_description;
 pub mod package;

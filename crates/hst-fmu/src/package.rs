@@ -37,7 +37,7 @@ pub fn library_file_name() -> String {
 
 /// Where the shared library is: `given`, or beside the running program
 /// (where `cargo build` puts it: the target folder, or its `deps/` when it
-/// was built as a dependency of `hst`).
+/// was built as a dependency of `hst`; of both, the one built last).
 pub fn find_library(given: Option<&Path>) -> Result<PathBuf, PackageError> {
     if let Some(p) = given {
         return if p.is_file() {
@@ -54,9 +54,11 @@ pub fn find_library(given: Option<&Path>) -> Result<PathBuf, PackageError> {
     let dir = exe.parent().unwrap_or(Path::new("."));
     let name = library_file_name();
     let candidates = [dir.join(&name), dir.join("deps").join(&name)];
+    let modified = |p: &PathBuf| std::fs::metadata(p).and_then(|m| m.modified()).ok();
     candidates
         .iter()
-        .find(|p| p.is_file())
+        .filter(|p| p.is_file())
+        .max_by_key(|p| modified(p))
         .cloned()
         .ok_or_else(|| {
             PackageError(format!(
