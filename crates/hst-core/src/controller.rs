@@ -478,6 +478,27 @@ impl DriveController {
     /// that latches [`sensor::MODEL`]. In either case the step returns the
     /// safe ramp.
     pub fn step(&mut self, m: &Measurements, r: &SpeedReference) -> StepOutput {
+        self.step_capped(m, r, f64::INFINITY)
+    }
+
+    /// [`DriveController::step`] with |Δp_d| held to at most `dp_cap_pa`
+    /// at this sample as well as to `dp_ref_max_pa` (eq. 43 limited): the
+    /// driving functions' cap (inching, anti-stall, [`crate::driving`]). A
+    /// cap that is not a number, or negative, is taken as 0 (no pressure
+    /// asked for): the step stays total.
+    pub fn step_capped(
+        &mut self,
+        m: &Measurements,
+        r: &SpeedReference,
+        dp_cap_pa: f64,
+    ) -> StepOutput {
+        // NaN fails `>`, so it is 0 as well
+        let cap = if dp_cap_pa > 0.0 { dp_cap_pa } else { 0.0 };
+        let limit = if cap < self.cfg.dp_ref_max_pa {
+            cap
+        } else {
+            self.cfg.dp_ref_max_pa
+        };
         if self.fault != 0 {
             let rejected = self.supervisor.check(m, self.last_commands);
             self.fault |= rejected;
@@ -487,7 +508,7 @@ impl DriveController {
         if rejected != 0 {
             return self.enter_safe_state(rejected);
         }
-        let out = self.control(m, r);
+        let out = self.control(m, r, limit);
         // the observer's estimates must stay plausible (supervisor docs), and
         // nothing the step computed or keeps may be non-finite
         let rejected = self
@@ -636,7 +657,7 @@ impl DriveController {
         }
     }
 
-    fn control(&mut self, m: &Measurements, r: &SpeedReference) -> StepOutput {
+    fn control(&mut self, m: &Measurements, r: &SpeedReference, dp_limit_pa: f64) -> StepOutput {
         let p = self.cfg.nominal;
         let ts = self.cfg.sample_time_s;
         // ω̂_P and ω̇̂_P from the engine-speed reading (estimator docs)
@@ -690,7 +711,7 @@ impl DriveController {
                 limit,
             )
         };
-        let dp_ref = reference(self.cfg.dp_ref_max_pa);
+        let dp_ref = reference(dp_limit_pa);
         let dp_ref_limited = reference(f64::INFINITY).dp_pa != dp_ref.dp_pa;
 
         let (u_p, u_m, s_p, s_m, pump_saturated, motor_saturated) = match self.cfg.law {

@@ -18,6 +18,7 @@
 pub mod actuator;
 pub mod config_check;
 pub mod controller;
+pub mod driving;
 pub mod engine;
 pub mod estimator;
 pub mod governor;
