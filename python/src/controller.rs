@@ -83,7 +83,8 @@ impl Controller {
     /// One sample: the measurements (SI) and the reference, either
     /// `reference = (ω_Md, ω̇_Md, ω̈_Md, ω⃛_Md)` in rad/s, rad/s², rad/s³,
     /// rad/s⁴, or `t_s`, the time of the sample, to take the scenario's plan
-    /// at t (re-timed by its governor with `reference.retime`, as `hst run`
+    /// at t (re-timed by its governor with `reference.retime`, or made by
+    /// the driving functions from `[operator]`'s pedals at t, as `hst run`
     /// does; the samples then T_s apart). Returns a dict of the commands
     /// `u_p`, `u_m` (to hold until the next sample), what led to them, the
     /// reference tracked and the status flags.
@@ -124,7 +125,10 @@ impl Controller {
                     omega_dddot: wddd,
                 }),
             ),
-            (Some(t), None) if t.is_finite() => (t, Tracked::Plan(&plan)),
+            (Some(t), None) if t.is_finite() => match &self.scenario.operator {
+                Some(op) => (t, Tracked::Operator(op.at(t))),
+                None => (t, Tracked::Plan(&plan)),
+            },
             (Some(t), None) => {
                 return Err(PyValueError::new_err(format!(
                     "t_s = {t}: the time of a sample must be finite"

@@ -14,9 +14,14 @@ const RPM: f64 = std::f64::consts::TAU / 60.0;
 
 fn config() -> DrivingConfig {
     let mut full_load = [(0.0, 0.0); MAX_CURVE_POINTS];
-    for (i, (rpm, nm)) in [(1000.0, 300.0), (1400.0, 420.0), (1800.0, 400.0), (2200.0, 330.0)]
-        .into_iter()
-        .enumerate()
+    for (i, (rpm, nm)) in [
+        (1000.0, 300.0),
+        (1400.0, 420.0),
+        (1800.0, 400.0),
+        (2200.0, 330.0),
+    ]
+    .into_iter()
+    .enumerate()
     {
         full_load[i] = (rpm * RPM, nm);
     }
@@ -111,15 +116,32 @@ fn the_ramps_derivatives_are_those_of_its_speed_and_within_their_bounds() {
         4000..=6499 => 0.0,
         _ => 0.6,
     };
-    let out = drive(&mut f, 8000, |k| op(pedal(k), Direction::Forward, 0.0), follow);
+    let out = drive(
+        &mut f,
+        8000,
+        |k| op(pedal(k), Direction::Forward, 0.0),
+        follow,
+    );
     let r: Vec<_> = out.iter().map(|o| o.reference).collect();
     let (mut worst_acc, mut worst_jerk) = (0.0f64, 0.0f64);
     for w in r.windows(2) {
         // each derivative is the slope of the one above (trapezoid), to 1e-3 of its scale
         let slope = |a: f64, b: f64| (b - a) / TS;
-        assert!((slope(w[0].omega_rad_s, w[1].omega_rad_s) - 0.5 * (w[0].omega_dot + w[1].omega_dot)).abs() < 1e-3 * 60.0);
-        assert!((slope(w[0].omega_dot, w[1].omega_dot) - 0.5 * (w[0].omega_ddot + w[1].omega_ddot)).abs() < 1e-3 * 300.0);
-        assert!((slope(w[0].omega_ddot, w[1].omega_ddot) - 0.5 * (w[0].omega_dddot + w[1].omega_dddot)).abs() < 1e-2 * 3000.0);
+        assert!(
+            (slope(w[0].omega_rad_s, w[1].omega_rad_s) - 0.5 * (w[0].omega_dot + w[1].omega_dot))
+                .abs()
+                < 1e-3 * 60.0
+        );
+        assert!(
+            (slope(w[0].omega_dot, w[1].omega_dot) - 0.5 * (w[0].omega_ddot + w[1].omega_ddot))
+                .abs()
+                < 1e-3 * 300.0
+        );
+        assert!(
+            (slope(w[0].omega_ddot, w[1].omega_ddot) - 0.5 * (w[0].omega_dddot + w[1].omega_dddot))
+                .abs()
+                < 1e-2 * 3000.0
+        );
         worst_acc = worst_acc.max(w[1].omega_dot.abs());
         worst_jerk = worst_jerk.max(w[1].omega_ddot.abs());
     }
@@ -130,28 +152,49 @@ fn the_ramps_derivatives_are_those_of_its_speed_and_within_their_bounds() {
     assert!(worst_acc <= cfg.decel_rad_s2 + 1e-9, "{worst_acc}");
     let bound = 0.448 * cfg.decel_rad_s2 / cfg.smoothing_s;
     assert!(worst_jerk <= bound, "{worst_jerk} > {bound}");
-    assert!(worst_jerk > 0.5 * bound, "the bound is not far off: {worst_jerk}");
+    assert!(
+        worst_jerk > 0.5 * bound,
+        "the bound is not far off: {worst_jerk}"
+    );
 }
 
 #[test]
 fn a_shuttle_at_full_speed_brakes_through_zero_without_a_jerk_spike() {
     let cfg = config();
     let mut f = functions(cfg);
-    let dir = |k: usize| if k < 4000 { Direction::Forward } else { Direction::Reverse };
+    let dir = |k: usize| {
+        if k < 4000 {
+            Direction::Forward
+        } else {
+            Direction::Reverse
+        }
+    };
     let out = drive(&mut f, 11000, |k| op(1.0, dir(k), 0.0), follow);
     let r: Vec<_> = out.iter().map(|o| o.reference).collect();
     assert!(r[3999].omega_rad_s > 119.0);
     assert!(r[10999].omega_rad_s < -119.0, "{}", r[10999].omega_rad_s);
     // through zero: the braking at most the deceleration, ω⃛ continuous
     // (its change per sample small against its range)
-    let crossing = r.windows(2).position(|w| w[0].omega_rad_s > 0.0 && w[1].omega_rad_s <= 0.0).unwrap();
+    let crossing = r
+        .windows(2)
+        .position(|w| w[0].omega_rad_s > 0.0 && w[1].omega_rad_s <= 0.0)
+        .unwrap();
     assert!(crossing > 4000);
     let max_dddot = r.iter().map(|x| x.omega_dddot.abs()).fold(0.0, f64::max);
-    let max_step = r.windows(2).map(|w| (w[1].omega_dddot - w[0].omega_dddot).abs()).fold(0.0, f64::max);
+    let max_step = r
+        .windows(2)
+        .map(|w| (w[1].omega_dddot - w[0].omega_dddot).abs())
+        .fold(0.0, f64::max);
     assert!(max_step < 0.05 * max_dddot, "{max_step} of {max_dddot}");
-    assert!(r.iter().all(|x| x.omega_dot.abs() <= cfg.decel_rad_s2 + 1e-9));
+    assert!(r
+        .iter()
+        .all(|x| x.omega_dot.abs() <= cfg.decel_rad_s2 + 1e-9));
     // at zero, still at least at the acceleration: no pause at zero
-    assert!(r[crossing].omega_dot < -0.9 * cfg.accel_rad_s2, "{}", r[crossing].omega_dot);
+    assert!(
+        r[crossing].omega_dot < -0.9 * cfg.accel_rad_s2,
+        "{}",
+        r[crossing].omega_dot
+    );
 }
 
 #[test]
@@ -169,7 +212,11 @@ fn inching_scales_the_demand_and_caps_the_pressure() {
     assert_eq!(free.dp_cap_pa, 4e7);
     assert!((half.dp_cap_pa - 2.25e7).abs() < 1.0, "{}", half.dp_cap_pa);
     assert_eq!(full.dp_cap_pa, 5e6);
-    assert!((half.demand_rad_s - 0.5 * 120.0).abs() < 1e-9, "{}", half.demand_rad_s);
+    assert!(
+        (half.demand_rad_s - 0.5 * 120.0).abs() < 1e-9,
+        "{}",
+        half.demand_rad_s
+    );
     assert_eq!(full.demand_rad_s, 0.0);
 }
 
@@ -183,7 +230,11 @@ fn anti_stall_gives_the_pump_the_engines_torque_and_none_at_the_stall_speed() {
     assert_eq!(f.anti_stall_cap_pa(900.0 * RPM, 0.5), 0.0);
     // from the onset on: the full-load torque (400 N·m at 1800 rpm)
     let full = f.anti_stall_cap_pa(1800.0 * RPM, 0.5);
-    assert!((full * vp * 0.5 - 400.0).abs() < 1e-6, "{}", full * vp * 0.5);
+    assert!(
+        (full * vp * 0.5 - 400.0).abs() < 1e-6,
+        "{}",
+        full * vp * 0.5
+    );
     // half-way: half of the full-load torque there (420 → 410 N·m at 1400..1800)
     let mid = f.anti_stall_cap_pa(1400.0 * RPM, 0.5);
     assert!((mid * vp * 0.5 - 0.5 * 420.0).abs() < 1e-6);
@@ -198,7 +249,10 @@ fn anti_stall_gives_the_pump_the_engines_torque_and_none_at_the_stall_speed() {
     let o = g.step(&op(1.0, Direction::Forward, 0.0), &sagging);
     assert!(o.status.anti_stall && o.dp_cap_pa < 0.35 * 4e7, "{o:?}");
     // without a curve, no anti-stall
-    let none = functions(DrivingConfig { curve_len: 0, ..cfg });
+    let none = functions(DrivingConfig {
+        curve_len: 0,
+        ..cfg
+    });
     assert_eq!(none.anti_stall_cap_pa(1000.0 * RPM, 0.5), f64::INFINITY);
 }
 
@@ -242,11 +296,12 @@ fn a_load_the_cap_cannot_drive_holds_the_reference_to_the_vehicle() {
         if k > 3500 {
             worst_gap = worst_gap.max(last.reference.omega_rad_s - speed);
         }
-
-
     }
     assert!(speed < 1.0, "the pile stops the vehicle: {speed}");
-    assert!(worst_gap < 15.0, "the reference ran ahead by {worst_gap} rad/s");
+    assert!(
+        worst_gap < 15.0,
+        "the reference ran ahead by {worst_gap} rad/s"
+    );
     assert!(last.status.ramp_limited);
 }
 
@@ -261,7 +316,8 @@ fn the_demand_is_held_to_the_pumps_flow_at_the_engine_speed() {
         tau_u_hat_nm: 0.0,
     };
     let o = f.step(&op(1.0, Direction::Forward, 0.0), &slow);
-    let flow_max = 0.95 * p.pump_displacement_m3_per_rad * 800.0 * RPM / (p.motor_displacement_m3_per_rad * 0.8);
+    let flow_max = 0.95 * p.pump_displacement_m3_per_rad * 800.0 * RPM
+        / (p.motor_displacement_m3_per_rad * 0.8);
     assert!(o.status.flow_limited);
     assert!((o.demand_rad_s - flow_max).abs() < 1e-9);
 }

@@ -441,9 +441,10 @@ impl Instance {
                         .controller
                         .input_tables()
                         .map_err(|e| e.to_string())?;
-                    let tracked = match reference {
-                        Some(r) => Tracked::Given(r),
-                        None => Tracked::Plan(&plan),
+                    let tracked = match (reference, &c.scenario.operator) {
+                        (Some(r), _) => Tracked::Given(r),
+                        (None, Some(op)) => Tracked::Operator(op.at(t)),
+                        (None, None) => Tracked::Plan(&plan),
                     };
                     let mut next = c.controller.clone();
                     let step = next.step(t, &m, tracked, tables);

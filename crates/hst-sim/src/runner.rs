@@ -359,7 +359,11 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow) -> ControlFlow<()>>
                 pump_speed_rad_s: y.pump_speed_rad_s,
             }),
         );
-        let step = controller.step(t, &meas, Tracked::Plan(inputs.plan), inputs.tables);
+        let tracked = match &scenario.operator {
+            Some(op) => Tracked::Operator(op.at(t)),
+            None => Tracked::Plan(inputs.plan),
+        };
+        let step = controller.step(t, &meas, tracked, inputs.tables);
         let (u_p, u_m) = (step.u_p, step.u_m);
         if !(u_p.is_finite() && u_m.is_finite()) {
             return Err(diverged(

@@ -27,6 +27,7 @@ use crate::trace::TraceRow;
 use crate::truth::{extra_disturbance, stage_decays, with_load, Outputs, SampleSystem, Truth};
 use hst_core::actuator::ActuatorPath;
 use hst_core::controller::{DriveController, Measurements, StepOutput};
+use hst_core::driving::{DriveState, DrivingFunctions, DrivingOutput, OperatorInput};
 use hst_core::governor::{GovernorInput, ReferenceGovernor};
 use hst_core::integrate::{Dopri5, IntegrateError, Rk4};
 use hst_core::params::DriveParams;
@@ -475,6 +476,10 @@ pub enum Tracked<'a> {
     Plan(&'a dyn SpeedPlan),
     /// A reference the caller gives (ω_Md and three derivatives).
     Given(SpeedReference),
+    /// The operator's pedals and lever through the driving functions
+    /// (`[operator]`'s settings, [`hst_core::driving`]): the reference made
+    /// online, with its pressure cap.
+    Operator(OperatorInput),
 }
 
 /// One sample of a [`ScenarioController`].
@@ -494,6 +499,8 @@ pub struct ControllerStep {
     pub planned: SpeedReference,
     /// The governor's delay t − σ, s (0 without it).
     pub delay_s: f64,
+    /// The driving functions' answer (with [`Tracked::Operator`]).
+    pub driving: Option<DrivingOutput>,
 }
 
 /// The controller of a scenario as the runner steps it ([module docs](self)).
@@ -503,10 +510,14 @@ pub struct ScenarioController {
     controller: DriveController,
     /// The reference governor (`reference.retime`).
     governor: Option<ReferenceGovernor>,
-    /// q̂_U, τ̂_U of the previous step (NaN before the first): what the
-    /// governor takes.
-    estimates: (f64, f64),
+    /// q̂_U, τ̂_U and ω̂_M of the previous step (NaN before the first):
+    /// what the governor and the driving functions take.
+    estimates: (f64, f64, f64),
     open_loop: bool,
+    /// The driving functions of `[operator]` (its defaults without one).
+    driving: DrivingFunctions,
+    /// Their state at t = 0: at rest at `initial.omega_rad_s`.
+    omega0_rad_s: f64,
 }
 
 impl ScenarioController {
@@ -520,11 +531,23 @@ impl ScenarioController {
             .then(|| ReferenceGovernor::new(&cfg, scenario.reference.governor.to_core()))
             .transpose()
             .map_err(RunError::Governor)?;
+        let operator = scenario.operator.clone().unwrap_or_default();
+        let omega0_rad_s = scenario.initial.omega_rad_s;
+        let driving = DrivingFunctions::new(
+            operator.to_driving_config(&scenario.plant, &scenario.engine.full_load_torque),
+            cfg.nominal,
+            cfg.u_md,
+            cfg.dp_ref_max_pa,
+            cfg.sample_time_s,
+            omega0_rad_s,
+        );
         Ok(Self {
             controller,
             governor,
-            estimates: (f64::NAN, f64::NAN),
+            estimates: (f64::NAN, f64::NAN, f64::NAN),
             open_loop: scenario.controller.kind == ControllerKind::OpenLoop,
+            driving,
+            omega0_rad_s,
         })
     }
 
@@ -539,8 +562,28 @@ impl ScenarioController {
         tracked: Tracked<'_>,
         tables: (&InputTable, &InputTable),
     ) -> ControllerStep {
+        let mut driving = None;
         let (planned, reference, delay_s) = match tracked {
             Tracked::Given(r) => (r, r, 0.0),
+            Tracked::Operator(op) => {
+                let d = self.driving.step(
+                    &op,
+                    &DriveState {
+                        pump_speed_rad_s: measurements.pump_speed_rad_s,
+                        alpha_p: measurements.alpha_p,
+                        omega_rad_s: self.estimates.2,
+                        tau_u_hat_nm: self.estimates.1,
+                    },
+                );
+                driving = Some(d);
+                let demand = SpeedReference {
+                    omega_rad_s: d.demand_rad_s,
+                    omega_dot: 0.0,
+                    omega_ddot: 0.0,
+                    omega_dddot: 0.0,
+                };
+                (demand, d.reference, 0.0)
+            }
             Tracked::Plan(plan) => {
                 let planned = plan.at(t_s);
                 match self.governor.as_mut() {
@@ -560,8 +603,17 @@ impl ScenarioController {
                 }
             }
         };
-        let output = self.controller.step(measurements, &reference);
-        self.estimates = (output.disturbance.q_u_m3_s, output.disturbance.tau_u_nm);
+        let output = match driving {
+            Some(d) => self
+                .controller
+                .step_capped(measurements, &reference, d.dp_cap_pa),
+            None => self.controller.step(measurements, &reference),
+        };
+        self.estimates = (
+            output.disturbance.q_u_m3_s,
+            output.disturbance.tau_u_nm,
+            output.omega_hat_rad_s,
+        );
         let (u_p, u_m) = if self.open_loop {
             (table_value(tables.0, t_s), table_value(tables.1, t_s))
         } else {
@@ -574,6 +626,7 @@ impl ScenarioController {
             reference,
             planned,
             delay_s,
+            driving,
         }
     }
 
@@ -584,7 +637,8 @@ impl ScenarioController {
         if let Some(g) = self.governor.as_mut() {
             g.reset();
         }
-        self.estimates = (f64::NAN, f64::NAN);
+        self.driving.reset(self.omega0_rad_s);
+        self.estimates = (f64::NAN, f64::NAN, f64::NAN);
     }
 }
 
@@ -621,7 +675,11 @@ impl ClosedLoop {
                 .controller
                 .input_tables()
                 .map_err(RunError::NotLoaded)?;
-            controller.step(0.0, &reading.measurements, Tracked::Plan(&plan), tables)
+            let tracked = match &scenario.operator {
+                Some(op) => Tracked::Operator(op.at(0.0)),
+                None => Tracked::Plan(&plan),
+            };
+            controller.step(0.0, &reading.measurements, tracked, tables)
         };
         let mut lp = Self {
             scenario: Arc::new(scenario.clone()),
@@ -690,12 +748,14 @@ impl ClosedLoop {
             .plan(&self.segments)
             .map_err(RunError::NotLoaded)?;
         let tables = sc.controller.input_tables().map_err(RunError::NotLoaded)?;
-        self.step = self.controller.step(
-            self.reading.t_s,
-            &self.reading.measurements,
-            Tracked::Plan(&plan),
-            tables,
-        );
+        let t = self.reading.t_s;
+        let tracked = match &sc.operator {
+            Some(op) => Tracked::Operator(op.at(t)),
+            None => Tracked::Plan(&plan),
+        };
+        self.step = self
+            .controller
+            .step(t, &self.reading.measurements, tracked, tables);
         self.row = self.row_now()?;
         Ok(&self.row)
     }

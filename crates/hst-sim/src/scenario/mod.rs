@@ -27,6 +27,7 @@ mod error;
 mod files;
 mod format;
 mod limits;
+mod operator;
 mod plant;
 mod reference;
 mod sensors;
@@ -44,6 +45,7 @@ pub use error::ScenarioError;
 pub use files::{InputTable, InputTables, NotLoaded, Plan};
 pub use format::{defaults_of_format, FORMAT};
 pub use limits::Limits;
+pub use operator::Operator;
 pub use plant::{Disturbance, Engine, EngineModel, TruthSettings};
 pub use reference::{Reference, SegmentConfig, DEFAULT_CSV_SMOOTHING_S};
 pub use sensors::{Fault, FaultKind, SensorName, Sensors};
@@ -88,6 +90,11 @@ pub struct Scenario {
     pub metrics: MetricsSettings,
     /// The largest run it may ask for.
     pub limits: Limits,
+    /// The operator's pedals and lever and the driving functions: with it,
+    /// the reference is made online from them instead of `[reference]`'s
+    /// segments.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub operator: Option<Operator>,
 }
 
 impl Default for Scenario {
@@ -108,6 +115,7 @@ impl Default for Scenario {
             initial: Initial::default(),
             metrics: MetricsSettings::default(),
             limits: Limits::default(),
+            operator: None,
         }
     }
 }

@@ -77,6 +77,16 @@ impl Scenario {
             ));
         }
         self.reference.validate(&at)?;
+        if let Some(op) = &self.operator {
+            op.validate(&at)?;
+            if c.kind == ControllerKind::OpenLoop {
+                return Err(at.invalid(
+                    "operator",
+                    &"[...]",
+                    "the driving functions need a closed-loop controller.kind",
+                ));
+            }
+        }
         self.integrator.validate(&at)?;
         let init = &self.initial;
         init.validate(&at)?;

@@ -1,0 +1,196 @@
+//! `[operator]`: the operator's pedals and direction lever over time, and
+//! the settings of the driving functions ([`hst_core::driving`]) that turn
+//! them into the speed reference online. With `[operator]` the reference
+//! comes from it instead of `[reference]`'s segments.
+
+use super::error::Check;
+use super::ScenarioError;
+use crate::runner::table_value;
+use crate::vehicle::VehicleParams;
+use hst_core::driving::{Direction, DrivingConfig, OperatorInput};
+use serde::{Deserialize, Serialize};
+
+/// The operator and the driving functions (SI at the core; vehicle units
+/// here: km/h, m/s², bar, rpm).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Operator {
+    /// Drive pedal over time, `[[t_s, 0…1], …]`, linear between points,
+    /// held beyond the ends (none: 0).
+    pub pedal: Vec<[f64; 2]>,
+    /// Direction lever over time, `[[t_s, -1 | 0 | 1], …]`: each value held
+    /// from its time to the next (before the first: the first; none: 1).
+    pub direction: Vec<[f64; 2]>,
+    /// Inching pedal over time, `[[t_s, 0…1], …]`, linear (none: 0).
+    pub inching: Vec<[f64; 2]>,
+    /// The speed limit, km/h: the vehicle is never asked for more.
+    pub max_speed_km_h: f64,
+    /// Vehicle speed at full pedal, km/h (the pedal map's top).
+    pub full_pedal_km_h: f64,
+    /// Pedal travel without demand, 0 ≤ b < 1.
+    pub pedal_dead_band: f64,
+    /// Progression of the pedal map, 1…5 (1 linear; 1.5: finer at low speed).
+    pub pedal_exponent: f64,
+    /// Comfort acceleration of the vehicle, m/s².
+    pub accel_m_s2: f64,
+    /// Deceleration when the pedal is released or the direction changed, m/s².
+    pub decel_m_s2: f64,
+    /// Time constant of each of the four lags smoothing the ramp, s: the
+    /// jerk is at most 0.448 a/T for a rate a.
+    pub smoothing_s: f64,
+    /// The Δp cap at full inching, bar.
+    pub inching_dp_bar: f64,
+    /// Anti-stall on: the pump takes at most the engine's full-load torque
+    /// at its measured speed (`[engine] full_load_torque`), none at
+    /// `stall_speed_rpm`.
+    pub anti_stall: bool,
+    /// Engine speed at which the pump may take no torque, rpm.
+    pub stall_speed_rpm: f64,
+    /// Engine speed from which the pump may take the full-load torque, rpm.
+    pub anti_stall_onset_rpm: f64,
+}
+
+impl Default for Operator {
+    fn default() -> Self {
+        Self {
+            pedal: Vec::new(),
+            direction: Vec::new(),
+            inching: Vec::new(),
+            max_speed_km_h: 14.0,
+            full_pedal_km_h: 14.0,
+            pedal_dead_band: 0.05,
+            pedal_exponent: 1.5,
+            accel_m_s2: 1.0,
+            decel_m_s2: 1.5,
+            smoothing_s: 0.1,
+            inching_dp_bar: 50.0,
+            anti_stall: true,
+            stall_speed_rpm: 1100.0,
+            anti_stall_onset_rpm: 1500.0,
+        }
+    }
+}
+
+/// The value held from the last point at or before `t` (the first before it).
+fn held(table: &[[f64; 2]], t: f64) -> Option<f64> {
+    let first = table.first()?;
+    let i = table.partition_point(|p| p[0] <= t);
+    Some(if i == 0 { first[1] } else { table[i - 1][1] })
+}
+
+impl Operator {
+    /// What the operator gives at `t_s`.
+    pub fn at(&self, t_s: f64) -> OperatorInput {
+        OperatorInput {
+            pedal: table_value(&self.pedal, t_s),
+            direction: Direction::from_value(held(&self.direction, t_s).unwrap_or(1.0)),
+            inching: table_value(&self.inching, t_s),
+        }
+    }
+
+    /// The core's settings for a vehicle `plant` (its wheel and ratios turn
+    /// vehicle speeds into motor speeds) and the engine's full-load curve
+    /// (`full_load`, rpm and N·m; ignored without `anti_stall`).
+    pub fn to_driving_config(
+        &self,
+        plant: &VehicleParams,
+        full_load: &[[f64; 2]],
+    ) -> DrivingConfig {
+        // motor rad/s per vehicle m/s
+        let k = plant.gearbox_ratio * plant.axle_ratio / plant.wheel_radius_m;
+        let kmh = 1.0 / 3.6;
+        let rpm = std::f64::consts::TAU / 60.0;
+        let mut curve = [(0.0, 0.0); hst_core::engine::MAX_CURVE_POINTS];
+        let mut curve_len = 0;
+        if self.anti_stall {
+            for (slot, p) in curve.iter_mut().zip(full_load) {
+                *slot = (p[0] * rpm, p[1]);
+                curve_len += 1;
+            }
+        }
+        DrivingConfig {
+            full_pedal_rad_s: self.full_pedal_km_h * kmh * k,
+            pedal_dead_band: self.pedal_dead_band,
+            pedal_exponent: self.pedal_exponent,
+            speed_limit_rad_s: self.max_speed_km_h * kmh * k,
+            accel_rad_s2: self.accel_m_s2 * k,
+            decel_rad_s2: self.decel_m_s2 * k,
+            smoothing_s: self.smoothing_s,
+            inching_dp_pa: self.inching_dp_bar * 1e5,
+            stall_speed_rad_s: self.stall_speed_rpm * rpm,
+            anti_stall_onset_rad_s: self.anti_stall_onset_rpm * rpm,
+            full_load: curve,
+            curve_len,
+        }
+    }
+
+    /// Tables ordered in time, finite, within their ranges; the settings
+    /// within theirs.
+    pub(super) fn validate(&self, at: &Check) -> Result<(), ScenarioError> {
+        for (name, table, allowed) in [
+            ("pedal", &self.pedal, "within [0, 1]"),
+            ("direction", &self.direction, "-1, 0 or 1"),
+            ("inching", &self.inching, "within [0, 1]"),
+        ] {
+            let key = format!("operator.{name}");
+            for (i, p) in table.iter().enumerate() {
+                if !(p[0].is_finite() && p[0] >= 0.0) {
+                    return Err(at.invalid(
+                        &format!("{key}[{i}][0]"),
+                        &p[0],
+                        "a time must be finite and ≥ 0",
+                    ));
+                }
+                let ok = match name {
+                    "direction" => [-1.0, 0.0, 1.0].contains(&p[1]),
+                    _ => (0.0..=1.0).contains(&p[1]),
+                };
+                if !ok {
+                    return Err(at.invalid(
+                        &format!("{key}[{i}][1]"),
+                        &p[1],
+                        &format!("must be {allowed}"),
+                    ));
+                }
+                if i > 0 && p[0] <= table[i - 1][0] {
+                    return Err(at.invalid(
+                        &format!("{key}[{i}][0]"),
+                        &p[0],
+                        "times must increase",
+                    ));
+                }
+            }
+        }
+        at.positive("operator.max_speed_km_h", self.max_speed_km_h)?;
+        at.positive("operator.full_pedal_km_h", self.full_pedal_km_h)?;
+        if !(0.0..1.0).contains(&self.pedal_dead_band) {
+            return Err(at.invalid(
+                "operator.pedal_dead_band",
+                &self.pedal_dead_band,
+                "must lie within [0, 1)",
+            ));
+        }
+        if !(1.0..=5.0).contains(&self.pedal_exponent) {
+            return Err(at.invalid(
+                "operator.pedal_exponent",
+                &self.pedal_exponent,
+                "must lie within [1, 5]",
+            ));
+        }
+        at.positive("operator.accel_m_s2", self.accel_m_s2)?;
+        at.positive("operator.decel_m_s2", self.decel_m_s2)?;
+        at.positive("operator.smoothing_s", self.smoothing_s)?;
+        at.non_negative("operator.inching_dp_bar", self.inching_dp_bar)?;
+        at.positive("operator.stall_speed_rpm", self.stall_speed_rpm)?;
+        if !(self.anti_stall_onset_rpm.is_finite()
+            && self.anti_stall_onset_rpm > self.stall_speed_rpm)
+        {
+            return Err(at.invalid(
+                "operator.anti_stall_onset_rpm",
+                &self.anti_stall_onset_rpm,
+                "must be above operator.stall_speed_rpm",
+            ));
+        }
+        Ok(())
+    }
+}
