@@ -18,7 +18,8 @@ def hst_bin():
     given = os.environ.get("HST_BIN")
     path = pathlib.Path(given) if given else ROOT / "target" / "release" / "hst"
     assert path.is_file(), f"no hst binary at {path} (cargo build --release)"
-    return str(path)
+    # absolute: the tests run it from other folders
+    return str(path.resolve())
 
 
 @pytest.fixture(scope="session")
