@@ -7,7 +7,9 @@ use crate::scenario::build;
 use hst_core::controller::Measurements;
 use hst_core::trajectory::{Segment, SpeedReference};
 use hst_sim::scenario::Scenario;
-use hst_sim::stepper::{ControllerStep, PlantStepper, Reading, ScenarioController, Tracked};
+use hst_sim::stepper::{
+    operator_view, ControllerStep, PlantStepper, Reading, ScenarioController, Tracked,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -125,10 +127,14 @@ impl Controller {
                     omega_dddot: wddd,
                 }),
             ),
-            (Some(t), None) if t.is_finite() => match &self.scenario.operator {
-                Some(op) => (t, Tracked::Operator(op.at(t))),
-                None => (t, Tracked::Plan(&plan)),
-            },
+            (Some(t), None) if t.is_finite() => {
+                match operator_view(&self.scenario)
+                    .map_err(|e| PyValueError::new_err(e.to_string()))?
+                {
+                    Some(op) => (t, Tracked::Operator(op.at(t))),
+                    None => (t, Tracked::Plan(&plan)),
+                }
+            }
             (Some(t), None) => {
                 return Err(PyValueError::new_err(format!(
                     "t_s = {t}: the time of a sample must be finite"

@@ -91,6 +91,8 @@ def connected(export, slave, scenario, seconds, *sets):
         ("paper", ("sensors.seed=7",)),
         ("paper-leak", ()),
         ("paper-two-line", ("duration_s=3.0",)),
+        # the driving functions inside the controller FMU
+        ("nominal", ("duration_s=6.0", "operator={pedal=[[0.0,0.0],[0.5,1.0]], direction=[[0.0,1.0],[3.0,-1.0]]}")),
     ],
 )
 def test_plant_and_controller_connected_by_name_are_hst_run(export, slave, hst_trace, scenario, sets):

@@ -22,7 +22,7 @@ use hst_core::trajectory::{Segment, SpeedReference};
 use hst_sim::runner::RunError;
 use hst_sim::scenario::{Scenario, ScenarioSource};
 use hst_sim::stepper::{
-    ClosedLoop, ControllerStep, PlantStepper, Reading, ScenarioController, Tracked,
+    operator_view, ClosedLoop, ControllerStep, PlantStepper, Reading, ScenarioController, Tracked,
 };
 use std::f64::consts::TAU;
 use std::path::Path;
@@ -441,7 +441,8 @@ impl Instance {
                         .controller
                         .input_tables()
                         .map_err(|e| e.to_string())?;
-                    let tracked = match (reference, &c.scenario.operator) {
+                    let operator = operator_view(&c.scenario).map_err(run_error)?;
+                    let tracked = match (reference, operator) {
                         (Some(r), _) => Tracked::Given(r),
                         (None, Some(op)) => Tracked::Operator(op.at(t)),
                         (None, None) => Tracked::Plan(&plan),

@@ -114,6 +114,12 @@ pub fn write_fmu(out: &Path, spec: &FmuSpec<'_>) -> Result<Packed, PackageError>
         files.push(("inputs.csv", PathBuf::from(csv)));
         scenario.controller.inputs_csv = Some("inputs.csv".into());
     }
+    if let Some(csv) = scenario.operator.as_mut().and_then(|o| o.csv.take()) {
+        files.push(("operator.csv", PathBuf::from(csv)));
+        if let Some(o) = scenario.operator.as_mut() {
+            o.csv = Some("operator.csv".into());
+        }
+    }
     let text = scenario.to_toml();
     let guid = guid(spec.part, &text);
     let vars = variables(spec.part, spec.scenario);

@@ -14,7 +14,9 @@
 //! pump speed. Open loop applies the scenario's input tables (inline or
 //! `controller.inputs_csv`, [`table_value`]).
 
-use crate::scenario::{EngineModel, InputTable, IntegratorMethod, NotLoaded, Scenario};
+use crate::scenario::{
+    EngineModel, InputTable, IntegratorMethod, NotLoaded, Operator, OperatorView, Scenario,
+};
 use crate::sensors::{FaultInjector, Sensors, TrueOutputs};
 use crate::stepper::{ControllerStep, ScenarioController, Tracked};
 use crate::trace::TraceRow;
@@ -122,6 +124,12 @@ pub fn run_until<F: FnMut(&TraceRow) -> ControlFlow<()>>(
         .plan(&segments)
         .map_err(RunError::NotLoaded)?;
     let inputs = Inputs {
+        operator: scenario
+            .operator
+            .as_ref()
+            .map(Operator::view)
+            .transpose()
+            .map_err(RunError::NotLoaded)?,
         plan: &plan,
         tables: scenario
             .controller
@@ -220,6 +228,8 @@ fn initial_dp(scenario: &Scenario, plan: &dyn SpeedPlan) -> f64 {
 
 /// What a run follows: the plan, and the open-loop tables (u_P, u_M).
 struct Inputs<'a> {
+    /// The operator's tables (`[operator]`): followed instead of the plan.
+    operator: Option<OperatorView<'a>>,
     plan: &'a dyn SpeedPlan,
     tables: (&'a InputTable, &'a InputTable),
 }
@@ -359,7 +369,7 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow) -> ControlFlow<()>>
                 pump_speed_rad_s: y.pump_speed_rad_s,
             }),
         );
-        let tracked = match &scenario.operator {
+        let tracked = match &inputs.operator {
             Some(op) => Tracked::Operator(op.at(t)),
             None => Tracked::Plan(inputs.plan),
         };

@@ -21,7 +21,9 @@
 //! tables. The runner steps one itself.
 
 use crate::runner::{table_value, trace_row, true_disturbances, RunError, RunStats, TruthSetup};
-use crate::scenario::{ControllerKind, Disturbance, InputTable, IntegratorMethod, Scenario};
+use crate::scenario::{
+    ControllerKind, Disturbance, InputTable, IntegratorMethod, OperatorView, Scenario,
+};
 use crate::sensors::{FaultInjector, Sensors, TrueOutputs};
 use crate::trace::TraceRow;
 use crate::truth::{extra_disturbance, stage_decays, with_load, Outputs, SampleSystem, Truth};
@@ -675,7 +677,7 @@ impl ClosedLoop {
                 .controller
                 .input_tables()
                 .map_err(RunError::NotLoaded)?;
-            let tracked = match &scenario.operator {
+            let tracked = match operator_view(scenario)? {
                 Some(op) => Tracked::Operator(op.at(0.0)),
                 None => Tracked::Plan(&plan),
             };
@@ -749,7 +751,7 @@ impl ClosedLoop {
             .map_err(RunError::NotLoaded)?;
         let tables = sc.controller.input_tables().map_err(RunError::NotLoaded)?;
         let t = self.reading.t_s;
-        let tracked = match &sc.operator {
+        let tracked = match operator_view(sc)? {
             Some(op) => Tracked::Operator(op.at(t)),
             None => Tracked::Plan(&plan),
         };
@@ -759,4 +761,15 @@ impl ClosedLoop {
         self.row = self.row_now()?;
         Ok(&self.row)
     }
+}
+
+/// The operator's tables of a scenario with `[operator]`: what a loop
+/// follows instead of the plan.
+pub fn operator_view(scenario: &Scenario) -> Result<Option<OperatorView<'_>>, RunError> {
+    scenario
+        .operator
+        .as_ref()
+        .map(|o| o.view())
+        .transpose()
+        .map_err(RunError::NotLoaded)
 }

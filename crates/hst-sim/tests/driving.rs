@@ -207,3 +207,52 @@ fn a_bad_operator_is_refused_with_its_key() {
         "closed-loop",
     );
 }
+
+#[test]
+fn the_operator_from_a_csv_is_the_operator_inline() {
+    use hst_sim::scenario::ScenarioSource;
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("ops.csv"),
+        "t_s,pedal,direction,inching,comment\n0.0,0.0,1,0.0,x\n0.5,1.0,1,0.0,y\n3.0,1.0,-1,0.2,z\n",
+    )
+    .unwrap();
+    let build = |operator: &str| {
+        let text = format!("base = \"nominal\"\nduration_s = 5.0\n[operator]\n{operator}\n");
+        ScenarioSource::from_toml(&text, "ops.toml", Some(dir.path()))
+            .and_then(|s| s.build(&[]))
+            .unwrap_or_else(|e| panic!("{e}"))
+    };
+    let from_file = build("csv = \"ops.csv\"");
+    let inline = build(
+        "pedal = [[0.0, 0.0], [0.5, 1.0], [3.0, 1.0]]\n\
+         direction = [[0.0, 1.0], [0.5, 1.0], [3.0, -1.0]]\n\
+         inching = [[0.0, 0.0], [0.5, 0.0], [3.0, 0.2]]",
+    );
+    let a = hst_sim::runner::run(&from_file).unwrap().0;
+    let b = hst_sim::runner::run(&inline).unwrap().0;
+    assert_eq!(a, b);
+    assert!(a[2900].omega_rad_s > 100.0 && a[5000].omega_rad_s < a[2900].omega_rad_s);
+    // a value out of range names the file's table; a missing column the file
+    std::fs::write(dir.path().join("bad.csv"), "t_s,pedal\n0.0,0.5\n1.0,1.5\n").unwrap();
+    let text = "base = \"nominal\"\n[operator]\ncsv = \"bad.csv\"\n";
+    let e = ScenarioSource::from_toml(text, "ops.toml", Some(dir.path()))
+        .and_then(|s| s.build(&[]))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("operator.csv.pedal[1][1]") && e.contains("1.5"), "{e}");
+    std::fs::write(dir.path().join("none.csv"), "t_s,throttle\n0.0,0.5\n").unwrap();
+    let text = "base = \"nominal\"\n[operator]\ncsv = \"none.csv\"\n";
+    let e = ScenarioSource::from_toml(text, "ops.toml", Some(dir.path()))
+        .and_then(|s| s.build(&[]))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("none.csv") && e.contains("pedal"), "{e}");
+    // both inline and a file: refused
+    let text = "base = \"nominal\"\n[operator]\ncsv = \"ops.csv\"\npedal = [[0.0, 1.0]]\n";
+    let e = ScenarioSource::from_toml(text, "ops.toml", Some(dir.path()))
+        .and_then(|s| s.build(&[]))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("operator.csv") && e.contains("not both"), "{e}");
+}

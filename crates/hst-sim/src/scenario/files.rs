@@ -30,7 +30,11 @@ use std::path::Path;
 use std::sync::Arc;
 
 /// The keys whose values are file paths, as (section, key).
-const FILE_KEYS: [(&str, &str); 2] = [("reference", "csv"), ("controller", "inputs_csv")];
+const FILE_KEYS: [(&str, &str); 3] = [
+    ("reference", "csv"),
+    ("controller", "inputs_csv"),
+    ("operator", "csv"),
+];
 
 /// The setting that bounds the rows of a scenario's series files.
 const ROW_LIMIT_SETTING: &str = "limits.max_samples";
@@ -54,8 +58,8 @@ pub(super) fn resolve_file_keys(table: &mut toml::Table, dir: &Path) {
 /// A file's contents as read from `path` (absolute).
 #[derive(Clone, Debug, PartialEq)]
 pub(super) struct Loaded<T> {
-    path: String,
-    data: Arc<T>,
+    pub(super) path: String,
+    pub(super) data: Arc<T>,
 }
 
 /// A scenario names a file (`key` = `path`) that it has not read as it now
@@ -198,6 +202,14 @@ impl Scenario {
             c.inputs = Some(load(source_name, "controller.inputs_csv", path, |p| {
                 InputTables::read(p, limit)
             })?);
+        }
+        if let Some(op) = self.operator.as_mut() {
+            if let Some(path) = op.csv.as_mut() {
+                op.loaded = Some(load(source_name, "operator.csv", path, |p| {
+                    super::operator::OperatorTables::read(p, limit)
+                })?);
+            }
+            op.validate_loaded(&Check::new(source_name))?;
         }
         Ok(())
     }

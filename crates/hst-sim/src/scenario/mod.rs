@@ -45,7 +45,7 @@ pub use error::ScenarioError;
 pub use files::{InputTable, InputTables, NotLoaded, Plan};
 pub use format::{defaults_of_format, FORMAT};
 pub use limits::Limits;
-pub use operator::Operator;
+pub use operator::{Operator, OperatorTables, OperatorView};
 pub use plant::{Disturbance, Engine, EngineModel, TruthSettings};
 pub use reference::{Reference, SegmentConfig, DEFAULT_CSV_SMOOTHING_S};
 pub use sensors::{Fault, FaultKind, SensorName, Sensors};

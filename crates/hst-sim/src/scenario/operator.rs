@@ -4,8 +4,10 @@
 //! comes from it instead of `[reference]`'s segments.
 
 use super::error::Check;
+use super::files::{InputTable, Loaded, NotLoaded};
 use super::ScenarioError;
 use crate::runner::table_value;
+use crate::timeseries::{RowLimit, SeriesError, SeriesReader};
 use crate::vehicle::VehicleParams;
 use hst_core::driving::{Direction, DrivingConfig, OperatorInput};
 use serde::{Deserialize, Serialize};
@@ -23,6 +25,12 @@ pub struct Operator {
     pub direction: Vec<[f64; 2]>,
     /// Inching pedal over time, `[[t_s, 0…1], …]`, linear (none: 0).
     pub inching: Vec<[f64; 2]>,
+    /// The three from a CSV instead (`t_s`, `pedal`, and optionally
+    /// `direction`, `inching`; others ignored), each row a point of each,
+    /// used as the inline tables are. Relative to the folder of the file
+    /// that names it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub csv: Option<String>,
     /// The speed limit, km/h: the vehicle is never asked for more.
     pub max_speed_km_h: f64,
     /// Vehicle speed at full pedal, km/h (the pedal map's top).
@@ -48,6 +56,90 @@ pub struct Operator {
     pub stall_speed_rpm: f64,
     /// Engine speed from which the pump may take the full-load torque, rpm.
     pub anti_stall_onset_rpm: f64,
+    /// The tables of `csv` as read when the scenario was built.
+    #[serde(skip)]
+    pub(super) loaded: Option<Loaded<OperatorTables>>,
+}
+
+/// The operator's tables read from `[operator] csv`.
+#[derive(Clone, PartialEq)]
+pub struct OperatorTables {
+    /// Drive pedal, `[t_s, value]`.
+    pub pedal: Vec<[f64; 2]>,
+    /// Direction lever (empty: the column is not in the file).
+    pub direction: Vec<[f64; 2]>,
+    /// Inching pedal (empty: not in the file).
+    pub inching: Vec<[f64; 2]>,
+}
+
+impl std::fmt::Debug for OperatorTables {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("OperatorTables")
+            .field("points", &self.pedal.len())
+            .finish()
+    }
+}
+
+/// The columns of an operator file besides `t_s`.
+const OPERATOR_COLUMNS: [&str; 3] = ["pedal", "direction", "inching"];
+
+impl OperatorTables {
+    /// Reads `path`: `t_s` and `pedal` required, at least one row, at
+    /// most `limit.max`.
+    pub fn read(path: &std::path::Path, limit: RowLimit) -> Result<Self, SeriesError> {
+        let mut reader = SeriesReader::open(path, &OPERATOR_COLUMNS)?;
+        if !reader.has("pedal") {
+            return Err(reader.error(
+                Some(1),
+                Some("pedal"),
+                "missing: an operator file's header names `t_s` and `pedal` (and `direction`, `inching` if used)".into(),
+            ));
+        }
+        let (has_direction, has_inching) = (reader.has("direction"), reader.has("inching"));
+        let mut tables = Self {
+            pedal: Vec::new(),
+            direction: Vec::new(),
+            inching: Vec::new(),
+        };
+        let mut values = [0.0; 3];
+        while let Some(t) = reader.next_row(&mut values)? {
+            limit.check(&reader, tables.pedal.len() as u64 + 1, "rows")?;
+            tables.pedal.push([t, values[0]]);
+            if has_direction {
+                tables.direction.push([t, values[1]]);
+            }
+            if has_inching {
+                tables.inching.push([t, values[2]]);
+            }
+        }
+        if tables.pedal.is_empty() {
+            return Err(reader.error(
+                None,
+                None,
+                "no rows: an operator file needs at least one".into(),
+            ));
+        }
+        Ok(tables)
+    }
+}
+
+/// The operator's three tables, inline or read ([`Operator::view`]).
+#[derive(Clone, Copy, Debug)]
+pub struct OperatorView<'a> {
+    pedal: &'a InputTable,
+    direction: &'a InputTable,
+    inching: &'a InputTable,
+}
+
+impl OperatorView<'_> {
+    /// What the operator gives at `t_s`.
+    pub fn at(&self, t_s: f64) -> OperatorInput {
+        OperatorInput {
+            pedal: table_value(self.pedal, t_s),
+            direction: Direction::from_value(held(self.direction, t_s).unwrap_or(1.0)),
+            inching: table_value(self.inching, t_s),
+        }
+    }
 }
 
 impl Default for Operator {
@@ -67,6 +159,8 @@ impl Default for Operator {
             anti_stall: true,
             stall_speed_rpm: 1100.0,
             anti_stall_onset_rpm: 1500.0,
+            csv: None,
+            loaded: None,
         }
     }
 }
@@ -79,13 +173,37 @@ fn held(table: &[[f64; 2]], t: f64) -> Option<f64> {
 }
 
 impl Operator {
-    /// What the operator gives at `t_s`.
-    pub fn at(&self, t_s: f64) -> OperatorInput {
-        OperatorInput {
-            pedal: table_value(&self.pedal, t_s),
-            direction: Direction::from_value(held(&self.direction, t_s).unwrap_or(1.0)),
-            inching: table_value(&self.inching, t_s),
+    /// The tables: those of `csv` as [`super::Scenario::load_files`] read
+    /// them, else the inline ones; [`NotLoaded`] if `csv` changed since.
+    pub fn view(&self) -> Result<OperatorView<'_>, NotLoaded> {
+        let Some(csv) = &self.csv else {
+            return Ok(OperatorView {
+                pedal: &self.pedal,
+                direction: &self.direction,
+                inching: &self.inching,
+            });
+        };
+        match &self.loaded {
+            Some(l) if l.path == *csv => Ok(OperatorView {
+                pedal: &l.data.pedal,
+                direction: &l.data.direction,
+                inching: &l.data.inching,
+            }),
+            _ => Err(NotLoaded {
+                key: "operator.csv",
+                path: csv.clone(),
+            }),
         }
+    }
+
+    /// The read tables' values within their ranges (after
+    /// [`super::Scenario::load_files`]).
+    pub(super) fn validate_loaded(&self, at: &Check) -> Result<(), ScenarioError> {
+        if let Some(l) = &self.loaded {
+            let t = &l.data;
+            validate_tables(at, "operator.csv", [&t.pedal, &t.direction, &t.inching])?;
+        }
+        Ok(())
     }
 
     /// The core's settings for a vehicle `plant` (its wheel and ratios turn
@@ -127,40 +245,20 @@ impl Operator {
     /// Tables ordered in time, finite, within their ranges; the settings
     /// within theirs.
     pub(super) fn validate(&self, at: &Check) -> Result<(), ScenarioError> {
-        for (name, table, allowed) in [
-            ("pedal", &self.pedal, "within [0, 1]"),
-            ("direction", &self.direction, "-1, 0 or 1"),
-            ("inching", &self.inching, "within [0, 1]"),
-        ] {
-            let key = format!("operator.{name}");
-            for (i, p) in table.iter().enumerate() {
-                if !(p[0].is_finite() && p[0] >= 0.0) {
-                    return Err(at.invalid(
-                        &format!("{key}[{i}][0]"),
-                        &p[0],
-                        "a time must be finite and ≥ 0",
-                    ));
-                }
-                let ok = match name {
-                    "direction" => [-1.0, 0.0, 1.0].contains(&p[1]),
-                    _ => (0.0..=1.0).contains(&p[1]),
-                };
-                if !ok {
-                    return Err(at.invalid(
-                        &format!("{key}[{i}][1]"),
-                        &p[1],
-                        &format!("must be {allowed}"),
-                    ));
-                }
-                if i > 0 && p[0] <= table[i - 1][0] {
-                    return Err(at.invalid(
-                        &format!("{key}[{i}][0]"),
-                        &p[0],
-                        "times must increase",
-                    ));
-                }
-            }
+        if self.csv.is_some()
+            && !(self.pedal.is_empty() && self.direction.is_empty() && self.inching.is_empty())
+        {
+            return Err(at.invalid(
+                "operator.csv",
+                &"…",
+                "give the tables inline or in the file, not both",
+            ));
         }
+        validate_tables(
+            at,
+            "operator",
+            [&self.pedal, &self.direction, &self.inching],
+        )?;
         at.positive("operator.max_speed_km_h", self.max_speed_km_h)?;
         at.positive("operator.full_pedal_km_h", self.full_pedal_km_h)?;
         if !(0.0..1.0).contains(&self.pedal_dead_band) {
@@ -193,4 +291,47 @@ impl Operator {
         }
         Ok(())
     }
+}
+
+/// Tables ordered in time, finite, within their ranges: pedal and inching
+/// in [0, 1], the lever −1, 0 or 1. `prefix` names them in errors.
+fn validate_tables(
+    at: &Check,
+    prefix: &str,
+    tables: [&Vec<[f64; 2]>; 3],
+) -> Result<(), ScenarioError> {
+    for ((name, allowed), table) in [
+        ("pedal", "within [0, 1]"),
+        ("direction", "-1, 0 or 1"),
+        ("inching", "within [0, 1]"),
+    ]
+    .into_iter()
+    .zip(tables)
+    {
+        let key = format!("{prefix}.{name}");
+        for (i, p) in table.iter().enumerate() {
+            if !(p[0].is_finite() && p[0] >= 0.0) {
+                return Err(at.invalid(
+                    &format!("{key}[{i}][0]"),
+                    &p[0],
+                    "a time must be finite and ≥ 0",
+                ));
+            }
+            let ok = match name {
+                "direction" => [-1.0, 0.0, 1.0].contains(&p[1]),
+                _ => (0.0..=1.0).contains(&p[1]),
+            };
+            if !ok {
+                return Err(at.invalid(
+                    &format!("{key}[{i}][1]"),
+                    &p[1],
+                    &format!("must be {allowed}"),
+                ));
+            }
+            if i > 0 && p[0] <= table[i - 1][0] {
+                return Err(at.invalid(&format!("{key}[{i}][0]"), &p[0], "times must increase"));
+            }
+        }
+    }
+    Ok(())
 }
