@@ -272,8 +272,10 @@ pub fn trace_row(
     y: &Outputs,
     (alpha_p, alpha_m): (f64, f64),
     (q_u_true, tau_u_true): (f64, f64),
+    km_h_per_rad_s: f64,
 ) -> TraceRow {
     let (out, reference, planned) = (&step.output, &step.reference, &step.planned);
+    let op = step.operator;
     TraceRow {
         t_s,
         omega_ref_rad_s: reference.omega_rad_s,
@@ -303,6 +305,12 @@ pub fn trace_row(
         tau_u_true_nm: tau_u_true,
         tau_u_hat_nm: out.disturbance.tau_u_nm,
         fault: f64::from(out.status.fault),
+        vehicle_speed_km_h: y.omega_m_rad_s * km_h_per_rad_s,
+        engine_speed_rpm: y.pump_speed_rad_s * (60.0 / std::f64::consts::TAU),
+        pedal: op.map_or(0.0, |o| o.pedal),
+        direction: op.map_or(0.0, |o| o.direction.sign()),
+        inching: op.map_or(0.0, |o| o.inching),
+        dp_cap_bar: step.dp_cap_pa * 1e-5,
     }
 }
 
@@ -338,6 +346,7 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow) -> ControlFlow<()>>
     let max_evaluations = scenario.limits.max_plant_evaluations;
     let mut stats = RunStats::default();
     let events = &scenario.disturbance;
+    let km_h_per_rad_s = scenario.truth_params().km_h_per_motor_rad_s();
 
     for k in 0..=n_samples {
         let t = k as f64 * ts;
@@ -390,7 +399,14 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow) -> ControlFlow<()>>
             (alpha_p, alpha_m),
             truth.dp_and_omega_rate(&rate0),
         );
-        let flow = sink(&trace_row(t, &step, &y, (alpha_p, alpha_m), disturbances));
+        let flow = sink(&trace_row(
+            t,
+            &step,
+            &y,
+            (alpha_p, alpha_m),
+            disturbances,
+            km_h_per_rad_s,
+        ));
         stats.samples += 1;
         if flow.is_break() {
             return Err(RunError::Stopped { t_s: t });

@@ -503,6 +503,11 @@ pub struct ControllerStep {
     pub delay_s: f64,
     /// The driving functions' answer (with [`Tracked::Operator`]).
     pub driving: Option<DrivingOutput>,
+    /// What the operator gave (with [`Tracked::Operator`]).
+    pub operator: Option<OperatorInput>,
+    /// The cap on |Δp_d| in effect, Pa: `dp_ref_max_pa`, or the driving
+    /// functions' where lower.
+    pub dp_cap_pa: f64,
 }
 
 /// The controller of a scenario as the runner steps it ([module docs](self)).
@@ -520,6 +525,8 @@ pub struct ScenarioController {
     driving: DrivingFunctions,
     /// Their state at t = 0: at rest at `initial.omega_rad_s`.
     omega0_rad_s: f64,
+    /// The controller's own cap `dp_ref_max_pa`.
+    dp_max_pa: f64,
 }
 
 impl ScenarioController {
@@ -550,6 +557,7 @@ impl ScenarioController {
             open_loop: scenario.controller.kind == ControllerKind::OpenLoop,
             driving,
             omega0_rad_s,
+            dp_max_pa: cfg.dp_ref_max_pa,
         })
     }
 
@@ -565,6 +573,7 @@ impl ScenarioController {
         tables: (&InputTable, &InputTable),
     ) -> ControllerStep {
         let mut driving = None;
+        let mut operator = None;
         let (planned, reference, delay_s) = match tracked {
             Tracked::Given(r) => (r, r, 0.0),
             Tracked::Operator(op) => {
@@ -578,6 +587,7 @@ impl ScenarioController {
                     },
                 );
                 driving = Some(d);
+                operator = Some(op);
                 let demand = SpeedReference {
                     omega_rad_s: d.demand_rad_s,
                     omega_dot: 0.0,
@@ -629,6 +639,8 @@ impl ScenarioController {
             planned,
             delay_s,
             driving,
+            operator,
+            dp_cap_pa: driving.map_or(self.dp_max_pa, |d| d.dp_cap_pa.min(self.dp_max_pa)),
         }
     }
 
@@ -659,6 +671,8 @@ pub struct ClosedLoop {
     /// The step at the current sample: its commands are held over the next.
     step: ControllerStep,
     row: TraceRow,
+    /// km/h of the vehicle per rad/s of the motor (the truth's).
+    km_h_per_rad_s: f64,
 }
 
 impl ClosedLoop {
@@ -692,6 +706,7 @@ impl ClosedLoop {
             reading,
             step,
             row: TraceRow::default(),
+            km_h_per_rad_s: scenario.truth_params().km_h_per_motor_rad_s(),
         };
         lp.row = lp.row_now()?;
         Ok(lp)
@@ -736,6 +751,7 @@ impl ClosedLoop {
             &r.outputs,
             (r.alpha_p, r.alpha_m),
             self.plant.true_disturbances(&self.nominal),
+            self.km_h_per_rad_s,
         ))
     }
 

@@ -52,10 +52,22 @@ pub struct TraceRow {
     pub tau_u_hat_nm: f64,
     /// The controller's latched fault mask (0: healthy; bits of `hst_core::supervisor::sensor`).
     pub fault: f64,
+    /// True vehicle speed, km/h (ω_M through the truth's ratios and wheel).
+    pub vehicle_speed_km_h: f64,
+    /// True engine (pump) speed, rpm.
+    pub engine_speed_rpm: f64,
+    /// The operator's drive pedal, lever and inching pedal (`[operator]`;
+    /// 0 without one).
+    pub pedal: f64,
+    pub direction: f64,
+    pub inching: f64,
+    /// The cap on |Δp_d| in effect: `dp_max_bar`, or lower by the driving
+    /// functions (inching, anti-stall), bar.
+    pub dp_cap_bar: f64,
 }
 
 /// Column names of [`TraceRow`], in field order, as written to `trace.csv`.
-pub const TRACE_COLUMNS: [&str; 28] = [
+pub const TRACE_COLUMNS: [&str; 34] = [
     "t_s",
     "omega_ref_rad_s",
     "omega_ref_dot_rad_s2",
@@ -84,11 +96,17 @@ pub const TRACE_COLUMNS: [&str; 28] = [
     "tau_u_true_nm",
     "tau_u_hat_nm",
     "fault",
+    "vehicle_speed_km_h",
+    "engine_speed_rpm",
+    "pedal",
+    "direction",
+    "inching",
+    "dp_cap_bar",
 ];
 
 impl TraceRow {
     /// The row's values in the order of [`TRACE_COLUMNS`].
-    pub fn values(&self) -> [f64; 28] {
+    pub fn values(&self) -> [f64; 34] {
         [
             self.t_s,
             self.omega_ref_rad_s,
@@ -118,6 +136,12 @@ impl TraceRow {
             self.tau_u_true_nm,
             self.tau_u_hat_nm,
             self.fault,
+            self.vehicle_speed_km_h,
+            self.engine_speed_rpm,
+            self.pedal,
+            self.direction,
+            self.inching,
+            self.dp_cap_bar,
         ]
     }
 }

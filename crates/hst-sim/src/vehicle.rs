@@ -231,6 +231,11 @@ pub enum PlantModel {
 }
 
 impl VehicleParams {
+    /// Vehicle speed per motor speed, (km/h)/(rad/s): v = ω_M r / (i_G i_A).
+    pub fn km_h_per_motor_rad_s(&self) -> f64 {
+        3.6 * self.wheel_radius_m / (self.gearbox_ratio * self.axle_ratio)
+    }
+
     /// ω_P, rad/s.
     pub fn pump_speed_rad_s(&self) -> f64 {
         self.pump_speed_rpm * TAU / 60.0

@@ -240,7 +240,10 @@ fn the_operator_from_a_csv_is_the_operator_inline() {
         .and_then(|s| s.build(&[]))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("operator.csv.pedal[1][1]") && e.contains("1.5"), "{e}");
+    assert!(
+        e.contains("operator.csv.pedal[1][1]") && e.contains("1.5"),
+        "{e}"
+    );
     std::fs::write(dir.path().join("none.csv"), "t_s,throttle\n0.0,0.5\n").unwrap();
     let text = "base = \"nominal\"\n[operator]\ncsv = \"none.csv\"\n";
     let e = ScenarioSource::from_toml(text, "ops.toml", Some(dir.path()))
