@@ -1,6 +1,8 @@
 //! A governed diesel engine driving the pump, instead of a fixed pump speed.
 //!
-//! J_E ω̇_P = τ_E(ω_P) − τ_P,  τ_P = Ṽ_P(α̃_P)(p_A − p_B) the pump's torque.
+//! J_E ω̇_P = τ_E(ω_P) − τ_P,  τ_P = Ṽ_P(α̃_P)(p_A − p_B) the pump's torque
+//! (plus whatever else the engine drives at the pump shaft: the simulation
+//! adds the working hydraulics' torque, `ExtraDisturbance::engine_load_torque_nm`).
 //!
 //! The all-speed governor with droop asks for no torque at high idle ω_hi
 //! and for the full-load torque at ω_hi (1 − δ), linearly in between; the

@@ -119,6 +119,11 @@ pub struct ExtraDisturbance {
     pub load_torque_nm: f64,
     /// The motor shaft is blocked: ω̇_M = 0 (the simulation also holds ω_M = 0).
     pub shaft_locked: bool,
+    /// Extra torque load on the engine at the pump shaft beyond the drive
+    /// pump's own (the working hydraulics' pump on the same diesel), N·m:
+    /// J_E ω̇_P = τ_E(ω_P) − τ_P − this ([`crate::engine`]). No term of the
+    /// drive train's model: only a governed engine feels it.
+    pub engine_load_torque_nm: f64,
 }
 
 /// State of the hydraulic-mechanical part that is integrated numerically.

@@ -790,6 +790,7 @@ mod tests {
             cross_leakage_m3_per_s_pa: 2e-12,
             load_torque_nm: 30.0,
             shaft_locked: false,
+            engine_load_torque_nm: 0.0,
         };
         for (x, extra) in [
             // driving: A high, B a little below p_c (its check valve open)

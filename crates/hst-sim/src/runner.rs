@@ -19,7 +19,7 @@ use crate::sensors::{FaultInjector, Sensors, TrueOutputs};
 use crate::stepper::{ControllerStep, ScenarioController, Tracked};
 use crate::trace::TraceRow;
 use crate::truth::{
-    extra_disturbance, stage_decays, ControlOriented, Outputs, SampleSystem, Truth, TwoLine,
+    extra_disturbance, stage_decays, ControlOriented, Outputs, SampleSystem, Travel, Truth, TwoLine,
 };
 use crate::vehicle::{PlantModel, VehicleParams};
 use hst_core::actuator::ActuatorPath;
@@ -161,17 +161,25 @@ impl TruthSetup {
         let dp0 = initial_dp(scenario, plan);
         let it = &scenario.integrator;
         let (tol_p, tol_w) = (it.abs_tol_dp_bar * 1e5, it.abs_tol_omega_rad_s);
+        let travel_m_per_rad = truth_v.travel_m_per_rad();
+        let extra0 = extra_disturbance(
+            &scenario.disturbance,
+            0.0,
+            Travel::new(0.0, travel_m_per_rad),
+        );
         match truth_v.model {
             PlantModel::ControlOriented => {
                 let truth = ControlOriented {
                     params: truth_v.to_drive_params(),
                     engine,
                     relief_pa: truth_v.relief_pressure_pa(),
+                    travel_m_per_rad,
                 };
                 let wp0 = initial_pump_speed(
                     &truth_v,
                     engine.as_ref(),
                     truth.params.pump_displacement_m3_per_rad * init.alpha_p * dp0,
+                    &extra0,
                 );
                 Self::ControlOriented(
                     truth,
@@ -186,9 +194,14 @@ impl TruthSetup {
                     &truth_v,
                     engine.as_ref(),
                     params.pump_displacement(init.alpha_p) * dp0,
+                    &extra0,
                 );
                 Self::TwoLine(
-                    TwoLine { params, engine },
+                    TwoLine {
+                        params,
+                        engine,
+                        travel_m_per_rad,
+                    },
                     [pa, pb, init.omega_rad_s, 0.0, wp0],
                     [tol_p, tol_p, tol_w, tol_w, tol_w],
                 )
@@ -224,14 +237,18 @@ struct Inputs<'a> {
     tables: (&'a InputTable, &'a InputTable),
 }
 
-/// ω_P at t = 0: the constant pump speed, or the governed engine's steady
-/// speed under the initial pump torque.
+/// ω_P at the start: the constant pump speed, or the governed engine's
+/// steady speed under the initial pump torque and the events' load on the
+/// engine then (`extra`: the working hydraulics, if on).
 pub(crate) fn initial_pump_speed(
     truth: &VehicleParams,
     engine: Option<&EngineParams>,
     pump_torque_nm: f64,
+    extra: &model::ExtraDisturbance,
 ) -> f64 {
-    engine.map_or(truth.pump_speed_rad_s(), |e| e.steady_speed(pump_torque_nm))
+    engine.map_or(truth.pump_speed_rad_s(), |e| {
+        e.steady_speed(pump_torque_nm + extra.engine_load_torque_nm)
+    })
 }
 
 /// The lumped disturbances q_U (eq. 12) and τ_U (eq. 15) of the truth as the
@@ -331,7 +348,7 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow) -> ControlFlow<()>>
 
     for k in 0..=n_samples {
         let t = k as f64 * ts;
-        let extra = extra_disturbance(events, t);
+        let extra = extra_disturbance(events, t, truth.travel(&x));
         truth.project(&mut x, &extra);
         let y = truth.outputs(&x);
         let diverged = |reason: String| RunError::Diverged {

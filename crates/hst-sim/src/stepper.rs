@@ -266,21 +266,27 @@ impl PlantStepper {
     /// model `nominal` sees them ([`crate::runner::true_disturbances`]): what
     /// the trace's `q_u_true_m3_s`, `tau_u_true_nm` hold.
     pub fn true_disturbances(&self, nominal: &DriveParams) -> (f64, f64) {
-        let extra = with_load(
-            extra_disturbance(&self.events, self.t_s()),
-            self.load_torque_nm,
-        );
         let angles = (self.alpha_p, self.alpha_m);
         let y = self.outputs();
         let rates = match &self.model {
-            Model::ControlOriented(m) => m
-                .truth
-                .dp_and_omega_rate(&m.truth.rate(&m.x, angles.0, angles.1, &extra)),
-            Model::TwoLine(m) => m
-                .truth
-                .dp_and_omega_rate(&m.truth.rate(&m.x, angles.0, angles.1, &extra)),
+            Model::ControlOriented(m) => self.rates_now(m, angles),
+            Model::TwoLine(m) => self.rates_now(m, angles),
         };
         true_disturbances(nominal, &y, angles, rates)
+    }
+
+    /// (Δṗ, ω̇_M) of `m` now under the events and the caller's load torque.
+    fn rates_now<const N: usize, T: Truth<N>>(
+        &self,
+        m: &Stepped<N, T>,
+        (alpha_p, alpha_m): (f64, f64),
+    ) -> (f64, f64) {
+        let extra = with_load(
+            extra_disturbance(&self.events, self.t_s(), m.truth.travel(&m.x)),
+            self.load_torque_nm,
+        );
+        m.truth
+            .dp_and_omega_rate(&m.truth.rate(&m.x, alpha_p, alpha_m, &extra))
     }
 
     /// The integrated state, in the order of [`PlantStepper::state_names`].
@@ -369,10 +375,9 @@ impl PlantStepper {
     /// sensors (once per instant).
     fn read(&mut self) -> Result<Reading, RunError> {
         let t = self.t_s();
-        let extra = extra_disturbance(&self.events, t);
         let checked = match &mut self.model {
-            Model::ControlOriented(m) => project_and_check(m, &extra),
-            Model::TwoLine(m) => project_and_check(m, &extra),
+            Model::ControlOriented(m) => project_and_check(m, &self.events, t),
+            Model::TwoLine(m) => project_and_check(m, &self.events, t),
         };
         let y = self.outputs();
         if let Err(reason) = checked {
@@ -399,12 +404,15 @@ impl PlantStepper {
     }
 }
 
-/// The runner's checks at a sample instant, after the projection.
+/// The runner's checks at a sample instant `t`, after the projection
+/// under the events then.
 fn project_and_check<const N: usize, T: Truth<N>>(
     m: &mut Stepped<N, T>,
-    extra: &hst_core::model::ExtraDisturbance,
+    events: &[Disturbance],
+    t: f64,
 ) -> Result<(), String> {
-    m.truth.project(&mut m.x, extra);
+    let extra = extra_disturbance(events, t, m.truth.travel(&m.x));
+    m.truth.project(&mut m.x, &extra);
     if m.x.iter().any(|v| !v.is_finite()) {
         return Err("the state is not finite".into());
     }
@@ -426,7 +434,10 @@ fn advance<const N: usize, T: Truth<N>>(
     (method, max_evaluations, stats): (IntegratorMethod, u64, &mut RunStats),
     (alpha_p, alpha_m): (f64, f64),
 ) -> Result<(f64, f64), RunError> {
-    let extra = with_load(extra_disturbance(events, t), load_torque_nm);
+    let extra = with_load(
+        extra_disturbance(events, t, m.truth.travel(&m.x)),
+        load_torque_nm,
+    );
     let mut sys = SampleSystem::new(&m.truth, events, t, pump, motor, decays);
     sys.load_torque_nm = load_torque_nm;
     let fail = |m: &Stepped<N, T>, reason: String| {

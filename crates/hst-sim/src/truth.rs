@@ -6,7 +6,14 @@
 //! * [`TwoLine`]: [`hst_core::two_line`], state [p_A, p_B, ω_M, θ_M, ω_P].
 //!
 //! Both carry the pump speed ω_P as their last state: constant, or driven by
-//! the governed engine ([`hst_core::engine`]) under the pump's torque.
+//! the governed engine ([`hst_core::engine`]) under the pump's torque (and
+//! the working hydraulics', [`Disturbance::Hydraulics`]).
+//!
+//! The scenario's events act on the truth only, through
+//! [`extra_disturbance`], evaluated at every evaluation of the right-hand
+//! side from the time and the vehicle's position ([`Truth::travel`]: θ_M
+//! r_w/(i_g i_a) with the truth's own wheel radius and ratios, for a
+//! [`Disturbance::Pile`]).
 
 use crate::scenario::Disturbance;
 use hst_core::actuator::ActuatorPath;
@@ -16,8 +23,49 @@ use hst_core::model::{self, line_pressures, ExtraDisturbance, HydroMechState};
 use hst_core::params::DriveParams;
 use hst_core::two_line::{TwoLineParams, TwoLineState};
 
-/// The disturbance events active at time `t_s`, summed.
-pub fn extra_disturbance(events: &[Disturbance], t_s: f64) -> ExtraDisturbance {
+/// Where the vehicle is, for the events that act by position
+/// ([`Disturbance::Pile`]): its travel and the lever between the wheels
+/// and the motor shaft, from the truth's own wheel radius and ratios.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Travel {
+    /// x = θ_M r_w/(i_g i_a): the travel from the position at t = 0, m
+    /// (forward = positive θ_M).
+    pub position_m: f64,
+    /// r_w/(i_g i_a), m/rad: travel per radian of the motor shaft, and the
+    /// lever of a force at the wheels at the motor shaft (τ = F r_w/(i_g i_a)).
+    pub m_per_rad: f64,
+}
+
+impl Travel {
+    /// At the motor shaft angle `theta_m_rad`, with `m_per_rad` = r_w/(i_g i_a).
+    #[inline]
+    pub fn new(theta_m_rad: f64, m_per_rad: f64) -> Self {
+        Self {
+            position_m: theta_m_rad * m_per_rad,
+            m_per_rad,
+        }
+    }
+}
+
+/// F(d) of a pile ([`Disturbance::Pile`]) at the penetration
+/// `penetration_m` = x − `at_m`, N: 0 for d ≤ 0, k d for d > 0, at most
+/// `max_force_n` when given. Continuous everywhere (a kink at d = 0 and
+/// where k d reaches F_max): what the integrators see is no step.
+#[inline]
+pub fn pile_force_n(stiffness_n_per_m: f64, max_force_n: Option<f64>, penetration_m: f64) -> f64 {
+    if penetration_m <= 0.0 {
+        return 0.0;
+    }
+    let f = stiffness_n_per_m * penetration_m;
+    max_force_n.map_or(f, |limit| f.min(limit))
+}
+
+/// The disturbance events at time `t_s` with the vehicle at `travel`,
+/// summed: the one place each event's rule is evaluated (the runner, the
+/// [`crate::stepper`], replay). A pile's force is a load torque at the
+/// motor shaft, τ = F(x − at_m) r_w/(i_g i_a) ([`pile_force_n`]); the working
+/// hydraulics' torque is a load on the engine.
+pub fn extra_disturbance(events: &[Disturbance], t_s: f64, travel: Travel) -> ExtraDisturbance {
     let mut e = ExtraDisturbance::default();
     for d in events {
         match *d {
@@ -31,6 +79,21 @@ pub fn extra_disturbance(events: &[Disturbance], t_s: f64) -> ExtraDisturbance {
                 e.load_torque_nm += torque_nm;
             }
             Disturbance::ShaftLocked { at_s } if t_s >= at_s => e.shaft_locked = true,
+            Disturbance::Pile {
+                at_m,
+                stiffness_n_per_m,
+                max_force_n,
+            } => {
+                let force = pile_force_n(stiffness_n_per_m, max_force_n, travel.position_m - at_m);
+                e.load_torque_nm += force * travel.m_per_rad;
+            }
+            Disturbance::Hydraulics {
+                at_s,
+                until_s,
+                torque_nm,
+            } if t_s >= at_s && until_s.is_none_or(|end| t_s < end) => {
+                e.engine_load_torque_nm += torque_nm;
+            }
             _ => {}
         }
     }
@@ -81,11 +144,23 @@ pub trait Truth<const N: usize> {
     fn project(&self, x: &mut [f64; N], extra: &ExtraDisturbance);
     /// Why the state has left physics, if it has.
     fn check(&self, x: &[f64; N]) -> Option<String>;
+    /// Where the vehicle is in state `x` (from θ_M), for the events that act
+    /// by position.
+    fn travel(&self, x: &[f64; N]) -> Travel;
 }
 
-/// ω̇_P of the engine, or 0 for a constant pump speed.
-fn engine_rate(engine: Option<&EngineParams>, omega_p: f64, pump_torque_nm: f64) -> f64 {
-    engine.map_or(0.0, |e| e.speed_rate(omega_p, pump_torque_nm))
+/// ω̇_P of the engine under the pump's torque and the other loads on it
+/// (`extra.engine_load_torque_nm`: the working hydraulics), or 0 for a
+/// constant pump speed.
+fn engine_rate(
+    engine: Option<&EngineParams>,
+    omega_p: f64,
+    pump_torque_nm: f64,
+    extra: &ExtraDisturbance,
+) -> f64 {
+    engine.map_or(0.0, |e| {
+        e.speed_rate(omega_p, pump_torque_nm + extra.engine_load_torque_nm)
+    })
 }
 
 /// The control-oriented model as the truth.
@@ -97,6 +172,8 @@ pub struct ControlOriented {
     pub engine: Option<EngineParams>,
     /// Relief setting: beyond it the model no longer describes the machine, Pa.
     pub relief_pa: f64,
+    /// r_w/(i_g i_a) of the truth, m/rad ([`Travel`]).
+    pub travel_m_per_rad: f64,
 }
 
 impl Truth<4> for ControlOriented {
@@ -113,7 +190,7 @@ impl Truth<4> for ControlOriented {
             r.dp_pa,
             r.omega_m_rad_s,
             r.theta_m_rad,
-            engine_rate(self.engine.as_ref(), x[3], pump_torque),
+            engine_rate(self.engine.as_ref(), x[3], pump_torque, extra),
         ]
     }
 
@@ -146,6 +223,10 @@ impl Truth<4> for ControlOriented {
             )
         })
     }
+
+    fn travel(&self, x: &[f64; 4]) -> Travel {
+        Travel::new(x[2], self.travel_m_per_rad)
+    }
 }
 
 /// The two-line model as the truth.
@@ -155,6 +236,8 @@ pub struct TwoLine {
     pub params: TwoLineParams,
     /// The governed engine, or `None` for a constant pump speed.
     pub engine: Option<EngineParams>,
+    /// r_w/(i_g i_a) of the truth, m/rad ([`Travel`]).
+    pub travel_m_per_rad: f64,
 }
 
 impl TwoLine {
@@ -181,7 +264,7 @@ impl Truth<5> for TwoLine {
             pb_dot,
             omega_dot,
             x[2],
-            engine_rate(self.engine.as_ref(), x[4], pump_torque),
+            engine_rate(self.engine.as_ref(), x[4], pump_torque, extra),
         ]
     }
 
@@ -215,6 +298,10 @@ impl Truth<5> for TwoLine {
                 limit * 1e-5
             )
         })
+    }
+
+    fn travel(&self, x: &[f64; 5]) -> Travel {
+        Travel::new(x[3], self.travel_m_per_rad)
     }
 }
 
@@ -306,7 +393,10 @@ impl<const N: usize, T: Truth<N>> OdeSystem<N> for SampleSystem<'_, T> {
     #[inline]
     fn rate(&self, t: f64, x: &[f64; N]) -> [f64; N] {
         let (alpha_p, alpha_m) = self.angles(t - self.t0);
-        let extra = with_load(extra_disturbance(self.events, t), self.load_torque_nm);
+        let extra = with_load(
+            extra_disturbance(self.events, t, self.truth.travel(x)),
+            self.load_torque_nm,
+        );
         self.truth.rate(x, alpha_p, alpha_m, &extra)
     }
 }

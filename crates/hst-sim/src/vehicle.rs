@@ -241,6 +241,14 @@ impl VehicleParams {
         self.relief_pressure_bar * 1e5
     }
 
+    /// r_w/(i_g i_a), m/rad: the vehicle's travel per radian of the motor
+    /// shaft (x = θ_M r_w/(i_g i_a)), and the lever of a force F at the
+    /// wheels at the motor shaft (τ = F r_w/(i_g i_a); the rolling resistance's
+    /// τ_L is one). 0.024 m/rad for the reference vehicle.
+    pub fn travel_m_per_rad(&self) -> f64 {
+        self.wheel_radius_m / (self.gearbox_ratio * self.axle_ratio)
+    }
+
     /// The lumped SI parameters of the control-oriented model (eq. 2, 4, 10, 15).
     pub fn to_drive_params(&self) -> DriveParams {
         let ig = self.gearbox_ratio;

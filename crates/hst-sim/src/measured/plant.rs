@@ -20,7 +20,7 @@
 use super::log::LogRow;
 use crate::runner::{initial_pump_speed, RunError};
 use crate::scenario::{Disturbance, EngineModel, Scenario};
-use crate::truth::{extra_disturbance, ControlOriented, Truth, TwoLine};
+use crate::truth::{extra_disturbance, ControlOriented, Travel, Truth, TwoLine};
 use crate::vehicle::{PlantModel, VehicleParams};
 use hst_core::actuator::ActuatorPath;
 use hst_core::engine::EngineParams;
@@ -150,12 +150,16 @@ impl LogSimulator {
             motor_limits,
             events: plant.events.clone(),
         };
+        let travel_m_per_rad = plant.params.travel_m_per_rad();
+        let extra0 =
+            extra_disturbance(&plant.events, first.t_s, Travel::new(0.0, travel_m_per_rad));
         let model = match plant.params.model {
             PlantModel::ControlOriented => {
                 let truth = ControlOriented {
                     params: base,
                     engine: plant.engine,
                     relief_pa: plant.params.relief_pressure_pa(),
+                    travel_m_per_rad,
                 };
                 let wp0 = known(
                     first.pump_speed_rad_s,
@@ -163,6 +167,7 @@ impl LogSimulator {
                         &plant.params,
                         plant.engine.as_ref(),
                         base.pump_displacement_m3_per_rad * alpha_p * dp,
+                        &extra0,
                     ),
                 );
                 Model::ControlOriented(Stepper::new(
@@ -186,11 +191,13 @@ impl LogSimulator {
                         &plant.params,
                         plant.engine.as_ref(),
                         params.pump_displacement(alpha_p) * dp,
+                        &extra0,
                     ),
                 );
                 let truth = TwoLine {
                     params,
                     engine: plant.engine,
+                    travel_m_per_rad,
                 };
                 Model::TwoLine(Stepper::new(
                     truth,
@@ -327,7 +334,7 @@ impl<const N: usize, T: Truth<N>> Stepper<N, T> {
         };
         let steps = u32::try_from(steps_between(from.t_s, to.t_s)).unwrap_or(u32::MAX);
         let mut x = Rk4 { substeps: steps }.advance(&sys, from.t_s, &self.x, h);
-        let extra = extra_disturbance(&inp.events, to.t_s);
+        let extra = extra_disturbance(&inp.events, to.t_s, self.truth.travel(&x));
         self.truth.project(&mut x, &extra);
         self.x = x;
         (self.alpha_p, self.alpha_m) = (pump.at(h), motor.at(h));
@@ -407,7 +414,7 @@ struct Interval<'a, T> {
 impl<const N: usize, T: Truth<N>> OdeSystem<N> for Interval<'_, T> {
     fn rate(&self, t: f64, x: &[f64; N]) -> [f64; N] {
         let tau = t - self.t0;
-        let mut extra = extra_disturbance(self.events, t);
+        let mut extra = extra_disturbance(self.events, t, self.truth.travel(x));
         extra.load_torque_nm += self.load.at(tau);
         let mut xs = *x;
         if let Some(w) = self.pump_speed {

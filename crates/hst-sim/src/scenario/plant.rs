@@ -33,7 +33,9 @@ impl TruthSettings {
     }
 }
 
-/// An event acting on the simulated plant from `at_s` on.
+/// An event acting on the simulated plant only (never on the controller's
+/// nominal model): from `at_s` on, or, for a pile, from where the vehicle
+/// meets it. Several events of a kind add up.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum Disturbance {
@@ -58,23 +60,72 @@ pub enum Disturbance {
         /// Start, s.
         at_s: f64,
     },
+    /// A pile of material that the bucket of a wheel loader pushes into: a
+    /// tractive resistance by the penetration d = x − `at_m` of the vehicle
+    /// at x = θ_M r_w/(i_g i_a) (the truth's wheel radius and ratios; θ_M = 0
+    /// at the start, forward = positive θ_M):
+    ///
+    /// F(d) = 0 for d ≤ 0, min(k d, F_max) for d > 0,
+    ///
+    /// at the motor shaft τ = F r_w/(i_g i_a), opposing forward motion. F
+    /// depends on the current penetration only (the pile as a spring: no
+    /// history, whatever the direction of motion): reversing out, the
+    /// force falls with d and is 0 once the bucket is out; continuous at
+    /// d = 0 and at k d = F_max, with a kink there. [`crate::truth::pile_force_n`].
+    Pile {
+        /// Where the bucket meets the pile: the vehicle's travel from its
+        /// position at t = 0, m (≥ 0).
+        at_m: f64,
+        /// k: resistance per metre of penetration, N/m (> 0; a 6 t loader's
+        /// pile of gravel: 30–60 kN at 0.5–1 m, k ≈ 60 000).
+        stiffness_n_per_m: f64,
+        /// F_max: the most the pile resists, N (> 0; absent: no limit), e.g.
+        /// where the material gives way or flows around the bucket.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        max_force_n: Option<f64>,
+    },
+    /// The working hydraulics (the bucket and boom pump, driven by the same
+    /// diesel): a torque load on the engine at the pump shaft from `at_s`
+    /// until `until_s` (absent: to the end), added to the drive pump's
+    /// torque: J_E ω̇_P = τ_E(ω_P) − τ_P − τ_H. Needs `engine.model =
+    /// "governed"` (a constant pump speed takes no torque).
+    Hydraulics {
+        /// Start, s.
+        at_s: f64,
+        /// End, s (> `at_s`; absent: none).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        until_s: Option<f64>,
+        /// τ_H, N·m at the pump shaft (≥ 0).
+        torque_nm: f64,
+    },
 }
 
 impl Disturbance {
-    /// When the event starts, s.
-    pub fn at_s(&self) -> f64 {
+    /// When the event starts, s (`None` for a pile: it acts by position).
+    pub fn at_s(&self) -> Option<f64> {
         match self {
             Disturbance::ExtraLeakage { at_s, .. }
             | Disturbance::LoadTorqueStep { at_s, .. }
-            | Disturbance::ShaftLocked { at_s } => *at_s,
+            | Disturbance::ShaftLocked { at_s }
+            | Disturbance::Hydraulics { at_s, .. } => Some(*at_s),
+            Disturbance::Pile { .. } => None,
         }
     }
 
-    /// `[[disturbance]]` entry `index`: a start at or after 0, a leakage
-    /// coefficient ≥ 0, a finite torque.
-    pub(super) fn validate(&self, index: usize, at: &Check) -> Result<(), ScenarioError> {
+    /// `[[disturbance]]` entry `index` under the scenario's engine `engine`:
+    /// a start at or after 0, a leakage coefficient ≥ 0, a finite torque; a
+    /// pile at ≥ 0 m with a stiffness and a limit > 0; the working
+    /// hydraulics' torque ≥ 0, an end after its start, and a governed engine.
+    pub(super) fn validate(
+        &self,
+        index: usize,
+        engine: EngineModel,
+        at: &Check,
+    ) -> Result<(), ScenarioError> {
         let key = format!("disturbance[{index}]");
-        at.non_negative(&format!("{key}.at_s"), self.at_s())?;
+        if let Some(at_s) = self.at_s() {
+            at.non_negative(&format!("{key}.at_s"), at_s)?;
+        }
         match self {
             Disturbance::ExtraLeakage {
                 coefficient_m3_per_s_pa,
@@ -87,6 +138,43 @@ impl Disturbance {
                 at.finite(&format!("{key}.torque_nm"), *torque_nm)
             }
             Disturbance::ShaftLocked { .. } => Ok(()),
+            Disturbance::Pile {
+                at_m,
+                stiffness_n_per_m,
+                max_force_n,
+            } => {
+                at.non_negative(&format!("{key}.at_m"), *at_m)?;
+                at.positive(&format!("{key}.stiffness_n_per_m"), *stiffness_n_per_m)?;
+                match max_force_n {
+                    Some(f) => at.positive(&format!("{key}.max_force_n"), *f),
+                    None => Ok(()),
+                }
+            }
+            Disturbance::Hydraulics {
+                at_s,
+                until_s,
+                torque_nm,
+            } => {
+                at.non_negative(&format!("{key}.torque_nm"), *torque_nm)?;
+                if let Some(until) = *until_s {
+                    if !(until.is_finite() && until > *at_s) {
+                        return Err(at.invalid(
+                            &format!("{key}.until_s"),
+                            &until,
+                            "must be finite and after at_s",
+                        ));
+                    }
+                }
+                if engine != EngineModel::Governed {
+                    return Err(at.invalid(
+                        &format!("{key}.kind"),
+                        &"\"hydraulics\"",
+                        "needs engine.model = \"governed\": with a constant pump speed \
+                         nothing takes the working hydraulics' torque",
+                    ));
+                }
+                Ok(())
+            }
         }
     }
 }

@@ -46,7 +46,7 @@ impl Scenario {
         validate_plant(&self.plant, &at)?;
         self.truth.validate(&self.plant, &at)?;
         for (i, d) in self.disturbance.iter().enumerate() {
-            d.validate(i, &at)?;
+            d.validate(i, self.engine.model, &at)?;
         }
         for (i, f) in self.fault.iter().enumerate() {
             f.validate(i, &at)?;
