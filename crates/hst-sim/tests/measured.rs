@@ -6,7 +6,8 @@ mod rig;
 
 use hst_sim::measured::channels::Channel;
 use hst_sim::measured::fit::{fit, FitSpec, FittedParam};
-use hst_sim::measured::plant::Drive;
+use hst_sim::measured::log::LogReader;
+use hst_sim::measured::plant::{Drive, LogPlant, LogSimulator};
 use hst_sim::measured::replay::{replay, scan, LogSpec, ReplayReport, Window};
 use hst_sim::scenario::{Scenario, ScenarioSource};
 use rig::{Logging, Machine};
@@ -70,6 +71,54 @@ fn a_log_of_the_same_machine_replays_to_within_its_noise() {
             assert!(dp < 0.05 && w < 0.05, "{label}, {}: {dp} {w}", drive.name());
         }
     }
+}
+
+#[test]
+fn the_rig_and_the_plant_agree_exactly_at_the_truth() {
+    // a noise-free log with the speed logged, the plant at the machine's
+    // values from the rig's own first row (at rest, exact): what is left
+    // is the two integrators' error and the log's 4 and 6 decimals (a fit
+    // whose standard errors are 10⁻⁴ of the values sees a mismatch of
+    // 10⁻³ bar: the rig's commands once were rounded only in the log)
+    let dir = tempfile::tempdir().unwrap();
+    let machine = different_machine();
+    let (csv, truth) = rig::log(
+        &machine,
+        &Logging {
+            pressure_noise_bar: 0.0,
+            angle_noise: 0.0,
+            encoder: false,
+            ..Logging::default()
+        },
+    );
+    let path = dir.path().join("rig.csv");
+    std::fs::write(&path, csv).unwrap();
+    let sets: Vec<String> = five_keys(&machine)
+        .iter()
+        .map(|(k, v)| format!("{k}={v:e}"))
+        .collect();
+    let scenario = Scenario::builtin("nominal", &sets).unwrap().unwrap();
+    let mut reader = LogReader::open(&path).unwrap();
+    let mut rows = Vec::new();
+    while let Some(r) = reader.next_row().unwrap() {
+        rows.push(r);
+    }
+    assert_eq!(rows.len(), truth.len());
+    let mut sim = LogSimulator::new(&LogPlant::of(&scenario), Drive::Commands, &rows[0]);
+    let (mut dp, mut omega, mut angle) = (0.0f64, 0.0f64, 0.0f64);
+    for (k, pair) in rows.windows(2).enumerate() {
+        let y = sim.advance(&pair[0], &pair[1]).unwrap();
+        let (dp_bar, omega_rad_s) = truth[k + 1];
+        dp = dp.max((y.dp_pa() * 1e-5 - dp_bar).abs());
+        omega = omega.max((y.omega_m_rad_s - omega_rad_s).abs());
+        angle = angle
+            .max((y.alpha_p - pair[1].alpha_p).abs())
+            .max((y.alpha_m - pair[1].alpha_m).abs());
+    }
+    eprintln!("largest differences: Δp {dp:.2e} bar, ω_M {omega:.2e} rad/s, angles {angle:.2e}");
+    assert!(dp < 1e-6 && omega < 1e-6, "Δp {dp} bar, ω_M {omega} rad/s");
+    // the angles as logged, to 6 decimals
+    assert!(angle < 1e-6, "{angle}");
 }
 
 /// A machine whose parameters differ from the reference vehicle by up to

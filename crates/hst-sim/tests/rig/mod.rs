@@ -2,8 +2,10 @@
 //! (in data-sheet units, converted here), integrated by its own RK4 at 20
 //! steps per log sample, logged at its own sampling (any interval, with
 //! jitter) with its own sensors: 0.1 bar of Gaussian noise per line, a
-//! quantising 4096-count encoder, noisy angle sensors. Its logs are what
-//! `hst replay` and `hst fit` are tested on.
+//! quantising 4096-count encoder, noisy angle sensors; the valves get the
+//! commands as logged (6 decimals). Its logs are what `hst replay` and
+//! `hst fit` are tested on (`the_rig_and_the_plant_agree_exactly_at_the_truth`
+//! in `measured.rs`: without noise, hst's plant follows it to 10⁻⁹ bar).
 #![allow(dead_code)] // each test uses a part
 
 use std::f64::consts::TAU;
@@ -272,7 +274,12 @@ pub fn log(machine: &Machine, logging: &Logging) -> (String, Vec<(f64, f64)>) {
     let mut t = 0.0;
     while t <= logging.duration_s {
         let dt = logging.interval_s * (1.0 + logging.jitter * (2.0 * rng.uniform() - 1.0));
+        // the commands as the ECU sends them, in the log's 6 decimals: the
+        // valves get what the log says (a log rounded after the fact would
+        // be an input error of up to 5e-7, which shifts Δp by ~1e-3 bar,
+        // and the fitted values by up to a third of their standard errors)
         let (up, um) = exc.at(t, dt);
+        let (up, um) = ((up * 1e6).round() / 1e6, (um * 1e6).round() / 1e6);
         // the row at t: the sensors, then the commands the ECU gives at t
         let pa = si.pc + x[0].max(0.0);
         let pb = si.pc + (-x[0]).max(0.0);
