@@ -5,7 +5,9 @@
 //! # The problem
 //!
 //! The log's inputs drive the plant ([`super::plant`], single shooting
-//! from the log's first row); the residuals are r_{c,k} = (ŷ_{c,k} −
+//! from the log's first row: its Δp and ω_M, and where the commands drive
+//! and the log has the angles, α̃_P and α̃_M, estimated from the first rows
+//! and offset by nuisance parameters fitted with θ); the residuals are r_{c,k} = (ŷ_{c,k} −
 //! y_{c,k})/s_c for every channel c ([`super::channels`]) and row k with a
 //! measured value, s_c the standard deviation of the measured channel (so
 //! that bar and rad/s weigh alike, as NRMSE does). Minimised: ½ Σ r² by
@@ -44,8 +46,24 @@
 //! quotient, what the model leaves out), and the plain σ² A⁻¹ would then
 //! claim far too much. L is twice the lag beyond which every channel's
 //! residual autocorrelation stays within ±0.1 (at least 1, at most
-//! [`MAX_LAG_ROWS`] and a tenth of the rows). The 95 % interval of θ is
+//! [`MAX_LAG_ROWS`] and a tenth of the rows), measured on each channel's
+//! residuals less their least-squares fit by the channel's own rows of J:
+//! the estimate's error θ̂ − θ leaves J_c (θ̂ − θ) in channel c, a smooth
+//! signal that is no noise; where a channel's noise is small for the weight
+//! 1/s_c (the angles, a speed logged to 10⁻⁶ rad/s), it outweighs the
+//! noise, would pass for correlation that lasts the whole log and take L
+//! to its limit, and Bartlett weights that long bias B low (Σ_k g_k = 0
+//! at the estimate): intervals that claim up to twice too much. The
+//! covariance is over the nuisance parameters too (the initial state),
+//! the parameters' marginalised from it. The 95 % interval of θ is
 //! θ̂ exp(±1.96 se(û)) (positive, as θ is), its standard error θ̂ se(û).
+//!
+//! Measured (`cargo run --release --example fit_coverage -- N`: N machines
+//! drawn from ±40 % around the reference vehicle, logs of the independent
+//! rig in `tests/rig` with its noise, five keys fitted): how often the
+//! intervals hold the truth, and (ln θ̂ − ln θ)/se(û), whose spread is 1
+//! where the standard errors are right (the figures: README, "Measured
+//! data").
 //!
 //! # Identifiability
 //!
@@ -347,21 +365,31 @@ struct Problem<'a> {
     starts: Vec<LogRow>,
     /// The defects' weight: √(rows per segment).
     defect_weight: f64,
+    /// Whether the initial angles are fitted too (the commands drive the
+    /// plant and the log has the angles): two more nuisance parameters.
+    fit_angles: bool,
     simulations: &'a AtomicUsize,
     progress: &'a (dyn Fn(usize, f64) + Sync),
 }
 
 /// The working coordinates w of a fit: ln θ of each parameter, then for
 /// each shooting segment the offsets of its initial Δp (bar) and ω_M
-/// (rad/s) from their estimates (nuisance parameters: the initial state is
-/// estimated with θ, as an output-error fit of a lightly damped system
-/// needs).
+/// (rad/s) from their estimates, then, where the commands drive the plant
+/// and the log has the angles, the offsets of the initial α̃_P and α̃_M
+/// (nuisance parameters: the initial state is estimated with θ, as an
+/// output-error fit of a lightly damped system needs; the angles carry on
+/// from segment to segment).
 const OFFSETS_PER_SEGMENT: usize = 2;
 
-/// The central-difference steps in w: relative in θ, then bar and rad/s.
+/// The offsets of the initial angles, where they are fitted.
+const ANGLE_OFFSETS: usize = 2;
+
+/// The central-difference steps in w: relative in θ, then bar, rad/s and
+/// the angles'.
 const STEP_LOG: f64 = 1e-4;
 const STEP_DP_BAR: f64 = 1e-2;
 const STEP_OMEGA_RAD_S: f64 = 1e-3;
+const STEP_ANGLE: f64 = 1e-4;
 
 /// Where the search's coordinates z have the start (module docs: z − 1 in
 /// the formulas): MINPACK sizes its first trust region relative to ‖D z‖,
@@ -371,14 +399,20 @@ const Z_ORIGIN: f64 = 1.0;
 impl Problem<'_> {
     /// w at z: θ within its bounds (module docs), the offsets as they are.
     fn w_of_z(&self, z: &[f64]) -> Vec<f64> {
-        let n = self.params.len();
         let mut w: Vec<f64> = z.iter().map(|zi| zi - Z_ORIGIN).collect();
         for (wi, p) in w.iter_mut().zip(self.params.iter()) {
             let (a, b) = (p.lower.ln(), p.upper.ln());
             *wi = a + (b - a) * logistic(*wi);
         }
-        debug_assert_eq!(w.len(), n + OFFSETS_PER_SEGMENT * self.starts.len());
+        debug_assert_eq!(w.len(), self.dimension());
         w
+    }
+
+    /// The length of w: the parameters and the nuisance offsets.
+    fn dimension(&self) -> usize {
+        self.params.len()
+            + OFFSETS_PER_SEGMENT * self.starts.len()
+            + if self.fit_angles { ANGLE_OFFSETS } else { 0 }
     }
 
     /// z at w.
@@ -401,6 +435,11 @@ impl Problem<'_> {
         x.p_a_pa += 0.5 * dp_offset_pa;
         x.p_b_pa -= 0.5 * dp_offset_pa;
         x.omega_m_rad_s += w.get(at + 1).copied().unwrap_or(0.0);
+        if k == 0 && self.fit_angles {
+            let at = self.params.len() + OFFSETS_PER_SEGMENT * self.starts.len();
+            x.alpha_p += w.get(at).copied().unwrap_or(0.0);
+            x.alpha_m += w.get(at + 1).copied().unwrap_or(0.0);
+        }
         x
     }
 
@@ -538,11 +577,13 @@ impl Problem<'_> {
     /// (the first column's that did), if one did.
     fn jacobian_and_stop(&self, w: &[f64]) -> (DMatrix<f64>, Option<String>) {
         let k = self.params.len();
+        let state_offsets = OFFSETS_PER_SEGMENT * self.starts.len();
         let cols: Vec<(DVector<f64>, Option<String>)> = (0..w.len())
             .into_par_iter()
             .map(|j| {
                 let h = match j.checked_sub(k) {
                     None => STEP_LOG,
+                    Some(o) if o >= state_offsets => STEP_ANGLE,
                     Some(o) if o % OFFSETS_PER_SEGMENT == 0 => STEP_DP_BAR,
                     Some(_) => STEP_OMEGA_RAD_S,
                 };
@@ -680,11 +721,13 @@ pub fn fit(spec: &FitSpec, progress: &(dyn Fn(usize, f64) + Sync)) -> Result<Fit
         bounds,
         starts,
         defect_weight,
+        // the angles are compared (and so fitted) only where the commands drive
+        fit_angles: chans.contains(&Channel::AlphaP),
         simulations: &simulations,
         progress,
     };
     let mut start: Vec<f64> = params.iter().map(|p| p.start.ln()).collect();
-    start.extend(vec![0.0; OFFSETS_PER_SEGMENT * problem.starts.len()]);
+    start.resize(problem.dimension(), 0.0);
     let first = problem.simulate(&start);
     if let (Some(why), 1) = (&first.stopped, problem.starts.len()) {
         return Err(FitError::Start(format!(
@@ -854,7 +897,7 @@ fn uncertainty(problem: &Problem, w: &[f64]) -> Uncertainty {
     }
     // the continuity defects: each its own (no lag between them)
     ranges.extend((at..m).map(|i| i..i + 1));
-    let lag = newey_west_lag(&r, &ranges);
+    let lag = newey_west_lag(&r, &j, &ranges);
     let a = j.transpose() * &j;
     // the scores per log row, summed over the channels (the channels of a
     // row share its noise: Δp is p_A − p_B), then Newey–West over the rows;
@@ -989,15 +1032,21 @@ struct Uncertainty {
 
 /// Twice the lag beyond which every channel's residual autocorrelation
 /// stays within ±0.1 (module docs; an encoder's difference quotient over M
-/// rows correlates its residuals negatively at lag M).
-fn newey_west_lag(r: &DVector<f64>, ranges: &[std::ops::Range<usize>]) -> usize {
+/// rows correlates its residuals negatively at lag M), each channel's
+/// residuals taken off their least-squares fit by its own columns of `j`
+/// first (module docs: the part J_c (θ̂ − θ) that the estimate's error
+/// leaves in them is smooth, and would pass for correlated noise).
+fn newey_west_lag(r: &DVector<f64>, j: &DMatrix<f64>, ranges: &[std::ops::Range<usize>]) -> usize {
     let mut lag = 1;
     for range in ranges {
-        let x: Vec<f64> = range.clone().map(|i| r[i]).collect();
-        let n = x.len();
+        let n = range.len();
         if n < 4 {
             continue;
         }
+        let x = off_own_columns(
+            &r.rows(range.start, n).clone_owned(),
+            &j.rows(range.start, n).clone_owned(),
+        );
         let mean = x.iter().sum::<f64>() / n as f64;
         let var: f64 = x.iter().map(|v| (v - mean).powi(2)).sum();
         if var <= 0.0 {
@@ -1018,4 +1067,20 @@ fn newey_west_lag(r: &DVector<f64>, ranges: &[std::ops::Range<usize>]) -> usize 
         lag = lag.max(2 * last_high).min(max_l.max(1));
     }
     lag
+}
+
+/// `r` less its least-squares fit by the columns of `j` (by the SVD: a
+/// column that is zero in this channel, or two that it does not tell
+/// apart, fit nothing).
+fn off_own_columns(r: &DVector<f64>, j: &DMatrix<f64>) -> Vec<f64> {
+    let svd = j.clone().svd(true, true);
+    let smax = svd.singular_values.max();
+    if smax.is_nan() || smax <= 0.0 {
+        return r.iter().copied().collect();
+    }
+    let fitted = svd
+        .solve(r, 1e-10 * smax)
+        .map(|c| j * c)
+        .unwrap_or_else(|_| DVector::zeros(r.len()));
+    (r - fitted).iter().copied().collect()
 }
