@@ -4,7 +4,7 @@
 
 mod rig;
 
-use hst_sim::measured::channels::Channel;
+use hst_sim::measured::channels::{Channel, ENCODER_WINDOW_ROWS};
 use hst_sim::measured::fit::{fit, FitSpec, FittedParam};
 use hst_sim::measured::log::LogReader;
 use hst_sim::measured::plant::{Drive, LogPlant, LogSimulator};
@@ -414,13 +414,19 @@ fn bad_parameters_and_logs_are_clear_errors() {
 
 #[test]
 fn machines_drawn_from_the_40_percent_box_are_recovered() {
-    // four machines, each parameter drawn within ±40 % of the reference
-    // (a fixed-seed generator), logs with their own seeds. Every estimate
-    // within 10 %. A 95 % interval misses the truth one time in twenty by
-    // its nature; these miss more often (16 of 20 held when this was
-    // written, the misses within a quarter of a half-width beyond them: the
-    // intervals are somewhat optimistic on some logs), so at least 15 must
-    // hold and a miss be by at most one more half-width
+    // twenty machines, each parameter drawn within ±40 % of the reference
+    // (a fixed-seed generator), logs with their own seeds: 100 intervals
+    // (`cargo run --release --example fit_coverage -- N` draws the same
+    // machines, these the first twenty, and measures more). Every estimate
+    // within 10 %. Every Newey–West lag the encoder's own (its difference
+    // quotient is the rig's only correlated noise): an unfitted initial
+    // angle, or the smooth part the estimate's error leaves in a channel,
+    // once took it to 1200 rows, where the intervals claim too much. A
+    // 95 % interval misses the truth one time in twenty by its nature, and
+    // a machine's five estimates are correlated, so that the misses come
+    // together (these twenty: 90 of 100 held when this was written; 94.6 %
+    // of 480 over the first hundred machines): at least 88 must hold, and a
+    // miss be by at most one more half-width
     let dir = tempfile::tempdir().unwrap();
     let (mut inside, mut intervals) = (0, 0);
     let mut state = 0x2545_F491_4F6C_DD1Du64;
@@ -430,7 +436,7 @@ fn machines_drawn_from_the_40_percent_box_are_recovered() {
         state ^= state << 17;
         0.6 + 0.8 * ((state >> 11) as f64 / (1u64 << 53) as f64)
     };
-    for case in 0..4 {
+    for case in 0..20 {
         let r = Machine::reference();
         let machine = Machine {
             mass_kg: r.mass_kg * draw(),
@@ -453,6 +459,16 @@ fn machines_drawn_from_the_40_percent_box_are_recovered() {
         let keys = params_of(&truth);
         let report = fit(&fit_spec(&log, &keys, Some(Drive::Commands)), &|_, _| {})
             .unwrap_or_else(|e| panic!("case {case}: {e}"));
+        assert!(
+            report.warnings.is_empty(),
+            "case {case}: {:?}",
+            report.warnings
+        );
+        assert!(
+            report.lag_rows <= 2 * ENCODER_WINDOW_ROWS,
+            "case {case}: lag {} rows",
+            report.lag_rows
+        );
         for miss in recovered(&format!("case {case}"), &report.params, &truth) {
             intervals += 1;
             match miss {
@@ -462,7 +478,7 @@ fn machines_drawn_from_the_40_percent_box_are_recovered() {
         }
     }
     eprintln!("{inside} of {intervals} intervals hold the truth");
-    assert!(inside + 5 >= intervals, "{inside} of {intervals}");
+    assert!(inside >= 88, "{inside} of {intervals}");
 }
 
 #[test]
