@@ -4,9 +4,10 @@
 
 mod rig;
 
-use hst_sim::measured::channels::Channel;
+use hst_sim::measured::channels::{Channel, ENCODER_WINDOW_ROWS};
 use hst_sim::measured::fit::{fit, fit_cancellable, FitError, FitSpec, FittedParam};
-use hst_sim::measured::plant::Drive;
+use hst_sim::measured::log::LogReader;
+use hst_sim::measured::plant::{Drive, LogPlant, LogSimulator};
 use hst_sim::measured::replay::{replay, scan, LogSpec, ReplayReport, Window};
 use hst_sim::scenario::{Scenario, ScenarioSource};
 use rig::{Logging, Machine};
@@ -71,6 +72,54 @@ fn a_log_of_the_same_machine_replays_to_within_its_noise() {
             assert!(dp < 0.05 && w < 0.05, "{label}, {}: {dp} {w}", drive.name());
         }
     }
+}
+
+#[test]
+fn the_rig_and_the_plant_agree_exactly_at_the_truth() {
+    // a noise-free log with the speed logged, the plant at the machine's
+    // values from the rig's own first row (at rest, exact): what is left
+    // is the two integrators' error and the log's 4 and 6 decimals (a fit
+    // whose standard errors are 10⁻⁴ of the values sees a mismatch of
+    // 10⁻³ bar: the rig's commands once were rounded only in the log)
+    let dir = tempfile::tempdir().unwrap();
+    let machine = different_machine();
+    let (csv, truth) = rig::log(
+        &machine,
+        &Logging {
+            pressure_noise_bar: 0.0,
+            angle_noise: 0.0,
+            encoder: false,
+            ..Logging::default()
+        },
+    );
+    let path = dir.path().join("rig.csv");
+    std::fs::write(&path, csv).unwrap();
+    let sets: Vec<String> = five_keys(&machine)
+        .iter()
+        .map(|(k, v)| format!("{k}={v:e}"))
+        .collect();
+    let scenario = Scenario::builtin("nominal", &sets).unwrap().unwrap();
+    let mut reader = LogReader::open(&path).unwrap();
+    let mut rows = Vec::new();
+    while let Some(r) = reader.next_row().unwrap() {
+        rows.push(r);
+    }
+    assert_eq!(rows.len(), truth.len());
+    let mut sim = LogSimulator::new(&LogPlant::of(&scenario), Drive::Commands, &rows[0]);
+    let (mut dp, mut omega, mut angle) = (0.0f64, 0.0f64, 0.0f64);
+    for (k, pair) in rows.windows(2).enumerate() {
+        let y = sim.advance(&pair[0], &pair[1]).unwrap();
+        let (dp_bar, omega_rad_s) = truth[k + 1];
+        dp = dp.max((y.dp_pa() * 1e-5 - dp_bar).abs());
+        omega = omega.max((y.omega_m_rad_s - omega_rad_s).abs());
+        angle = angle
+            .max((y.alpha_p - pair[1].alpha_p).abs())
+            .max((y.alpha_m - pair[1].alpha_m).abs());
+    }
+    eprintln!("largest differences: Δp {dp:.2e} bar, ω_M {omega:.2e} rad/s, angles {angle:.2e}");
+    assert!(dp < 1e-6 && omega < 1e-6, "Δp {dp} bar, ω_M {omega} rad/s");
+    // the angles as logged, to 6 decimals
+    assert!(angle < 1e-6, "{angle}");
 }
 
 /// A machine whose parameters differ from the reference vehicle by up to
@@ -402,13 +451,19 @@ fn bad_parameters_and_logs_are_clear_errors() {
 
 #[test]
 fn machines_drawn_from_the_40_percent_box_are_recovered() {
-    // four machines, each parameter drawn within ±40 % of the reference
-    // (a fixed-seed generator), logs with their own seeds. Every estimate
-    // within 10 %. A 95 % interval misses the truth one time in twenty by
-    // its nature; these miss more often (16 of 20 held when this was
-    // written, the misses within a quarter of a half-width beyond them: the
-    // intervals are somewhat optimistic on some logs), so at least 15 must
-    // hold and a miss be by at most one more half-width
+    // twenty machines, each parameter drawn within ±40 % of the reference
+    // (a fixed-seed generator), logs with their own seeds: 100 intervals
+    // (`cargo run --release --example fit_coverage -- N` draws the same
+    // machines, these the first twenty, and measures more). Every estimate
+    // within 10 %. Every Newey–West lag the encoder's own (its difference
+    // quotient is the rig's only correlated noise): an unfitted initial
+    // angle, or the smooth part the estimate's error leaves in a channel,
+    // once took it to 1200 rows, where the intervals claim too much. A
+    // 95 % interval misses the truth one time in twenty by its nature, and
+    // a machine's five estimates are correlated, so that the misses come
+    // together (these twenty: 90 of 100 held when this was written; 94.6 %
+    // of 480 over the first hundred machines): at least 88 must hold, and a
+    // miss be by at most one more half-width
     let dir = tempfile::tempdir().unwrap();
     let (mut inside, mut intervals) = (0, 0);
     let mut state = 0x2545_F491_4F6C_DD1Du64;
@@ -418,7 +473,7 @@ fn machines_drawn_from_the_40_percent_box_are_recovered() {
         state ^= state << 17;
         0.6 + 0.8 * ((state >> 11) as f64 / (1u64 << 53) as f64)
     };
-    for case in 0..4 {
+    for case in 0..20 {
         let r = Machine::reference();
         let machine = Machine {
             mass_kg: r.mass_kg * draw(),
@@ -441,6 +496,16 @@ fn machines_drawn_from_the_40_percent_box_are_recovered() {
         let keys = params_of(&truth);
         let report = fit(&fit_spec(&log, &keys, Some(Drive::Commands)), &|_, _| {})
             .unwrap_or_else(|e| panic!("case {case}: {e}"));
+        assert!(
+            report.warnings.is_empty(),
+            "case {case}: {:?}",
+            report.warnings
+        );
+        assert!(
+            report.lag_rows <= 2 * ENCODER_WINDOW_ROWS,
+            "case {case}: lag {} rows",
+            report.lag_rows
+        );
         for miss in recovered(&format!("case {case}"), &report.params, &truth) {
             intervals += 1;
             match miss {
@@ -450,7 +515,7 @@ fn machines_drawn_from_the_40_percent_box_are_recovered() {
         }
     }
     eprintln!("{inside} of {intervals} intervals hold the truth");
-    assert!(inside + 5 >= intervals, "{inside} of {intervals}");
+    assert!(inside >= 88, "{inside} of {intervals}");
 }
 
 #[test]
