@@ -259,6 +259,7 @@ impl DrivingFunctions {
             high_idle_rad_s: 1.0,
             droop: 1.0,
             drag_torque_nm: 0.0,
+            stall_speed_rad_s: 0.0,
             full_load: c.full_load,
             curve_len: c.curve_len,
         };

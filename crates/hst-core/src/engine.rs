@@ -16,7 +16,8 @@
 //! full-load curve gives. Above high idle the fuel is cut and the engine's
 //! drag τ_d (friction and pumping losses) brakes it: a hydrostatic drive
 //! that brakes the vehicle drives the pump as a motor, and what the drag
-//! cannot take speeds the engine up.
+//! cannot take speeds the engine up. Below its stall speed the engine has
+//! stalled: only the drag acts.
 
 /// Largest number of points of the full-load curve.
 pub const MAX_CURVE_POINTS: usize = 16;
@@ -32,6 +33,11 @@ pub struct EngineParams {
     pub droop: f64,
     /// τ_d: drag torque of the engine without fuel, N·m.
     pub drag_torque_nm: f64,
+    /// ω_stall: below it the engine has stalled: no fuel is burnt, it
+    /// gives only −τ_d (and does not turn backwards: the simulation holds
+    /// ω_P ≥ 0), rad/s. Turned above it by the pump (as a motor) it fires
+    /// again.
+    pub stall_speed_rad_s: f64,
     /// Full-load curve points (ω rad/s, τ N·m), ascending in speed; the first
     /// `curve_len` are used.
     pub full_load: [(f64, f64); MAX_CURVE_POINTS],
@@ -60,8 +66,11 @@ impl EngineParams {
         }
     }
 
-    /// τ_E(ω): the governed engine torque, N·m.
+    /// τ_E(ω): the governed engine torque, N·m; −τ_d below the stall speed.
     pub fn torque(&self, omega: f64) -> f64 {
+        if omega < self.stall_speed_rad_s {
+            return -self.drag_torque_nm;
+        }
         let full = self.full_load_torque(omega);
         let demand = full * (self.high_idle_rad_s - omega) / (self.droop * self.high_idle_rad_s);
         crate::math::clamp(demand, -self.drag_torque_nm, full)
@@ -105,6 +114,7 @@ mod tests {
             high_idle_rad_s: rpm(2100.0),
             droop: 0.1,
             drag_torque_nm: 40.0,
+            stall_speed_rad_s: 500.0 * core::f64::consts::TAU / 60.0,
             full_load,
             curve_len: 4,
         }
@@ -134,5 +144,14 @@ mod tests {
             "{light} {heavy}"
         );
         assert!((e.torque(heavy) - 300.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_stalled_engine_gives_only_its_drag() {
+        let e = engine();
+        let w = e.stall_speed_rad_s;
+        assert_eq!(e.torque(0.999 * w), -e.drag_torque_nm);
+        assert_eq!(e.torque(0.0), -e.drag_torque_nm);
+        assert!(e.torque(1.001 * w) > 0.0);
     }
 }

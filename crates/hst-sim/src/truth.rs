@@ -149,6 +149,13 @@ pub trait Truth<const N: usize> {
     fn travel(&self, x: &[f64; N]) -> Travel;
 }
 
+/// A stalled engine does not turn backwards: ω_P held at 0 or above.
+fn stopped_engine(engine: Option<&EngineParams>, omega_p: &mut f64) {
+    if engine.is_some() && *omega_p < 0.0 {
+        *omega_p = 0.0;
+    }
+}
+
 /// ω̇_P of the engine under the pump's torque and the other loads on it
 /// (`extra.engine_load_torque_nm`: the working hydraulics), or 0 for a
 /// constant pump speed.
@@ -213,6 +220,7 @@ impl Truth<4> for ControlOriented {
         if extra.shaft_locked {
             x[1] = 0.0;
         }
+        stopped_engine(self.engine.as_ref(), &mut x[3]);
     }
 
     fn check(&self, x: &[f64; 4]) -> Option<String> {
@@ -288,6 +296,7 @@ impl Truth<5> for TwoLine {
         if extra.shaft_locked {
             x[2] = 0.0;
         }
+        stopped_engine(self.engine.as_ref(), &mut x[4]);
     }
 
     fn check(&self, x: &[f64; 5]) -> Option<String> {

@@ -135,6 +135,13 @@ fn anti_stall_keeps_the_engine_above_its_threshold_where_it_would_stall() {
         "without it the engine stalls: {} rpm",
         lowest(&without)
     );
+    // a stalled engine stays stopped and does not turn backwards
+    assert!(lowest(&without) >= 0.0);
+    assert!(
+        without[11000..].iter().all(|x| x.omega_p_rad_s == 0.0),
+        "{}",
+        without[11000].omega_p_rad_s
+    );
 }
 
 #[test]

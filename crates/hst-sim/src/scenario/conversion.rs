@@ -31,6 +31,7 @@ impl Engine {
             high_idle_rad_s: self.high_idle_rpm * rpm,
             droop: self.droop,
             drag_torque_nm: self.drag_torque_nm,
+            stall_speed_rad_s: self.stall_rpm * rpm,
             full_load,
             curve_len: self
                 .full_load_torque

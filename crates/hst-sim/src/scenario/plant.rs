@@ -205,6 +205,8 @@ pub struct Engine {
     pub drag_torque_nm: f64,
     /// Full-load torque curve `[[rpm, N·m], ...]`, ascending in speed.
     pub full_load_torque: Vec<[f64; 2]>,
+    /// Below this speed the engine has stalled: no torque but its drag, rpm.
+    pub stall_rpm: f64,
 }
 
 impl Default for Engine {
@@ -222,6 +224,7 @@ impl Default for Engine {
                 [1800.0, 400.0],
                 [2200.0, 330.0],
             ],
+            stall_rpm: 500.0,
         }
     }
 }
@@ -234,6 +237,13 @@ impl Engine {
         at.positive("engine.inertia_kg_m2", self.inertia_kg_m2)?;
         at.positive("engine.high_idle_rpm", self.high_idle_rpm)?;
         at.non_negative("engine.drag_torque_nm", self.drag_torque_nm)?;
+        if !(self.stall_rpm >= 0.0 && self.stall_rpm < self.high_idle_rpm) {
+            return Err(at.invalid(
+                "engine.stall_rpm",
+                &self.stall_rpm,
+                "must lie within [0, high_idle_rpm)",
+            ));
+        }
         if !(self.droop > 0.0 && self.droop < 1.0) {
             return Err(at.invalid(
                 "engine.droop",
