@@ -81,6 +81,21 @@ impl Part {
     }
 }
 
+/// The six measurements of the C interface's `hst_measurements`, in its
+/// order: the plant's readings and the controller's inputs, by the same
+/// names (what makes the two connect by themselves).
+const MEASUREMENTS: [(&str, &str); 6] = [
+    ("p_a_pa", "line A pressure as measured (gauge), Pa"),
+    ("p_b_pa", "line B pressure as measured (gauge), Pa"),
+    (
+        "encoder_count",
+        "motor encoder count (wraps through the i32 register)",
+    ),
+    ("alpha_p", "pump tilt angle α̃_P as measured (normalised)"),
+    ("alpha_m", "motor tilt angle α̃_M as measured (normalised)"),
+    ("pump_speed_rad_s", "pump speed as measured, rad/s"),
+];
+
 /// An FMI base type with its value.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Value {
@@ -440,48 +455,14 @@ pub fn variables(part: Part, scenario: &Scenario) -> Vec<Variable> {
             }
             let o = |o| Role::PlantOutput(o);
             let real = Value::Real(0.0);
-            add(
-                "p_a_pa",
-                Output,
-                real,
-                "line A pressure as measured (gauge), Pa",
-                o(O::PA),
-            );
-            add(
-                "p_b_pa",
-                Output,
-                real,
-                "line B pressure as measured (gauge), Pa",
-                o(O::PB),
-            );
-            add(
-                "encoder_count",
-                Output,
-                Value::Integer(0),
-                "motor encoder count (wraps through the i32 register)",
-                o(O::Encoder),
-            );
-            add(
-                "alpha_p",
-                Output,
-                real,
-                "pump tilt angle α̃_P as measured (normalised)",
-                o(O::AlphaP),
-            );
-            add(
-                "alpha_m",
-                Output,
-                real,
-                "motor tilt angle α̃_M as measured (normalised)",
-                o(O::AlphaM),
-            );
-            add(
-                "pump_speed_rad_s",
-                Output,
-                real,
-                "pump speed as measured, rad/s",
-                o(O::PumpSpeed),
-            );
+            let roles = [O::PA, O::PB, O::Encoder, O::AlphaP, O::AlphaM, O::PumpSpeed];
+            for ((name, what), role) in MEASUREMENTS.into_iter().zip(roles) {
+                let start = match role {
+                    O::Encoder => Value::Integer(0),
+                    _ => real,
+                };
+                add(name, Output, start, what, o(role));
+            }
             add(
                 "omega_rad_s",
                 Output,
@@ -551,48 +532,17 @@ pub fn variables(part: Part, scenario: &Scenario) -> Vec<Variable> {
                 },
                 truth.charge_pressure_bar * 1e5,
             );
-            add(
-                "p_a_pa",
-                Input,
-                Value::Real(pa0),
-                "line A pressure as measured (gauge), Pa",
-                r(I::PA),
-            );
-            add(
-                "p_b_pa",
-                Input,
-                Value::Real(pb0),
-                "line B pressure as measured (gauge), Pa",
-                r(I::PB),
-            );
-            add(
-                "encoder_count",
-                Input,
-                Value::Integer(0),
-                "motor encoder count",
-                r(I::Encoder),
-            );
-            add(
-                "alpha_p",
-                Input,
-                Value::Real(init.alpha_p),
-                "pump tilt angle α̃_P as measured",
-                r(I::AlphaP),
-            );
-            add(
-                "alpha_m",
-                Input,
-                Value::Real(init.alpha_m),
-                "motor tilt angle α̃_M as measured",
-                r(I::AlphaM),
-            );
-            add(
-                "pump_speed_rad_s",
-                Input,
-                Value::Real(truth.pump_speed_rad_s()),
-                "pump speed as measured, rad/s",
-                r(I::PumpSpeed),
-            );
+            let inputs = [
+                (I::PA, Value::Real(pa0)),
+                (I::PB, Value::Real(pb0)),
+                (I::Encoder, Value::Integer(0)),
+                (I::AlphaP, Value::Real(init.alpha_p)),
+                (I::AlphaM, Value::Real(init.alpha_m)),
+                (I::PumpSpeed, Value::Real(truth.pump_speed_rad_s())),
+            ];
+            for ((name, what), (role, start)) in MEASUREMENTS.into_iter().zip(inputs) {
+                add(name, Input, start, what, r(role));
+            }
             for (i, (name, what)) in [
                 ("omega_md_rad_s", "desired motor speed ω_Md, rad/s"),
                 ("omega_md_dot_rad_s2", "its first derivative, rad/s²"),

@@ -520,7 +520,6 @@ fn the_stepped_plant_under_hsts_controller_is_the_run_bit_for_bit() {
 
 #[test]
 fn the_stepped_closed_loop_gives_every_column_of_the_run_bit_for_bit() {
-    use hst_sim::stepper::ClosedLoop;
     for (name, sets) in [
         ("paper", &["duration_s=3.0"][..]),
         ("paper-two-line", &["duration_s=1.0"][..]),
@@ -535,19 +534,9 @@ fn the_stepped_closed_loop_gives_every_column_of_the_run_bit_for_bit() {
             ][..],
         ),
     ] {
-        let sc = scenario(name, sets);
-        let (rows, _) = run(&sc).unwrap();
-        let mut lp = ClosedLoop::new(&sc).unwrap();
-        for (k, r) in rows.iter().enumerate() {
-            if k > 0 {
-                lp.step().unwrap();
-            }
-            assert_eq!(
-                r.values().map(f64::to_bits),
-                lp.row().values().map(f64::to_bits),
-                "{name} {sets:?} at {}",
-                r.t_s
-            );
-        }
+        common::assert_the_stepped_loop_is_the_run(
+            &scenario(name, sets),
+            &format!("{name} {sets:?}"),
+        );
     }
 }

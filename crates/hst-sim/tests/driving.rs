@@ -146,7 +146,6 @@ fn anti_stall_keeps_the_engine_above_its_threshold_where_it_would_stall() {
 
 #[test]
 fn the_stepped_loop_under_the_operator_is_the_run() {
-    use hst_sim::stepper::ClosedLoop;
     let sc = scenario(
         "paper-two-line",
         &[
@@ -154,19 +153,7 @@ fn the_stepped_loop_under_the_operator_is_the_run() {
             "operator={pedal=[[0.0,0.0],[0.3,1.0]], direction=[[0.0,1.0],[1.2,-1.0]]}",
         ],
     );
-    let (rows, _) = hst_sim::runner::run(&sc).unwrap();
-    let mut lp = ClosedLoop::new(&sc).unwrap();
-    for (k, r) in rows.iter().enumerate() {
-        if k > 0 {
-            lp.step().unwrap();
-        }
-        assert_eq!(
-            r.values().map(f64::to_bits),
-            lp.row().values().map(f64::to_bits),
-            "at {}",
-            r.t_s
-        );
-    }
+    common::assert_the_stepped_loop_is_the_run(&sc, "the operator's shuttle");
 }
 
 /// `sets` on the built-in `name` are refused, the message naming `key`.
