@@ -24,7 +24,8 @@ lld="$(rustc --print sysroot)/lib/rustlib/$(rustc -vV | sed -n 's/^host: //p')/b
 
 roots=()
 for f in hst_controller_size hst_controller_align hst_error_name hst_config_default \
-    hst_config_check hst_controller_init hst_controller_step hst_controller_reset \
+    hst_config_check hst_controller_init hst_controller_step hst_controller_step_capped \
+    hst_controller_reset \
     hst_controller_status hst_controller_fault hst_governor_size hst_governor_align \
     hst_governor_config_default hst_governor_config_check hst_governor_init \
     hst_governor_step hst_governor_reset; do

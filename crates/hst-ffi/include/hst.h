@@ -706,6 +706,22 @@ hst_status hst_controller_step(hst_controller *c,
                                const hst_reference *r,
                                hst_output *out);
 
+// hst_controller_step with |Δp_d| held to at most `dp_cap_pa` at this
+// sample as well as to dp_ref_max_pa: the cap of the driving functions
+// (inching, anti-stall; `hst_core::driving`), out->status then carrying
+// HST_STATUS_DP_REF_LIMITED where it bites. A cap that is not a number, or
+// negative, is 0 (no pressure asked for); INFINITY is hst_controller_step.
+// Returns as hst_controller_step; bounded time, no allocation.
+//
+// # Safety
+//
+// As hst_controller_step.
+hst_status hst_controller_step_capped(hst_controller *c,
+                                      const hst_measurements *m,
+                                      const hst_reference *r,
+                                      double dp_cap_pa,
+                                      hst_output *out);
+
 // Back to the state right after hst_controller_init (same configuration):
 // clears the estimator, observer, integrals and a latched fault. Returns
 // HST_OK, HST_ERR_NULL, HST_ERR_MISALIGNED or HST_ERR_NOT_INITIALISED.

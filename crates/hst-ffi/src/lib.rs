@@ -1360,6 +1360,44 @@ pub unsafe extern "C" fn hst_controller_step(
     r: *const hst_reference,
     out: *mut hst_output,
 ) -> hst_status {
+    // SAFETY: the caller's contract, passed on.
+    unsafe { step_with_cap(c, m, r, f64::INFINITY, out) }
+}
+
+/// hst_controller_step with |Δp_d| held to at most `dp_cap_pa` at this
+/// sample as well as to dp_ref_max_pa: the cap of the driving functions
+/// (inching, anti-stall; `hst_core::driving`), out->status then carrying
+/// HST_STATUS_DP_REF_LIMITED where it bites. A cap that is not a number, or
+/// negative, is 0 (no pressure asked for); INFINITY is hst_controller_step.
+/// Returns as hst_controller_step; bounded time, no allocation.
+///
+/// # Safety
+///
+/// As hst_controller_step.
+#[no_mangle]
+pub unsafe extern "C" fn hst_controller_step_capped(
+    c: *mut hst_controller,
+    m: *const hst_measurements,
+    r: *const hst_reference,
+    dp_cap_pa: f64,
+    out: *mut hst_output,
+) -> hst_status {
+    // SAFETY: the caller's contract, passed on.
+    unsafe { step_with_cap(c, m, r, dp_cap_pa, out) }
+}
+
+/// The step of both: see hst_controller_step.
+///
+/// # Safety
+///
+/// As hst_controller_step.
+unsafe fn step_with_cap(
+    c: *mut hst_controller,
+    m: *const hst_measurements,
+    r: *const hst_reference,
+    dp_cap_pa: f64,
+    out: *mut hst_output,
+) -> hst_status {
     // SAFETY: the caller's contract for `c`.
     let slot = match unsafe { slot_mut(c) } {
         Ok(s) => s,
@@ -1373,9 +1411,11 @@ pub unsafe extern "C" fn hst_controller_step(
     if !r.is_finite() {
         return HST_ERR_REFERENCE_NOT_FINITE;
     }
-    let step = slot
-        .controller
-        .step(&Measurements::from(&m), &SpeedReference::from(&r));
+    let step = slot.controller.step_capped(
+        &Measurements::from(&m),
+        &SpeedReference::from(&r),
+        dp_cap_pa,
+    );
     let o = hst_output::from(&step);
     slot.status = o.status;
     slot.fault = o.fault;

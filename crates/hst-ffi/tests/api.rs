@@ -918,3 +918,66 @@ fn unaligned_inputs_and_outputs_are_fine() {
         assert!(op.read_unaligned().u_m.is_finite());
     }
 }
+
+#[test]
+fn a_capped_step_is_the_rust_controller_s_and_holds_dp_ref_to_the_cap() {
+    let cfg = default_config();
+    let mut rust = DriveController::new(cfg.to_valid_controller_config().unwrap()).unwrap();
+    let mut capped = Mem::new();
+    let mut free = Mem::new();
+    // SAFETY: valid memory and config.
+    unsafe {
+        assert_eq!(
+            hst_controller_init(capped.ptr(), HST_CONTROLLER_SIZE, &cfg),
+            HST_OK
+        );
+        assert_eq!(
+            hst_controller_init(free.ptr(), HST_CONTROLLER_SIZE, &cfg),
+            HST_OK
+        );
+    }
+    let cap = 3e6;
+    let mut limited = 0;
+    for k in 0..200 {
+        let (m, r) = healthy(k);
+        let want = rust.step_capped(&Measurements::from(&m), &SpeedReference::from(&r), cap);
+        let mut out = hst_output::default();
+        // SAFETY: valid pointers to an initialised controller.
+        let code = unsafe { hst_controller_step_capped(capped.ptr(), &m, &r, cap, &mut out) };
+        assert_eq!(code, HST_OK);
+        assert_eq!(format!("{out:?}"), format!("{:?}", hst_output::from(&want)));
+        assert!(out.dp_ref_pa.abs() <= cap, "{}", out.dp_ref_pa);
+        if out.status & HST_STATUS_DP_REF_LIMITED != 0 {
+            limited += 1;
+        }
+        // an infinite cap is the plain step, bit for bit
+        let mut a = hst_output::default();
+        let mut b = hst_output::default();
+        let mut twin = Mem::new();
+        twin.0 = free.0;
+        // SAFETY: valid pointers to initialised controllers.
+        unsafe {
+            assert_eq!(hst_controller_step(free.ptr(), &m, &r, &mut a), HST_OK);
+            assert_eq!(
+                hst_controller_step_capped(twin.ptr(), &m, &r, f64::INFINITY, &mut b),
+                HST_OK
+            );
+        }
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+    }
+    assert!(limited > 100, "the cap bit: {limited} of 200");
+    // null pointers are refused before anything runs
+    let (m, r) = healthy(0);
+    let mut out = hst_output::default();
+    // SAFETY: null pointers are what is tested.
+    unsafe {
+        assert_eq!(
+            hst_controller_step_capped(std::ptr::null_mut(), &m, &r, cap, &mut out),
+            HST_ERR_NULL
+        );
+        assert_eq!(
+            hst_controller_step_capped(capped.ptr(), std::ptr::null(), &r, cap, &mut out),
+            HST_ERR_NULL
+        );
+    }
+}
