@@ -387,18 +387,10 @@ impl Instance {
         let mut from_inputs = false;
         for (v, x) in self.fmu.variables.iter().zip(&self.values) {
             match (v.role, *x) {
-                (Role::ControllerInput(i), Value::Real(x)) => match i {
-                    ControllerInput::PA => m.p_a_pa = x,
-                    ControllerInput::PB => m.p_b_pa = x,
-                    ControllerInput::AlphaP => m.alpha_p = x,
-                    ControllerInput::AlphaM => m.alpha_m = x,
-                    ControllerInput::PumpSpeed => m.pump_speed_rad_s = x,
-                    ControllerInput::Reference(k) => r[k] = x,
-                    ControllerInput::Encoder => {}
-                },
-                (Role::ControllerInput(ControllerInput::Encoder), Value::Integer(n)) => {
-                    m.encoder_count = n
+                (Role::Measurement(which), x) if v.causality == Causality::Input => {
+                    which.set(&mut m, x)
                 }
+                (Role::ControllerInput(ControllerInput::Reference(k)), Value::Real(x)) => r[k] = x,
                 (Role::ReferenceFromInputs, Value::Boolean(b)) => from_inputs = b,
                 _ => {}
             }
@@ -423,8 +415,10 @@ impl Instance {
             Sim::Plant(p) => {
                 let reading = &p.1;
                 for (i, v) in self.fmu.variables.iter().enumerate() {
-                    if let Role::PlantOutput(o) = v.role {
-                        out.push((i, plant_output(reading, o)));
+                    match v.role {
+                        Role::Measurement(which) => out.push((i, which.get(&reading.measurements))),
+                        Role::PlantOutput(o) => out.push((i, plant_output(reading, o))),
+                        _ => {}
                     }
                 }
             }
@@ -586,14 +580,8 @@ fn samples_in(h: f64, ts: f64, max: u64, whole: bool) -> Result<u64, String> {
 }
 
 fn plant_output(r: &Reading, o: PlantOutput) -> Value {
-    let (m, y) = (&r.measurements, &r.outputs);
+    let y = &r.outputs;
     Value::Real(match o {
-        PlantOutput::PA => m.p_a_pa,
-        PlantOutput::PB => m.p_b_pa,
-        PlantOutput::Encoder => return Value::Integer(m.encoder_count),
-        PlantOutput::AlphaP => m.alpha_p,
-        PlantOutput::AlphaM => m.alpha_m,
-        PlantOutput::PumpSpeed => m.pump_speed_rad_s,
         PlantOutput::Omega => y.omega_m_rad_s,
         PlantOutput::Dp => y.dp_pa() * 1e-5,
         PlantOutput::PaBar => y.p_a_pa * 1e-5,

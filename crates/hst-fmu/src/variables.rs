@@ -10,6 +10,7 @@
 //! values are named as the `trace.csv` columns, and every parameter by its
 //! scenario key (`plant.vehicle_mass_kg`, `controller.smc.lambda_p_per_s`).
 
+use hst_core::controller::Measurements;
 use hst_sim::scenario::{EngineModel, Scenario};
 use hst_sim::trace::TRACE_COLUMNS;
 
@@ -84,17 +85,73 @@ impl Part {
 /// The six measurements of the C interface's `hst_measurements`, in its
 /// order: the plant's readings and the controller's inputs, by the same
 /// names (what makes the two connect by themselves).
-const MEASUREMENTS: [(&str, &str); 6] = [
-    ("p_a_pa", "line A pressure as measured (gauge), Pa"),
-    ("p_b_pa", "line B pressure as measured (gauge), Pa"),
-    (
-        "encoder_count",
-        "motor encoder count (wraps through the i32 register)",
-    ),
-    ("alpha_p", "pump tilt angle α̃_P as measured (normalised)"),
-    ("alpha_m", "motor tilt angle α̃_M as measured (normalised)"),
-    ("pump_speed_rad_s", "pump speed as measured, rad/s"),
-];
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Measurement {
+    /// `p_a_pa`.
+    PA,
+    /// `p_b_pa`.
+    PB,
+    /// `encoder_count` (the one integer).
+    Encoder,
+    /// `alpha_p`.
+    AlphaP,
+    /// `alpha_m`.
+    AlphaM,
+    /// `pump_speed_rad_s`.
+    PumpSpeed,
+}
+
+impl Measurement {
+    /// All six, in the order of `hst_measurements`.
+    pub const ALL: [Measurement; 6] = [
+        Measurement::PA,
+        Measurement::PB,
+        Measurement::Encoder,
+        Measurement::AlphaP,
+        Measurement::AlphaM,
+        Measurement::PumpSpeed,
+    ];
+
+    /// The variable's name and description.
+    pub fn name_and_description(self) -> (&'static str, &'static str) {
+        match self {
+            Measurement::PA => ("p_a_pa", "line A pressure as measured (gauge), Pa"),
+            Measurement::PB => ("p_b_pa", "line B pressure as measured (gauge), Pa"),
+            Measurement::Encoder => (
+                "encoder_count",
+                "motor encoder count (wraps through the i32 register)",
+            ),
+            Measurement::AlphaP => ("alpha_p", "pump tilt angle α̃_P as measured (normalised)"),
+            Measurement::AlphaM => ("alpha_m", "motor tilt angle α̃_M as measured (normalised)"),
+            Measurement::PumpSpeed => ("pump_speed_rad_s", "pump speed as measured, rad/s"),
+        }
+    }
+
+    /// Its value in `m`.
+    pub fn get(self, m: &Measurements) -> Value {
+        Value::Real(match self {
+            Measurement::PA => m.p_a_pa,
+            Measurement::PB => m.p_b_pa,
+            Measurement::Encoder => return Value::Integer(m.encoder_count),
+            Measurement::AlphaP => m.alpha_p,
+            Measurement::AlphaM => m.alpha_m,
+            Measurement::PumpSpeed => m.pump_speed_rad_s,
+        })
+    }
+
+    /// Puts `v` into `m` (a value of the other type is left out).
+    pub fn set(self, m: &mut Measurements, v: Value) {
+        match (self, v) {
+            (Measurement::Encoder, Value::Integer(n)) => m.encoder_count = n,
+            (Measurement::PA, Value::Real(x)) => m.p_a_pa = x,
+            (Measurement::PB, Value::Real(x)) => m.p_b_pa = x,
+            (Measurement::AlphaP, Value::Real(x)) => m.alpha_p = x,
+            (Measurement::AlphaM, Value::Real(x)) => m.alpha_m = x,
+            (Measurement::PumpSpeed, Value::Real(x)) => m.pump_speed_rad_s = x,
+            _ => {}
+        }
+    }
+}
 
 /// An FMI base type with its value.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -121,6 +178,8 @@ pub enum Causality {
 /// What a variable carries at run time.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Role {
+    /// A measurement: the plant's output, the controller's input.
+    Measurement(Measurement),
     /// A plant input ([`PlantInput`]).
     PlantInput(PlantInput),
     /// A controller input ([`ControllerInput`]).
@@ -151,41 +210,17 @@ pub enum PlantInput {
     PumpSpeed,
 }
 
-/// The controller's inputs.
+/// The controller's inputs besides the measurements.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ControllerInput {
-    /// A measurement ([`hst_core::controller::Measurements`]).
-    PA,
-    /// See `PA`.
-    PB,
-    /// See `PA`.
-    Encoder,
-    /// See `PA`.
-    AlphaP,
-    /// See `PA`.
-    AlphaM,
-    /// See `PA`.
-    PumpSpeed,
     /// ω_Md and its derivatives (with `reference_from_inputs`), index 0–3.
     Reference(usize),
 }
 
-/// The plant's outputs.
+/// The plant's outputs besides the measurements: its true values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PlantOutput {
-    /// The sensor readings.
-    PA,
-    /// See `PA`.
-    PB,
-    /// See `PA`.
-    Encoder,
-    /// See `PA`.
-    AlphaP,
-    /// See `PA`.
-    AlphaM,
-    /// See `PA`.
-    PumpSpeed,
-    /// True values: ω_M, rad/s.
+    /// ω_M, rad/s.
     Omega,
     /// Δp, bar.
     Dp,
@@ -455,13 +490,13 @@ pub fn variables(part: Part, scenario: &Scenario) -> Vec<Variable> {
             }
             let o = |o| Role::PlantOutput(o);
             let real = Value::Real(0.0);
-            let roles = [O::PA, O::PB, O::Encoder, O::AlphaP, O::AlphaM, O::PumpSpeed];
-            for ((name, what), role) in MEASUREMENTS.into_iter().zip(roles) {
-                let start = match role {
-                    O::Encoder => Value::Integer(0),
+            for m in Measurement::ALL {
+                let (name, what) = m.name_and_description();
+                let start = match m {
+                    Measurement::Encoder => Value::Integer(0),
                     _ => real,
                 };
-                add(name, Output, start, what, o(role));
+                add(name, Output, start, what, Role::Measurement(m));
             }
             add(
                 "omega_rad_s",
@@ -532,16 +567,17 @@ pub fn variables(part: Part, scenario: &Scenario) -> Vec<Variable> {
                 },
                 truth.charge_pressure_bar * 1e5,
             );
-            let inputs = [
-                (I::PA, Value::Real(pa0)),
-                (I::PB, Value::Real(pb0)),
-                (I::Encoder, Value::Integer(0)),
-                (I::AlphaP, Value::Real(init.alpha_p)),
-                (I::AlphaM, Value::Real(init.alpha_m)),
-                (I::PumpSpeed, Value::Real(truth.pump_speed_rad_s())),
-            ];
-            for ((name, what), (role, start)) in MEASUREMENTS.into_iter().zip(inputs) {
-                add(name, Input, start, what, r(role));
+            for m in Measurement::ALL {
+                let (name, what) = m.name_and_description();
+                let start = match m {
+                    Measurement::PA => Value::Real(pa0),
+                    Measurement::PB => Value::Real(pb0),
+                    Measurement::Encoder => Value::Integer(0),
+                    Measurement::AlphaP => Value::Real(init.alpha_p),
+                    Measurement::AlphaM => Value::Real(init.alpha_m),
+                    Measurement::PumpSpeed => Value::Real(truth.pump_speed_rad_s()),
+                };
+                add(name, Input, start, what, Role::Measurement(m));
             }
             for (i, (name, what)) in [
                 ("omega_md_rad_s", "desired motor speed ω_Md, rad/s"),
