@@ -53,9 +53,10 @@ impl Part {
         }
     }
 
-    /// The scenario sections whose values are the FMU's parameters.
-    fn sections(self) -> &'static [&'static str] {
-        const PLANT: &[&str] = &[
+    /// The scenario sections whose values are the FMU's parameters: the
+    /// plant's, the controller's, or both for the closed loop.
+    fn sections(self) -> impl Iterator<Item = &'static str> {
+        const PLANT: [&str; 6] = [
             "plant",
             "truth",
             "engine",
@@ -63,22 +64,14 @@ impl Part {
             "initial",
             "integrator",
         ];
-        const CONTROLLER: &[&str] = &["controller", "reference"];
-        const BOTH: &[&str] = &[
-            "plant",
-            "truth",
-            "engine",
-            "sensors",
-            "initial",
-            "integrator",
-            "controller",
-            "reference",
-        ];
-        match self {
-            Part::Plant => PLANT,
-            Part::Controller => CONTROLLER,
-            Part::ClosedLoop => BOTH,
-        }
+        const CONTROLLER: [&str; 2] = ["controller", "reference"];
+        let (plant, controller) = match self {
+            Part::Plant => (true, false),
+            Part::Controller => (false, true),
+            Part::ClosedLoop => (true, true),
+        };
+        let plant = PLANT.into_iter().filter(move |_| plant);
+        plant.chain(CONTROLLER.into_iter().filter(move |_| controller))
     }
 }
 
@@ -432,7 +425,7 @@ fn scenario_values(scenario: &Scenario, part: Part) -> Vec<(String, Value)> {
         return out;
     };
     for section in part.sections() {
-        if let Some(toml::Value::Table(t)) = root.get(*section) {
+        if let Some(toml::Value::Table(t)) = root.get(section) {
             walk(section, t, &mut out);
         }
     }

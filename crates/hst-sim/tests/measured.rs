@@ -291,11 +291,11 @@ fn multiple_shooting_follows_where_single_shooting_fails() {
     );
 }
 
-#[test]
-fn a_fit_does_not_depend_on_the_thread_count() {
-    let dir = tempfile::tempdir().unwrap();
+/// A fit of mass and bulk modulus on a 4 s log of the different machine
+/// written into `dir`.
+fn short_fit(dir: &Path) -> FitSpec {
     let log = write_log(
-        dir.path(),
+        dir,
         "rig.csv",
         &different_machine(),
         &Logging {
@@ -303,7 +303,13 @@ fn a_fit_does_not_depend_on_the_thread_count() {
             ..Logging::default()
         },
     );
-    let spec = fit_spec(&log, "plant.vehicle_mass_kg,plant.bulk_modulus_bar", None);
+    fit_spec(&log, "plant.vehicle_mass_kg,plant.bulk_modulus_bar", None)
+}
+
+#[test]
+fn a_fit_does_not_depend_on_the_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = short_fit(dir.path());
     let pool = |n| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
@@ -319,16 +325,7 @@ fn a_fit_does_not_depend_on_the_thread_count() {
 #[test]
 fn a_cancelled_fit_stops_at_once_and_says_so() {
     let dir = tempfile::tempdir().unwrap();
-    let log = write_log(
-        dir.path(),
-        "rig.csv",
-        &different_machine(),
-        &Logging {
-            duration_s: 4.0,
-            ..Logging::default()
-        },
-    );
-    let spec = fit_spec(&log, "plant.vehicle_mass_kg,plant.bulk_modulus_bar", None);
+    let spec = short_fit(dir.path());
     let whole = fit(&spec, &|_, _| {}).unwrap();
     // never set: the fit itself
     let flag = AtomicBool::new(false);
