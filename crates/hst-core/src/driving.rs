@@ -326,6 +326,17 @@ impl DrivingFunctions {
             status.ramp_limited =
                 (towards > 0.0 && hi < comfort_up) || (towards < 0.0 && lo > -comfort_down);
             self.ramp_rad_s += clamp(towards / self.sample_time_s, lo, hi) * self.sample_time_s;
+            // Slowing down (the demand nearer zero, or beyond it): where a load
+            // (a pile) slows the vehicle faster than the ramp, the ramp follows
+            // the vehicle, so that the drive never pushes on to keep up with
+            // a deceleration the operator asked for.
+            if self.ramp_rad_s > 0.0 && demand < self.ramp_rad_s && omega < self.ramp_rad_s {
+                self.ramp_rad_s = omega.max(demand);
+                status.ramp_limited = true;
+            } else if self.ramp_rad_s < 0.0 && demand > self.ramp_rad_s && omega > self.ramp_rad_s {
+                self.ramp_rad_s = omega.min(demand);
+                status.ramp_limited = true;
+            }
         } else {
             // A load beyond what the cap can hold (a pile): the vehicle
             // slows at a = a_hi (a_lo backwards) whatever the drive does.

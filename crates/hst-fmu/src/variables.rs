@@ -309,7 +309,7 @@ const PI: f64 = core::f64::consts::PI;
 /// The units that name suffixes give, the longest matching suffix winning
 /// (`None`: a suffix that names no unit of this list, such as
 /// `_per_sqrt_s`).
-const SUFFIXES: [(&str, Option<Unit>); 34] = [
+const SUFFIXES: [(&str, Option<Unit>); 38] = [
     ("_m3_per_s_pa", Some(unit("m3/(s.Pa)", [-1, 4, 1, 0], 1.0))),
     (
         "_l_min_per_bar",
@@ -350,6 +350,10 @@ const SUFFIXES: [(&str, Option<Unit>); 34] = [
     ("_s", Some(unit("s", [0, 0, 1, 0], 1.0))),
     ("_m3", Some(unit("m3", [0, 3, 0, 0], 1.0))),
     ("_pa_s", Some(unit("Pa/s", [1, -1, -3, 0], 1.0))),
+    ("_m_s", Some(unit("m/s", [0, 1, -1, 0], 1.0))),
+    ("_m_s2", Some(unit("m/s2", [0, 1, -2, 0], 1.0))),
+    ("_km_h", Some(unit("km/h", [0, 1, -1, 0], 1.0 / 3.6))),
+    ("_kw", Some(unit("kW", [1, 2, -3, 0], 1e3))),
 ];
 
 const fn unit(name: &'static str, exponents: [i8; 4], factor: f64) -> Unit {

@@ -444,6 +444,7 @@ mod tests {
             q_u_err_rms_m3_s: 2.5e-6 * k,
             tau_u_err_rms_nm: 3.0 * k,
             arrival_delay_s: 0.0,
+            ..Default::default()
         }
     }
 

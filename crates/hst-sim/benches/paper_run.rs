@@ -48,7 +48,7 @@ fn bench_parts(c: &mut Criterion) {
         params: truth,
         engine: None,
         relief_pa: 4.5e7,
-        travel_m_per_rad: sc.truth_params().travel_m_per_rad(),
+        wheels: sc.truth_params().wheels(),
     };
     let limits = truth.pump_limits();
     let sys = SampleSystem::new(

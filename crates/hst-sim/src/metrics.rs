@@ -11,11 +11,25 @@
 //! whole run: the delay when the re-timed plan gets there, or, if the run
 //! ends first, the delay at the end, a lower bound).
 //!
+//!
+//! The driving metrics read the true vehicle and engine: the lowest engine
+//! speed and whether it fell below the engine's `stall_rpm` (`stalled`;
+//! never with a constant-speed engine), the largest |Δp|, the largest
+//! |v|, the RMS jerk of the vehicle (v from the true motor speed, its
+//! second difference over the samples), the engine's energy out
+//! ∫ max(P_E, 0) dt with P_E = (τ_P + τ_H) ω_P (a fuel proxy: what the
+//! diesel delivers, braking energy that drives the engine back costs no
+//! fuel), the cycle time (from the first to the last sample at which the
+//! vehicle moves, |v| ≥ [`MOVING_KM_H`]) and the hold creep: the longest
+//! distance the vehicle travels while the reference is at rest
+//! (|ω_Md| ≤ [`HOLD_RAD_S`]), from where it was when the reference came
+//! to rest, over every such hold.
+//!
 //! [`METRIC_TABLE`] is the one list of the metrics: per metric its key, its
 //! labels and unit, how it compares and how it is read from [`Metrics`].
 //! [`METRIC_NAMES`] and [`metric_values`] are derived from it.
 
-use crate::scenario::Scenario;
+use crate::scenario::{EngineModel, Scenario};
 use crate::trace::TraceRow;
 use serde::{Deserialize, Serialize};
 
@@ -51,7 +65,30 @@ pub struct Metrics {
     /// How much later than planned the reference reaches the end of the
     /// plan's last segment, s (0 without re-timing).
     pub arrival_delay_s: f64,
+    /// The lowest engine speed, rpm.
+    pub engine_speed_min_rpm: f64,
+    /// Whether the engine fell below its `stall_rpm` (governed engine only).
+    pub stalled: bool,
+    /// max |Δp|, bar.
+    pub dp_peak_bar: f64,
+    /// From the first to the last sample with |v| ≥ [`MOVING_KM_H`], s.
+    pub cycle_time_s: f64,
+    /// max |v|, km/h.
+    pub vehicle_speed_max_km_h: f64,
+    /// RMS of the vehicle's jerk, m/s³.
+    pub vehicle_jerk_rms_m_s3: f64,
+    /// ∫ max(P_E, 0) dt, kJ.
+    pub engine_energy_kj: f64,
+    /// The longest travel while the reference is at rest, m.
+    pub hold_creep_m: f64,
 }
+
+/// A vehicle at this speed or above moves (`cycle_time_s`), km/h.
+pub const MOVING_KM_H: f64 = 0.1;
+
+/// A reference at this motor speed or below is at rest (`hold_creep_m`),
+/// rad/s (0.024 mm/s of the reference vehicle).
+pub const HOLD_RAD_S: f64 = 1e-3;
 
 /// One metric of a run as every output names, labels and reads it.
 ///
@@ -100,7 +137,7 @@ pub struct TerminalColumn {
 
 /// Every metric of a run: the fields of [`Metrics`] except `from_s` (the
 /// evaluation window, not a figure of merit), in its order.
-pub const METRIC_TABLE: [MetricInfo; 13] = [
+pub const METRIC_TABLE: [MetricInfo; 21] = [
     MetricInfo {
         name: "omega_err_max_rad_s",
         label: "max |e_ω|",
@@ -284,6 +321,94 @@ pub const METRIC_TABLE: [MetricInfo; 13] = [
         terminal: None,
         value: |m| m.arrival_delay_s,
     },
+    MetricInfo {
+        name: "engine_speed_min_rpm",
+        label: "lowest engine speed",
+        short_label: "min n_E",
+        axis_label: "lowest engine speed",
+        unit: "rpm",
+        smaller_is_better: false,
+        compared: true,
+        terminal: None,
+        value: |m| m.engine_speed_min_rpm,
+    },
+    MetricInfo {
+        name: "stalled",
+        label: "engine stalled (1: yes)",
+        short_label: "stalled",
+        axis_label: "stalled",
+        unit: "–",
+        smaller_is_better: true,
+        compared: true,
+        terminal: None,
+        value: |m| f64::from(u8::from(m.stalled)),
+    },
+    MetricInfo {
+        name: "dp_peak_bar",
+        label: "peak |Δp|",
+        short_label: "peak |Δp|",
+        axis_label: "peak |Δp|",
+        unit: "bar",
+        smaller_is_better: true,
+        compared: true,
+        terminal: None,
+        value: |m| m.dp_peak_bar,
+    },
+    MetricInfo {
+        name: "cycle_time_s",
+        label: "cycle time (first to last motion)",
+        short_label: "cycle time",
+        axis_label: "cycle time",
+        unit: "s",
+        smaller_is_better: true,
+        compared: true,
+        terminal: None,
+        value: |m| m.cycle_time_s,
+    },
+    MetricInfo {
+        name: "vehicle_speed_max_km_h",
+        label: "top vehicle speed",
+        short_label: "max |v|",
+        axis_label: "top speed",
+        unit: "km/h",
+        smaller_is_better: false,
+        compared: false,
+        terminal: None,
+        value: |m| m.vehicle_speed_max_km_h,
+    },
+    MetricInfo {
+        name: "vehicle_jerk_rms_m_s3",
+        label: "RMS jerk of the vehicle",
+        short_label: "RMS jerk",
+        axis_label: "RMS jerk",
+        unit: "m/s³",
+        smaller_is_better: true,
+        compared: true,
+        terminal: None,
+        value: |m| m.vehicle_jerk_rms_m_s3,
+    },
+    MetricInfo {
+        name: "engine_energy_kj",
+        label: "engine energy ∫ max(P_E, 0) dt",
+        short_label: "engine energy",
+        axis_label: "engine energy",
+        unit: "kJ",
+        smaller_is_better: true,
+        compared: true,
+        terminal: None,
+        value: |m| m.engine_energy_kj,
+    },
+    MetricInfo {
+        name: "hold_creep_m",
+        label: "creep while the reference is at rest",
+        short_label: "hold creep",
+        axis_label: "hold creep",
+        unit: "m",
+        smaller_is_better: true,
+        compared: true,
+        terminal: None,
+        value: |m| m.hold_creep_m,
+    },
 ];
 
 /// Number of metrics per run.
@@ -325,23 +450,48 @@ pub struct MetricsAccumulator {
     sq_q: f64,
     sq_tau: f64,
     prev: Option<(f64, f64, f64)>,
+    /// The engine's `stall_rpm` (`None`: a constant-speed engine).
+    stall_rpm: Option<f64>,
+    /// The previous row's vehicle speed (m/s) and acceleration (m/s²).
+    motion: Option<(f64, Option<f64>)>,
+    sq_jerk: f64,
+    n_jerk: u64,
+    /// First and last sample at which the vehicle moved.
+    moving: Option<(f64, f64)>,
+    /// Travel since t = `from_s`, m, and where it was when the reference
+    /// came to rest (`None` while the reference moves).
+    travel_m: f64,
+    hold_from_m: Option<f64>,
 }
 
 impl MetricsAccumulator {
     /// Evaluates rows with t ≥ `from_s`, and the delay at `plan_end_s`, the
     /// end of the plan's last segment (`Reference::end_s`).
-    pub fn new(from_s: f64, plan_end_s: f64) -> Self {
+    /// `stall_rpm` is the engine's (`None`: a constant-speed engine, which
+    /// does not stall).
+    pub fn new(from_s: f64, plan_end_s: f64, stall_rpm: Option<f64>) -> Self {
         Self {
             from_s,
             plan_end_s,
+            stall_rpm,
+            m: Metrics {
+                engine_speed_min_rpm: f64::INFINITY,
+                ..Default::default()
+            },
             ..Default::default()
         }
     }
 
-    /// The accumulator of a run of `scenario`: its `metrics.from_s` and the
-    /// end of its plan.
+    /// The accumulator of a run of `scenario`: its `metrics.from_s`, the
+    /// end of its plan and its engine's stall speed.
     pub fn for_scenario(scenario: &Scenario) -> Self {
-        Self::new(scenario.metrics.from_s, scenario.reference.end_s())
+        let stall_rpm =
+            (scenario.engine.model == EngineModel::Governed).then_some(scenario.engine.stall_rpm);
+        Self::new(
+            scenario.metrics.from_s,
+            scenario.reference.end_s(),
+            stall_rpm,
+        )
     }
 
     /// Adds one sample.
@@ -355,15 +505,29 @@ impl MetricsAccumulator {
         }
         let e_w = (r.omega_ref_rad_s - r.omega_rad_s).abs();
         let e_p = (r.dp_ref_bar - r.dp_bar).abs();
+        let v = r.vehicle_speed_km_h / 3.6;
         if let Some((t, up, um)) = self.prev {
             let dt = r.t_s - t;
             self.m.omega_iae += e_w * dt;
             self.m.dp_iae += e_p * dt;
             self.m.chatter_u_p_per_s += (r.u_p - up).abs();
             self.m.chatter_u_m_per_s += (r.u_m - um).abs();
+            self.m.engine_energy_kj += r.engine_power_kw.max(0.0) * dt;
+            self.travel_m += v * dt;
+            if let Some((v_prev, a_prev)) = self.motion {
+                let a = (v - v_prev) / dt;
+                if let Some(a_prev) = a_prev {
+                    let j = (a - a_prev) / dt;
+                    self.sq_jerk += j * j;
+                    self.n_jerk += 1;
+                }
+                self.motion = Some((v, Some(a)));
+            }
         } else {
             self.t_first = r.t_s;
+            self.motion = Some((v, None));
         }
+        self.push_driving(r);
         self.t_last = r.t_s;
         self.prev = Some((r.t_s, r.u_p, r.u_m));
         self.n += 1;
@@ -379,13 +543,37 @@ impl MetricsAccumulator {
         self.sq_tau += et * et;
     }
 
+    /// The driving metrics of a row in the window (module docs).
+    fn push_driving(&mut self, r: &TraceRow) {
+        let m = &mut self.m;
+        m.engine_speed_min_rpm = m.engine_speed_min_rpm.min(r.engine_speed_rpm);
+        m.stalled |= self.stall_rpm.is_some_and(|s| r.engine_speed_rpm < s);
+        m.dp_peak_bar = m.dp_peak_bar.max(r.dp_bar.abs());
+        m.vehicle_speed_max_km_h = m.vehicle_speed_max_km_h.max(r.vehicle_speed_km_h.abs());
+        if r.vehicle_speed_km_h.abs() >= MOVING_KM_H {
+            let first = self.moving.map_or(r.t_s, |(f, _)| f);
+            self.moving = Some((first, r.t_s));
+        }
+        if r.omega_ref_rad_s.abs() <= HOLD_RAD_S {
+            let from = *self.hold_from_m.get_or_insert(self.travel_m);
+            m.hold_creep_m = m.hold_creep_m.max((self.travel_m - from).abs());
+        } else {
+            self.hold_from_m = None;
+        }
+    }
+
     /// The metrics of the samples pushed so far.
     pub fn finish(&self) -> Metrics {
         let mut m = self.m;
         m.from_s = self.from_s;
         m.arrival_delay_s = self.arrival_delay_s.unwrap_or(self.last_delay_s);
         if self.n == 0 {
+            m.engine_speed_min_rpm = 0.0;
             return m;
+        }
+        m.cycle_time_s = self.moving.map_or(0.0, |(first, last)| last - first);
+        if self.n_jerk > 0 {
+            m.vehicle_jerk_rms_m_s3 = (self.sq_jerk / self.n_jerk as f64).sqrt();
         }
         let n = self.n as f64;
         let span = self.t_last - self.t_first;
@@ -403,9 +591,27 @@ impl MetricsAccumulator {
     }
 }
 
-/// The metrics of a whole trace ([`MetricsAccumulator::new`]).
+/// The metrics of a whole trace ([`MetricsAccumulator::new`]; `stalled`
+/// needs the engine's stall speed: [`metrics_of_run`]).
 pub fn metrics(rows: &[TraceRow], from_s: f64, plan_end_s: f64) -> Metrics {
-    let mut acc = MetricsAccumulator::new(from_s, plan_end_s);
+    metrics_with_stall(rows, from_s, plan_end_s, None)
+}
+
+/// The metrics of a whole trace of a run of `scenario`
+/// ([`MetricsAccumulator::for_scenario`]).
+pub fn metrics_of_run(rows: &[TraceRow], scenario: &Scenario) -> Metrics {
+    let mut acc = MetricsAccumulator::for_scenario(scenario);
+    rows.iter().for_each(|r| acc.push(r));
+    acc.finish()
+}
+
+fn metrics_with_stall(
+    rows: &[TraceRow],
+    from_s: f64,
+    plan_end_s: f64,
+    stall_rpm: Option<f64>,
+) -> Metrics {
+    let mut acc = MetricsAccumulator::new(from_s, plan_end_s, stall_rpm);
     rows.iter().for_each(|r| acc.push(r));
     acc.finish()
 }
@@ -443,11 +649,68 @@ mod tests {
     }
 
     #[test]
+    fn driving_metrics_of_a_known_motion() {
+        // v = c t² (m/s) for 2 s: jerk 2c; P_E = 10 kW, then −5 kW (braking,
+        // no fuel); the reference at rest throughout: the creep is the travel
+        // c t³/3; the engine dips to 400 rpm at t = 1 s.
+        let c = 0.5;
+        let rows: Vec<TraceRow> = (0..=2000)
+            .map(|k| {
+                let t = k as f64 * 1e-3;
+                TraceRow {
+                    t_s: t,
+                    vehicle_speed_km_h: 3.6 * c * t * t,
+                    dp_bar: if k == 1500 { -320.0 } else { 100.0 },
+                    engine_power_kw: if t < 1.0 { 10.0 } else { -5.0 },
+                    engine_speed_rpm: if k == 1000 { 400.0 } else { 1800.0 },
+                    ..Default::default()
+                }
+            })
+            .collect();
+        let m = metrics_with_stall(&rows, 0.0, 0.0, Some(500.0));
+        assert_relative_eq!(m.vehicle_jerk_rms_m_s3, 2.0 * c, max_relative = 1e-6);
+        // each sample counts over the interval before it: 999 of 10 kW
+        assert_relative_eq!(m.engine_energy_kj, 9.99, epsilon = 1e-9);
+        assert_relative_eq!(m.hold_creep_m, c * 8.0 / 3.0, max_relative = 1e-3);
+        assert_relative_eq!(
+            m.vehicle_speed_max_km_h,
+            3.6 * c * 4.0,
+            max_relative = 1e-12
+        );
+        assert_eq!(m.dp_peak_bar, 320.0);
+        assert_eq!(m.engine_speed_min_rpm, 400.0);
+        assert!(m.stalled);
+        assert!(!metrics(&rows, 0.0, 0.0).stalled, "a constant engine");
+        assert!(!metrics_with_stall(&rows, 0.0, 0.0, Some(300.0)).stalled);
+        // it moves (≥ 0.1 km/h) from t = sqrt(0.1/(3.6 c)) to the end
+        let first = (0.1 / (3.6 * c)).sqrt();
+        assert_relative_eq!(m.cycle_time_s, 2.0 - first, epsilon = 1.1e-3);
+        // the reference leaves rest at 1 s: the hold from 1.2 s creeps less
+        let moving: Vec<TraceRow> = rows
+            .iter()
+            .map(|r| TraceRow {
+                omega_ref_rad_s: if (1.0..1.2).contains(&r.t_s) {
+                    1.0
+                } else {
+                    0.0
+                },
+                ..*r
+            })
+            .collect();
+        let held = metrics(&moving, 0.0, 0.0);
+        let late = c * (8.0 - 1.2f64.powi(3)) / 3.0;
+        assert_relative_eq!(held.hold_creep_m, late, max_relative = 1e-3);
+    }
+
+    #[test]
     fn the_table_names_the_fields_of_metrics_json_but_from_s_in_order() {
         // Every field a different value, so that each accessor is checked.
         let mut fields = serde_json::to_value(Metrics::default()).unwrap();
         for (k, v) in fields.as_object_mut().unwrap().values_mut().enumerate() {
-            *v = serde_json::Value::from(k as f64 + 0.5);
+            *v = match v {
+                serde_json::Value::Bool(_) => serde_json::Value::Bool(true),
+                _ => serde_json::Value::from(k as f64 + 0.5),
+            };
         }
         let m: Metrics = serde_json::from_value(fields.clone()).unwrap();
         // The keys in the order serde writes them (`Map` sorts its keys).
@@ -456,12 +719,11 @@ mod tests {
         assert_eq!(keys[0], "from_s");
         assert_eq!(keys[1..], METRIC_NAMES);
         for info in &METRIC_TABLE {
-            assert_eq!(
-                fields[info.name].as_f64(),
-                Some((info.value)(&m)),
-                "{}",
-                info.name
-            );
+            let json = &fields[info.name];
+            let expected = json
+                .as_f64()
+                .or(json.as_bool().map(|b| f64::from(u8::from(b))));
+            assert_eq!(expected, Some((info.value)(&m)), "{}", info.name);
         }
         assert_eq!(metric_values(&m)[2], m.omega_iae);
     }

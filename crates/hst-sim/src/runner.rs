@@ -21,7 +21,8 @@ use crate::sensors::{FaultInjector, Sensors, TrueOutputs};
 use crate::stepper::{ControllerStep, ScenarioController, Tracked};
 use crate::trace::TraceRow;
 use crate::truth::{
-    extra_disturbance, stage_decays, ControlOriented, Outputs, SampleSystem, Travel, Truth, TwoLine,
+    engine_torque_nm, extra_disturbance, stage_decays, ControlOriented, Outputs, SampleSystem,
+    Truth, TwoLine,
 };
 use crate::vehicle::{PlantModel, VehicleParams};
 use hst_core::actuator::ActuatorPath;
@@ -169,11 +170,11 @@ impl TruthSetup {
         let dp0 = initial_dp(scenario, plan);
         let it = &scenario.integrator;
         let (tol_p, tol_w) = (it.abs_tol_dp_bar * 1e5, it.abs_tol_omega_rad_s);
-        let travel_m_per_rad = truth_v.travel_m_per_rad();
+        let wheels = truth_v.wheels();
         let extra0 = extra_disturbance(
             &scenario.disturbance,
             0.0,
-            Travel::new(0.0, travel_m_per_rad),
+            wheels.travel(0.0, init.omega_rad_s),
         );
         match truth_v.model {
             PlantModel::ControlOriented => {
@@ -181,7 +182,7 @@ impl TruthSetup {
                     params: truth_v.to_drive_params(),
                     engine,
                     relief_pa: truth_v.relief_pressure_pa(),
-                    travel_m_per_rad,
+                    wheels,
                 };
                 let wp0 = initial_pump_speed(
                     &truth_v,
@@ -208,7 +209,7 @@ impl TruthSetup {
                     TwoLine {
                         params,
                         engine,
-                        travel_m_per_rad,
+                        wheels,
                     },
                     [pa, pb, init.omega_rad_s, 0.0, wp0],
                     [tol_p, tol_p, tol_w, tol_w, tol_w],
@@ -289,6 +290,7 @@ pub fn trace_row(
     y: &Outputs,
     (alpha_p, alpha_m): (f64, f64),
     (q_u_true, tau_u_true): (f64, f64),
+    engine_torque_nm: f64,
     km_h_per_rad_s: f64,
 ) -> TraceRow {
     let (out, reference, planned) = (&step.output, &step.reference, &step.planned);
@@ -328,6 +330,7 @@ pub fn trace_row(
         direction: op.map_or(0.0, |o| o.direction.sign()),
         inching: op.map_or(0.0, |o| o.inching),
         dp_cap_bar: step.dp_cap_pa * 1e-5,
+        engine_power_kw: engine_torque_nm * y.pump_speed_rad_s * 1e-3,
     }
 }
 
@@ -422,6 +425,7 @@ fn simulate<const N: usize, T: Truth<N>, F: FnMut(&TraceRow) -> ControlFlow<()>>
             &y,
             (alpha_p, alpha_m),
             disturbances,
+            engine_torque_nm(truth, &x, alpha_p, &extra),
             km_h_per_rad_s,
         ));
         stats.samples += 1;

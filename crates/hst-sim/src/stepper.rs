@@ -26,7 +26,9 @@ use crate::scenario::{
 };
 use crate::sensors::{FaultInjector, Sensors, TrueOutputs};
 use crate::trace::TraceRow;
-use crate::truth::{extra_disturbance, stage_decays, with_load, Outputs, SampleSystem, Truth};
+use crate::truth::{
+    engine_torque_nm, extra_disturbance, stage_decays, with_load, Outputs, SampleSystem, Truth,
+};
 use hst_core::actuator::ActuatorPath;
 use hst_core::controller::{DriveController, Measurements, StepOutput};
 use hst_core::driving::{DriveState, DrivingFunctions, DrivingOutput, OperatorInput};
@@ -276,6 +278,20 @@ impl PlantStepper {
             Model::TwoLine(m) => self.rates_now(m, angles),
         };
         true_disturbances(nominal, &y, angles, rates)
+    }
+
+    /// The torque the engine delivers now: the pump's and the working
+    /// hydraulics' ([`crate::truth::engine_torque_nm`]), N·m.
+    pub fn engine_torque_nm(&self) -> f64 {
+        match &self.model {
+            Model::ControlOriented(m) => self.engine_torque_of(m),
+            Model::TwoLine(m) => self.engine_torque_of(m),
+        }
+    }
+
+    fn engine_torque_of<const N: usize, T: Truth<N>>(&self, m: &Stepped<N, T>) -> f64 {
+        let extra = extra_disturbance(&self.events, self.t_s(), m.truth.travel(&m.x));
+        engine_torque_nm(&m.truth, &m.x, self.alpha_p, &extra)
     }
 
     /// (Δṗ, ω̇_M) of `m` now under the events and the caller's load torque.
@@ -762,6 +778,7 @@ impl ClosedLoop {
             &r.outputs,
             (r.alpha_p, r.alpha_m),
             self.plant.true_disturbances(&self.nominal),
+            self.plant.engine_torque_nm(),
             self.km_h_per_rad_s,
         ))
     }

@@ -64,10 +64,14 @@ pub struct TraceRow {
     /// The cap on |Δp_d| in effect: `dp_max_bar`, or lower by the driving
     /// functions (inching, anti-stall), bar.
     pub dp_cap_bar: f64,
+    /// The engine's power out, kW: (τ_P + τ_H) ω_P, the torque of the pump
+    /// and of the working hydraulics at the engine's speed (negative where
+    /// the pump, braking the vehicle, drives the engine).
+    pub engine_power_kw: f64,
 }
 
 /// Column names of [`TraceRow`], in field order, as written to `trace.csv`.
-pub const TRACE_COLUMNS: [&str; 34] = [
+pub const TRACE_COLUMNS: [&str; 35] = [
     "t_s",
     "omega_ref_rad_s",
     "omega_ref_dot_rad_s2",
@@ -102,11 +106,12 @@ pub const TRACE_COLUMNS: [&str; 34] = [
     "direction",
     "inching",
     "dp_cap_bar",
+    "engine_power_kw",
 ];
 
 impl TraceRow {
     /// The row's values in the order of [`TRACE_COLUMNS`].
-    pub fn values(&self) -> [f64; 34] {
+    pub fn values(&self) -> [f64; 35] {
         [
             self.t_s,
             self.omega_ref_rad_s,
@@ -142,6 +147,7 @@ impl TraceRow {
             self.direction,
             self.inching,
             self.dp_cap_bar,
+            self.engine_power_kw,
         ]
     }
 }

@@ -23,26 +23,44 @@ use hst_core::model::{self, line_pressures, ExtraDisturbance, HydroMechState};
 use hst_core::params::DriveParams;
 use hst_core::two_line::{TwoLineParams, TwoLineState};
 
-/// Where the vehicle is, for the events that act by position
-/// ([`Disturbance::Pile`]): its travel and the lever between the wheels
-/// and the motor shaft, from the truth's own wheel radius and ratios.
+/// Where the vehicle is and how it moves, for the events that act by
+/// position, speed or weight ([`Disturbance::Pile`], [`Disturbance::Grade`]):
+/// its travel, its speed and the lever between the wheels and the motor
+/// shaft, from the truth's own mass, wheel radius and ratios.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Travel {
     /// x = θ_M r_w/(i_g i_a): the travel from the position at t = 0, m
     /// (forward = positive θ_M).
     pub position_m: f64,
+    /// v = ω_M r_w/(i_g i_a), m/s.
+    pub speed_m_s: f64,
     /// r_w/(i_g i_a), m/rad: travel per radian of the motor shaft, and the
     /// lever of a force at the wheels at the motor shaft (τ = F r_w/(i_g i_a)).
     pub m_per_rad: f64,
+    /// The vehicle's mass m, kg.
+    pub mass_kg: f64,
 }
 
-impl Travel {
-    /// At the motor shaft angle `theta_m_rad`, with `m_per_rad` = r_w/(i_g i_a).
+/// The truth's vehicle as [`Travel`] sees it: the lever r_w/(i_g i_a) and
+/// the mass.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Wheels {
+    /// r_w/(i_g i_a), m/rad.
+    pub m_per_rad: f64,
+    /// m, kg.
+    pub mass_kg: f64,
+}
+
+impl Wheels {
+    /// The vehicle at the motor shaft angle `theta_m_rad` and speed
+    /// `omega_m_rad_s`.
     #[inline]
-    pub fn new(theta_m_rad: f64, m_per_rad: f64) -> Self {
-        Self {
-            position_m: theta_m_rad * m_per_rad,
-            m_per_rad,
+    pub fn travel(&self, theta_m_rad: f64, omega_m_rad_s: f64) -> Travel {
+        Travel {
+            position_m: theta_m_rad * self.m_per_rad,
+            speed_m_s: omega_m_rad_s * self.m_per_rad,
+            m_per_rad: self.m_per_rad,
+            mass_kg: self.mass_kg,
         }
     }
 }
@@ -60,11 +78,31 @@ pub fn pile_force_n(stiffness_n_per_m: f64, max_force_n: Option<f64>, penetratio
     max_force_n.map_or(f, |limit| f.min(limit))
 }
 
+/// σ(v) = clamp(v/v_c, 0, 1): the share of a pile's resistance at the
+/// speed `speed_m_s` into it ([`Disturbance::Pile`]).
+#[inline]
+pub fn pile_engagement(speed_m_s: f64, creep_speed_m_s: f64) -> f64 {
+    (speed_m_s / creep_speed_m_s).clamp(0.0, 1.0)
+}
+
+/// g, m/s² (standard gravity).
+pub const GRAVITY_M_S2: f64 = 9.806_65;
+
+/// The force along the road of a grade of `grade_percent` on a vehicle of
+/// `mass_kg`, N: m g sin(atan(G/100)) ([`Disturbance::Grade`]).
+#[inline]
+pub fn grade_force_n(mass_kg: f64, grade_percent: f64) -> f64 {
+    let g = grade_percent / 100.0;
+    mass_kg * GRAVITY_M_S2 * g / (1.0 + g * g).sqrt()
+}
+
 /// The disturbance events at time `t_s` with the vehicle at `travel`,
 /// summed: the one place each event's rule is evaluated (the runner, the
 /// [`crate::stepper`], replay). A pile's force is a load torque at the
-/// motor shaft, τ = F(x − at_m) r_w/(i_g i_a) ([`pile_force_n`]); the working
-/// hydraulics' torque is a load on the engine.
+/// motor shaft, τ = F(x − at_m) σ(v) r_w/(i_g i_a) ([`pile_force_n`],
+/// [`pile_engagement`]), a grade's τ = m g sin(atan(G/100)) r_w/(i_g i_a)
+/// ([`grade_force_n`]); the working hydraulics' torque is a load on the
+/// engine.
 pub fn extra_disturbance(events: &[Disturbance], t_s: f64, travel: Travel) -> ExtraDisturbance {
     let mut e = ExtraDisturbance::default();
     for d in events {
@@ -83,9 +121,17 @@ pub fn extra_disturbance(events: &[Disturbance], t_s: f64, travel: Travel) -> Ex
                 at_m,
                 stiffness_n_per_m,
                 max_force_n,
+                creep_speed_m_s,
             } => {
-                let force = pile_force_n(stiffness_n_per_m, max_force_n, travel.position_m - at_m);
+                let force = pile_force_n(stiffness_n_per_m, max_force_n, travel.position_m - at_m)
+                    * pile_engagement(travel.speed_m_s, creep_speed_m_s);
                 e.load_torque_nm += force * travel.m_per_rad;
+            }
+            Disturbance::Grade {
+                at_s,
+                grade_percent,
+            } if t_s >= at_s => {
+                e.load_torque_nm += grade_force_n(travel.mass_kg, grade_percent) * travel.m_per_rad;
             }
             Disturbance::Hydraulics {
                 at_s,
@@ -98,6 +144,18 @@ pub fn extra_disturbance(events: &[Disturbance], t_s: f64, travel: Travel) -> Ex
         }
     }
     e
+}
+
+/// The torque the engine delivers in state `x`: the pump's τ_P and the
+/// working hydraulics' τ_H (`extra.engine_load_torque_nm`), N·m. Times ω_P
+/// it is the trace's `engine_power_kw`.
+pub fn engine_torque_nm<const N: usize, T: Truth<N>>(
+    truth: &T,
+    x: &[f64; N],
+    alpha_p: f64,
+    extra: &ExtraDisturbance,
+) -> f64 {
+    truth.pump_torque_nm(x, alpha_p) + extra.engine_load_torque_nm
 }
 
 /// `extra` with a caller's load torque added (none added for 0: a run's
@@ -144,8 +202,11 @@ pub trait Truth<const N: usize> {
     fn project(&self, x: &mut [f64; N], extra: &ExtraDisturbance);
     /// Why the state has left physics, if it has.
     fn check(&self, x: &[f64; N]) -> Option<String>;
-    /// Where the vehicle is in state `x` (from θ_M), for the events that act
-    /// by position.
+    /// τ_P: the torque the pump takes from the engine in state `x` at the
+    /// pump angle `alpha_p` (ideal pump, eq. 15 of the pump side), N·m.
+    fn pump_torque_nm(&self, x: &[f64; N], alpha_p: f64) -> f64;
+    /// Where the vehicle is in state `x` (from θ_M and ω_M), for the events
+    /// that act by position, speed or weight.
     fn travel(&self, x: &[f64; N]) -> Travel;
 }
 
@@ -179,8 +240,8 @@ pub struct ControlOriented {
     pub engine: Option<EngineParams>,
     /// Relief setting: beyond it the model no longer describes the machine, Pa.
     pub relief_pa: f64,
-    /// r_w/(i_g i_a) of the truth, m/rad ([`Travel`]).
-    pub travel_m_per_rad: f64,
+    /// The truth's lever and mass ([`Travel`]).
+    pub wheels: Wheels,
 }
 
 impl Truth<4> for ControlOriented {
@@ -192,7 +253,7 @@ impl Truth<4> for ControlOriented {
             theta_m_rad: x[2],
         };
         let r = model::hydro_mech_rate(&self.params, extra, alpha_p, alpha_m, x[3], &s);
-        let pump_torque = self.params.pump_displacement_m3_per_rad * alpha_p * x[0];
+        let pump_torque = self.pump_torque_nm(x, alpha_p);
         [
             r.dp_pa,
             r.omega_m_rad_s,
@@ -232,8 +293,13 @@ impl Truth<4> for ControlOriented {
         })
     }
 
+    #[inline]
+    fn pump_torque_nm(&self, x: &[f64; 4], alpha_p: f64) -> f64 {
+        self.params.pump_displacement_m3_per_rad * alpha_p * x[0]
+    }
+
     fn travel(&self, x: &[f64; 4]) -> Travel {
-        Travel::new(x[2], self.travel_m_per_rad)
+        self.wheels.travel(x[2], x[1])
     }
 }
 
@@ -244,8 +310,8 @@ pub struct TwoLine {
     pub params: TwoLineParams,
     /// The governed engine, or `None` for a constant pump speed.
     pub engine: Option<EngineParams>,
-    /// r_w/(i_g i_a) of the truth, m/rad ([`Travel`]).
-    pub travel_m_per_rad: f64,
+    /// The truth's lever and mass ([`Travel`]).
+    pub wheels: Wheels,
 }
 
 impl TwoLine {
@@ -266,7 +332,7 @@ impl Truth<5> for TwoLine {
         let (pa_dot, pb_dot, omega_dot) = self
             .params
             .hydro_mech_rate(&s, alpha_p, alpha_m, x[4], extra);
-        let pump_torque = self.params.pump_torque(&s, alpha_p);
+        let pump_torque = self.pump_torque_nm(x, alpha_p);
         [
             pa_dot,
             pb_dot,
@@ -309,8 +375,13 @@ impl Truth<5> for TwoLine {
         })
     }
 
+    #[inline]
+    fn pump_torque_nm(&self, x: &[f64; 5], alpha_p: f64) -> f64 {
+        self.params.pump_torque(&Self::state(x), alpha_p)
+    }
+
     fn travel(&self, x: &[f64; 5]) -> Travel {
-        Travel::new(x[3], self.travel_m_per_rad)
+        self.wheels.travel(x[3], x[2])
     }
 }
 

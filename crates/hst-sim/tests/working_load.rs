@@ -12,7 +12,7 @@ use hst_sim::runner::run;
 use hst_sim::scenario::Scenario;
 use hst_sim::stepper::{ClosedLoop, Reading};
 use hst_sim::trace::TraceRow;
-use hst_sim::truth::pile_force_n;
+use hst_sim::truth::{pile_engagement, pile_force_n};
 
 /// The pump command that pushes the vehicle: a slow creep (≈ 0.08 m/s on
 /// the reference vehicle), whose stall pressure in the control-oriented
@@ -22,6 +22,8 @@ const PUSH: f64 = 0.0234;
 const PILE_AT_M: f64 = 0.1;
 /// The pile's stiffness, N/m: 30 kN at 0.5 m.
 const STIFFNESS: f64 = 60_000.0;
+/// The pile's default creep speed v_c, m/s.
+const CREEP_M_S: f64 = 0.05;
 
 /// An open-loop scenario on the reference vehicle from rest: `u_p` and
 /// `u_m` as tables, the plant `model`, `extra` TOML (events, engine) last.
@@ -64,6 +66,17 @@ fn position_m(sc: &Scenario, r: &Reading) -> f64 {
     r.outputs.theta_m_rad * sc.truth_params().travel_m_per_rad()
 }
 
+/// The vehicle's speed at a reading, m/s.
+fn speed_m_s(sc: &Scenario, r: &Reading) -> f64 {
+    r.outputs.omega_m_rad_s * sc.truth_params().travel_m_per_rad()
+}
+
+/// The force of a pile at `at_m` (no limit) on the vehicle at a reading, N.
+fn pile_force_at(sc: &Scenario, r: &Reading, at_m: f64) -> f64 {
+    pile_force_n(STIFFNESS, None, position_m(sc, r) - at_m)
+        * pile_engagement(speed_m_s(sc, r), CREEP_M_S)
+}
+
 /// The pile's share of the trace's τ_U: what the nominal model (here the
 /// truth) does not explain by its friction and rolling resistance, N·m.
 fn pile_share_nm(sc: &Scenario, row: &TraceRow) -> f64 {
@@ -71,14 +84,16 @@ fn pile_share_nm(sc: &Scenario, row: &TraceRow) -> f64 {
 }
 
 /// The vehicle, pushed at a constant command `u_p` into a pile at `at_m`,
-/// stops in the pile where the pile's force balances the drive:
-/// k d = (Ṽ_M α_M Δp − τ_L)/(r_w/(i_g i_a)) at ω_M = 0 (α_M = 1: Ṽ_M
-/// rated in either model). `dp_stall` the analytic stall pressure where
-/// the model gives one. Returns the penetration, m, and Δp, Pa.
-fn stops_where_the_forces_balance(
+/// slows until the pile's resistance balances the drive: F(d) σ(v) =
+/// (Ṽ_M α_M Δp − τ_L)/(r_w/(i_g i_a)) (α_M = 1: Ṽ_M rated in either
+/// model), creeping on at v = v_c F_T/F(d) < v_c as the material gives
+/// way. `flow_balance`: check Δp against the control-oriented model's
+/// flows at the creep speed.
+/// Returns the penetration, m, and Δp, Pa.
+fn slows_where_the_forces_balance(
     model: &str,
     (u_p, at_m, duration_s): (&str, f64, f64),
-    dp_stall_pa: Option<f64>,
+    flow_balance: bool,
 ) -> (f64, f64) {
     let sc = open_loop(model, duration_s, u_p, &pile(at_m, None));
     let steps = lockstep(&sc);
@@ -88,35 +103,48 @@ fn stops_where_the_forces_balance(
     let lever = v.travel_m_per_rad();
     let d = position_m(&sc, last) - at_m;
     let dp = last.outputs.dp_pa();
+    let speed = speed_m_s(&sc, last);
     assert!(
-        last.outputs.omega_m_rad_s.abs() < 1e-7,
-        "{model}: the vehicle still moves: ω_M = {} rad/s",
-        last.outputs.omega_m_rad_s
+        speed > 0.0 && speed < 0.25 * CREEP_M_S,
+        "{model}: the vehicle creeps on at {speed} m/s"
     );
-    // the available tractive force at the wheels, α_M = 1
-    let tractive_n = (p.motor_displacement_m3_per_rad * dp - p.load_torque_nm) / lever;
+    // the available tractive force at the wheels, α_M = 1, less the
+    // friction and rolling resistance at the creep speed
+    let losses = disturbance_torque(&p, last.outputs.omega_m_rad_s);
+    let tractive_n = (p.motor_displacement_m3_per_rad * dp - losses) / lever;
     assert!(tractive_n > 5_000.0, "{model}: {tractive_n} N");
-    let balance = STIFFNESS * d;
+    let balance = pile_force_at(&sc, last, at_m);
     assert!(
-        (balance - tractive_n).abs() <= 1e-4 * tractive_n,
-        "{model}: k d = {balance} N against a tractive force of {tractive_n} N (d = {d} m)"
+        (balance - tractive_n).abs() <= 1e-3 * tractive_n,
+        "{model}: F(d) σ(v) = {balance} N against a tractive force of {tractive_n} N (d = {d} m)"
     );
-    if let Some(dp_s) = dp_stall_pa {
-        assert!(
-            (dp - dp_s).abs() <= 1e-3 * dp_s,
-            "{model}: Δp {dp} Pa, analytic stall pressure {dp_s} Pa"
+    // the creep speed is the balance's: v = v_c F_T / F(d)
+    let creep = CREEP_M_S * tractive_n / (STIFFNESS * d);
+    assert!(
+        (speed - creep).abs() <= 2e-3 * creep,
+        "{model}: {speed} m/s, the balance's {creep} m/s"
+    );
+    if flow_balance {
+        // the pump's flow leaks or turns the motor at the creep speed:
+        // 2 Ṽ_P α_P ω_P = (2 k_IL + k_ELA) Δp + 2 Ṽ_M ω_M (k_ELA = k_ELB:
+        // the charge pressure's terms cancel)
+        assert_eq!(
+            p.external_leakage_a_m3_per_s_pa,
+            p.external_leakage_b_m3_per_s_pa
         );
-        let d_analytic =
-            (p.motor_displacement_m3_per_rad * dp_s - p.load_torque_nm) / (lever * STIFFNESS);
+        let dp_s = 2.0
+            * (p.pump_displacement_m3_per_rad * last.alpha_p * v.pump_speed_rad_s()
+                - p.motor_displacement_m3_per_rad * last.outputs.omega_m_rad_s)
+            / (2.0 * p.internal_leakage_m3_per_s_pa + p.external_leakage_a_m3_per_s_pa);
         assert!(
-            (d - d_analytic).abs() <= 1e-3 * d_analytic,
-            "{model}: stopped {d} m into the pile, the balance at the stall pressure says {d_analytic} m"
+            (dp - dp_s).abs() <= 2e-3 * dp_s,
+            "{model}: Δp {dp} Pa, the flows' balance {dp_s} Pa"
         );
     }
-    // the trace's τ_U carries the pile's torque F(d) r_w/(i_g i_a)
+    // the trace's τ_U carries the pile's torque F(d) σ(v) r_w/(i_g i_a)
     let share = pile_share_nm(&sc, row);
     assert!(
-        (share - balance * lever).abs() <= 1e-4 * balance * lever,
+        (share - balance * lever).abs() <= 1e-6 * balance * lever,
         "{model}: τ_U beyond the nominal {share} N·m, the pile's {} N·m",
         balance * lever
     );
@@ -130,41 +158,26 @@ fn creep() -> String {
 }
 
 #[test]
-fn a_pile_stops_the_vehicle_where_its_force_balances_the_drive() {
-    let p = open_loop("control-oriented", 1.0, "[[0.0, 0.0]]", "").truth_params();
-    let d = p.to_drive_params();
-    // at rest the pump's flow all leaks: 2 Ṽ_P α_P ω_P = (2 k_IL + k_ELA) Δp
-    // (k_ELA = k_ELB: the charge pressure's terms cancel)
-    assert_eq!(
-        d.external_leakage_a_m3_per_s_pa,
-        d.external_leakage_b_m3_per_s_pa
-    );
-    let dp_stall = 2.0 * d.pump_displacement_m3_per_rad * PUSH * p.pump_speed_rad_s()
-        / (2.0 * d.internal_leakage_m3_per_s_pa + d.external_leakage_a_m3_per_s_pa);
-    let (pen, _) = stops_where_the_forces_balance(
-        "control-oriented",
-        (&creep(), PILE_AT_M, 150.0),
-        Some(dp_stall),
-    );
-    // ≈ 0.19 m into the pile: 11.5 kN at 250 bar
-    assert!(pen > 0.15 && pen < 0.25, "{pen} m");
+fn a_pile_slows_the_vehicle_until_its_resistance_balances_the_drive() {
+    let (pen, _) =
+        slows_where_the_forces_balance("control-oriented", (&creep(), PILE_AT_M, 150.0), true);
+    assert!(pen > 0.5 && pen < 3.0, "{pen} m");
 }
 
 #[test]
-fn a_pile_stops_the_two_line_plant_where_its_force_balances_the_drive() {
-    let (pen, _) = stops_where_the_forces_balance("two-line", (&creep(), PILE_AT_M, 150.0), None);
-    assert!(pen > 0.1 && pen < 0.3, "{pen} m");
-    // pushed hard (α_P = 0.3, ≈ 1.7 m/s at the pile): the bucket bounces,
-    // then the vehicle stalls with the relief valve open, ≈ 22 kN at the
-    // wheels, ≈ 0.37 m in
+fn a_pile_slows_the_two_line_plant_until_its_resistance_balances_the_drive() {
+    let (pen, _) = slows_where_the_forces_balance("two-line", (&creep(), PILE_AT_M, 150.0), false);
+    assert!(pen > 0.5 && pen < 3.0, "{pen} m");
+    // pushed hard (α_P = 0.3, ≈ 1.7 m/s at the pile): the vehicle slows to
+    // a creep with the relief valve open, ≈ 22 kN at the wheels
     let relief = open_loop("two-line", 1.0, "[[0.0, 0.0]]", "").truth_params();
     let full = ("[[0.0, 0.0], [1.0, 0.3]]", 1.0, 80.0);
-    let (pen, dp) = stops_where_the_forces_balance("two-line", full, None);
+    let (pen, dp) = slows_where_the_forces_balance("two-line", full, false);
     assert!(
         dp > relief.relief_pressure_pa() && dp < relief.relief_pressure_pa() + 2e6,
         "{dp} Pa"
     );
-    assert!(pen > 0.3 && pen < 0.45, "{pen} m");
+    assert!(pen > 0.37 && pen < 4.0, "{pen} m");
 }
 
 /// The pile is not felt before the bucket meets it: the run with the pile
@@ -194,7 +207,7 @@ fn not_felt_before_at_m(model: &str) {
         } else {
             felt = true;
         }
-        let expected = pile_force_n(STIFFNESS, None, x - 0.3) * lever;
+        let expected = pile_force_at(&piled, yb, 0.3) * lever;
         let share = pile_share_nm(&piled, rb);
         assert!(
             (share - expected).abs() <= 1e-6 * (1.0 + expected),
@@ -225,9 +238,25 @@ fn reversing_out_frees_the_vehicle(model: &str) {
     let sc = open_loop(model, 80.0, &u_p, &pile(PILE_AT_M, None));
     let piled = lockstep(&sc);
     let stuck = &piled[60_000].1;
+    let creep = speed_m_s(&sc, stuck);
     assert!(
-        stuck.outputs.omega_m_rad_s.abs() < 1e-4 && position_m(&sc, stuck) > PILE_AT_M + 0.1,
-        "{model}: not stalled in the pile at 60 s"
+        creep > 0.0 && creep < 0.25 * CREEP_M_S && position_m(&sc, stuck) > PILE_AT_M + 0.1,
+        "{model}: not creeping in the pile at 60 s: {creep} m/s"
+    );
+    // the pile never pushes back: no force while the vehicle does not
+    // move into it, and its work on the vehicle is never positive
+    let mut work_j = 0.0;
+    for pair in piled.windows(2) {
+        let ((row, y), (_, next)) = (&pair[0], &pair[1]);
+        let share = pile_share_nm(&sc, row);
+        if y.outputs.omega_m_rad_s <= 0.0 {
+            assert!(share.abs() < 1e-6, "{model} at {} s: {share} N·m", row.t_s);
+        }
+        work_j -= share * (next.outputs.theta_m_rad - y.outputs.theta_m_rad);
+    }
+    assert!(
+        work_j < -1e3,
+        "{model}: the pile's work on the vehicle {work_j} J"
     );
     let (row, last) = piled.last().unwrap();
     let x = position_m(&sc, last);
@@ -275,10 +304,10 @@ fn a_pile_with_a_limit_resists_at_most_its_limit() {
         last.outputs.omega_m_rad_s
     );
     let share = pile_share_nm(&sc, row);
+    let expected = 5_000.0 * pile_engagement(speed_m_s(&sc, last), CREEP_M_S) * lever;
     assert!(
-        (share - 5_000.0 * lever).abs() < 1e-6 * share,
-        "{share} N·m, the limit's {} N·m",
-        5_000.0 * lever
+        (share - expected).abs() < 1e-6 * share,
+        "{share} N·m, the limit's {expected} N·m"
     );
     assert_eq!(pile_force_n(STIFFNESS, Some(5_000.0), 1.0), 5_000.0);
     assert_eq!(pile_force_n(STIFFNESS, Some(5_000.0), 0.05), 3_000.0);
@@ -380,7 +409,7 @@ fn the_working_hydraulics_add_to_the_drive_pump_on_the_engine() {
     let last = &steps.last().unwrap().1;
     let d = sc.truth_params().to_drive_params();
     let pump_torque = d.pump_displacement_m3_per_rad * last.alpha_p * last.outputs.dp_pa();
-    assert!(pump_torque > 5.0, "{pump_torque}");
+    assert!(pump_torque > 4.0, "{pump_torque}");
     let e = sc.engine.to_engine_params();
     let w = e.steady_speed(pump_torque + 100.0);
     let wp = last.outputs.pump_speed_rad_s;
@@ -409,6 +438,13 @@ fn every_value_of_the_new_kinds_is_checked_by_its_key() {
     let hyd = |v: &str| {
         format!("[engine]\nmodel = \"governed\"\n[[disturbance]]\nkind = \"hydraulics\"\n{v}\n")
     };
+    let grade = |v: &str| format!("[[disturbance]]\nkind = \"grade\"\n{v}\n");
+    Scenario::from_toml(
+        &grade("at_s = 0.0\ngrade_percent = -15.0"),
+        "test.toml",
+        &[],
+    )
+    .unwrap();
     let ok = "at_m = 2.0\nstiffness_n_per_m = 60000.0";
     Scenario::from_toml(&pile(ok), "test.toml", &[]).unwrap();
     Scenario::from_toml(&pile(&format!("{ok}\nmax_force_n = 4e4")), "test.toml", &[]).unwrap();
@@ -440,6 +476,26 @@ fn every_value_of_the_new_kinds_is_checked_by_its_key() {
         (
             pile(&format!("{ok}\nmax_force_n = nan")),
             "disturbance[0].max_force_n",
+        ),
+        (
+            pile(&format!("{ok}\ncreep_speed_m_s = 0.0")),
+            "disturbance[0].creep_speed_m_s",
+        ),
+        (
+            pile(&format!("{ok}\ncreep_speed_m_s = nan")),
+            "disturbance[0].creep_speed_m_s",
+        ),
+        (
+            grade("at_s = 0.0\ngrade_percent = 101.0"),
+            "disturbance[0].grade_percent",
+        ),
+        (
+            grade("at_s = 0.0\ngrade_percent = nan"),
+            "disturbance[0].grade_percent",
+        ),
+        (
+            grade("at_s = -1.0\ngrade_percent = 15.0"),
+            "disturbance[0].at_s",
         ),
         (hyd("at_s = -1.0\ntorque_nm = 100.0"), "disturbance[0].at_s"),
         (

@@ -20,7 +20,7 @@
 use super::log::LogRow;
 use crate::runner::{initial_pump_speed, RunError};
 use crate::scenario::{Disturbance, EngineModel, Scenario};
-use crate::truth::{extra_disturbance, ControlOriented, Travel, Truth, TwoLine};
+use crate::truth::{extra_disturbance, ControlOriented, Truth, TwoLine};
 use crate::vehicle::{PlantModel, VehicleParams};
 use hst_core::actuator::ActuatorPath;
 use hst_core::engine::EngineParams;
@@ -150,16 +150,15 @@ impl LogSimulator {
             motor_limits,
             events: plant.events.clone(),
         };
-        let travel_m_per_rad = plant.params.travel_m_per_rad();
-        let extra0 =
-            extra_disturbance(&plant.events, first.t_s, Travel::new(0.0, travel_m_per_rad));
+        let wheels = plant.params.wheels();
+        let extra0 = extra_disturbance(&plant.events, first.t_s, wheels.travel(0.0, omega0_rad_s));
         let model = match plant.params.model {
             PlantModel::ControlOriented => {
                 let truth = ControlOriented {
                     params: base,
                     engine: plant.engine,
                     relief_pa: plant.params.relief_pressure_pa(),
-                    travel_m_per_rad,
+                    wheels,
                 };
                 let wp0 = known(
                     first.pump_speed_rad_s,
@@ -197,7 +196,7 @@ impl LogSimulator {
                 let truth = TwoLine {
                     params,
                     engine: plant.engine,
-                    travel_m_per_rad,
+                    wheels,
                 };
                 Model::TwoLine(Stepper::new(
                     truth,

@@ -2,7 +2,7 @@
 //! `scenarios/*.toml` and the tuned gains of `gains/*.toml`.
 
 /// The built-in scenarios: name, TOML text.
-pub const BUILTIN: [(&str, &str); 5] = [
+pub const BUILTIN: [(&str, &str); 8] = [
     ("paper", include_str!("../../../../scenarios/paper.toml")),
     (
         "paper-leak",
@@ -17,6 +17,18 @@ pub const BUILTIN: [(&str, &str); 5] = [
         include_str!("../../../../scenarios/paper-two-line.toml"),
     ),
     ("relief", include_str!("../../../../scenarios/relief.toml")),
+    (
+        "short-loading-cycle",
+        include_str!("../../../../scenarios/short-loading-cycle.toml"),
+    ),
+    (
+        "shuttle",
+        include_str!("../../../../scenarios/shuttle.toml"),
+    ),
+    (
+        "hill-hold",
+        include_str!("../../../../scenarios/hill-hold.toml"),
+    ),
 ];
 
 /// The TOML text of a built-in scenario.

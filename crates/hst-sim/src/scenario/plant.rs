@@ -63,15 +63,21 @@ pub enum Disturbance {
     /// A pile of material that the bucket of a wheel loader pushes into: a
     /// tractive resistance by the penetration d = x − `at_m` of the vehicle
     /// at x = θ_M r_w/(i_g i_a) (the truth's wheel radius and ratios; θ_M = 0
-    /// at the start, forward = positive θ_M):
+    /// at the start, forward = positive θ_M), moving at v = ω_M r_w/(i_g i_a):
     ///
-    /// F(d) = 0 for d ≤ 0, min(k d, F_max) for d > 0,
+    /// F = F(d) σ(v), F(d) = 0 for d ≤ 0, min(k d, F_max) for d > 0,
+    /// σ(v) = clamp(v/v_c, 0, 1),
     ///
-    /// at the motor shaft τ = F r_w/(i_g i_a), opposing forward motion. F
-    /// depends on the current penetration only (the pile as a spring: no
-    /// history, whatever the direction of motion): reversing out, the
-    /// force falls with d and is 0 once the bucket is out; continuous at
-    /// d = 0 and at k d = F_max, with a kink there. [`crate::truth::pile_force_n`].
+    /// at the motor shaft τ = F r_w/(i_g i_a), opposing forward motion. The
+    /// pile is dissipative: it resists the bucket moving into it, with the
+    /// force its penetration has built, and never pushes back: backing out
+    /// (v ≤ 0) it takes no force, and the work done on it is not returned.
+    /// σ regularises the resistance at rest (a Coulomb-like force that
+    /// would be set-valued at v = 0): a drive pushing with a thrust F_T
+    /// below F(d) creeps on into the pile at v = v_c F_T/F(d) ≤ v_c, as
+    /// material that gives way. Continuous in d and v (kinks at d = 0, at
+    /// k d = F_max and at v = 0, v_c): what the integrators see is no step.
+    /// [`crate::truth::pile_force_n`].
     Pile {
         /// Where the bucket meets the pile: the vehicle's travel from its
         /// position at t = 0, m (≥ 0).
@@ -83,6 +89,26 @@ pub enum Disturbance {
         /// where the material gives way or flows around the bucket.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         max_force_n: Option<f64>,
+        /// v_c: the speed into the pile at which the resistance is whole,
+        /// m/s (> 0; default 0.05). Smaller is closer to a dry-friction
+        /// pile and stiffer for the integrator: its time constant at the
+        /// motor shaft is J v_c/(F (r_w/(i_g i_a))²), 10 ms for the
+        /// reference vehicle at 40 kN.
+        #[serde(default = "default_pile_creep_speed")]
+        creep_speed_m_s: f64,
+    },
+    /// A grade from `at_s` on: the weight's component along the road,
+    /// F = m g sin(atan(G/100)) for a grade of G percent (15 %: 8.53°,
+    /// F = 0.148 m g), at the motor shaft τ = F r_w/(i_g i_a) with the
+    /// truth's mass, wheel radius and ratios. Positive G climbs when the
+    /// vehicle goes forward (the load opposes forward motion); the
+    /// vehicle at rest on it is held by the drive alone (there is no
+    /// service brake in the model).
+    Grade {
+        /// Start, s.
+        at_s: f64,
+        /// G, % (rise per 100 of run; within ±100, 45°).
+        grade_percent: f64,
     },
     /// The working hydraulics (the bucket and boom pump, driven by the same
     /// diesel): a torque load on the engine at the pump shaft from `at_s`
@@ -107,14 +133,16 @@ impl Disturbance {
             Disturbance::ExtraLeakage { at_s, .. }
             | Disturbance::LoadTorqueStep { at_s, .. }
             | Disturbance::ShaftLocked { at_s }
-            | Disturbance::Hydraulics { at_s, .. } => Some(*at_s),
+            | Disturbance::Hydraulics { at_s, .. }
+            | Disturbance::Grade { at_s, .. } => Some(*at_s),
             Disturbance::Pile { .. } => None,
         }
     }
 
     /// `[[disturbance]]` entry `index` under the scenario's engine `engine`:
     /// a start at or after 0, a leakage coefficient ≥ 0, a finite torque; a
-    /// pile at ≥ 0 m with a stiffness and a limit > 0; the working
+    /// pile at ≥ 0 m with a stiffness, a limit and a creep speed > 0; a
+    /// grade within ±100 %; the working
     /// hydraulics' torque ≥ 0, an end after its start, and a governed engine.
     pub(super) fn validate(
         &self,
@@ -142,13 +170,25 @@ impl Disturbance {
                 at_m,
                 stiffness_n_per_m,
                 max_force_n,
+                creep_speed_m_s,
             } => {
                 at.non_negative(&format!("{key}.at_m"), *at_m)?;
                 at.positive(&format!("{key}.stiffness_n_per_m"), *stiffness_n_per_m)?;
+                at.positive(&format!("{key}.creep_speed_m_s"), *creep_speed_m_s)?;
                 match max_force_n {
                     Some(f) => at.positive(&format!("{key}.max_force_n"), *f),
                     None => Ok(()),
                 }
+            }
+            Disturbance::Grade { grade_percent, .. } => {
+                if !(grade_percent.is_finite() && grade_percent.abs() <= 100.0) {
+                    return Err(at.invalid(
+                        &format!("{key}.grade_percent"),
+                        grade_percent,
+                        "must lie within [-100, 100] (45°)",
+                    ));
+                }
+                Ok(())
             }
             Disturbance::Hydraulics {
                 at_s,
@@ -177,6 +217,10 @@ impl Disturbance {
             }
         }
     }
+}
+
+fn default_pile_creep_speed() -> f64 {
+    0.05
 }
 
 /// `constant` (the pump turns at `plant.pump_speed_rpm`) or `governed`.

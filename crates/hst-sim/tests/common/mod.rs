@@ -4,7 +4,7 @@
 // Each test crate uses some of these.
 #![allow(dead_code)]
 
-use hst_sim::metrics::{metrics, Metrics};
+use hst_sim::metrics::{metrics_of_run, Metrics};
 use hst_sim::runner::run;
 use hst_sim::scenario::{ControllerKind, Scenario, ScenarioError, ScenarioSource};
 use hst_sim::trace::TraceRow;
@@ -44,7 +44,7 @@ pub fn rows(name: &str, sets: &[&str]) -> Vec<TraceRow> {
 pub fn run_metrics(name: &str, sets: &[&str]) -> (Vec<TraceRow>, Metrics) {
     let sc = scenario(name, sets);
     let rows = run_rows(&sc, &format!("{name} {sets:?}"));
-    let m = metrics(&rows, sc.metrics.from_s, sc.reference.end_s());
+    let m = metrics_of_run(&rows, &sc);
     (rows, m)
 }
 
