@@ -279,7 +279,7 @@ fn compare_writes_tables_overlays_and_a_self_contained_report() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "scenario,controller,omega_err_max_rad_s,omega_err_rms_rad_s,omega_iae,dp_err_max_bar,dp_err_rms_bar,dp_iae,chatter_u_p_per_s,chatter_u_m_per_s,effort_u_p,effort_u_m,status"
+        "scenario,controller,omega_err_max_rad_s,omega_err_rms_rad_s,omega_iae,dp_err_max_bar,dp_err_rms_bar,dp_iae,chatter_u_p_per_s,chatter_u_m_per_s,effort_u_p,effort_u_m,engine_speed_min_rpm,stalled,dp_peak_bar,cycle_time_s,vehicle_jerk_rms_m_s3,engine_energy_kj,hold_creep_m,status"
     );
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), 4);

@@ -20,6 +20,7 @@
 //! says.
 
 pub mod comparison;
+pub mod driving_figure;
 pub mod html;
 mod line_figure;
 pub mod measured;

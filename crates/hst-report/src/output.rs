@@ -4,6 +4,7 @@
 //! runs the scenario and writes them as it goes, into a folder that appears
 //! whole ([`hst_sim::atomic::write_folder`]).
 
+use crate::driving_figure::{write_driving_figure, EngineThresholds, DRIVING_FIGURE_STEM};
 use crate::paper_figures::{write_paper_figures, PAPER_FIGURE_STEMS};
 use crate::plot::{FigureError, TraceSeries};
 use crate::report::{compared_metrics, RunRecord, N_COMPARED};
@@ -115,7 +116,8 @@ pub const RUN_FOLDER: FolderKind = FolderKind {
     owns: |name| {
         RUN_FILES.contains(&name)
             || name.rsplit_once('.').is_some_and(|(stem, ext)| {
-                matches!(ext, "png" | "svg") && PAPER_FIGURE_STEMS.contains(&stem)
+                matches!(ext, "png" | "svg")
+                    && (PAPER_FIGURE_STEMS.contains(&stem) || stem == DRIVING_FIGURE_STEM)
             })
     },
 };
@@ -169,10 +171,19 @@ pub fn write_run(dir: &Path, name: &str, scenario: &Scenario) -> Result<WrittenR
             Disturbance::ExtraLeakage { at_s, .. } => Some(*at_s),
             _ => None,
         });
-        let figures = write_paper_figures(tmp, &trace, leak_at)?;
+        let mut figures = write_paper_figures(tmp, &trace, leak_at)?;
+        let mut stems = PAPER_FIGURE_STEMS[..figures.len() / 2].to_vec();
+        if let Some(op) = &scenario.operator {
+            let marks = EngineThresholds {
+                anti_stall_rpm: op.stall_speed_rpm,
+                stall_rpm: scenario.engine.stall_rpm,
+            };
+            figures.extend(write_driving_figure(tmp, &trace, marks)?);
+            stems.push(DRIVING_FIGURE_STEM);
+        }
         // report.html inlines the SVGs just written: PNG then SVG per figure
         let mut svgs: Vec<(&str, String)> = Vec::new();
-        for (pair, stem) in figures.chunks_exact(2).zip(PAPER_FIGURE_STEMS) {
+        for (pair, stem) in figures.chunks_exact(2).zip(stems) {
             let svg = std::fs::read_to_string(&pair[1]).map_err(|source| OutputError::Io {
                 path: pair[1].clone(),
                 source,

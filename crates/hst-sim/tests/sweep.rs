@@ -126,7 +126,7 @@ fn results_do_not_depend_on_the_thread_count() {
         "index,seed,truth.scale.vehicle_mass_kg,truth.scale.pump_time_constant_s,sensors.pressure_noise_std_bar,controller.sample_time_s,status,omega_err_max_rad_s,"
     ), "{header}");
     assert!(
-        header.ends_with(",tau_u_err_rms_nm,arrival_delay_s,error,checksum"),
+        header.ends_with(",arrival_delay_s,engine_speed_min_rpm,stalled,dp_peak_bar,cycle_time_s,vehicle_speed_max_km_h,vehicle_jerk_rms_m_s3,engine_energy_kj,hold_creep_m,error,checksum"),
         "{header}"
     );
     let summary = String::from_utf8(read(&a, SUMMARY_FILE)).unwrap();

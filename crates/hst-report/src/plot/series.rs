@@ -45,11 +45,24 @@ pub(crate) enum Quantity {
     AlphaM,
     UP,
     UM,
+    /// True vehicle speed, km/h.
+    VehicleSpeedKmH,
+    /// True engine speed, rpm.
+    EngineSpeedRpm,
+    /// True line pressures, bar.
+    PA,
+    PB,
+    /// The cap on |Δp_d|, bar.
+    DpCap,
+    /// The operator's pedals and lever.
+    Pedal,
+    Direction,
+    Inching,
 }
 
 impl Quantity {
     /// Every quantity, in the order of [`TraceSeries`]'s lines.
-    const ALL: [Quantity; 19] = [
+    const ALL: [Quantity; 27] = [
         Quantity::OmegaRef,
         Quantity::OmegaPlan,
         Quantity::OmegaRefDot,
@@ -69,6 +82,14 @@ impl Quantity {
         Quantity::AlphaM,
         Quantity::UP,
         Quantity::UM,
+        Quantity::VehicleSpeedKmH,
+        Quantity::EngineSpeedRpm,
+        Quantity::PA,
+        Quantity::PB,
+        Quantity::DpCap,
+        Quantity::Pedal,
+        Quantity::Direction,
+        Quantity::Inching,
     ];
 
     /// Its value in `r`.
@@ -93,6 +114,14 @@ impl Quantity {
             Quantity::AlphaM => r.alpha_m,
             Quantity::UP => r.u_p,
             Quantity::UM => r.u_m,
+            Quantity::VehicleSpeedKmH => r.vehicle_speed_km_h,
+            Quantity::EngineSpeedRpm => r.engine_speed_rpm,
+            Quantity::PA => r.p_a_bar,
+            Quantity::PB => r.p_b_bar,
+            Quantity::DpCap => r.dp_cap_bar,
+            Quantity::Pedal => r.pedal,
+            Quantity::Direction => r.direction,
+            Quantity::Inching => r.inching,
         }
     }
 }

@@ -508,7 +508,7 @@ pub(super) mod tests {
             (
                 [file(&format(), &[]), b"0,1,x,ok,1\n".to_vec()].concat(),
                 2,
-                "5 fields, expected 19",
+                "5 fields, expected 27",
             ),
             (
                 edit(",41,", ",42,"),
