@@ -40,11 +40,19 @@
 //! zero with ω̈_Md continuous (no jerk spike) and accelerates the other way.
 //! At zero demand the reference is zero speed: the controller holds the
 //! vehicle hydrostatically.
+//!
+//! The settings' rules are in one place, [`DrivingConfig::check`] (each
+//! field's [`DrivingField::rule`]) and [`DrivingFunctions::try_new`] (the
+//! controller's values it takes); the crates above translate the field to
+//! their own names (hst-sim: the `[operator]` key; hst-ffi: the field of
+//! `hst_driving_config`) instead of checking the rules again.
 
+use crate::config_check::Requirement;
 use crate::engine::{EngineParams, MAX_CURVE_POINTS};
 use crate::math::clamp;
 use crate::params::DriveParams;
 use crate::trajectory::SpeedReference;
+use core::fmt;
 
 /// The direction lever.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -122,6 +130,235 @@ pub struct DrivingConfig {
     pub curve_len: usize,
 }
 
+/// A field of [`DrivingConfig`]. Not `#[non_exhaustive]`: the crates above
+/// name each by their own key, matching exhaustively.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DrivingField {
+    /// `full_pedal_rad_s`.
+    FullPedal,
+    /// `pedal_dead_band`.
+    PedalDeadBand,
+    /// `pedal_exponent`.
+    PedalExponent,
+    /// `speed_limit_rad_s`.
+    SpeedLimit,
+    /// `accel_rad_s2`.
+    Accel,
+    /// `decel_rad_s2`.
+    Decel,
+    /// `smoothing_s`.
+    Smoothing,
+    /// `inching_dp_pa`.
+    InchingDp,
+    /// `stall_speed_rad_s`.
+    StallSpeed,
+    /// `anti_stall_onset_rad_s`.
+    AntiStallOnset,
+    /// `curve_len`.
+    CurveLen,
+    /// `full_load`: its first `curve_len` points.
+    FullLoad,
+}
+
+impl DrivingField {
+    /// Every field, in the order of [`DrivingConfig`] (and of the check).
+    pub const ALL: [DrivingField; 12] = [
+        Self::FullPedal,
+        Self::PedalDeadBand,
+        Self::PedalExponent,
+        Self::SpeedLimit,
+        Self::Accel,
+        Self::Decel,
+        Self::Smoothing,
+        Self::InchingDp,
+        Self::StallSpeed,
+        Self::AntiStallOnset,
+        Self::CurveLen,
+        Self::FullLoad,
+    ];
+
+    /// The field's name in [`DrivingConfig`], e.g. `smoothing_s`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::FullPedal => "full_pedal_rad_s",
+            Self::PedalDeadBand => "pedal_dead_band",
+            Self::PedalExponent => "pedal_exponent",
+            Self::SpeedLimit => "speed_limit_rad_s",
+            Self::Accel => "accel_rad_s2",
+            Self::Decel => "decel_rad_s2",
+            Self::Smoothing => "smoothing_s",
+            Self::InchingDp => "inching_dp_pa",
+            Self::StallSpeed => "stall_speed_rad_s",
+            Self::AntiStallOnset => "anti_stall_onset_rad_s",
+            Self::CurveLen => "curve_len",
+            Self::FullLoad => "full_load",
+        }
+    }
+
+    /// The rule the field must meet ([`DrivingConfig::check`]).
+    pub fn rule(self) -> DrivingRule {
+        match self {
+            Self::FullPedal
+            | Self::SpeedLimit
+            | Self::Accel
+            | Self::Decel
+            | Self::Smoothing
+            | Self::StallSpeed => DrivingRule::Positive,
+            Self::PedalDeadBand => DrivingRule::Within("[0, 1)"),
+            Self::PedalExponent => DrivingRule::Within("[1, 5]"),
+            Self::InchingDp => DrivingRule::NonNegative,
+            Self::AntiStallOnset => DrivingRule::Above(Self::StallSpeed),
+            Self::CurveLen => DrivingRule::AtMostCurvePoints,
+            Self::FullLoad => DrivingRule::AscendingCurve,
+        }
+    }
+}
+
+/// What a setting of the driving functions must be.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DrivingRule {
+    /// Finite and > 0 (worded as the controller's [`Requirement::Positive`]).
+    Positive,
+    /// Finite and ≥ 0 ([`Requirement::NonNegative`]).
+    NonNegative,
+    /// Within the interval, as written (e.g. `[0, 1)`).
+    Within(&'static str),
+    /// Finite and above the named field.
+    Above(DrivingField),
+    /// At most [`MAX_CURVE_POINTS`].
+    AtMostCurvePoints,
+    /// Finite points, the speeds strictly ascending, the torques ≥ 0.
+    AscendingCurve,
+}
+
+impl DrivingRule {
+    /// The rule in words, naming the other field it involves (if any) by
+    /// `name`: a crate above passes its own names for the fields.
+    pub fn describe<N: Fn(DrivingField) -> &'static str>(self, name: N) -> DescribedRule<N> {
+        DescribedRule { rule: self, name }
+    }
+}
+
+impl fmt::Display for DrivingRule {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.describe(DrivingField::name).fmt(f)
+    }
+}
+
+/// A [`DrivingRule`] in words with the other field named by the caller
+/// ([`DrivingRule::describe`]).
+pub struct DescribedRule<N> {
+    rule: DrivingRule,
+    name: N,
+}
+
+impl<N: Fn(DrivingField) -> &'static str> fmt::Display for DescribedRule<N> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.rule {
+            DrivingRule::Positive => Requirement::Positive.fmt(f),
+            DrivingRule::NonNegative => Requirement::NonNegative.fmt(f),
+            DrivingRule::Within(interval) => write!(f, "must lie within {interval}"),
+            DrivingRule::Above(other) => write!(f, "must be above {}", (self.name)(other)),
+            DrivingRule::AtMostCurvePoints => write!(f, "must be at most {MAX_CURVE_POINTS}"),
+            DrivingRule::AscendingCurve => f.write_str(
+                "must be finite points of strictly ascending speed and a torque of at least 0",
+            ),
+        }
+    }
+}
+
+/// Why a [`DrivingConfig`] is refused: the first field that breaks its rule.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DrivingConfigIssue {
+    /// The field; what it must be is [`DrivingField::rule`].
+    pub field: DrivingField,
+}
+
+impl fmt::Display for DrivingConfigIssue {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "`{}` {}", self.field.name(), self.field.rule())
+    }
+}
+
+impl core::error::Error for DrivingConfigIssue {}
+
+impl DrivingConfig {
+    /// Checks every field against its [`DrivingField::rule`], in the order
+    /// of [`DrivingField::ALL`]; the issue names the first bad one. Points
+    /// of `full_load` beyond `curve_len` are not used and not checked.
+    pub fn check(&self) -> Result<(), DrivingConfigIssue> {
+        use DrivingField as F;
+        let rule = |ok: bool, field| {
+            if ok {
+                Ok(())
+            } else {
+                Err(DrivingConfigIssue { field })
+            }
+        };
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        rule(positive(self.full_pedal_rad_s), F::FullPedal)?;
+        rule((0.0..1.0).contains(&self.pedal_dead_band), F::PedalDeadBand)?;
+        rule((1.0..=5.0).contains(&self.pedal_exponent), F::PedalExponent)?;
+        rule(positive(self.speed_limit_rad_s), F::SpeedLimit)?;
+        rule(positive(self.accel_rad_s2), F::Accel)?;
+        rule(positive(self.decel_rad_s2), F::Decel)?;
+        rule(positive(self.smoothing_s), F::Smoothing)?;
+        rule(
+            self.inching_dp_pa.is_finite() && self.inching_dp_pa >= 0.0,
+            F::InchingDp,
+        )?;
+        rule(positive(self.stall_speed_rad_s), F::StallSpeed)?;
+        rule(
+            self.anti_stall_onset_rad_s.is_finite()
+                && self.anti_stall_onset_rad_s > self.stall_speed_rad_s,
+            F::AntiStallOnset,
+        )?;
+        let Some(curve) = self.full_load.get(..self.curve_len) else {
+            return rule(false, F::CurveLen);
+        };
+        let finite = curve
+            .iter()
+            .all(|&(w, t)| w.is_finite() && t.is_finite() && t >= 0.0);
+        let ascending = curve.windows(2).all(|p| p[0].0 < p[1].0);
+        rule(finite && ascending, F::FullLoad)
+    }
+}
+
+/// Why [`DrivingFunctions::try_new`] refuses its arguments.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DrivingError {
+    /// A field of the configuration.
+    Config(DrivingConfigIssue),
+    /// `sample_time_s` is not finite and > 0.
+    SampleTime,
+    /// `dp_max_pa` is not finite and > 0.
+    DpMax,
+    /// `u_md` is not within (0, 1].
+    UMd,
+    /// `omega0_rad_s` is not finite.
+    InitialSpeed,
+}
+
+impl From<DrivingConfigIssue> for DrivingError {
+    fn from(issue: DrivingConfigIssue) -> Self {
+        Self::Config(issue)
+    }
+}
+
+impl fmt::Display for DrivingError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Config(issue) => issue.fmt(f),
+            Self::SampleTime => write!(f, "`sample_time_s` {}", Requirement::Positive),
+            Self::DpMax => write!(f, "`dp_max_pa` {}", Requirement::Positive),
+            Self::UMd => f.write_str("`u_md` must lie within (0, 1]"),
+            Self::InitialSpeed => write!(f, "`omega0_rad_s` {}", Requirement::Finite),
+        }
+    }
+}
+
+impl core::error::Error for DrivingError {}
+
 /// Why the reference or the cap is what it is at a sample.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct DrivingStatus {
@@ -185,10 +422,47 @@ pub struct DrivingFunctions {
 }
 
 impl DrivingFunctions {
+    /// [`DrivingFunctions::new`] after checking its arguments: the
+    /// configuration ([`DrivingConfig::check`]), then `sample_time_s` and
+    /// `dp_max_pa` finite and > 0, `u_md` within (0, 1] and `omega0_rad_s`
+    /// finite.
+    pub fn try_new(
+        cfg: DrivingConfig,
+        nominal: DriveParams,
+        u_md: f64,
+        dp_max_pa: f64,
+        sample_time_s: f64,
+        omega0_rad_s: f64,
+    ) -> Result<Self, DrivingError> {
+        cfg.check()?;
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        if !positive(sample_time_s) {
+            return Err(DrivingError::SampleTime);
+        }
+        if !positive(dp_max_pa) {
+            return Err(DrivingError::DpMax);
+        }
+        if !(u_md > 0.0 && u_md <= 1.0) {
+            return Err(DrivingError::UMd);
+        }
+        if !omega0_rad_s.is_finite() {
+            return Err(DrivingError::InitialSpeed);
+        }
+        Ok(Self::new(
+            cfg,
+            nominal,
+            u_md,
+            dp_max_pa,
+            sample_time_s,
+            omega0_rad_s,
+        ))
+    }
+
     /// The driving functions for a controller of `nominal` parameters,
-    /// `u_md`, `dp_max_pa` and sample time `sample_time_s`, starting at rest
-    /// at `omega0_rad_s`. The configuration's ranges are the caller's to
-    /// check (the scenario does).
+    /// `u_md`, `dp_max_pa` (Pa) and sample time `sample_time_s` (s),
+    /// starting at rest at `omega0_rad_s` (rad/s). Unchecked: the caller has
+    /// checked the arguments (the scenario does; [`DrivingFunctions::try_new`]
+    /// checks them).
     pub fn new(
         cfg: DrivingConfig,
         nominal: DriveParams,
@@ -232,7 +506,7 @@ impl DrivingFunctions {
         }
     }
 
-    /// Back to rest at `omega0_rad_s`.
+    /// Back to rest at `omega0_rad_s` (rad/s, finite).
     pub fn reset(&mut self, omega0_rad_s: f64) {
         self.ramp_rad_s = omega0_rad_s;
         self.lags = [omega0_rad_s; 4];

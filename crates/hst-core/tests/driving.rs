@@ -4,7 +4,8 @@
 mod common;
 
 use hst_core::driving::{
-    Direction, DriveState, DrivingConfig, DrivingFunctions, DrivingOutput, OperatorInput,
+    Direction, DriveState, DrivingConfig, DrivingConfigIssue, DrivingError, DrivingField,
+    DrivingFunctions, DrivingOutput, DrivingRule, OperatorInput,
 };
 use hst_core::engine::MAX_CURVE_POINTS;
 use hst_core::params::DriveParams;
@@ -353,4 +354,171 @@ fn step_capped_holds_the_pressure_reference_to_the_cap() {
     assert_eq!(capped.dp_ref.dp_pa, 1e7);
     assert!(capped.status.dp_ref_limited);
     assert_eq!(none.dp_ref.dp_pa, 0.0);
+}
+
+/// `cfg` with `field` set to `value` (`curve_len`: its integer part; a
+/// point of `full_load`: its second speed, then its torque, `value`).
+fn with(mut cfg: DrivingConfig, field: DrivingField, value: f64) -> DrivingConfig {
+    use DrivingField as F;
+    match field {
+        F::FullPedal => cfg.full_pedal_rad_s = value,
+        F::PedalDeadBand => cfg.pedal_dead_band = value,
+        F::PedalExponent => cfg.pedal_exponent = value,
+        F::SpeedLimit => cfg.speed_limit_rad_s = value,
+        F::Accel => cfg.accel_rad_s2 = value,
+        F::Decel => cfg.decel_rad_s2 = value,
+        F::Smoothing => cfg.smoothing_s = value,
+        F::InchingDp => cfg.inching_dp_pa = value,
+        F::StallSpeed => cfg.stall_speed_rad_s = value,
+        F::AntiStallOnset => cfg.anti_stall_onset_rad_s = value,
+        F::CurveLen => cfg.curve_len = value as usize,
+        F::FullLoad => cfg.full_load[1].0 = value,
+    }
+    cfg
+}
+
+/// Values that break each field's rule in [`config`] (the onset against
+/// the stall speed of 1200 rpm, the curve's second speed against its first
+/// and third, 1000 and 1800 rpm).
+fn bad_values(field: DrivingField) -> Vec<f64> {
+    use DrivingField as F;
+    let not_finite = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
+    let mut v = match field.rule() {
+        DrivingRule::Positive => vec![0.0, -0.0, -1.0, -f64::MAX],
+        DrivingRule::NonNegative => vec![-1e-300, -1.0],
+        DrivingRule::Within("[0, 1)") => vec![-1e-12, 1.0, 2.0],
+        DrivingRule::Within("[1, 5]") => vec![0.999, 5.001, 0.0],
+        DrivingRule::Above(F::StallSpeed) => vec![1200.0 * RPM, 0.0, -1.0],
+        DrivingRule::AtMostCurvePoints => vec![MAX_CURVE_POINTS as f64 + 1.0, 1e9],
+        DrivingRule::AscendingCurve => vec![1000.0 * RPM, 900.0 * RPM, 1800.0 * RPM, 1e9],
+        other => panic!("no bad values for {other:?}"),
+    };
+    if field != F::CurveLen {
+        v.extend(not_finite);
+    }
+    v
+}
+
+/// Every field broken in turn is refused, named by the first issue, and
+/// `try_new` refuses it the same; values at the edges of each rule pass.
+#[test]
+fn every_bad_field_is_refused_by_its_name() {
+    use DrivingField as F;
+    assert_eq!(config().check(), Ok(()));
+    for field in DrivingField::ALL {
+        for bad in bad_values(field) {
+            let cfg = with(config(), field, bad);
+            let issue = DrivingConfigIssue { field };
+            assert_eq!(cfg.check(), Err(issue), "{field:?} = {bad}");
+            assert!(matches!(
+                DrivingFunctions::try_new(cfg, DriveParams::REFERENCE, 0.8, 4e7, TS, 0.0),
+                Err(DrivingError::Config(i)) if i == issue
+            ));
+        }
+    }
+    // a torque below 0, and an unused point, which is not checked
+    let mut cfg = config();
+    cfg.full_load[2].1 = -1.0;
+    assert_eq!(cfg.check(), Err(DrivingConfigIssue { field: F::FullLoad }));
+    let mut cfg = config();
+    cfg.full_load[4] = (f64::NAN, -1.0);
+    assert_eq!(cfg.check(), Ok(()));
+    for (field, good) in [
+        (F::PedalDeadBand, 0.0),
+        (F::PedalDeadBand, 0.999),
+        (F::PedalExponent, 1.0),
+        (F::PedalExponent, 5.0),
+        (F::InchingDp, 0.0),
+        (F::FullPedal, 5e-324),
+        (F::AntiStallOnset, 1200.0001 * RPM),
+        (F::CurveLen, 0.0),
+        (F::FullLoad, 1000.0001 * RPM),
+    ] {
+        assert_eq!(
+            with(config(), field, good).check(),
+            Ok(()),
+            "{field:?} = {good}"
+        );
+    }
+    let mut full = config();
+    full.curve_len = MAX_CURVE_POINTS;
+    for (i, p) in full.full_load.iter_mut().enumerate() {
+        *p = (100.0 + i as f64, 50.0);
+    }
+    assert_eq!(full.check(), Ok(()));
+}
+
+#[test]
+fn an_issue_names_its_field_and_rule() {
+    let show = |field| DrivingConfigIssue { field }.to_string();
+    assert_eq!(
+        show(DrivingField::Smoothing),
+        "`smoothing_s` must be a finite number greater than 0"
+    );
+    assert_eq!(
+        show(DrivingField::PedalDeadBand),
+        "`pedal_dead_band` must lie within [0, 1)"
+    );
+    assert_eq!(
+        show(DrivingField::AntiStallOnset),
+        "`anti_stall_onset_rad_s` must be above stall_speed_rad_s"
+    );
+    assert_eq!(
+        show(DrivingField::CurveLen),
+        "`curve_len` must be at most 16"
+    );
+    let names: std::collections::BTreeSet<_> = DrivingField::ALL.iter().map(|f| f.name()).collect();
+    assert_eq!(names.len(), DrivingField::ALL.len(), "names are distinct");
+    // the other field as the caller names it
+    assert_eq!(
+        DrivingRule::Above(DrivingField::StallSpeed)
+            .describe(|_| "operator.stall_speed_rpm")
+            .to_string(),
+        "must be above operator.stall_speed_rpm"
+    );
+}
+
+/// `try_new` checks the controller's values it takes, then is `new`.
+#[test]
+fn try_new_checks_its_arguments() {
+    let p = DriveParams::REFERENCE;
+    let make = |u_md, dp_max, ts, omega0| {
+        DrivingFunctions::try_new(config(), p, u_md, dp_max, ts, omega0).map(|_| ())
+    };
+    for ts in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
+        assert_eq!(
+            make(0.8, 4e7, ts, 0.0),
+            Err(DrivingError::SampleTime),
+            "{ts}"
+        );
+    }
+    for dp in [0.0, -4e7, f64::NAN, f64::INFINITY] {
+        assert_eq!(make(0.8, dp, TS, 0.0), Err(DrivingError::DpMax), "{dp}");
+    }
+    for u in [0.0, -0.5, 1.0001, f64::NAN] {
+        assert_eq!(make(u, 4e7, TS, 0.0), Err(DrivingError::UMd), "{u}");
+    }
+    for w in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        assert_eq!(
+            make(0.8, 4e7, TS, w),
+            Err(DrivingError::InitialSpeed),
+            "{w}"
+        );
+    }
+    assert_eq!(make(1.0, 4e7, TS, -30.0), Ok(()));
+    assert_eq!(
+        DrivingError::UMd.to_string(),
+        "`u_md` must lie within (0, 1]"
+    );
+    assert_eq!(
+        DrivingError::InitialSpeed.to_string(),
+        "`omega0_rad_s` must be finite"
+    );
+    // and then it is `new`, sample for sample
+    let mut checked = DrivingFunctions::try_new(config(), p, 0.8, 4e7, TS, 5.0).expect("valid");
+    let mut plain = DrivingFunctions::new(config(), p, 0.8, 4e7, TS, 5.0);
+    let input = |k: usize| op(if k < 300 { 1.0 } else { 0.2 }, Direction::Forward, 0.0);
+    let a = drive(&mut checked, 600, input, follow);
+    let b = drive(&mut plain, 600, input, follow);
+    assert_eq!(format!("{a:?}"), format!("{b:?}"));
 }

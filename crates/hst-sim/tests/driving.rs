@@ -202,6 +202,63 @@ fn a_bad_operator_is_refused_with_its_key() {
     );
 }
 
+/// Every setting of `[operator]` broken in turn: the message names its
+/// key, the value as given (vehicle units) and the rule, worded as before
+/// the core checked them (`hst_core::driving::DrivingConfig::check`).
+#[test]
+fn a_bad_operator_setting_is_told_its_key_value_and_rule() {
+    let positive = "must be a finite number greater than 0";
+    for (set, told) in [
+        (
+            "max_speed_km_h=0.0",
+            format!("`operator.max_speed_km_h` = 0: {positive}"),
+        ),
+        (
+            "full_pedal_km_h=-3.0",
+            format!("`operator.full_pedal_km_h` = -3: {positive}"),
+        ),
+        (
+            "pedal_dead_band=-0.1",
+            "`operator.pedal_dead_band` = -0.1: must lie within [0, 1)".into(),
+        ),
+        (
+            "pedal_exponent=5.5",
+            "`operator.pedal_exponent` = 5.5: must lie within [1, 5]".into(),
+        ),
+        (
+            "accel_m_s2=nan",
+            format!("`operator.accel_m_s2` = NaN: {positive}"),
+        ),
+        (
+            "decel_m_s2=0.0",
+            format!("`operator.decel_m_s2` = 0: {positive}"),
+        ),
+        (
+            "smoothing_s=-inf",
+            format!("`operator.smoothing_s` = -inf: {positive}"),
+        ),
+        (
+            "inching_dp_bar=-1.0",
+            "`operator.inching_dp_bar` = -1: must be a finite number of at least 0".into(),
+        ),
+        (
+            "stall_speed_rpm=0.0",
+            format!("`operator.stall_speed_rpm` = 0: {positive}"),
+        ),
+        (
+            "anti_stall_onset_rpm=1100.0",
+            "`operator.anti_stall_onset_rpm` = 1100: must be above operator.stall_speed_rpm".into(),
+        ),
+    ] {
+        let sets = [format!("operator={{{set}}}")];
+        let e = hst_sim::scenario::Scenario::builtin("nominal", &sets)
+            .unwrap()
+            .expect_err("must be refused")
+            .to_string();
+        assert!(e.ends_with(&told), "{set}: {e}");
+    }
+}
+
 #[test]
 fn the_operator_from_a_csv_is_the_operator_inline() {
     use hst_sim::scenario::ScenarioSource;

@@ -9,7 +9,7 @@ use super::ScenarioError;
 use crate::runner::table_value;
 use crate::timeseries::{RowLimit, SeriesError, SeriesReader};
 use crate::vehicle::VehicleParams;
-use hst_core::driving::{Direction, DrivingConfig, OperatorInput};
+use hst_core::driving::{Direction, DrivingConfig, DrivingField, OperatorInput};
 use serde::{Deserialize, Serialize};
 
 /// The operator and the driving functions (SI at the core; vehicle units
@@ -243,8 +243,16 @@ impl Operator {
     }
 
     /// Tables ordered in time, finite, within their ranges; the settings
-    /// within theirs.
-    pub(super) fn validate(&self, at: &Check) -> Result<(), ScenarioError> {
+    /// within theirs: the core's rules ([`DrivingConfig::check`]) on the
+    /// settings as converted for `plant` and the engine's `full_load` curve
+    /// ([`Operator::to_driving_config`]), the error naming the key and the
+    /// value as given.
+    pub(super) fn validate(
+        &self,
+        at: &Check,
+        plant: &VehicleParams,
+        full_load: &[[f64; 2]],
+    ) -> Result<(), ScenarioError> {
         if self.csv.is_some()
             && !(self.pedal.is_empty() && self.direction.is_empty() && self.inching.is_empty())
         {
@@ -259,37 +267,36 @@ impl Operator {
             "operator",
             [&self.pedal, &self.direction, &self.inching],
         )?;
-        at.positive("operator.max_speed_km_h", self.max_speed_km_h)?;
-        at.positive("operator.full_pedal_km_h", self.full_pedal_km_h)?;
-        if !(0.0..1.0).contains(&self.pedal_dead_band) {
-            return Err(at.invalid(
-                "operator.pedal_dead_band",
-                &self.pedal_dead_band,
-                "must lie within [0, 1)",
-            ));
-        }
-        if !(1.0..=5.0).contains(&self.pedal_exponent) {
-            return Err(at.invalid(
-                "operator.pedal_exponent",
-                &self.pedal_exponent,
-                "must lie within [1, 5]",
-            ));
-        }
-        at.positive("operator.accel_m_s2", self.accel_m_s2)?;
-        at.positive("operator.decel_m_s2", self.decel_m_s2)?;
-        at.positive("operator.smoothing_s", self.smoothing_s)?;
-        at.non_negative("operator.inching_dp_bar", self.inching_dp_bar)?;
-        at.positive("operator.stall_speed_rpm", self.stall_speed_rpm)?;
-        if !(self.anti_stall_onset_rpm.is_finite()
-            && self.anti_stall_onset_rpm > self.stall_speed_rpm)
-        {
-            return Err(at.invalid(
-                "operator.anti_stall_onset_rpm",
-                &self.anti_stall_onset_rpm,
-                "must be above operator.stall_speed_rpm",
-            ));
-        }
-        Ok(())
+        self.to_driving_config(plant, full_load)
+            .check()
+            .map_err(|issue| {
+                let (key, value) = self.origin(issue.field, full_load);
+                let rule = issue.field.rule();
+                let reason = rule.describe(|f| self.origin(f, full_load).0);
+                at.invalid(key, &value, &reason.to_string())
+            })
+    }
+
+    /// The key and the value as given of the setting the core's `field`
+    /// is converted from.
+    fn origin(&self, field: DrivingField, full_load: &[[f64; 2]]) -> (&'static str, String) {
+        use DrivingField as F;
+        let (key, value) = match field {
+            F::FullPedal => ("operator.full_pedal_km_h", self.full_pedal_km_h),
+            F::PedalDeadBand => ("operator.pedal_dead_band", self.pedal_dead_band),
+            F::PedalExponent => ("operator.pedal_exponent", self.pedal_exponent),
+            F::SpeedLimit => ("operator.max_speed_km_h", self.max_speed_km_h),
+            F::Accel => ("operator.accel_m_s2", self.accel_m_s2),
+            F::Decel => ("operator.decel_m_s2", self.decel_m_s2),
+            F::Smoothing => ("operator.smoothing_s", self.smoothing_s),
+            F::InchingDp => ("operator.inching_dp_bar", self.inching_dp_bar),
+            F::StallSpeed => ("operator.stall_speed_rpm", self.stall_speed_rpm),
+            F::AntiStallOnset => ("operator.anti_stall_onset_rpm", self.anti_stall_onset_rpm),
+            F::CurveLen | F::FullLoad => {
+                return ("engine.full_load_torque", format!("{full_load:?}"));
+            }
+        };
+        (key, value.to_string())
     }
 }
 

@@ -78,7 +78,7 @@ impl Scenario {
         }
         self.reference.validate(&at)?;
         if let Some(op) = &self.operator {
-            op.validate(&at)?;
+            op.validate(&at, &self.plant, &self.engine.full_load_torque)?;
             if c.kind == ControllerKind::OpenLoop {
                 return Err(at.invalid(
                     "operator",
