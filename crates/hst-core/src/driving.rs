@@ -319,7 +319,11 @@ impl DrivingConfig {
         let finite = curve
             .iter()
             .all(|&(w, t)| w.is_finite() && t.is_finite() && t >= 0.0);
-        let ascending = curve.windows(2).all(|p| p[0].0 < p[1].0);
+        // pairs by zip, not windows' indexing: no panic path for the C API's link check
+        let ascending = curve
+            .iter()
+            .zip(curve.iter().skip(1))
+            .all(|(a, b)| a.0 < b.0);
         rule(finite && ascending, F::FullLoad)
     }
 }
