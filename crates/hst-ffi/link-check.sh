@@ -8,7 +8,8 @@
 # from them reaches the panic handler. Both front ends (HST_ESTIMATOR_PAPER,
 # HST_ESTIMATOR_KALMAN) are selected at run time by hst_config.estimator, so
 # both are linked; the script checks that the Kalman filter is, and that the
-# reference governor (hst_governor_step) is. A negative
+# reference governor (hst_governor_step) and the driving functions
+# (hst_driving_step) are. A negative
 # control forces the handler in and must fail. Prints the text size of the linked API.
 #
 #   bash crates/hst-ffi/link-check.sh          (from anywhere in the repository)
@@ -28,7 +29,9 @@ for f in hst_controller_size hst_controller_align hst_error_name hst_config_defa
     hst_controller_reset \
     hst_controller_status hst_controller_fault hst_governor_size hst_governor_align \
     hst_governor_config_default hst_governor_config_check hst_governor_init \
-    hst_governor_step hst_governor_reset; do
+    hst_governor_step hst_governor_reset hst_driving_size hst_driving_align \
+    hst_driving_config_default hst_driving_config_check hst_driving_init hst_driving_step \
+    hst_driving_reset; do
     roots+=("--undefined=$f")
 done
 # every exported function of the library must be a root
@@ -57,6 +60,12 @@ if ! grep -q 'ReferenceGovernor' <<<"$symbols"; then
     exit 1
 fi
 echo "the proven code includes the reference governor (hst_core::governor::ReferenceGovernor)"
+# hst_driving_step runs the driving functions: their step must be proven too
+if ! grep -q 'DrivingFunctions' <<<"$symbols"; then
+    echo "the driving functions are not in the linked API: the check does not cover them" >&2
+    exit 1
+fi
+echo "the proven code includes the driving functions (hst_core::driving::DrivingFunctions)"
 size "$dir/api.elf" 2>/dev/null || true
 
 # negative control: with the panic handler kept, the link must fail

@@ -20,6 +20,15 @@
  * observer and the integral states are discretised at sample_time_s. After a
  * pause (missed samples, machine restarted) call hst_controller_reset first.
  *
+ * Driving. With the operator's pedals and lever instead of a speed plan, the
+ * driving functions (hst_driving_init, with the controller's hst_config) run
+ * right before the controller at every sample; o is the previous step's
+ * output (its omega_hat_rad_s and tau_u_hat_nm NaN before the first):
+ *
+ *     hst_drive_state s = {m.pump_speed_rad_s, m.alpha_p, o.omega_hat_rad_s, o.tau_u_hat_nm};
+ *     hst_driving_step(d, &op, &s, &dr);
+ *     hst_controller_step_capped(c, &m, &dr.reference, dr.dp_cap_pa, &o);
+ *
  * Units. SI throughout (Pa, m^3/rad, rad/s, N*m, s; pressures gauge); the
  * unit ends each field name (_pa, _rad_s, _m3_per_rad, _per_s, ...); names
  * without a unit are normalised (tilt angles and commands: alpha_p, u_p in
@@ -194,6 +203,45 @@
 // costs time linear in the plan's segments: keep it short).
 #define HST_GOVERNOR_MAX_SEGMENTS 1024
 
+// Bytes of memory the driving functions need (an upper bound for every
+// target; the exact figure of this build is hst_driving_size()). Provide it
+// aligned to HST_DRIVING_ALIGN, e.g.
+// `static uint64_t dmem[HST_DRIVING_SIZE / 8];`. The library never
+// allocates. (712 bytes are used on x86_64 and on Cortex-M; the rest is headroom, so that the state may
+// grow without a new figure here.)
+#define HST_DRIVING_SIZE 1024
+
+// Alignment, in bytes, the driving functions' memory must have.
+#define HST_DRIVING_ALIGN 8
+
+// The most points of an engine's full-load curve (hst_driving_config.full_load).
+#define HST_MAX_CURVE_POINTS 16
+
+// hst_operator.direction: forward.
+#define HST_DIRECTION_FORWARD 1
+
+// hst_operator.direction: neutral (no drive demand).
+#define HST_DIRECTION_NEUTRAL 0
+
+// hst_operator.direction: reverse.
+#define HST_DIRECTION_REVERSE -1
+
+// hst_driving_output.status: the demand was held to speed_limit_rad_s.
+#define HST_DRIVING_SPEED_LIMITED (1u << 0)
+
+// hst_driving_output.status: the demand was held to what the pump
+// delivers at the measured engine speed.
+#define HST_DRIVING_FLOW_LIMITED (1u << 1)
+
+// hst_driving_output.status: the anti-stall cap is below the inching cap
+// (and dp_ref_max_pa): the pump may take no more than the engine's
+// full-load torque at its measured speed.
+#define HST_DRIVING_ANTI_STALL (1u << 2)
+
+// hst_driving_output.status: the ramp's rate was held to what the capped
+// pressure can give.
+#define HST_DRIVING_RAMP_LIMITED (1u << 3)
+
 // Return codes: HST_OK (0) or a negative error (an int32_t in C).
 enum hst_status
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
@@ -205,15 +253,17 @@ enum hst_status
     // A pointer argument is null.
     HST_ERR_NULL = -1,
     // The controller memory is smaller than hst_controller_size() (the
-    // governor memory than hst_governor_size()).
+    // governor memory than hst_governor_size(), the driving functions'
+    // than hst_driving_size()).
     HST_ERR_BUFFER_TOO_SMALL = -2,
     // The controller memory is not aligned to HST_CONTROLLER_ALIGN (the
-    // governor memory to HST_GOVERNOR_ALIGN, the segments of
-    // hst_governor_step to the alignment of hst_segment).
+    // governor memory to HST_GOVERNOR_ALIGN, the driving functions' to
+    // HST_DRIVING_ALIGN, the segments of hst_governor_step to the
+    // alignment of hst_segment).
     HST_ERR_MISALIGNED = -3,
     // The controller memory has not been set up by a successful
-    // hst_controller_init (the governor memory by hst_governor_init), or
-    // has been overwritten since.
+    // hst_controller_init (the governor memory by hst_governor_init, the
+    // driving functions' by hst_driving_init), or has been overwritten since.
     HST_ERR_NOT_INITIALISED = -4,
     // Configuration: a value that must be finite and > 0 is not.
     HST_ERR_CONFIG_NOT_POSITIVE = -5,
@@ -225,7 +275,10 @@ enum hst_status
     // NaN lies in none), or breaks a rule
     // that involves another field (u_md not in [motor_min_displacement, 1],
     // an observer decay rate × sample_time_s ≥ 1,
-    // supervision_pressure_max_pa not above supervision_pressure_min_pa).
+    // supervision_pressure_max_pa not above supervision_pressure_min_pa),
+    // or breaks the "Rule:" of an hst_driving_config field that is neither
+    // "> 0" nor "≥ 0" (pedal_dead_band, pedal_exponent,
+    // anti_stall_onset_rad_s, full_load, curve_len).
     HST_ERR_CONFIG_OUT_OF_RANGE = -7,
     // Configuration: `law`, `switching`, `speed_method`, `estimator` or
     // `reference_torque_filter` is not one of its HST_LAW_*,
@@ -240,6 +293,10 @@ enum hst_status
     // hst_governor_step: initial_omega_rad_s or t_s is NaN or infinite, or
     // the re-timed reference came out so (a plan of values near the largest
     // double): the governor has not advanced, the outputs are untouched.
+    // hst_driving_init, hst_driving_reset: omega0_rad_s is NaN or infinite
+    // (nothing set up, nothing reset); hst_driving_step: the reference
+    // came out so: the driving functions have not advanced, `out` is
+    // untouched.
     HST_ERR_REFERENCE_NOT_FINITE = -10,
     // hst_governor_step: a segment of the plan is not one: from_s or to_s
     // is not finite, to_s is not after from_s, the segment starts before
@@ -265,6 +322,15 @@ typedef int32_t hst_status;
 // holds no pointers: the bytes may be copied to make a second controller in
 // the same state.
 typedef struct hst_controller hst_controller;
+
+// The driving functions: opaque, they live in memory the caller provides
+// (at least HST_DRIVING_SIZE bytes aligned to HST_DRIVING_ALIGN; cast that
+// memory to `hst_driving *`) and are set up by hst_driving_init. They turn
+// the operator's pedals and direction lever (hst_operator) into the speed
+// reference online, and the pressure cap of inching and anti-stall, for
+// hst_controller_step_capped. They hold no pointers: the bytes may be
+// copied to make a second instance in the same state.
+typedef struct hst_driving hst_driving;
 
 // A reference governor: opaque, it lives in memory the caller provides (at
 // least HST_GOVERNOR_SIZE bytes aligned to HST_GOVERNOR_ALIGN; cast that
@@ -618,6 +684,109 @@ typedef struct {
     double omega_rad_s;
 } hst_segment;
 
+// A point of the engine's full-load curve.
+typedef struct {
+    // Engine (pump) speed, rad/s.
+    double speed_rad_s;
+    // Full-load torque at that speed, N·m.
+    double torque_nm;
+} hst_curve_point;
+
+// Settings of the driving functions (hst_driving_init), SI, speeds at the
+// motor shaft (vehicle speed × gearbox and axle ratio / wheel radius), no
+// unit: dimensionless. hst_driving_config_default fills the defaults of a
+// scenario's `[operator]` on the reference vehicle (14 km/h at full pedal
+// and at most, 1 m/s² up, 1.5 m/s² down, 50 bar at full inching, anti-stall
+// from 1500 rpm down to 1100 rpm on the 75 kW engine's curve).
+// hst_driving_config_check names a field that breaks its "Rule:".
+typedef struct {
+    // ω_full: motor speed at full pedal, rad/s.
+    // Rule: must be a finite number greater than 0.
+    double full_pedal_rad_s;
+    // b: pedal travel without demand.
+    // Rule: must lie within [0, 1).
+    double pedal_dead_band;
+    // γ: progression of the pedal map ((p − b)/(1 − b))^γ (1: linear; 1.5:
+    // finer at low speed).
+    // Rule: must lie within [1, 5].
+    double pedal_exponent;
+    // ω_lim: the speed limit as motor speed, rad/s.
+    // Rule: must be a finite number greater than 0.
+    double speed_limit_rad_s;
+    // Comfort acceleration of the ramp, rad/s².
+    // Rule: must be a finite number greater than 0.
+    double accel_rad_s2;
+    // Deceleration of the ramp (pedal released, direction changed), rad/s².
+    // Rule: must be a finite number greater than 0.
+    double decel_rad_s2;
+    // T: time constant of each of the four lags smoothing the ramp, s (the
+    // jerk is at most 0.448 a/T for a rate a).
+    // Rule: must be a finite number greater than 0.
+    double smoothing_s;
+    // Δp_inch: the pressure cap at full inching, Pa.
+    // Rule: must be a finite number of at least 0.
+    double inching_dp_pa;
+    // ω_stall: engine speed at which the pump may take no torque, rad/s.
+    // Rule: must be a finite number greater than 0.
+    double stall_speed_rad_s;
+    // ω_on: engine speed from which the pump may take the full-load
+    // torque, rad/s.
+    // Rule: must be above stall_speed_rad_s.
+    double anti_stall_onset_rad_s;
+    // The engine's full-load curve τ_max(ω), ascending in speed, linear
+    // between its points and held beyond its ends; the first curve_len
+    // points are used (the others are not read).
+    // Rule: must be finite points of strictly ascending speed and a torque of at least 0.
+    hst_curve_point full_load[HST_MAX_CURVE_POINTS];
+    // Points of full_load used; 0: no anti-stall (no pressure cap but
+    // inching's).
+    // Rule: must be at most 16.
+    uint32_t curve_len;
+} hst_driving_config;
+
+// What the operator gives at a sample.
+typedef struct {
+    // Drive pedal, 0 (released) … 1 (floored); held to [0, 1], NaN or
+    // infinite: 0.
+    double pedal;
+    // Direction lever: HST_DIRECTION_FORWARD (1), HST_DIRECTION_NEUTRAL (0)
+    // or HST_DIRECTION_REVERSE (−1); any other value is neutral (no drive
+    // demand: a lever signal that is not one of the three does not drive).
+    int32_t direction;
+    // Inching pedal, 0 (released) … 1 (floored); held to [0, 1], NaN or
+    // infinite: 0.
+    double inching;
+} hst_operator;
+
+// What the driving functions read of the drive at a sample.
+typedef struct {
+    // The measured engine (pump) speed ω_P, rad/s (hst_measurements.pump_speed_rad_s).
+    double pump_speed_rad_s;
+    // The measured normalised pump angle α̃_P (hst_measurements.alpha_p).
+    double alpha_p;
+    // The estimated motor speed ω̂_M of the previous controller step, rad/s
+    // (hst_output.omega_hat_rad_s; NaN before the first step or in the safe
+    // state: the reference's own speed is taken).
+    double omega_rad_s;
+    // τ̂_U of the previous controller step, N·m (hst_output.tau_u_hat_nm;
+    // NaN before the first step or in the safe state: 0 is taken).
+    double tau_u_hat_nm;
+} hst_drive_state;
+
+// What the driving functions give at a sample.
+typedef struct {
+    // The speed reference and its derivatives: hst_controller_step_capped's `r`.
+    hst_reference reference;
+    // The pressure cap |Δp_d| ≤ dp_cap_pa, Pa (≥ 0, at most dp_ref_max_pa
+    // unless inching_dp_pa is above it): hst_controller_step_capped's
+    // `dp_cap_pa`.
+    double dp_cap_pa;
+    // The demand before the ramp (pedal map, direction, limits, inching), rad/s.
+    double demand_rad_s;
+    // HST_DRIVING_* bits.
+    uint32_t status;
+} hst_driving_output;
+
 // Every return code.
 #define hst_status_ALL { HST_OK, HST_ERR_NULL, HST_ERR_BUFFER_TOO_SMALL, HST_ERR_MISALIGNED, HST_ERR_NOT_INITIALISED, HST_ERR_CONFIG_NOT_POSITIVE, HST_ERR_CONFIG_NEGATIVE, HST_ERR_CONFIG_OUT_OF_RANGE, HST_ERR_CONFIG_UNKNOWN_ENUM, HST_ERR_CONFIG_INVALID, HST_ERR_REFERENCE_NOT_FINITE, HST_ERR_SEGMENT_INVALID, HST_ERR_TOO_MANY_SEGMENTS, }
 
@@ -856,6 +1025,110 @@ hst_status hst_governor_step(hst_governor *g,
 //
 // `g` is null or an hst_governor not in use elsewhere during the call.
 hst_status hst_governor_reset(hst_governor *g);
+
+// The bytes the driving functions need in this build (≤ HST_DRIVING_SIZE):
+// a start-up check that the header and the library agree.
+size_t hst_driving_size(void);
+
+// The alignment, in bytes, the driving functions' memory needs in this
+// build (≤ HST_DRIVING_ALIGN).
+size_t hst_driving_align(void);
+
+// Fills `*out` with the defaults of a scenario's `[operator]` on the
+// reference vehicle (motor rad/s = 41.67 × vehicle m/s): full_pedal_rad_s
+// and speed_limit_rad_s 162.04 (14 km/h), pedal_dead_band 0.05,
+// pedal_exponent 1.5, accel_rad_s2 41.667 (1 m/s²), decel_rad_s2 62.5
+// (1.5 m/s²), smoothing_s 0.1, inching_dp_pa 5e6 (50 bar),
+// stall_speed_rad_s 115.19 (1100 rpm), anti_stall_onset_rad_s 157.08
+// (1500 rpm), and the 75 kW engine's full-load curve (300, 420, 400,
+// 330 N·m at 1000, 1400, 1800, 2200 rpm; curve_len 4). Does nothing if
+// `out` is null.
+//
+// # Safety
+//
+// `out` is null or points to writable memory of an hst_driving_config
+// (any alignment).
+void hst_driving_config_default(hst_driving_config *out);
+
+// Checks settings of the driving functions without setting them up:
+// HST_OK, or the HST_ERR_CONFIG_* code of the first field that breaks its
+// "Rule:" (HST_ERR_CONFIG_NOT_POSITIVE for "> 0", HST_ERR_CONFIG_NEGATIVE
+// for "≥ 0", else HST_ERR_CONFIG_OUT_OF_RANGE; HST_ERR_NULL if `cfg` is
+// null). If `field` is not null, the name of that hst_driving_config field
+// is copied into it (e.g. "smoothing_s", "full_load"; NUL-terminated, at
+// most `field_size` bytes with the NUL; "" on success).
+//
+// # Safety
+//
+// `cfg` is null or points to a readable hst_driving_config (any
+// alignment); `field` is null or points to `field_size` writable bytes.
+hst_status hst_driving_config_check(const hst_driving_config *cfg, char *field, size_t field_size);
+
+// Sets up the driving functions in the caller's memory `mem` of `mem_size`
+// bytes (at least hst_driving_size(), aligned to HST_DRIVING_ALIGN) for the
+// controller configured by `*controller` (its nominal model, u_md,
+// dp_ref_max_pa and sample_time_s: pass the hst_config of the
+// hst_controller the references are for) with the settings `*cfg`, at rest
+// at the motor speed `omega0_rad_s` (rad/s; 0 for a vehicle standing).
+// Returns HST_OK, HST_ERR_NULL (`mem`, `controller` or `cfg` null),
+// HST_ERR_MISALIGNED, HST_ERR_BUFFER_TOO_SMALL (the memory is then not
+// touched), an HST_ERR_CONFIG_* code of `*controller` first
+// (hst_config_check names the field), then of `*cfg`
+// (hst_driving_config_check names the field), or
+// HST_ERR_REFERENCE_NOT_FINITE (omega0_rad_s is NaN or infinite): then
+// `mem` is marked as not initialised, so that driving functions that were
+// there before are no longer usable. No allocation; both configurations
+// are copied and not referenced afterwards.
+//
+// # Safety
+//
+// `mem` is null or points to `mem_size` writable bytes not otherwise in use;
+// `controller` and `cfg` are null or point to a readable hst_config and
+// hst_driving_config (any alignment).
+hst_status hst_driving_init(hst_driving *mem,
+                            size_t mem_size,
+                            const hst_config *controller,
+                            const hst_driving_config *cfg,
+                            double omega0_rad_s);
+
+// One sample of the driving functions, right before the controller's:
+// the operator `*op` and the drive `*drive` (the measured pump speed and
+// angle of this sample, the previous controller step's ω̂_M and τ̂_U) in,
+// the reference, the pressure cap and the demand out in `*out`. Then
+// `hst_controller_step_capped(c, &m, &out->reference, out->dp_cap_pa, &o)`,
+// and o.omega_hat_rad_s and o.tau_u_hat_nm go into the next `*drive`. Call
+// it once every sample_time_s of the controller's hst_config.
+//
+// Inputs are never an error: pedals are held to [0, 1], a pedal or
+// reading that is not finite is taken as released, a stopped engine or no
+// estimate. Returns HST_OK (`*out` written: a finite reference, a cap ≥ 0),
+// HST_ERR_NULL, HST_ERR_MISALIGNED, HST_ERR_NOT_INITIALISED, or
+// HST_ERR_REFERENCE_NOT_FINITE (the reference came out NaN or infinite,
+// as settings far from any machine can make it, e.g. smoothing_s below
+// 1e-100 s): then the functions have not advanced and `*out` is untouched.
+// Runs in bounded time; no allocation.
+//
+// # Safety
+//
+// `d` is null or an hst_driving (see hst_driving_init) not in use elsewhere
+// during the call; `op` and `drive` are null or point to a readable
+// hst_operator and hst_drive_state; `out` is null or points to a writable
+// hst_driving_output (any alignment for the three).
+hst_status hst_driving_step(hst_driving *d,
+                            const hst_operator *op,
+                            const hst_drive_state *drive,
+                            hst_driving_output *out);
+
+// Back to rest at the motor speed `omega0_rad_s` (rad/s), the settings
+// kept: after a pause, with hst_controller_reset. Returns HST_OK,
+// HST_ERR_NULL, HST_ERR_MISALIGNED, HST_ERR_NOT_INITIALISED or
+// HST_ERR_REFERENCE_NOT_FINITE (omega0_rad_s NaN or infinite: nothing
+// changed).
+//
+// # Safety
+//
+// `d` is null or an hst_driving not in use elsewhere during the call.
+hst_status hst_driving_reset(hst_driving *d, double omega0_rad_s);
 
 #ifdef __cplusplus
 }  // extern "C"

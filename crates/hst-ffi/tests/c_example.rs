@@ -1,8 +1,9 @@
-//! The C example `examples/c/step.c`, compiled with the system C compiler
-//! (`$CC`, else `cc`) against `include/hst.h` and the static library of this
-//! test run's profile (`target/<profile>/libhst_ffi.a`), prints one line
-//! per sample; the same loop through the Rust `DriveController` must print
-//! the same text, bit for bit (`%.17g` round-trips every f64).
+//! The C examples `examples/c/step.c` and `drive.c`, compiled with the
+//! system C compiler (`$CC`, else `cc`) against `include/hst.h` and the
+//! static library of this test run's profile (`target/<profile>/libhst_ffi.a`),
+//! print one line per sample (`drive.c`: per 20th); the same loop through
+//! the Rust `DriveController` (and `DrivingFunctions`) must print the same
+//! text, bit for bit (`%.17g` round-trips every f64).
 #![cfg(unix)]
 
 mod common;
@@ -14,6 +15,7 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 use hst_core::controller::{DriveController, Measurements, Status};
+use hst_core::driving::{Direction, DriveState, DrivingFunctions, OperatorInput};
 use hst_core::trajectory::SpeedReference;
 use hst_ffi::*;
 
@@ -327,6 +329,148 @@ fn c_example_matches(exe: &Path, args: &[&str], sets: &[&str]) -> Vec<String> {
         "latched: {last}"
     );
     rust
+}
+
+/// `drive.c`'s operator at `t_s`: the pedal floored from 0.2 s over 0.3 s,
+/// half inching from 1.5 s to 2 s, reverse from 2.5 s, neutral from 4.5 s.
+fn drive_operator(t: f64) -> OperatorInput {
+    OperatorInput {
+        pedal: if t < 0.2 {
+            0.0
+        } else if t < 0.5 {
+            (t - 0.2) / 0.3
+        } else {
+            1.0
+        },
+        inching: if (1.5..2.0).contains(&t) { 0.5 } else { 0.0 },
+        direction: if t < 2.5 {
+            Direction::Forward
+        } else if t < 4.5 {
+            Direction::Reverse
+        } else {
+            Direction::Neutral
+        },
+    }
+}
+
+/// `drive.c`'s loop through the Rust API: the `paper` scenario's controller
+/// (what `hst_config_default` must give) and its `[operator]` defaults
+/// (what `hst_driving_config_default` must give), every 20th sample's line.
+fn rust_drive_lines() -> Vec<String> {
+    let s = c_default_scenario(&[]);
+    let cfg = s.controller_config();
+    let p = cfg.nominal;
+    let dcfg = s
+        .operator
+        .clone()
+        .unwrap_or_default()
+        .to_driving_config(&s.plant, &s.engine.full_load_torque);
+    let mut ctrl = DriveController::new(cfg).expect("valid configuration");
+    let ts = cfg.sample_time_s;
+    let mut driving = DrivingFunctions::try_new(dcfg, p, cfg.u_md, cfg.dp_ref_max_pa, ts, 0.0)
+        .expect("valid settings");
+    let pump_speed = 2000.0 * TAU / 60.0;
+    let (mut alpha_p, mut alpha_m) = (0.0, 0.8);
+    let (mut omega, mut theta) = (0.0, 0.0);
+    let mut dp = p.load_torque_nm / (p.motor_displacement_m3_per_rad * alpha_m);
+    let (mut omega_hat, mut tau_hat) = (f64::NAN, f64::NAN);
+    let mut lines = Vec::new();
+    for k in 0..6000 {
+        let m = Measurements {
+            p_a_pa: p.charge_pressure_pa + if dp > 0.0 { dp } else { 0.0 },
+            p_b_pa: p.charge_pressure_pa + if dp < 0.0 { -dp } else { 0.0 },
+            encoder_count: (theta / TAU * f64::from(cfg.encoder_counts_per_rev)).floor() as i64
+                as i32,
+            alpha_p,
+            alpha_m,
+            pump_speed_rad_s: pump_speed,
+        };
+        let d = driving.step(
+            &drive_operator(f64::from(k) * ts),
+            &DriveState {
+                pump_speed_rad_s: m.pump_speed_rad_s,
+                alpha_p: m.alpha_p,
+                omega_rad_s: omega_hat,
+                tau_u_hat_nm: tau_hat,
+            },
+        );
+        let out = ctrl.step_capped(&m, &d.reference, d.dp_cap_pa);
+        if k % 20 == 0 {
+            let bits = [
+                (d.status.speed_limited, HST_DRIVING_SPEED_LIMITED),
+                (d.status.flow_limited, HST_DRIVING_FLOW_LIMITED),
+                (d.status.anti_stall, HST_DRIVING_ANTI_STALL),
+                (d.status.ramp_limited, HST_DRIVING_RAMP_LIMITED),
+            ];
+            let driving_bits = bits.iter().filter(|(on, _)| *on).fold(0, |a, (_, b)| a | b);
+            lines.push(format!(
+                "{k} {} {} {driving_bits} {} {} {} {}",
+                g17(d.reference.omega_rad_s),
+                g17(d.dp_cap_pa),
+                g17(out.u_p),
+                g17(out.u_m),
+                status_bits(&out.status),
+                out.status.fault
+            ));
+        }
+        (omega_hat, tau_hat) = (out.omega_hat_rad_s, out.disturbance.tau_u_nm);
+        let dp_dot = (2.0
+            * (p.pump_displacement_m3_per_rad * alpha_p * pump_speed
+                - p.motor_displacement_m3_per_rad * alpha_m * omega)
+            - 2.0 * p.internal_leakage_m3_per_s_pa * dp)
+            / p.capacitance_m3_per_pa;
+        let omega_dot = (p.motor_displacement_m3_per_rad * dp * alpha_m
+            - p.damping_nm_s_per_rad * omega
+            - p.load_torque_nm)
+            / p.inertia_kg_m2;
+        alpha_p += ts / p.pump_time_constant_s * (out.u_p - alpha_p);
+        alpha_m += ts / p.motor_time_constant_s * (out.u_m - alpha_m);
+        theta += ts * omega;
+        omega += ts * omega_dot;
+        dp += ts * dp_dot;
+    }
+    lines
+}
+
+/// `drive.c` prints what [`rust_drive_lines`] gives, bit for bit, and the
+/// run is what the example says: the reference ramps up forward, the cap is
+/// inching's while the operator inches (and holds the pressure reference
+/// there), the shuttle brakes the reference through zero to reverse, in
+/// neutral it comes back to rest; no fault.
+#[test]
+fn c_drive_example_matches_the_rust_loop_bit_for_bit() {
+    let exe = compile("drive");
+    let c_out = run(&exe, &[]);
+    let _ = std::fs::remove_file(&exe);
+    let rust = rust_drive_lines();
+    let c_lines: Vec<&str> = c_out.lines().collect();
+    assert_eq!(c_lines.len(), rust.len(), "C printed:\n{c_out}");
+    for (c, r) in c_lines.iter().zip(&rust) {
+        assert_eq!(*c, r, "C (left) and Rust (right) differ");
+    }
+    // k omega_ref dp_cap driving_status u_p u_m status fault, every 20 ms
+    let rows: Vec<Vec<f64>> = rust
+        .iter()
+        .map(|l| l.split(' ').map(|x| x.parse().expect("a number")).collect())
+        .collect();
+    let omega_ref = |t: f64| rows[(t * 50.0).round() as usize][1];
+    assert_eq!(omega_ref(0.2), 0.0);
+    assert!(omega_ref(1.0) > 10.0 && omega_ref(2.4) > 2.0 * omega_ref(1.0));
+    let inching = |r: &[f64]| (1500.0..2000.0).contains(&r[0]);
+    for r in &rows {
+        let cap = if inching(r) {
+            4e7 - 0.5 * (4e7 - 5e6)
+        } else {
+            4e7
+        };
+        assert_eq!(r[2], cap, "sample {}", r[0]);
+    }
+    assert!(rows
+        .iter()
+        .any(|r| inching(r) && r[6] as u32 & HST_STATUS_DP_REF_LIMITED != 0));
+    assert!(omega_ref(4.7) < -5.0, "reverse: {}", omega_ref(4.7));
+    assert!(omega_ref(5.98).abs() < 0.1, "at rest: {}", omega_ref(5.98));
+    assert!(rows.iter().all(|r| r[7] == 0.0), "no fault");
 }
 
 #[test]

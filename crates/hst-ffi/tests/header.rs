@@ -79,6 +79,27 @@ fn header_declares_the_api() {
         "} hst_segment;",
         "HST_ERR_SEGMENT_INVALID = -11,",
         "HST_ERR_TOO_MANY_SEGMENTS = -12,",
+        "typedef struct hst_driving hst_driving;",
+        "#define HST_DRIVING_SIZE ",
+        "#define HST_DRIVING_ALIGN 8",
+        "#define HST_MAX_CURVE_POINTS 16",
+        "#define HST_DIRECTION_FORWARD 1",
+        "#define HST_DIRECTION_NEUTRAL 0",
+        "#define HST_DIRECTION_REVERSE -1",
+        "size_t hst_driving_size(void);",
+        "size_t hst_driving_align(void);",
+        "void hst_driving_config_default(hst_driving_config *out);",
+        "hst_status hst_driving_config_check(const hst_driving_config *cfg,",
+        "hst_status hst_driving_init(hst_driving *mem,",
+        "hst_status hst_driving_step(hst_driving *d,",
+        "hst_status hst_driving_reset(hst_driving *d, double omega0_rad_s);",
+        "hst_curve_point full_load[HST_MAX_CURVE_POINTS];",
+        "    int32_t direction;",
+        "    hst_reference reference;",
+        "} hst_driving_config;",
+        "} hst_operator;",
+        "} hst_drive_state;",
+        "} hst_driving_output;",
     ] {
         assert!(h.contains(item), "hst.h lacks `{item}`");
     }
@@ -90,10 +111,15 @@ fn header_declares_the_api() {
         "#define HST_GOVERNOR_SIZE {}",
         hst_ffi::HST_GOVERNOR_SIZE
     )));
+    assert!(h.contains(&format!(
+        "#define HST_DRIVING_SIZE {}",
+        hst_ffi::HST_DRIVING_SIZE
+    )));
 }
 
-/// The doc comment in `h` above the field `name` (a `double` or `uint32_t`)
-/// of the struct `within` (e.g. "hst_governor_config"), joined into one line.
+/// The doc comment in `h` above the field `name` (a `double`, a `uint32_t`
+/// or an array) of the struct `within` (e.g. "hst_governor_config"), joined
+/// into one line.
 fn field_doc(h: &str, within: &str, name: &str) -> String {
     let lines: Vec<&str> = h.lines().collect();
     let end = lines
@@ -104,8 +130,9 @@ fn field_doc(h: &str, within: &str, name: &str) -> String {
         .iter()
         .rposition(|l| {
             let l = l.trim();
-            (l.starts_with("double ") || l.starts_with("uint32_t "))
-                && l.ends_with(&format!(" {name};"))
+            ((l.starts_with("double ") || l.starts_with("uint32_t "))
+                && l.ends_with(&format!(" {name};")))
+                || l.contains(&format!(" {name}["))
         })
         .unwrap_or_else(|| panic!("hst.h has no field `{name}` in `{within}`"));
     assert!(
@@ -145,6 +172,23 @@ fn every_governor_range_is_stated_in_the_header() {
         assert!(
             doc.contains(&format!("Range: {range}.")),
             "hst.h: `{name}` does not state its range {range}: {doc}"
+        );
+    }
+}
+
+/// Every rule of the driving functions' settings
+/// (`hst_core::driving::DrivingField::rule`) is stated in the doc comment
+/// of its hst_driving_config field in hst.h (the field named as in the core).
+#[test]
+fn every_driving_rule_is_stated_in_the_header() {
+    let h = generate();
+    for field in hst_core::driving::DrivingField::ALL {
+        let name = field.name();
+        let rule = field.rule();
+        let doc = field_doc(&h, "hst_driving_config", name);
+        assert!(
+            doc.contains(&format!("Rule: {rule}.")),
+            "hst.h: `{name}` does not state its rule ({rule}): {doc}"
         );
     }
 }
