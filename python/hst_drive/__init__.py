@@ -227,6 +227,7 @@ class Controller:
         pump_speed_rad_s: float,
         t_s: Optional[float] = None,
         reference: Optional[tuple] = None,
+        operator: Optional[tuple] = None,
     ) -> Dict[str, Any]:
         """One sample, from the measurements to the commands.
 
@@ -238,7 +239,12 @@ class Controller:
             t_s: the sample's time, to track the scenario's plan at t.
             reference: or the reference itself, ``(omega_rad_s,
                 omega_dot_rad_s2, omega_ddot_rad_s3, omega_dddot_rad_s4)``.
-                Exactly one of ``t_s`` and ``reference``.
+            operator: or the operator's input, ``(pedal, direction,
+                inching)``: pedal and inching 0…1, direction 1 forward, -1
+                reverse, any other value neutral; the reference is then made
+                by the driving functions of the scenario's ``[operator]``
+                settings (its defaults without one). Exactly one of ``t_s``,
+                ``reference`` and ``operator``.
 
         Returns a dict: ``u_p``, ``u_m`` (the valve commands, to hold until
         the next sample), ``dp_ref_pa`` (Δp_d) with ``dp_ref_dot_pa_s``,
@@ -246,7 +252,8 @@ class Controller:
         ``omega_hat_rad_s``, ``s_p_pa_s``, ``s_m_rad_s2`` (sliding
         variables), ``q_u_hat_m3_s``, ``tau_u_hat_nm`` (disturbance
         estimates), the reference tracked (``omega_ref_rad_s`` and its
-        derivatives, ``reference_delay_s``) and the status flags
+        derivatives, ``reference_delay_s``), ``dp_cap_pa`` (the cap on
+        |Δp_d| in effect) and the status flags
         ``pump_saturated``, ``motor_saturated``, ``dp_ref_limited``,
         ``speed_valid`` (bools), ``rejected``, ``fault`` (sensor bit masks;
         ``fault`` non-zero: the latched safe state).
@@ -260,6 +267,7 @@ class Controller:
             pump_speed_rad_s=pump_speed_rad_s,
             t_s=t_s,
             reference=reference,
+            operator=operator,
         )
 
     def reset(self) -> None:

@@ -124,6 +124,8 @@ class StepOutput(TypedDict):
     omega_ref_dddot_rad_s4: float
     #: How much later than planned the reference follows the plan, s.
     reference_delay_s: float
+    #: The cap on |Δp_d| in effect, Pa: the driving functions' where lower.
+    dp_cap_pa: float
     pump_saturated: bool
     motor_saturated: bool
     dp_ref_limited: bool
@@ -151,10 +153,14 @@ class Controller:
         pump_speed_rad_s: float,
         t_s: Optional[float] = None,
         reference: Optional[Tuple[float, float, float, float]] = None,
+        operator: Optional[Tuple[float, int, float]] = None,
     ) -> StepOutput:
         """One sample: measurements to commands. Exactly one of ``t_s``
-        (the scenario's plan at t, re-timed with ``reference.retime``) and
-        ``reference`` ``(ω, ω̇, ω̈, ω⃛)`` in rad/s, rad/s², rad/s³, rad/s⁴."""
+        (the scenario's plan at t, re-timed with ``reference.retime``, or
+        its ``[operator]`` tables at t), ``reference`` ``(ω, ω̇, ω̈, ω⃛)`` in
+        rad/s, rad/s², rad/s³, rad/s⁴, and ``operator`` ``(pedal, direction,
+        inching)``: the operator's input through the driving functions
+        (direction 1 forward, -1 reverse, any other value neutral)."""
     def reset(self) -> None:
         """Back to the state after construction."""
 

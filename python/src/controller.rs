@@ -5,6 +5,7 @@
 use crate::errors::{run_error, scenario_error};
 use crate::scenario::build;
 use hst_core::controller::Measurements;
+use hst_core::driving::{Direction, OperatorInput};
 use hst_core::trajectory::{Segment, SpeedReference};
 use hst_sim::scenario::Scenario;
 use hst_sim::stepper::{
@@ -46,6 +47,7 @@ fn step_dict<'py>(py: Python<'py>, step: &ControllerStep) -> PyResult<Bound<'py,
         ("omega_ref_ddot_rad_s3", reference.omega_ddot),
         ("omega_ref_dddot_rad_s4", reference.omega_dddot),
         ("reference_delay_s", delay_s),
+        ("dp_cap_pa", step.dp_cap_pa),
     ];
     for (k, v) in floats {
         d.set_item(k, v)?;
@@ -87,10 +89,13 @@ impl Controller {
     /// rad/s⁴, or `t_s`, the time of the sample, to take the scenario's plan
     /// at t (re-timed by its governor with `reference.retime`, or made by
     /// the driving functions from `[operator]`'s pedals at t, as `hst run`
-    /// does; the samples then T_s apart). Returns a dict of the commands
+    /// does; the samples then T_s apart), or `operator = (pedal, direction,
+    /// inching)`, the operator's input at this sample through the driving
+    /// functions of `[operator]`'s settings (direction 1 forward, −1
+    /// reverse, any other value neutral). Returns a dict of the commands
     /// `u_p`, `u_m` (to hold until the next sample), what led to them, the
     /// reference tracked and the status flags.
-    #[pyo3(signature = (*, p_a_pa, p_b_pa, encoder_count, alpha_p, alpha_m, pump_speed_rad_s, t_s = None, reference = None))]
+    #[pyo3(signature = (*, p_a_pa, p_b_pa, encoder_count, alpha_p, alpha_m, pump_speed_rad_s, t_s = None, reference = None, operator = None))]
     #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
@@ -103,6 +108,7 @@ impl Controller {
         pump_speed_rad_s: f64,
         t_s: Option<f64>,
         reference: Option<(f64, f64, f64, f64)>,
+        operator: Option<(f64, i32, f64)>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let m = Measurements {
             p_a_pa,
@@ -117,8 +123,16 @@ impl Controller {
             .reference
             .plan(&self.segments)
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        let (t, tracked) = match (t_s, reference) {
-            (None, Some((w, wd, wdd, wddd))) => (
+        let (t, tracked) = match (t_s, reference, operator) {
+            (None, None, Some((pedal, direction, inching))) => (
+                0.0,
+                Tracked::Operator(OperatorInput {
+                    pedal,
+                    direction: Direction::from_code(direction),
+                    inching,
+                }),
+            ),
+            (None, Some((w, wd, wdd, wddd)), None) => (
                 0.0,
                 Tracked::Given(SpeedReference {
                     omega_rad_s: w,
@@ -127,7 +141,7 @@ impl Controller {
                     omega_dddot: wddd,
                 }),
             ),
-            (Some(t), None) if t.is_finite() => {
+            (Some(t), None, None) if t.is_finite() => {
                 match operator_view(&self.scenario)
                     .map_err(|e| PyValueError::new_err(e.to_string()))?
                 {
@@ -135,15 +149,16 @@ impl Controller {
                     None => (t, Tracked::Plan(&plan)),
                 }
             }
-            (Some(t), None) => {
+            (Some(t), None, None) => {
                 return Err(PyValueError::new_err(format!(
                     "t_s = {t}: the time of a sample must be finite"
                 )))
             }
             _ => {
                 return Err(PyValueError::new_err(
-                    "give exactly one of t_s (the plan at that time) and reference \
-                     (omega, its 1st, 2nd, 3rd derivative)",
+                    "give exactly one of t_s (the plan at that time), reference \
+                     (omega, its 1st, 2nd, 3rd derivative) and operator (pedal 0..1, \
+                     direction 1 forward / -1 reverse / else neutral, inching 0..1)",
                 ))
             }
         };

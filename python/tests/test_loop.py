@@ -12,10 +12,11 @@ def bits(x):
     return struct.unpack("<q", struct.pack("<d", float(x)))[0]
 
 
-def closed_loop(name, sets, n):
+def closed_loop(name, sets, n, operator=None):
     """``n`` samples of hst's controller around hst's plant, driven from
     Python as the runner drives them: the plan at t = k T_s, one step per
-    sample."""
+    sample; or, with ``operator`` (a trace), the operator's inputs of each
+    row given to ``step``."""
     controller = hst_drive.Controller(name, set=sets)
     plant = hst_drive.Plant(name, set=sets)
     ts = plant.sample_time_s
@@ -26,7 +27,11 @@ def closed_loop(name, sets, n):
     while True:
         t = k * ts
         assert reading["t_s"] == t
-        out = controller.step(**reading["sensors"], t_s=t)
+        if operator is None:
+            out = controller.step(**reading["sensors"], t_s=t)
+        else:
+            op = (operator["pedal"][k], int(operator["direction"][k]), operator["inching"][k])
+            out = controller.step(**reading["sensors"], operator=op)
         s = reading["state"]
         rows.append((t, s["omega_m_rad_s"], s["dp_pa"] * 1e-5, s["alpha_p"], out["u_p"], out["u_m"],
                      out["omega_ref_rad_s"], out["reference_delay_s"]))
@@ -54,6 +59,23 @@ def test_hsts_loop_closed_in_python_is_the_run_bit_for_bit(name, sets):
         assert [bits(r[j]) for r in rows] == [bits(v) for v in tr[c]], c
 
 
+def test_the_operator_given_to_step_drives_as_the_scenarios_operator():
+    # the shuttle's pedals and lever as hst run read them from its tables
+    sets = {"duration_s": 10.0}
+    run = hst_drive.run("shuttle", set=sets)
+    tr = run.trace
+    rows = closed_loop("shuttle", sets, len(tr["t_s"]), operator=tr)
+    for j, c in enumerate(["t_s", "omega_rad_s", "dp_bar", "alpha_p", "u_p", "u_m", "omega_ref_rad_s"]):
+        assert [bits(r[j]) for r in rows] == [bits(v) for v in tr[c]], c
+    # full inching: the cap is inching_dp_bar's 50 bar
+    c = hst_drive.Controller("shuttle")
+    m = dict(p_a_pa=2.0e6, p_b_pa=2.0e6, encoder_count=0, alpha_p=0.0, alpha_m=1.0,
+             pump_speed_rad_s=200.0)
+    out = c.step(**m, operator=(1.0, 1, 1.0))
+    assert out["dp_cap_pa"] == 50e5
+    assert c.step(**m, operator=(1.0, 1, 0.0))["dp_cap_pa"] == 400e5
+
+
 def test_controller_step_takes_a_given_reference_and_resets():
     c = hst_drive.Controller("paper")
     m = dict(p_a_pa=2.0e6, p_b_pa=2.0e6, encoder_count=0, alpha_p=0.0, alpha_m=1.0,
@@ -78,6 +100,8 @@ def test_controller_step_wants_one_reference():
         c.step(**m)
     with pytest.raises(ValueError, match="exactly one of t_s"):
         c.step(**m, t_s=0.0, reference=(0.0, 0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="exactly one of t_s"):
+        c.step(**m, t_s=0.0, operator=(0.5, 1, 0.0))
     with pytest.raises(ValueError, match="must be finite"):
         c.step(**m, t_s=math.nan)
     # a measurement out of range is the supervisor's: a fault, not an exception

@@ -54,13 +54,27 @@ def test_every_fmu_is_valid_and_runs_in_fmpy(export, part, scenario):
         assert all(math.isfinite(float(x)) for x in result[n]), n
 
 
-def connected(export, slave, scenario, seconds, *sets):
+def operator_at(trace, k):
+    """The operator's inputs of row k of a trace, as the FMUs take them."""
+    return {
+        "operator_pedal": trace["pedal"][k],
+        "operator_direction": int(trace["direction"][k]),
+        "operator_inching": trace["inching"][k],
+    }
+
+
+def connected(export, slave, scenario, seconds, *sets, operator=None):
     """The plant and the controller FMU of `scenario`, connected by equal
-    names at the controller's sample time by a master loop: the rows."""
+    names at the controller's sample time by a master loop: the rows. With
+    `operator` (a trace), the master gives the controller the operator's
+    inputs of each row (`operator_from_inputs`)."""
     plant = slave(export("plant", scenario, *sets), "plant")
     ctrl = slave(export("controller", scenario, *sets), "controller")
     plant.init()
-    ctrl.init()
+    if operator is None:
+        ctrl.init()
+    else:
+        ctrl.init(operator_from_inputs=True, **operator_at(operator, 0))
     h = ctrl.vars["controller.sample_time_s"].start
     h = float(h)
     rows = []
@@ -68,6 +82,8 @@ def connected(export, slave, scenario, seconds, *sets):
     for k in range(n + 1):
         t = k * h
         ctrl.set(**dict(zip(MEASUREMENTS, plant.get(*MEASUREMENTS))))
+        if operator is not None:
+            ctrl.set(**operator_at(operator, k))
         u_p, u_m = ctrl.get("u_p", "u_m")
         row = {}
         for column, (part, name) in PAIR_COLUMNS.items():
@@ -123,6 +139,40 @@ def test_the_closed_loop_fmu_is_hst_run(export, slave, hst_trace, scenario):
             assert close_to(float(v), trace[c][k]), f"{scenario} {c} at {t}: {v} vs {trace[c][k]}"
         if k + 1 < len(trace["t_s"]):
             fmu.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+    fmu.close()
+
+
+def test_the_operator_from_the_master_is_the_scenarios_operator(export, slave, hst_trace):
+    """`operator_from_inputs`: the master gives the pedals and the lever
+    (here those `hst run` read from the built-in shuttle's tables, which the
+    trace holds) and the FMUs drive exactly as `hst run` does."""
+    trace = hst_trace("shuttle", "duration_s=10.0")
+    # the controller FMU under a plant FMU
+    rows = connected(export, slave, "shuttle", 10.0, "duration_s=10.0", operator=trace)
+    for k, row in enumerate(rows):
+        for column, value in row.items():
+            assert close_to(value, trace[column][k]), f"{column} at {trace['t_s'][k]}"
+    # the closed loop
+    fmu = slave(export("closed-loop", "shuttle", "duration_s=10.0"))
+    fmu.init(operator_from_inputs=True, **operator_at(trace, 0))
+    columns = ["omega_rad_s", "dp_bar", "omega_ref_rad_s", "pedal", "direction", "vehicle_speed_km_h"]
+    for k, t in enumerate(trace["t_s"]):
+        for c, v in zip(columns, fmu.get(*columns)):
+            assert close_to(float(v), trace[c][k]), f"{c} at {t}: {v} vs {trace[c][k]}"
+        if k + 1 < len(trace["t_s"]):
+            fmu.set(**operator_at(trace, k + 1))
+            fmu.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=0.001)
+    # the lever to neutral from the master: the drive stops the vehicle
+    fmu2 = slave(export("closed-loop", "shuttle", "duration_s=10.0"), "second")
+    fmu2.init(operator_from_inputs=True, operator_pedal=1.0, operator_direction=1, operator_inching=0.0)
+    for k in range(3000):
+        if k == 1500:
+            fmu2.set(operator_direction=7)  # not 1 or -1: neutral
+        fmu2.fmu.doStep(currentCommunicationPoint=k * 0.001, communicationStepSize=0.001)
+    (v,) = fmu2.get("vehicle_speed_km_h")
+    (d,) = fmu2.get("direction")
+    assert d == 0.0 and abs(v) < 0.5, (d, v)
+    fmu2.close()
     fmu.close()
 
 

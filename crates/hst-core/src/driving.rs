@@ -78,6 +78,17 @@ impl Direction {
         }
     }
 
+    /// The lever from a whole-number code, as an ECU signal carries it
+    /// (the C interface, the FMUs, Python): 1 forward, −1 reverse, any
+    /// other value neutral, so that a corrupted signal never drives.
+    pub fn from_code(code: i32) -> Self {
+        match code {
+            1 => Direction::Forward,
+            -1 => Direction::Reverse,
+            _ => Direction::Neutral,
+        }
+    }
+
     /// 1, 0 or −1.
     pub fn sign(self) -> f64 {
         match self {

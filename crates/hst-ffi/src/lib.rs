@@ -2203,11 +2203,7 @@ impl From<&hst_operator> for OperatorInput {
     fn from(o: &hst_operator) -> Self {
         Self {
             pedal: o.pedal,
-            direction: match o.direction {
-                HST_DIRECTION_FORWARD => Direction::Forward,
-                HST_DIRECTION_REVERSE => Direction::Reverse,
-                _ => Direction::Neutral,
-            },
+            direction: Direction::from_code(o.direction),
             inching: o.inching,
         }
     }

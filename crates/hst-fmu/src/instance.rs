@@ -14,10 +14,11 @@
 //!   takes a whole number of samples.
 
 use crate::variables::{
-    variables, Causality, ControllerInput, ControllerOutput, Part, PlantInput, PlantOutput, Role,
-    Value, Variable,
+    variables, Causality, ControllerInput, ControllerOutput, OperatorField, Part, PlantInput,
+    PlantOutput, Role, Value, Variable,
 };
 use hst_core::controller::Measurements;
+use hst_core::driving::{Direction, OperatorInput};
 use hst_core::trajectory::{Segment, SpeedReference};
 use hst_sim::runner::RunError;
 use hst_sim::scenario::{Scenario, ScenarioSource};
@@ -366,11 +367,35 @@ impl Instance {
                 pending: None,
                 samples: 0,
             })),
-            Part::ClosedLoop => Sim::ClosedLoop(Box::new(ClosedLoop::new(&sc).map_err(run_error)?)),
+            Part::ClosedLoop => Sim::ClosedLoop(Box::new(
+                ClosedLoop::with_operator_input(&sc, self.operator_input()).map_err(run_error)?,
+            )),
         };
         self.sim = Some(sim);
         self.stale = false;
         Ok(())
+    }
+
+    /// The operator's input, with `operator_from_inputs` (`None` without).
+    fn operator_input(&self) -> Option<OperatorInput> {
+        let mut selected = false;
+        let mut op = OperatorInput {
+            pedal: 0.0,
+            direction: Direction::Neutral,
+            inching: 0.0,
+        };
+        for (v, x) in self.fmu.variables.iter().zip(&self.values) {
+            match (v.role, *x) {
+                (Role::OperatorFromInputs, Value::Boolean(b)) => selected = b,
+                (Role::Operator(OperatorField::Pedal), Value::Real(p)) => op.pedal = p,
+                (Role::Operator(OperatorField::Inching), Value::Real(i)) => op.inching = i,
+                (Role::Operator(OperatorField::Direction), Value::Integer(d)) => {
+                    op.direction = Direction::from_code(d)
+                }
+                _ => {}
+            }
+        }
+        selected.then_some(op)
     }
 
     /// The controller's measurements and what it tracks, from the inputs.
@@ -407,6 +432,7 @@ impl Instance {
     /// Writes the outputs of the current instant into `values`.
     fn refresh_outputs(&mut self) -> Result<(), String> {
         let (m, reference) = self.controller_inputs();
+        let operator_input = self.operator_input();
         let Some(sim) = self.sim.as_mut() else {
             return Err("the simulation is not built".into());
         };
@@ -436,10 +462,11 @@ impl Instance {
                         .input_tables()
                         .map_err(|e| e.to_string())?;
                     let operator = operator_view(&c.scenario).map_err(run_error)?;
-                    let tracked = match (reference, operator) {
-                        (Some(r), _) => Tracked::Given(r),
-                        (None, Some(op)) => Tracked::Operator(op.at(t)),
-                        (None, None) => Tracked::Plan(&plan),
+                    let tracked = match (reference, operator_input, operator) {
+                        (Some(r), _, _) => Tracked::Given(r),
+                        (None, Some(op), _) => Tracked::Operator(op),
+                        (None, None, Some(op)) => Tracked::Operator(op.at(t)),
+                        (None, None, None) => Tracked::Plan(&plan),
                     };
                     let mut next = c.controller.clone();
                     let step = next.step(t, &m, tracked, tables);
@@ -491,6 +518,7 @@ impl Instance {
             ));
         }
         let load = self.real_of(Role::PlantInput(PlantInput::LoadTorque));
+        let operator_input = self.operator_input();
         let pump = Role::PlantInput(PlantInput::PumpSpeed);
         let pump_rpm = self.start_of(pump).map(|_| self.real_of(pump));
         let (u_p, u_m) = (
@@ -541,6 +569,7 @@ impl Instance {
                 let ts = lp.sample_time_s();
                 let n = samples_in(h_s, ts, self.fmu.base.limits.max_samples, true)?;
                 lp.set_load_torque_nm(load);
+                lp.set_operator_input(operator_input);
                 for _ in 0..n {
                     lp.step().map_err(run_error)?;
                 }

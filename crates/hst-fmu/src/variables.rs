@@ -188,6 +188,64 @@ pub enum Role {
     /// `reference_from_inputs`: track the `omega_md_*` inputs instead of
     /// the scenario's plan.
     ReferenceFromInputs,
+    /// The operator's pedals and lever (with `operator_from_inputs`).
+    Operator(OperatorField),
+    /// `operator_from_inputs`: the driving functions take the
+    /// `operator_pedal`, `operator_direction` and `operator_inching` inputs
+    /// (the closed loop's outputs `pedal`, `direction`, `inching` are what
+    /// it took) instead of the scenario's plan or
+    /// `[operator]` tables.
+    OperatorFromInputs,
+}
+
+/// The operator's inputs (controller and closed-loop FMUs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OperatorField {
+    /// Drive pedal, 0…1 (Real).
+    Pedal,
+    /// Direction lever: 1 forward, −1 reverse, any other value neutral
+    /// (Integer; `hst_core::driving::Direction::from_code`).
+    Direction,
+    /// Inching pedal, 0…1 (Real).
+    Inching,
+}
+
+/// The three operator inputs of the controller's and the closed loop's
+/// variables.
+fn add_operator_inputs(add: &mut impl FnMut(&str, Causality, Value, &str, Role)) {
+    let op = |f| Role::Operator(f);
+    add(
+        "operator_pedal",
+        Causality::Input,
+        Value::Real(0.0),
+        "drive pedal, 0…1 (with operator_from_inputs)",
+        op(OperatorField::Pedal),
+    );
+    add(
+        "operator_direction",
+        Causality::Input,
+        Value::Integer(1),
+        "direction lever: 1 forward, -1 reverse, other values neutral (with operator_from_inputs)",
+        op(OperatorField::Direction),
+    );
+    add(
+        "operator_inching",
+        Causality::Input,
+        Value::Real(0.0),
+        "inching pedal, 0…1 (with operator_from_inputs)",
+        op(OperatorField::Inching),
+    );
+}
+
+/// The parameter that selects the operator inputs.
+fn add_operator_parameter(add: &mut impl FnMut(&str, Causality, Value, &str, Role)) {
+    add(
+        "operator_from_inputs",
+        Causality::Parameter,
+        Value::Boolean(false),
+        "the driving functions take the operator_pedal, operator_direction and operator_inching inputs instead of the scenario's plan or [operator] tables",
+        Role::OperatorFromInputs,
+    );
 }
 
 /// The plant's inputs.
@@ -593,6 +651,7 @@ pub fn variables(part: Part, scenario: &Scenario) -> Vec<Variable> {
                     r(I::Reference(i)),
                 );
             }
+            add_operator_inputs(&mut add);
             let o = |o| Role::ControllerOutput(o);
             let real = Value::Real(0.0);
             let flag = Value::Boolean(false);
@@ -723,6 +782,7 @@ pub fn variables(part: Part, scenario: &Scenario) -> Vec<Variable> {
                 "track the omega_md_* inputs instead of the scenario's plan",
                 Role::ReferenceFromInputs,
             );
+            add_operator_parameter(&mut add);
         }
         Part::ClosedLoop => {
             add(
@@ -732,6 +792,7 @@ pub fn variables(part: Part, scenario: &Scenario) -> Vec<Variable> {
                 "load torque at the motor shaft beyond the scenario's, N·m",
                 Role::PlantInput(PlantInput::LoadTorque),
             );
+            add_operator_inputs(&mut add);
             for (i, name) in TRACE_COLUMNS.iter().enumerate().skip(1) {
                 let start = if *name == "fault" {
                     Value::Integer(0)
@@ -746,6 +807,7 @@ pub fn variables(part: Part, scenario: &Scenario) -> Vec<Variable> {
                     Role::Trace(i),
                 );
             }
+            add_operator_parameter(&mut add);
         }
     }
     for (key, start) in scenario_values(scenario, part) {

@@ -88,33 +88,33 @@ fn driving_figure(trace: &TraceSeries, thresholds: EngineThresholds) -> LineFigu
         (2, 2),
         vec![
             panel(
-                "vehicle speed v",
+                "vehicle speed",
                 "v in km/h",
                 YRange::Padded,
                 vec![series(trace, "v", MAIN, Quantity::VehicleSpeedKmH)],
             ),
             panel(
-                "line pressures p_A, p_B and the cap on |Δp_d|",
+                "line pressures",
                 "p in bar",
                 YRange::Padded,
                 vec![
-                    series(trace, "cap on |Δp_d|", LIMIT, Quantity::DpCap),
+                    series(trace, "cap |Δp_d|", LIMIT, Quantity::DpCap),
                     series(trace, "p_A", MAIN, Quantity::PA),
                     series(trace, "p_B", SECOND, Quantity::PB),
                 ],
             ),
             panel(
-                "engine speed n_E and its thresholds",
+                "engine speed",
                 "n_E in rpm",
                 YRange::Padded,
                 vec![
                     level(
-                        &format!("anti-stall {:.0} rpm", thresholds.anti_stall_rpm),
+                        &format!("anti-stall {:.0}", thresholds.anti_stall_rpm),
                         thresholds.anti_stall_rpm,
                         t,
                     ),
                     level(
-                        &format!("stall {:.0} rpm", thresholds.stall_rpm),
+                        &format!("stall {:.0}", thresholds.stall_rpm),
                         thresholds.stall_rpm,
                         t,
                     ),
@@ -122,13 +122,13 @@ fn driving_figure(trace: &TraceSeries, thresholds: EngineThresholds) -> LineFigu
                 ],
             ),
             panel(
-                "operator: drive pedal, inching pedal, direction lever",
+                "operator",
                 "pedal, lever in –",
                 YRange::Padded,
                 vec![
                     series(trace, "pedal", MAIN, Quantity::Pedal),
                     series(trace, "inching", SECOND, Quantity::Inching),
-                    series(trace, "lever (1 F, 0 N, −1 R)", THIRD, Quantity::Direction),
+                    series(trace, "lever F 1, R −1", THIRD, Quantity::Direction),
                 ],
             ),
         ],
@@ -172,10 +172,10 @@ mod tests {
             "v in km/h",
             "p in bar",
             "n_E in rpm",
-            "anti-stall 1100 rpm",
-            "stall 500 rpm",
+            "anti-stall 1100",
+            "stall 500",
             "inching",
-            "cap on |Δp_d|",
+            "cap |Δp_d|",
         ] {
             assert!(svg.contains(text), "{text}");
         }

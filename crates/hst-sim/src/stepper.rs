@@ -700,11 +700,25 @@ pub struct ClosedLoop {
     row: TraceRow,
     /// km/h of the vehicle per rad/s of the motor (the truth's).
     km_h_per_rad_s: f64,
+    /// The operator's input from the caller, instead of the scenario's
+    /// plan or `[operator]` tables ([`ClosedLoop::set_operator_input`]).
+    operator_input: Option<OperatorInput>,
 }
 
 impl ClosedLoop {
     /// The loop of a validated scenario at t = 0, its first sample taken.
     pub fn new(scenario: &Scenario) -> Result<Self, RunError> {
+        Self::with_operator_input(scenario, None)
+    }
+
+    /// As [`ClosedLoop::new`], with the operator's input from the caller
+    /// (`Some`) at the first sample and on, through the driving functions
+    /// of `[operator]`'s settings (its defaults without one), instead of the
+    /// scenario's plan or tables.
+    pub fn with_operator_input(
+        scenario: &Scenario,
+        operator_input: Option<OperatorInput>,
+    ) -> Result<Self, RunError> {
         let (plant, reading) = PlantStepper::new(scenario)?;
         let mut controller = ScenarioController::new(scenario)?;
         let segments: Arc<[Segment]> = scenario.reference.core_segments().into();
@@ -718,9 +732,10 @@ impl ClosedLoop {
                 .controller
                 .input_tables()
                 .map_err(RunError::NotLoaded)?;
-            let tracked = match operator_view(scenario)? {
-                Some(op) => Tracked::Operator(op.at(0.0)),
-                None => Tracked::Plan(&plan),
+            let tracked = match (operator_input, operator_view(scenario)?) {
+                (Some(op), _) => Tracked::Operator(op),
+                (None, Some(op)) => Tracked::Operator(op.at(0.0)),
+                (None, None) => Tracked::Plan(&plan),
             };
             controller.step(0.0, &reading.measurements, tracked, tables)
         };
@@ -734,6 +749,7 @@ impl ClosedLoop {
             step,
             row: TraceRow::default(),
             km_h_per_rad_s: scenario.truth_params().km_h_per_motor_rad_s(),
+            operator_input,
         };
         lp.row = lp.row_now()?;
         Ok(lp)
@@ -783,6 +799,12 @@ impl ClosedLoop {
         ))
     }
 
+    /// The operator's input from the next sample on (`None`: the
+    /// scenario's plan or `[operator]` tables again).
+    pub fn set_operator_input(&mut self, operator_input: Option<OperatorInput>) {
+        self.operator_input = operator_input;
+    }
+
     /// One sample: the current commands held over T_s, then the sensors
     /// and the controller at the next instant; its row.
     pub fn step(&mut self) -> Result<&TraceRow, RunError> {
@@ -795,9 +817,10 @@ impl ClosedLoop {
             .map_err(RunError::NotLoaded)?;
         let tables = sc.controller.input_tables().map_err(RunError::NotLoaded)?;
         let t = self.reading.t_s;
-        let tracked = match operator_view(sc)? {
-            Some(op) => Tracked::Operator(op.at(t)),
-            None => Tracked::Plan(&plan),
+        let tracked = match (self.operator_input, operator_view(sc)?) {
+            (Some(op), _) => Tracked::Operator(op),
+            (None, Some(op)) => Tracked::Operator(op.at(t)),
+            (None, None) => Tracked::Plan(&plan),
         };
         self.step = self
             .controller
