@@ -4,7 +4,7 @@
 use hst_fmu::fmi2::*;
 use hst_fmu::model_description::guid;
 use hst_fmu::package::{write_fmu, FmuSpec};
-use hst_fmu::variables::{unit_of, variables, Causality, Part, Value};
+use hst_fmu::variables::{unit_of, variables, Causality, Part, Role, Value};
 use hst_sim::scenario::Scenario;
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
@@ -54,9 +54,16 @@ fn every_parameter_is_a_scenario_key_that_takes_its_start_value() {
     let vars = variables(Part::ClosedLoop, &sc);
     let params: Vec<_> = vars
         .iter()
-        .filter(|v| v.causality == Causality::Parameter)
+        .filter(|v| v.causality == Causality::Parameter && v.role == Role::ScenarioKey)
         .collect();
     assert!(params.len() > 100, "{}", params.len());
+    // the one parameter that is not a scenario key
+    let others: Vec<&str> = vars
+        .iter()
+        .filter(|v| v.causality == Causality::Parameter && v.role != Role::ScenarioKey)
+        .map(|v| v.name.as_str())
+        .collect();
+    assert_eq!(others, ["operator_from_inputs"]);
     for key in [
         "plant.vehicle_mass_kg",
         "truth.scale.vehicle_mass_kg",
