@@ -76,7 +76,8 @@ class Run:
     #: Column of ``trace.csv`` -> 1-D float64 array, one value per sample.
     trace: Dict[str, npt.NDArray[np.float64]]
     #: The metrics, as ``metrics.json``.
-    metrics: Dict[str, Optional[float]]
+    #: As metrics.json: floats (None where not finite), `stalled` a bool.
+    metrics: Dict[str, Union[float, bool, None]]
     #: The resolved scenario's complete TOML, as ``scenario.toml``.
     scenario: str
     #: The counters.

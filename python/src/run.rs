@@ -76,6 +76,8 @@ pub fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, Py
     for info in &METRIC_TABLE {
         d.set_item(info.name, finite((info.value)(m)))?;
     }
+    // a bool in metrics.json, 0/1 in the table's numeric columns
+    d.set_item("stalled", m.stalled)?;
     Ok(d)
 }
 

@@ -70,6 +70,7 @@ def test_run_is_the_clis_run_bit_for_bit(hst_bin, tmp_path, name, sets):
         metrics = json.load(f)
     assert list(run.metrics) == list(metrics)
     assert [bits(v) for v in run.metrics.values()] == [bits(v) for v in metrics.values()]
+    assert run.metrics["stalled"] is False and metrics["stalled"] is False
     assert run.scenario == (out_dir / "scenario.toml").read_text()
     assert run.stats["samples"] == len(data)
 
