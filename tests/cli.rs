@@ -71,6 +71,46 @@ fn run_writes_trace_metrics_scenario_and_figures() {
         let name = entry.unwrap().file_name().to_string_lossy().into_owned();
         assert!(!name.starts_with('.'), "left over: {name}");
     }
+    assert!(!stdout.contains("driving:"), "{stdout}");
+    assert!(!out.join("driving.png").exists());
+}
+
+#[test]
+fn a_run_under_the_driving_functions_prints_their_metrics_and_draws_their_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("shuttle");
+    let o = hst(&[
+        "run",
+        "shuttle",
+        "--set",
+        "duration_s=4.0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let line = stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("driving:"))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    let top = metrics["vehicle_speed_max_km_h"].as_f64().unwrap();
+    assert!(line.contains(&format!("top speed {top:.2} km/h")), "{line}");
+    assert_eq!(metrics["stalled"], serde_json::Value::Bool(false));
+    for ext in ["png", "svg"] {
+        let f = out.join(format!("driving.{ext}"));
+        assert!(
+            f.metadata().map(|m| m.len() > 1000).unwrap_or(false),
+            "{}",
+            f.display()
+        );
+    }
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(
+        html.contains("fig-driving"),
+        "the report inlines the figure"
+    );
 }
 
 #[test]

@@ -16,7 +16,10 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let run = hst_report::output::write_run(&dir, &name, &sc)?;
     let elapsed = started.elapsed();
-    out!("{}", hst_report::output::summary_table(&name, &run.metrics));
+    out!(
+        "{}",
+        hst_report::output::summary_table(&name, &run.metrics, sc.operator.is_some())
+    );
     out!(
         "simulated {} s in {} samples ({} plant evaluations); wrote {} files to {} in {:.1} ms\n",
         sc.duration_s,

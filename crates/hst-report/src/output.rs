@@ -310,8 +310,9 @@ pub fn comparison_table(runs: &[RunRecord]) -> String {
     s
 }
 
-/// The short summary table printed at the end of a run.
-pub fn summary_table(name: &str, m: &Metrics) -> String {
+/// The short summary table printed at the end of a run; `driving` adds the
+/// driving metrics (a scenario with `[operator]`).
+pub fn summary_table(name: &str, m: &Metrics, driving: bool) -> String {
     let mut s = String::new();
     s.push_str(&format!(
         "scenario {name}: errors over t >= {} s (true against reference)\n",
@@ -334,6 +335,20 @@ pub fn summary_table(name: &str, m: &Metrics) -> String {
         s.push_str(&format!(
             "  reference re-timed: the plan's end reached {:.3} s later than planned\n",
             m.arrival_delay_s
+        ));
+    }
+    if driving {
+        s.push_str(&format!(
+            "  driving: cycle {:.3} s, top speed {:.2} km/h, peak |dp| {:.1} bar, jerk RMS {:.2} m/s^3, \
+             engine min {:.0} rpm{}, engine energy {:.1} kJ, hold creep {:.4} m\n",
+            m.cycle_time_s,
+            m.vehicle_speed_max_km_h,
+            m.dp_peak_bar,
+            m.vehicle_jerk_rms_m_s3,
+            m.engine_speed_min_rpm,
+            if m.stalled { " (stalled)" } else { "" },
+            m.engine_energy_kj,
+            m.hold_creep_m
         ));
     }
     s
