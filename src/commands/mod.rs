@@ -84,9 +84,10 @@ pub fn is_closed_stdout(e: &anyhow::Error) -> bool {
 /// `hst list`.
 pub fn list() -> anyhow::Result<()> {
     out!("scenarios:\n");
+    let width = BUILTIN.iter().map(|(n, _)| n.len()).max().unwrap_or(0);
     for (name, text) in BUILTIN {
         let sc = Scenario::from_toml(text, name, &[])?;
-        out!("  {name:<16} {}\n", sc.description);
+        out!("  {name:<width$} {}\n", sc.description);
     }
     out!("controllers (controller.kind):\n");
     for k in ControllerKind::CLOSED_LOOP
