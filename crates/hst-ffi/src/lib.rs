@@ -1265,39 +1265,71 @@ fn check_memory(mem: *const hst_controller, size: usize) -> hst_status {
     check_storage(mem, size, HST_CONTROLLER_ALIGN, size_of::<Slot>())
 }
 
+/// The memory behind a handle `p` as the slot `S` that an `*_init` marked
+/// with `magic` (a u64, the slot's first field: `S` is repr(C)), if it did:
+/// else the error of the pointer, its alignment to `align`, or
+/// HST_ERR_NOT_INITIALISED. The one check behind the controller's, the
+/// governor's and the driving functions' handles.
+///
+/// # Safety
+///
+/// `p` is null or points to readable memory of at least `size_of::<S>()`
+/// bytes that nothing writes to during `'a`.
+unsafe fn marked_slot<'a, H, S>(
+    p: *const H,
+    align: usize,
+    magic: u64,
+) -> Result<&'a S, hst_status> {
+    match check_storage(p, size_of::<S>(), align, size_of::<S>()) {
+        HST_OK => {}
+        e => return Err(e),
+    }
+    let slot = p.cast::<S>();
+    // SAFETY: non-null and aligned (checked), readable by the contract; the
+    // first field is a u64 at offset 0 (repr(C)).
+    let found = unsafe { slot.cast::<u64>().read() };
+    if found != magic {
+        return Err(HST_ERR_NOT_INITIALISED);
+    }
+    // SAFETY: the magic says the init function wrote an `S` here.
+    Ok(unsafe { &*slot })
+}
+
+/// [`marked_slot`], mutable.
+///
+/// # Safety
+///
+/// As [`marked_slot`], and the memory is writable and not aliased during `'a`.
+unsafe fn marked_slot_mut<'a, H, S>(
+    p: *mut H,
+    align: usize,
+    magic: u64,
+) -> Result<&'a mut S, hst_status> {
+    // SAFETY: forwarded contract.
+    unsafe { marked_slot::<H, S>(p, align, magic) }?;
+    // SAFETY: checked pointer, alignment and the magic; the caller
+    // guarantees exclusive, writable access.
+    Ok(unsafe { &mut *p.cast::<S>() })
+}
+
 /// The controller behind a handle, if `hst_controller_init` set it up.
 ///
 /// # Safety
 ///
-/// `c` is null or points to readable memory of at least
-/// `hst_controller_size()` bytes that nothing writes to during `'a`.
+/// As [`marked_slot`].
 unsafe fn slot<'a>(c: *const hst_controller) -> Result<&'a Slot, hst_status> {
-    match check_memory(c, size_of::<Slot>()) {
-        HST_OK => {}
-        e => return Err(e),
-    }
-    let slot = c.cast::<Slot>();
-    // SAFETY: non-null and aligned (checked), readable by the contract; the
-    // first field is a u64 at offset 0 (repr(C)).
-    let magic = unsafe { slot.cast::<u64>().read() };
-    if magic != MAGIC {
-        return Err(HST_ERR_NOT_INITIALISED);
-    }
-    // SAFETY: the magic says hst_controller_init wrote a Slot here.
-    Ok(unsafe { &*slot })
+    // SAFETY: forwarded contract.
+    unsafe { marked_slot(c, HST_CONTROLLER_ALIGN, MAGIC) }
 }
 
 /// [`slot`], mutable.
 ///
 /// # Safety
 ///
-/// As [`slot`], and the memory is writable and not aliased during `'a`.
+/// As [`marked_slot_mut`].
 unsafe fn slot_mut<'a>(c: *mut hst_controller) -> Result<&'a mut Slot, hst_status> {
     // SAFETY: forwarded contract.
-    unsafe { slot(c) }?;
-    // SAFETY: `slot` checked pointer, alignment and the magic; the caller
-    // guarantees exclusive, writable access.
-    Ok(unsafe { &mut *c.cast::<Slot>() })
+    unsafe { marked_slot_mut(c, HST_CONTROLLER_ALIGN, MAGIC) }
 }
 
 /// Sets up a controller in the caller's memory `mem` of `mem_size` bytes
@@ -1723,20 +1755,8 @@ fn check_governor_memory(mem: *const hst_governor, size: usize) -> hst_status {
 /// `g` is null or points to readable and writable memory of at least
 /// `hst_governor_size()` bytes, not otherwise accessed during `'a`.
 unsafe fn governor_slot_mut<'a>(g: *mut hst_governor) -> Result<&'a mut GovernorSlot, hst_status> {
-    match check_governor_memory(g, size_of::<GovernorSlot>()) {
-        HST_OK => {}
-        e => return Err(e),
-    }
-    let slot = g.cast::<GovernorSlot>();
-    // SAFETY: non-null and aligned (checked), readable by the contract; the
-    // first field is a u64 at offset 0 (repr(C)).
-    let magic = unsafe { slot.cast::<u64>().read() };
-    if magic != GOVERNOR_MAGIC {
-        return Err(HST_ERR_NOT_INITIALISED);
-    }
-    // SAFETY: the magic says hst_governor_init wrote a GovernorSlot here;
-    // the caller guarantees exclusive, writable access.
-    Ok(unsafe { &mut *slot })
+    // SAFETY: forwarded contract.
+    unsafe { marked_slot_mut(g, HST_GOVERNOR_ALIGN, GOVERNOR_MAGIC) }
 }
 
 /// Sets up a reference governor in the caller's memory `mem` of `mem_size`
@@ -2306,20 +2326,8 @@ fn check_driving_memory(mem: *const hst_driving, size: usize) -> hst_status {
 /// `d` is null or points to readable and writable memory of at least
 /// `hst_driving_size()` bytes, not otherwise accessed during `'a`.
 unsafe fn driving_slot_mut<'a>(d: *mut hst_driving) -> Result<&'a mut DrivingSlot, hst_status> {
-    match check_driving_memory(d, size_of::<DrivingSlot>()) {
-        HST_OK => {}
-        e => return Err(e),
-    }
-    let slot = d.cast::<DrivingSlot>();
-    // SAFETY: non-null and aligned (checked), readable by the contract; the
-    // first field is a u64 at offset 0 (repr(C)).
-    let magic = unsafe { slot.cast::<u64>().read() };
-    if magic != DRIVING_MAGIC {
-        return Err(HST_ERR_NOT_INITIALISED);
-    }
-    // SAFETY: the magic says hst_driving_init wrote a DrivingSlot here; the
-    // caller guarantees exclusive, writable access.
-    Ok(unsafe { &mut *slot })
+    // SAFETY: forwarded contract.
+    unsafe { marked_slot_mut(d, HST_DRIVING_ALIGN, DRIVING_MAGIC) }
 }
 
 /// Sets up the driving functions in the caller's memory `mem` of `mem_size`
