@@ -8,9 +8,9 @@ use hst_core::controller::Measurements;
 use hst_core::driving::{Direction, OperatorInput};
 use hst_core::trajectory::{Segment, SpeedReference};
 use hst_sim::scenario::Scenario;
-use hst_sim::stepper::{
-    operator_view, ControllerStep, PlantStepper, Reading, ScenarioController, Tracked,
-};
+use hst_sim::closed_loop::operator_view;
+use hst_sim::controller::{ControllerStep, ScenarioController, Tracked};
+use hst_sim::plant::{PlantStepper, Reading};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;

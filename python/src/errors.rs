@@ -1,6 +1,6 @@
 //! The package's exceptions and the conversion of the library's errors.
 
-use hst_sim::runner::RunError;
+use hst_sim::error::RunError;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyFloat, PyString};

@@ -11,7 +11,7 @@ use hst_core::trajectory::SpeedReference;
 use hst_sim::metrics::MetricsAccumulator;
 use hst_sim::runner::{run, run_with};
 use hst_sim::scenario::Scenario;
-use hst_sim::truth::{stage_decays, ControlOriented, SampleSystem};
+use hst_sim::truth::{stage_decays, ControlOriented, SampleSystem, Wheels};
 
 fn paper() -> Scenario {
     Scenario::builtin("paper", &[])
@@ -48,7 +48,7 @@ fn bench_parts(c: &mut Criterion) {
         params: truth,
         engine: None,
         relief_pa: 4.5e7,
-        wheels: sc.truth_params().wheels(),
+        wheels: Wheels::of(&sc.truth_params()),
     };
     let limits = truth.pump_limits();
     let sys = SampleSystem::new(

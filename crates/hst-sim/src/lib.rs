@@ -11,15 +11,19 @@
 //! [`input`].
 
 pub mod atomic;
+pub mod closed_loop;
 pub mod compare;
+pub mod controller;
 pub mod cycle;
+pub mod error;
 pub mod input;
 pub mod measured;
 pub mod metrics;
+pub mod plant;
 pub mod runner;
 pub mod scenario;
 pub mod sensors;
-pub mod stepper;
+pub mod step;
 pub mod sweep;
 pub mod timeseries;
 pub mod trace;

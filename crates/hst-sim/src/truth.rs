@@ -16,6 +16,7 @@
 //! [`Disturbance::Pile`]).
 
 use crate::scenario::Disturbance;
+use crate::vehicle::VehicleParams;
 use hst_core::actuator::ActuatorPath;
 use hst_core::engine::EngineParams;
 use hst_core::integrate::OdeSystem;
@@ -52,6 +53,15 @@ pub struct Wheels {
 }
 
 impl Wheels {
+    /// The lever r_w/(i_g i_a) and the mass of `vehicle`
+    /// ([`VehicleParams::travel_m_per_rad`], `vehicle_mass_kg`).
+    pub fn of(vehicle: &VehicleParams) -> Self {
+        Self {
+            m_per_rad: vehicle.travel_m_per_rad(),
+            mass_kg: vehicle.vehicle_mass_kg,
+        }
+    }
+
     /// The vehicle at the motor shaft angle `theta_m_rad` and speed
     /// `omega_m_rad_s`.
     #[inline]
@@ -165,6 +175,26 @@ pub fn with_load(mut extra: ExtraDisturbance, load_torque_nm: f64) -> ExtraDistu
         extra.load_torque_nm += load_torque_nm;
     }
     extra
+}
+
+/// The lumped disturbances q_U (eq. 12) and τ_U (eq. 15) of the truth as the
+/// nominal model sees them, m³/s and N·m: what the observer estimates. From
+/// the true outputs, the tilt angles and the truth's (Δṗ, ω̇_M).
+pub fn true_disturbances(
+    nominal: &DriveParams,
+    y: &Outputs,
+    (alpha_p, alpha_m): (f64, f64),
+    (dp_dot, omega_dot): (f64, f64),
+) -> (f64, f64) {
+    let dp = y.dp_pa();
+    let q_u = 2.0
+        * (nominal.pump_displacement_m3_per_rad * alpha_p * y.pump_speed_rad_s
+            - nominal.motor_displacement_m3_per_rad * alpha_m * y.omega_m_rad_s)
+        - nominal.capacitance_m3_per_pa * dp_dot;
+    let tau_u = nominal.motor_displacement_m3_per_rad * alpha_m * dp
+        - nominal.damping_nm_s_per_rad * y.omega_m_rad_s
+        - nominal.inertia_kg_m2 * omega_dot;
+    (q_u, tau_u)
 }
 
 /// What the sensors and the trace read off a truth state.
@@ -403,7 +433,7 @@ pub struct SampleSystem<'a, T> {
     /// Known decays (τ, e^{−τ/T_P}, e^{−τ/T_M}) for the integrator's stage times.
     decays: [(f64, f64, f64); 2],
     /// A load torque at the motor shaft beyond the events', N·m (a caller's
-    /// input, [`crate::stepper::PlantStepper::set_load_torque_nm`]; 0 in a run).
+    /// input, [`crate::plant::PlantStepper::set_load_torque_nm`]; 0 in a run).
     pub load_torque_nm: f64,
 }
 

@@ -26,8 +26,9 @@
 //! tuned; the observer gains are tuned for the kinds whose law uses the
 //! observer's estimates.
 
+use crate::error::RunError;
 use crate::metrics::{Metrics, MetricsAccumulator};
-use crate::runner::{run_with, RunError};
+use crate::runner::run_with;
 use crate::scenario::{ControllerKind, EstimatorKind, Scenario, ScenarioError, ScenarioSource};
 use argmin::core::{CostFunction, Error, Executor};
 use argmin::solver::neldermead::NelderMead;

@@ -254,15 +254,6 @@ impl VehicleParams {
         self.wheel_radius_m / (self.gearbox_ratio * self.axle_ratio)
     }
 
-    /// The lever r_w/(i_g i_a) and the mass, for the events that act by
-    /// position, speed or weight ([`crate::truth::Travel`]).
-    pub fn wheels(&self) -> crate::truth::Wheels {
-        crate::truth::Wheels {
-            m_per_rad: self.travel_m_per_rad(),
-            mass_kg: self.vehicle_mass_kg,
-        }
-    }
-
     /// The lumped SI parameters of the control-oriented model (eq. 2, 4, 10, 15).
     pub fn to_drive_params(&self) -> DriveParams {
         let ig = self.gearbox_ratio;

@@ -4,7 +4,8 @@
 mod common;
 
 use common::{all_finite, run_metrics, scenario};
-use hst_sim::runner::{run, RunError};
+use hst_sim::error::RunError;
+use hst_sim::runner::run;
 use hst_sim::trace::TraceRow;
 
 #[test]
@@ -445,7 +446,8 @@ fn the_pressure_references_rate_is_the_rate_of_the_reference_it_tracks() {
 /// caller would close them, one sample at a time: the rows the runner
 /// gives, bit for bit.
 fn stepped_rows(sc: &hst_sim::scenario::Scenario) -> Vec<[f64; 6]> {
-    use hst_sim::stepper::{PlantStepper, ScenarioController, Tracked};
+    use hst_sim::controller::{ScenarioController, Tracked};
+    use hst_sim::plant::PlantStepper;
 
     let mut controller = ScenarioController::new(sc).unwrap();
     let segments = sc.reference.core_segments();

@@ -5,7 +5,8 @@
 mod common;
 
 use common::scenario;
-use hst_sim::runner::{run, RunError};
+use hst_sim::error::RunError;
+use hst_sim::runner::run;
 use hst_sim::scenario::{Limits, Scenario, ScenarioError};
 
 /// The built-in `paper` with `sets` is refused for `key`, with a message

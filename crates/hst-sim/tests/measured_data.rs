@@ -10,8 +10,9 @@ mod common;
 
 use common::{all_finite, invalid_key, run_rows, scenario};
 use hst_core::trajectory::SpeedTrajectory;
+use hst_sim::error::RunError;
 use hst_sim::metrics::metrics;
-use hst_sim::runner::{run, RunError};
+use hst_sim::runner::run;
 use hst_sim::scenario::{Scenario, ScenarioError, ScenarioSource};
 use hst_sim::trace::TraceRow;
 use std::path::{Path, PathBuf};

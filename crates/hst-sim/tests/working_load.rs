@@ -8,9 +8,10 @@ mod common;
 
 use common::{invalid_key, rejected};
 use hst_core::model::disturbance_torque;
+use hst_sim::closed_loop::ClosedLoop;
+use hst_sim::plant::Reading;
 use hst_sim::runner::run;
 use hst_sim::scenario::Scenario;
-use hst_sim::stepper::{ClosedLoop, Reading};
 use hst_sim::trace::TraceRow;
 use hst_sim::truth::{pile_engagement, pile_force_n};
 

@@ -18,13 +18,15 @@
 //!   parameters (fixed steps), as a least-squares fit needs.
 
 use super::log::LogRow;
-use crate::runner::{initial_pump_speed, RunError};
+use crate::error::RunError;
+use crate::plant::initial_pump_speed;
 use crate::scenario::{Disturbance, EngineModel, Scenario};
-use crate::truth::{extra_disturbance, ControlOriented, Truth, TwoLine};
+use crate::step::{settle, Integrator, RunStats};
+use crate::truth::{extra_disturbance, ControlOriented, Truth, TwoLine, Wheels};
 use crate::vehicle::{PlantModel, VehicleParams};
 use hst_core::actuator::ActuatorPath;
 use hst_core::engine::EngineParams;
-use hst_core::integrate::{OdeSystem, Rk4};
+use hst_core::integrate::OdeSystem;
 use hst_core::model::line_pressures;
 use hst_core::params::{AngleLimits, DriveParams};
 
@@ -150,7 +152,7 @@ impl LogSimulator {
             motor_limits,
             events: plant.events.clone(),
         };
-        let wheels = plant.params.wheels();
+        let wheels = Wheels::of(&plant.params);
         let extra0 = extra_disturbance(&plant.events, first.t_s, wheels.travel(0.0, omega0_rad_s));
         let model = match plant.params.model {
             PlantModel::ControlOriented => {
@@ -265,6 +267,8 @@ struct Inputs {
 struct Stepper<const N: usize, T> {
     truth: T,
     x: [f64; N],
+    /// RK4, its substeps set for each interval ([`MAX_STEP_S`]).
+    integrator: Integrator<N>,
     alpha_p: f64,
     alpha_m: f64,
     inputs: Inputs,
@@ -275,6 +279,7 @@ impl<const N: usize, T: Truth<N>> Stepper<N, T> {
         Self {
             truth,
             x,
+            integrator: Integrator::rk4(1, u64::MAX),
             alpha_p,
             alpha_m,
             inputs,
@@ -332,28 +337,21 @@ impl<const N: usize, T: Truth<N>> Stepper<N, T> {
             load: Ramp::new(from.load_torque_nm, to.load_torque_nm, h),
         };
         let steps = u32::try_from(steps_between(from.t_s, to.t_s)).unwrap_or(u32::MAX);
-        let mut x = Rk4 { substeps: steps }.advance(&sys, from.t_s, &self.x, h);
-        let extra = extra_disturbance(&inp.events, to.t_s, self.truth.travel(&x));
-        self.truth.project(&mut x, &extra);
-        self.x = x;
-        (self.alpha_p, self.alpha_m) = (pump.at(h), motor.at(h));
-        let y = self.outputs();
-        let reason = if x.iter().any(|v| !v.is_finite()) {
-            Some("the state is not finite".to_string())
-        } else {
-            self.truth.check(&x)
+        self.integrator.set_substeps(steps);
+        let angles = (self.alpha_p, self.alpha_m);
+        let rate0 = sys.rate(from.t_s, &self.x);
+        let diverged = |x: &[f64; N], t_s: f64, angles: (f64, f64), reason: String| {
+            RunError::diverged(t_s, &self.truth.outputs(x), angles, reason)
         };
-        match reason {
-            None => Ok(y),
-            Some(reason) => Err(RunError::Diverged {
-                t_s: to.t_s,
-                reason,
-                dp_bar: y.dp_pa() * 1e-5,
-                omega_rad_s: y.omega_m_rad_s,
-                alpha_p: y.alpha_p,
-                alpha_m: y.alpha_m,
-            }),
-        }
+        let mut x = self
+            .integrator
+            .advance(&sys, from.t_s, &self.x, &rate0, h, &mut RunStats::default())
+            .map_err(|reason| diverged(&self.x, from.t_s, angles, reason))?;
+        let angles = (pump.at(h), motor.at(h));
+        let settled = settle(&self.truth, &inp.events, to.t_s, &mut x);
+        (self.x, (self.alpha_p, self.alpha_m)) = (x, angles);
+        settled.map_err(|reason| diverged(&x, to.t_s, angles, reason))?;
+        Ok(self.outputs())
     }
 }
 

@@ -12,7 +12,7 @@ use super::channels::{
 };
 use super::log::{LogColumns, LogReader, LogRow};
 use super::plant::{evaluations_between, Drive, LogPlant, LogSimulator, Simulated};
-use crate::runner::RunError;
+use crate::error::RunError;
 use crate::scenario::Scenario;
 use crate::timeseries::SeriesError;
 use std::path::Path;

@@ -82,7 +82,7 @@ pub struct NotLoaded {
 /// (`controller.inputs_csv`): columns `t_s`, `u_p`, `u_m` (others ignored),
 /// each row a point of both tables, used exactly as the inline tables
 /// `controller.u_p`, `controller.u_m` (piecewise linear, held beyond the
-/// ends: [`crate::runner::table_value`]).
+/// ends: [`table_value`]).
 #[derive(Clone, PartialEq)]
 pub struct InputTables {
     /// u_P over time, `[t_s, value]`.
@@ -100,8 +100,23 @@ impl fmt::Debug for InputTables {
 }
 
 /// An input table: `[t_s, value]` points in time order, piecewise linear
-/// and held beyond its ends ([`crate::runner::table_value`]).
+/// and held beyond its ends ([`table_value`]).
 pub type InputTable = [[f64; 2]];
+
+/// An [`InputTable`]'s value at `t`: piecewise linear, held beyond its
+/// ends (0 for an empty table).
+pub fn table_value(table: &[[f64; 2]], t: f64) -> f64 {
+    match table {
+        [] => 0.0,
+        [first, ..] if t <= first[0] => first[1],
+        [.., last] if t >= last[0] => last[1],
+        _ => {
+            let i = table.partition_point(|p| p[0] <= t);
+            let (a, b) = (table[i - 1], table[i]);
+            a[1] + (b[1] - a[1]) * (t - a[0]) / (b[0] - a[0])
+        }
+    }
+}
 
 /// The columns of an input file besides `t_s`.
 const INPUT_COLUMNS: [&str; 2] = ["u_p", "u_m"];

@@ -42,7 +42,7 @@ pub use controller::{
     SuperTwistingGains, SupervisionSettings, SwitchingKind, TorqueFilterKind,
 };
 pub use error::ScenarioError;
-pub use files::{InputTable, InputTables, NotLoaded, Plan};
+pub use files::{table_value, InputTable, InputTables, NotLoaded, Plan};
 pub use format::{defaults_of_format, FORMAT};
 pub use limits::Limits;
 pub use operator::{Operator, OperatorTables, OperatorView};

@@ -4,9 +4,8 @@
 //! comes from it instead of `[reference]`'s segments.
 
 use super::error::Check;
-use super::files::{InputTable, Loaded, NotLoaded};
+use super::files::{table_value, InputTable, Loaded, NotLoaded};
 use super::ScenarioError;
-use crate::runner::table_value;
 use crate::timeseries::{RowLimit, SeriesError, SeriesReader};
 use crate::vehicle::VehicleParams;
 use hst_core::driving::{Direction, DrivingConfig, DrivingField, OperatorInput};

@@ -8,7 +8,7 @@ use crate::vehicle::{VehicleParams, VehicleScale};
 use serde::{Deserialize, Serialize};
 
 /// The `[truth]` section: how the simulated truth deviates from the nominal
-/// parameters (named apart from the trait [`crate::truth::Truth`], the plants).
+/// parameters (named apart from the trait `Truth` of the simulation, the plants).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TruthSettings {
@@ -77,7 +77,7 @@ pub enum Disturbance {
     /// below F(d) creeps on into the pile at v = v_c F_T/F(d) ≤ v_c, as
     /// material that gives way. Continuous in d and v (kinks at d = 0, at
     /// k d = F_max and at v = 0, v_c): what the integrators see is no step.
-    /// [`crate::truth::pile_force_n`].
+    /// (`pile_force_n` and `pile_engagement` of the simulated truth).
     Pile {
         /// Where the bucket meets the pile: the vehicle's travel from its
         /// position at t = 0, m (≥ 0).

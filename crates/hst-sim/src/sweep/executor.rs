@@ -15,8 +15,9 @@ use super::{
     campaign_err, metric_values, Layout, RowSource, RunRow, RunStatus, RunsFile, Shard, Summary,
     Sweep, SweepError,
 };
+use crate::error::RunError;
 use crate::metrics::MetricsAccumulator;
-use crate::runner::{run_with, RunError};
+use crate::runner::run_with;
 
 impl Sweep {
     /// Runs run `index` (metrics only, no trace). Never fails: a failure is

@@ -71,11 +71,12 @@ pub fn invalid_key(e: &ScenarioError) -> (&str, String) {
     }
 }
 
-/// The loop of `sc` stepped a sample at a time ([`hst_sim::stepper::ClosedLoop`])
+/// The loop of `sc` stepped a sample at a time ([`hst_sim::closed_loop::ClosedLoop`])
 /// gives every column of the run's rows bit for bit; `what` names it.
 pub fn assert_the_stepped_loop_is_the_run(sc: &Scenario, what: &str) {
     let (rows, _) = run(sc).unwrap_or_else(|e| panic!("{what}: {e}"));
-    let mut lp = hst_sim::stepper::ClosedLoop::new(sc).unwrap_or_else(|e| panic!("{what}: {e}"));
+    let mut lp =
+        hst_sim::closed_loop::ClosedLoop::new(sc).unwrap_or_else(|e| panic!("{what}: {e}"));
     for (k, r) in rows.iter().enumerate() {
         if k > 0 {
             lp.step().unwrap_or_else(|e| panic!("{what}: {e}"));
