@@ -76,7 +76,7 @@
 //! [`Requirement`] are deliberately not `#[non_exhaustive]`: those
 //! translations match exhaustively, so a new rule cannot go unnamed.
 
-use crate::controller::{ControllerConfig, Estimator, Law};
+use crate::config::{ControllerConfig, Estimator, Law};
 use crate::pi::PiConfig;
 use crate::smc::{SmcConfig, Switching};
 use core::fmt;

@@ -10,160 +10,36 @@
 //! ([`crate::smc`]: with or without disturbance compensation, sgn, boundary
 //! layer, no switching, super-twisting) or the industrial scheduled PI
 //! ([`crate::pi`]).
+//!
+//! This module holds the controller itself and its states. What it is made
+//! from and what it exchanges are plain data in the modules below it, re-
+//! exported here under the paths the crates above import: the
+//! configuration ([`ControllerConfig`], [`Law`], [`Estimator`],
+//! [`TorqueFilter`]; [`crate::config`]), its rules and errors
+//! ([`ConfigError`], [`ConfigField`], [`Requirement`];
+//! [`crate::config_check`]) and a step's input and output ([`Measurements`],
+//! [`StepOutput`], [`Status`]; [`crate::io`]).
 
-use crate::estimator::{PumpSpeedEstimator, SpeedEstimator, SpeedMethod};
-use crate::kalman::{DriveKalman, KalmanConfig, KalmanInput};
+use crate::estimator::{PumpSpeedEstimator, SpeedEstimator};
+use crate::kalman::{DriveKalman, KalmanInput};
 use crate::math::sgn;
 use crate::model;
 use crate::observer::{DisturbanceEstimate, DisturbanceObserver, ObserverInput};
 use crate::params::DriveParams;
-use crate::pi::{pi_scheduled_law, PiConfig, PiInput};
-use crate::smc::{sliding_mode_law, LawInput, MismatchBound, SmcConfig, Switching};
-use crate::supervisor::{sensor, SupervisionConfig, Supervisor};
+use crate::pi::{pi_scheduled_law, PiInput};
+use crate::smc::{sliding_mode_law, LawInput, MismatchBound, Switching};
+use crate::supervisor::{sensor, Supervisor};
 use crate::trajectory::{
     pressure_reference_of_torque, PressureReference, SpeedReference, TorqueReference,
 };
 
+pub use crate::config::{ControllerConfig, Estimator, Law, TorqueFilter};
 pub use crate::config_check::{ConfigError, ConfigField, Requirement};
+pub use crate::io::{Measurements, Status, StepOutput};
 
 /// Samples of tilt-angle history the safe state starts its ramps from
 /// (64 ms at 1 kHz: longer than the default `frozen_time_s` plus detection).
 pub const COMMAND_HISTORY: usize = 64;
-
-/// Which control law, with its gains.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Law {
-    /// The sliding-mode family of the paper.
-    SlidingMode(SmcConfig),
-    /// The industrial gain-scheduled PI.
-    PiScheduled(PiConfig),
-}
-
-/// Which front end estimates Δp, ω_M and the disturbances q_U, τ_U for the
-/// law and the pressure reference.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Estimator {
-    /// The paper's: the measured p_A − p_B as it is, ω̂_M from the encoder's
-    /// tracking loop ([`crate::estimator`]) and q̂_U, τ̂_U from the
-    /// disturbance observer of eq. 37–42 ([`crate::observer`]).
-    Paper,
-    /// The extended Kalman filter on the drive's model ([`crate::kalman`]):
-    /// Δp̂, ω̂_M, q̂_U and τ̂_U from both line pressures, the encoder, the
-    /// tilt angles and the pump speed.
-    Kalman(KalmanConfig),
-}
-
-/// How τ̂_U is smoothed where it enters the pressure reference Δp_d
-/// (eq. 43–45), with the time constant T_f = `reference_torque_filter_s`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum TorqueFilter {
-    /// τ_f += T_s/(T_f + T_s) (τ̂_U − τ_f) (a first-order low-pass); its
-    /// derivatives are neglected in Δṗ_d and Δp̈_d, as the paper neglects
-    /// τ̂̇_U in eq. 44–45.
-    FirstOrder,
-    /// The critically damped low-pass 1/(1 + s T_f)²: τ̈_f = (τ̂_U − τ_f)/T_f²
-    /// − 2τ̇_f/T_f, discretised exactly with τ̂_U held over the sample. τ_f
-    /// and τ̇_f are its states and τ̈_f follows from its input, so Δp_d,
-    /// Δṗ_d and Δp̈_d (eq. 43–45 with τ_f, τ̇_f, τ̈_f) are the derivatives of
-    /// one another. T_f = 0: τ̂_U as it is, derivatives neglected.
-    CriticallyDamped,
-}
-
-/// Configuration of a controller, SI.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ControllerConfig {
-    /// The nominal model the controller is designed on (T̂_ui are its time constants).
-    pub nominal: DriveParams,
-    /// Controller sample time T_s, s.
-    pub sample_time_s: f64,
-    /// The control law and its gains.
-    pub law: Law,
-    /// The front end: the paper's estimators or the Kalman filter.
-    pub estimator: Estimator,
-    /// s_B1: decay rate of the leakage estimation error, 1/s (eq. 42).
-    pub observer_s_b1_per_s: f64,
-    /// s_B2: decay rate of the torque estimation error, 1/s (eq. 42).
-    pub observer_s_b2_per_s: f64,
-    /// Encoder resolution, counts per motor revolution.
-    pub encoder_counts_per_rev: u32,
-    /// How the speed is obtained from the encoder.
-    pub speed_method: SpeedMethod,
-    /// Bandwidth ω_b of the speed estimator, rad/s.
-    pub speed_estimator_bandwidth_rad_s: f64,
-    /// Bandwidth ω_f of the pump-speed estimator (ω̂_P and ω̇̂_P from the
-    /// engine-speed reading, [`PumpSpeedEstimator`]), rad/s.
-    pub pump_speed_estimator_bandwidth_rad_s: f64,
-    /// u_Md: the desired motor input of the pressure reference (eq. 43–45).
-    pub u_md: f64,
-    /// Largest |Δp_d|, Pa (below the relief setting).
-    pub dp_ref_max_pa: f64,
-    /// Time constant of the low-pass on τ̂_U where it enters Δp_d (eq. 43), s
-    /// (0: none). The paper neglects τ̂̇_U in eq. 44–45; the filter makes that true.
-    pub reference_torque_filter_s: f64,
-    /// How τ̂_U is smoothed there ([`TorqueFilter`]).
-    pub reference_torque_filter: TorqueFilter,
-    /// Plausibility checks and the safe reaction ([`crate::supervisor`]).
-    pub supervision: SupervisionConfig,
-}
-
-/// What the ECU measures at a sample instant.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Measurements {
-    /// Pressure of line A, Pa.
-    pub p_a_pa: f64,
-    /// Pressure of line B, Pa.
-    pub p_b_pa: f64,
-    /// Motor encoder counter (may wrap).
-    pub encoder_count: i32,
-    /// Measured normalised pump angle α̃_P.
-    pub alpha_p: f64,
-    /// Measured normalised motor angle α̃_M.
-    pub alpha_m: f64,
-    /// Pump (engine) speed ω_P, rad/s.
-    pub pump_speed_rad_s: f64,
-}
-
-/// Status flags of a step.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Status {
-    /// u_P was limited to [−1, 1].
-    pub pump_saturated: bool,
-    /// u_M was limited to [ε_M, 1].
-    pub motor_saturated: bool,
-    /// |Δp_d| was limited to its maximum.
-    pub dp_ref_limited: bool,
-    /// The speed estimate has had at least one encoder difference.
-    pub speed_valid: bool,
-    /// Sensors whose measurement was rejected at this sample ([`crate::supervisor::sensor`] bits).
-    pub rejected: u8,
-    /// Sensors that have been rejected since the last reset: while non-zero
-    /// the controller is in its safe state (pump ramping to neutral).
-    pub fault: u8,
-}
-
-/// Everything a step computed: the commands and what led to them.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct StepOutput {
-    /// Pump valve command u_P, to hold until the next sample.
-    pub u_p: f64,
-    /// Motor valve command u_M, to hold until the next sample.
-    pub u_m: f64,
-    /// Δp_d and its derivatives, Pa, Pa/s, Pa/s².
-    pub dp_ref: PressureReference,
-    /// Δp used by the law, Pa: p_A − p_B as measured (the paper's front
-    /// end) or Δp̂ (the Kalman filter).
-    pub dp_pa: f64,
-    /// Estimated motor speed ω̂_M, rad/s.
-    pub omega_hat_rad_s: f64,
-    /// Sliding variable s_P, Pa/s (0 for the PI).
-    pub s_p: f64,
-    /// Sliding variable s_M, rad/s² (0 for the PI).
-    pub s_m: f64,
-    /// Disturbance estimates.
-    pub disturbance: DisturbanceEstimate,
-    /// Status flags.
-    pub status: Status,
-}
 
 /// The state of the front end ([`Estimator`]). The Kalman variant is the
 /// larger by far; it is not boxed: the controller allocates nothing, and

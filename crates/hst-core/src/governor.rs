@@ -73,7 +73,7 @@
 //! A feasible plan (λ* = 1 throughout) never leaves λ = 1: the references
 //! are then [`SpeedPlan::at`] bit for bit.
 
-use crate::controller::ControllerConfig;
+use crate::config::ControllerConfig;
 use crate::math::clamp;
 use crate::trajectory::{SpeedPlan, SpeedReference};
 use core::fmt;

@@ -16,6 +16,7 @@
 #![warn(missing_docs)]
 
 pub mod actuator;
+pub mod config;
 pub mod config_check;
 pub mod controller;
 pub mod driving;
@@ -23,6 +24,7 @@ pub mod engine;
 pub mod estimator;
 pub mod governor;
 pub mod integrate;
+pub mod io;
 pub mod kalman;
 pub mod math;
 pub mod model;

@@ -38,7 +38,7 @@
 //! may have been used until it was caught. Only [`crate::controller::DriveController::reset`]
 //! clears the fault.
 
-use crate::controller::Measurements;
+use crate::io::Measurements;
 
 /// Bit of each sensor in the fault masks.
 pub mod sensor {
