@@ -58,7 +58,7 @@
 //! pump) with ρ_M = 0.5 (a fast motor). A single κ for both terms,
 //! κ(|φ_P| + |f_P2|/T̂_uM), holds only when ρ_P = ρ_M: at that corner it
 //! leaves ρ_P |1 − 1/ρ_M| − κ = 1 of |f_P2|/T̂_uM uncovered.
-//! [`MismatchBound`] holds κ and μ; `crates/hst-core/tests/paper_notes.rs`
+//! [`MismatchBound`] holds κ and μ; `crates/hst-core/tests/it/paper_notes.rs`
 //! checks the reaching condition at all four corners by differentiating s
 //! along the model's flow.
 //!

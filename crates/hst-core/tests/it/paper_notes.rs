@@ -10,9 +10,7 @@ use hst_core::params::DriveParams;
 use hst_core::smc::{sliding_mode_law, LawInput, LawOutput, SmcConfig, Switching};
 use hst_core::trajectory::{pressure_reference, PressureReference, Segment, SpeedTrajectory};
 
-mod common;
-
-use common::{config, reference, smc};
+use crate::common::{config, reference, smc};
 
 const PUMP_SPEED: f64 = 209.44;
 const Q_HAT: f64 = 3e-5;

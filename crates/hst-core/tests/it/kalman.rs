@@ -3,10 +3,7 @@
 //! line pressures and a quantised encoder, and the filter's estimates
 //! against the truth. Independent of hst-sim's integrator and sensors.
 
-#[allow(dead_code)] // the test uses only the reference vehicle
-mod common;
-
-use common::reference;
+use crate::common::reference;
 use core::f64::consts::TAU;
 use hst_core::kalman::{DriveKalman, KalmanConfig, KalmanInput, DP, OMEGA, STATES};
 use hst_core::model::{self, hydro_mech_rate, ExtraDisturbance, HydroMechState};

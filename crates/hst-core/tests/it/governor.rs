@@ -3,9 +3,7 @@
 //! limits, the re-timed reference's derivatives are those of its value, and
 //! every input is taken without a panic.
 
-mod common;
-
-use common::config;
+use crate::common::config;
 use hst_core::controller::ControllerConfig;
 use hst_core::governor::{
     GovernorConfig, GovernorField, GovernorInput, ReferenceGovernor, Retimed,

@@ -1,8 +1,6 @@
 //! The driving functions (`hst_core::driving`): the pedal map, the limits,
 //! the ramp's derivatives and bounds, the shuttle through zero, the caps.
 
-mod common;
-
 use hst_core::driving::{
     Direction, DriveState, DrivingConfig, DrivingConfigIssue, DrivingError, DrivingField,
     DrivingFunctions, DrivingOutput, DrivingRule, OperatorInput,
@@ -328,7 +326,7 @@ fn step_capped_holds_the_pressure_reference_to_the_cap() {
     use hst_core::controller::{DriveController, Measurements};
     use hst_core::smc::Switching;
     use hst_core::trajectory::SpeedReference;
-    let mut c = DriveController::new(common::config(Switching::BoundaryLayer {
+    let mut c = DriveController::new(crate::common::config(Switching::BoundaryLayer {
         phi_p: 1e7,
         phi_m: 50.0,
     }))

@@ -2,9 +2,7 @@
 //! physical range, a total step (finite commands whatever comes in), and a
 //! pump-speed reading whose steps do not reach the law.
 
-mod common;
-
-use common::config;
+use crate::common::config;
 use hst_core::controller::{
     ConfigError, ConfigField, ControllerConfig, DriveController, Law, Measurements, Requirement,
 };
