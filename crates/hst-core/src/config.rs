@@ -7,6 +7,10 @@
 //! ([`crate::supervisor::SupervisionConfig`]) live with the code they
 //! configure. The rules a configuration must meet are
 //! [`crate::config_check`]'s; [`crate::controller`] re-exports these types.
+//!
+//! [`ControllerConfig::PAPER`] is the paper's controller on the reference
+//! vehicle, in one place: built from [`DriveParams::REFERENCE`],
+//! [`SmcConfig::PAPER`] and [`SupervisionConfig::REFERENCE`].
 
 use crate::estimator::SpeedMethod;
 use crate::kalman::KalmanConfig;
@@ -89,4 +93,61 @@ pub struct ControllerConfig {
     pub reference_torque_filter: TorqueFilter,
     /// Plausibility checks and the safe reaction ([`crate::supervisor`]).
     pub supervision: SupervisionConfig,
+}
+
+impl ControllerConfig {
+    /// The paper's controller on the reference vehicle: the `paper`
+    /// scenario's controller as scenario format 1 meant it (README,
+    /// "Format"), which is also `hst_config_default` of the C interface.
+    /// SI: the nominal model [`DriveParams::REFERENCE`]; the sample time of
+    /// 1 ms and the 4096-count encoder of the paper's scenario
+    /// (`docs/reference-parameters.md`); the law [`SmcConfig::PAPER`]; the
+    /// paper's front end: the speed estimator's tracking loop at
+    /// ω_b = 60 rad/s, the pump-speed estimator at ω_f = 50 rad/s, the
+    /// disturbance observer with s_B1 = 300/s, s_B2 = 20/s (eq. 42); the
+    /// pressure reference at u_Md = 0.8 (eq. 43–45), |Δp_d| up to 4·10⁷ Pa
+    /// (400 bar), τ̂_U through the first-order filter of T_f = 50 ms; the
+    /// supervision [`SupervisionConfig::REFERENCE`].
+    pub const PAPER: ControllerConfig = ControllerConfig {
+        nominal: DriveParams::REFERENCE,
+        sample_time_s: 0.001,
+        law: Law::SlidingMode(SmcConfig::PAPER),
+        estimator: Estimator::Paper,
+        observer_s_b1_per_s: 300.0,
+        observer_s_b2_per_s: 20.0,
+        encoder_counts_per_rev: 4096,
+        speed_method: SpeedMethod::TrackingObserver,
+        speed_estimator_bandwidth_rad_s: 60.0,
+        pump_speed_estimator_bandwidth_rad_s: 50.0,
+        u_md: 0.8,
+        dp_ref_max_pa: 4e7,
+        reference_torque_filter_s: 0.05,
+        reference_torque_filter: TorqueFilter::FirstOrder,
+        supervision: SupervisionConfig::REFERENCE,
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The paper's configuration is one the controller accepts, and its
+    /// supervision fits its vehicle and encoder: the low line at the nominal
+    /// charge pressure, the encoder step what 400 rad/s gives in a sample.
+    #[test]
+    fn the_paper_configuration_is_valid_and_consistent() {
+        let c = ControllerConfig::PAPER;
+        assert_eq!(c.validate(), Ok(()));
+        assert_eq!(
+            c.supervision.charge_pressure_pa,
+            c.nominal.charge_pressure_pa
+        );
+        assert_eq!(
+            c.supervision.motor_min_displacement,
+            c.nominal.motor_min_displacement
+        );
+        let counts =
+            400.0 * c.sample_time_s * f64::from(c.encoder_counts_per_rev) / core::f64::consts::TAU;
+        assert_eq!(c.supervision.encoder_max_step, libm::ceil(counts) as u32);
+    }
 }

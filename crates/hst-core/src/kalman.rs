@@ -138,6 +138,23 @@ pub struct KalmanConfig {
     pub leakage_jump_threshold: f64,
 }
 
+impl KalmanConfig {
+    /// The defaults of the scenario's `[controller.kalman]` (README), which
+    /// are also `hst_config_default`'s `kalman_*`, in SI: σ_p = 10⁴ Pa
+    /// (0.1 bar, the pressure sensors' noise of the paper's scenario,
+    /// `docs/reference-parameters.md`); √S_q = 0.05 L/min per √s;
+    /// √S_τ = 1 N·m per √s; √S_r = 20 N·m/s per √s; √S_k = 10⁻⁴ L/(min·bar)
+    /// per √s; h = 25.
+    pub const DEFAULT: KalmanConfig = KalmanConfig {
+        pressure_noise_std_pa: 1e4,
+        leakage_walk_m3_s_per_sqrt_s: 0.05e-3 / 60.0,
+        torque_walk_nm_per_sqrt_s: 1.0,
+        torque_rate_walk_nm_s_per_sqrt_s: 20.0,
+        leakage_coefficient_walk_m3_s_pa_per_sqrt_s: 1e-4 * 1e-3 / 60.0 / 1e5,
+        leakage_jump_threshold: 25.0,
+    };
+}
+
 /// The generalised likelihood-ratio test for a step of δq on the last
 /// [`JUMP_WINDOW`] Δp innovations (module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -181,6 +181,33 @@ pub struct SmcConfig {
 }
 
 impl SmcConfig {
+    /// The paper's sliding-mode law with the gains hst has run it with on
+    /// the reference vehicle (`docs/reference-parameters.md`): the `paper`
+    /// scenario's `[controller.smc]` as scenario formats 1 and 2 meant it
+    /// (README, "Format"), which is also `hst_config_default` of the C
+    /// interface. SI: λ_P = 30/s, λ_M = 20/s (eq. 21–22); η_P = 2·10⁹ Pa/s²
+    /// (20 000 bar/s²), η_M = 50 rad/s³ (eq. 34, 36); the admitted box of
+    /// time-constant ratios [0.5, 1.5] (eq. 31), which holds the paper's
+    /// −50 % actuators; the boundary layer Φ_P = 2·10⁷ Pa/s (200 bar/s),
+    /// Φ_M = 5 rad/s²; Δp_min = 5·10⁵ Pa (5 bar) for the damped inverse of
+    /// g_M (module docs, "Where the paper is silent"); the observer's
+    /// estimates in the law, as in the paper, and no pressure priority.
+    pub const PAPER: SmcConfig = SmcConfig {
+        lambda_p_per_s: 30.0,
+        lambda_m_per_s: 20.0,
+        eta_p: 2e9,
+        eta_m: 50.0,
+        time_constant_ratio_min: 0.5,
+        time_constant_ratio_max: 1.5,
+        switching: Switching::BoundaryLayer {
+            phi_p: 2e7,
+            phi_m: 5.0,
+        },
+        motor_gain_dp_min_pa: 5e5,
+        disturbance_compensation: true,
+        pressure_priority: false,
+    };
+
     /// The worst case of the actuator mismatch over the configured box.
     pub fn mismatch_bound(&self) -> MismatchBound {
         MismatchBound::new(self.time_constant_ratio_min, self.time_constant_ratio_max)
@@ -480,16 +507,8 @@ mod tests {
             beta_m: 500.0,
         };
         let cfg = |switching| SmcConfig {
-            lambda_p_per_s: 30.0,
-            lambda_m_per_s: 20.0,
-            eta_p: 2e9,
-            eta_m: 50.0,
-            time_constant_ratio_min: 0.5,
-            time_constant_ratio_max: 1.5,
             switching,
-            motor_gain_dp_min_pa: 5e5,
-            disturbance_compensation: true,
-            pressure_priority: false,
+            ..SmcConfig::PAPER
         };
         // vary ω_M so that s_M passes through 0 and watch u_M
         let u_m_at = |switching, omega: f64| {

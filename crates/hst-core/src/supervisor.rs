@@ -39,6 +39,7 @@
 //! clears the fault.
 
 use crate::io::Measurements;
+use crate::params::DriveParams;
 
 /// Bit of each sensor in the fault masks.
 pub mod sensor {
@@ -90,6 +91,33 @@ pub struct SupervisionConfig {
     pub leakage_max_m3_s: f64,
     /// Largest plausible |τ̂_U|, N·m.
     pub disturbance_torque_max_nm: f64,
+}
+
+impl SupervisionConfig {
+    /// The supervision of the reference vehicle (`docs/reference-parameters.md`)
+    /// at the paper's sample time of 1 ms with its 4096-count encoder: the
+    /// defaults of the scenario's `[controller.supervision]` (README), which
+    /// are also `hst_config_default`'s `supervision_*`. SI: line pressures
+    /// within [−1, 600] bar; the low line at the reference's charge pressure
+    /// (20 bar) ± 10 bar; the tilt angles at most 5 % beyond their stops (ε_M
+    /// of the reference); the pump speed below 3500 rpm; encoder steps of at
+    /// most ⌈400 rad/s · 1 ms · 4096/2π⌉ = 261 counts a sample; a reading
+    /// frozen for at most 50 ms; the ramp to neutral within 3 s; |q̂_U| up to
+    /// 30 L/min and |τ̂_U| up to 600 N·m.
+    pub const REFERENCE: SupervisionConfig = SupervisionConfig {
+        pressure_min_pa: -1e5,
+        pressure_max_pa: 6e7,
+        charge_pressure_pa: DriveParams::REFERENCE.charge_pressure_pa,
+        low_line_tolerance_pa: 1e6,
+        angle_tolerance: 0.05,
+        motor_min_displacement: DriveParams::REFERENCE.motor_min_displacement,
+        pump_speed_max_rad_s: 3500.0 * core::f64::consts::TAU / 60.0,
+        encoder_max_step: 261,
+        frozen_time_s: 0.05,
+        ramp_to_neutral_s: 3.0,
+        leakage_max_m3_s: 30.0 * 1e-3 / 60.0,
+        disturbance_torque_max_nm: 600.0,
+    };
 }
 
 /// The supervision's state.
@@ -240,18 +268,11 @@ mod tests {
 
     fn cfg() -> SupervisionConfig {
         SupervisionConfig {
-            pressure_min_pa: -1e5,
-            pressure_max_pa: 6e7,
-            charge_pressure_pa: 2e6,
-            low_line_tolerance_pa: 1e6,
-            angle_tolerance: 0.05,
-            motor_min_displacement: 0.25,
             pump_speed_max_rad_s: 400.0,
             encoder_max_step: 300,
             frozen_time_s: 0.2,
             ramp_to_neutral_s: 2.5,
-            leakage_max_m3_s: 5e-4,
-            disturbance_torque_max_nm: 600.0,
+            ..SupervisionConfig::REFERENCE
         }
     }
 

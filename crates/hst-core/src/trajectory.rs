@@ -22,6 +22,23 @@ pub struct Segment {
     pub omega_rad_s: f64,
 }
 
+/// The paper's speed reference, from rest: ω_Md from 0 to 120 rad/s over
+/// 0.5–5.5 s, held, then to 40 rad/s over 6.5–9.5 s
+/// (`docs/reference-parameters.md`, "The paper's scenario on this vehicle";
+/// the segments of the `paper` scenario's `[reference]`).
+pub const PAPER_SEGMENTS: [Segment; 2] = [
+    Segment {
+        from_s: 0.5,
+        to_s: 5.5,
+        omega_rad_s: 120.0,
+    },
+    Segment {
+        from_s: 6.5,
+        to_s: 9.5,
+        omega_rad_s: 40.0,
+    },
+];
+
 /// ω_Md and its first three time derivatives at one instant.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SpeedReference {
@@ -369,12 +386,8 @@ mod tests {
 
     #[test]
     fn derivatives_match_finite_differences() {
-        let segs = [Segment {
-            from_s: 0.5,
-            to_s: 5.5,
-            omega_rad_s: 120.0,
-        }];
-        let traj = SpeedTrajectory::new(0.0, &segs).unwrap();
+        // the paper's first move alone
+        let traj = SpeedTrajectory::new(0.0, &PAPER_SEGMENTS[..1]).unwrap();
         let h = 1e-5;
         for t in [0.7, 1.9, 3.0, 4.2, 5.3] {
             let r = traj.at(t);
@@ -401,19 +414,7 @@ mod tests {
 
     #[test]
     fn segments_chain_and_hold() {
-        let segs = [
-            Segment {
-                from_s: 0.5,
-                to_s: 5.5,
-                omega_rad_s: 120.0,
-            },
-            Segment {
-                from_s: 6.5,
-                to_s: 9.5,
-                omega_rad_s: 40.0,
-            },
-        ];
-        let traj = SpeedTrajectory::new(0.0, &segs).unwrap();
+        let traj = SpeedTrajectory::new(0.0, &PAPER_SEGMENTS).unwrap();
         assert_eq!(traj.at(0.2).omega_rad_s, 0.0);
         assert_relative_eq!(traj.at(3.0).omega_rad_s, 60.0, epsilon = 1e-9);
         assert_eq!(traj.at(6.0).omega_rad_s, 120.0);
@@ -430,19 +431,7 @@ mod tests {
 
     #[test]
     fn the_bounds_hold_the_plan_over_any_stretch() {
-        let segs = [
-            Segment {
-                from_s: 0.5,
-                to_s: 5.5,
-                omega_rad_s: 120.0,
-            },
-            Segment {
-                from_s: 6.5,
-                to_s: 9.5,
-                omega_rad_s: 40.0,
-            },
-        ];
-        let traj = SpeedTrajectory::new(10.0, &segs).unwrap();
+        let traj = SpeedTrajectory::new(10.0, &PAPER_SEGMENTS).unwrap();
         let stretches = [
             (0.0, 0.4),
             (0.0, 2.0),
