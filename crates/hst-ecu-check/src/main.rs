@@ -21,13 +21,11 @@ use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
 use hst_core::controller::{
     ControllerConfig, DriveController, Estimator, Law, Measurements, StepOutput, TorqueFilter,
 };
-use hst_core::estimator::SpeedMethod;
 use hst_core::governor::{GovernorConfig, GovernorInput, ReferenceGovernor};
 use hst_core::kalman::KalmanConfig;
-use hst_core::params::DriveParams;
-use hst_core::smc::{SmcConfig, Switching};
+use hst_core::smc::SmcConfig;
 use hst_core::supervisor::SupervisionConfig;
-use hst_core::trajectory::{Segment, SpeedTrajectory};
+use hst_core::trajectory::{Segment, SpeedTrajectory, PAPER_SEGMENTS};
 
 extern "C" {
     /// Deliberately undefined.
@@ -40,61 +38,25 @@ fn panic(_: &PanicInfo) -> ! {
     unsafe { hst_core_panic_is_reachable() }
 }
 
-/// The reference vehicle and the paper's controller (values of `hst show paper`, SI).
+/// The reference vehicle and the paper's controller (`ControllerConfig::PAPER`,
+/// SI) with pressure priority on, and the pump-speed limit of 3500 rpm
+/// rounded to 366.5 rad/s, as this check has always had it (read volatile:
+/// the value does not change what is linked).
 static mut CONFIG: ControllerConfig = ControllerConfig {
-    nominal: DriveParams::REFERENCE,
-    sample_time_s: 0.001,
     law: Law::SlidingMode(SmcConfig {
-        lambda_p_per_s: 30.0,
-        lambda_m_per_s: 20.0,
-        eta_p: 2e9,
-        eta_m: 50.0,
-        time_constant_ratio_min: 0.5,
-        time_constant_ratio_max: 1.5,
-        switching: Switching::BoundaryLayer {
-            phi_p: 2e7,
-            phi_m: 5.0,
-        },
-        motor_gain_dp_min_pa: 5e5,
-        disturbance_compensation: true,
         pressure_priority: true,
+        ..SmcConfig::PAPER
     }),
-    estimator: Estimator::Paper,
-    observer_s_b1_per_s: 300.0,
-    observer_s_b2_per_s: 20.0,
-    encoder_counts_per_rev: 4096,
-    speed_method: SpeedMethod::TrackingObserver,
-    speed_estimator_bandwidth_rad_s: 60.0,
-    pump_speed_estimator_bandwidth_rad_s: 50.0,
-    u_md: 0.8,
-    dp_ref_max_pa: 4e7,
-    reference_torque_filter_s: 0.05,
-    reference_torque_filter: TorqueFilter::FirstOrder,
     supervision: SupervisionConfig {
-        pressure_min_pa: -1e5,
-        pressure_max_pa: 6e7,
-        charge_pressure_pa: 2e6,
-        low_line_tolerance_pa: 1e6,
-        angle_tolerance: 0.05,
-        motor_min_displacement: 0.25,
         pump_speed_max_rad_s: 366.5,
-        encoder_max_step: 261,
-        frozen_time_s: 0.05,
-        ramp_to_neutral_s: 3.0,
-        leakage_max_m3_s: 5e-4,
-        disturbance_torque_max_nm: 600.0,
+        ..SupervisionConfig::REFERENCE
     },
+    ..ControllerConfig::PAPER
 };
 
-/// The Kalman filter's settings (hst_config_default's kalman_* values, SI).
-static mut KALMAN: KalmanConfig = KalmanConfig {
-    pressure_noise_std_pa: 1e4,
-    leakage_walk_m3_s_per_sqrt_s: 8.333_333_333_333_333e-7,
-    torque_walk_nm_per_sqrt_s: 1.0,
-    torque_rate_walk_nm_s_per_sqrt_s: 20.0,
-    leakage_coefficient_walk_m3_s_pa_per_sqrt_s: 1.666_666_666_666_667e-14,
-    leakage_jump_threshold: 25.0,
-};
+/// The Kalman filter's settings (`KalmanConfig::DEFAULT`: hst_config_default's
+/// kalman_* values, SI).
+static mut KALMAN: KalmanConfig = KalmanConfig::DEFAULT;
 
 /// Selects the Kalman filter instead of the paper's front end (with the
 /// settings [`KALMAN`]) at run time.
@@ -116,18 +78,7 @@ static mut MEASUREMENTS: Measurements = Measurements {
 static mut GOVERNOR_CONFIG: GovernorConfig = GovernorConfig::DEFAULT;
 
 /// The plan: the paper's speed trajectory.
-static mut SEGMENTS: [Segment; 2] = [
-    Segment {
-        from_s: 0.5,
-        to_s: 5.5,
-        omega_rad_s: 120.0,
-    },
-    Segment {
-        from_s: 6.5,
-        to_s: 9.5,
-        omega_rad_s: 40.0,
-    },
-];
+static mut SEGMENTS: [Segment; 2] = PAPER_SEGMENTS;
 
 /// The sample time, s, and what the governor takes besides it.
 static mut TIME_S: f64 = 0.0;

@@ -8,32 +8,15 @@ use hst_core::controller::ControllerConfig;
 use hst_core::governor::{
     GovernorConfig, GovernorField, GovernorInput, ReferenceGovernor, Retimed,
 };
-use hst_core::smc::Switching;
-use hst_core::trajectory::{pressure_reference, Segment, SpeedTrajectory};
+use hst_core::smc::SmcConfig;
+use hst_core::trajectory::{pressure_reference, Segment, SpeedTrajectory, PAPER_SEGMENTS};
 
 const TS: f64 = 1e-3;
-
-/// The paper's plan: 0 → 120 rad/s over 0.5–5.5 s, → 40 rad/s over 6.5–9.5 s.
-const PAPER: [Segment; 2] = [
-    Segment {
-        from_s: 0.5,
-        to_s: 5.5,
-        omega_rad_s: 120.0,
-    },
-    Segment {
-        from_s: 6.5,
-        to_s: 9.5,
-        omega_rad_s: 40.0,
-    },
-];
 
 /// The paper's controller on the reference vehicle, the vehicle's inertia
 /// scaled by `mass_factor`.
 fn controller(mass_factor: f64) -> ControllerConfig {
-    let mut c = config(Switching::BoundaryLayer {
-        phi_p: 2e7,
-        phi_m: 5.0,
-    });
+    let mut c = config(SmcConfig::PAPER.switching);
     c.nominal.inertia_kg_m2 *= mass_factor;
     c
 }
@@ -80,8 +63,8 @@ fn needed_dp_pa(c: &ControllerConfig, tau_u_hat_nm: f64, r: &Retimed) -> f64 {
 #[test]
 fn a_feasible_plan_is_the_plan_bit_for_bit() {
     let c = controller(1.0);
-    let plan = SpeedTrajectory::new(0.0, &PAPER).unwrap();
-    let out = run(&c, &PAPER, input(100.0), 10.0);
+    let plan = SpeedTrajectory::new(0.0, &PAPER_SEGMENTS).unwrap();
+    let out = run(&c, &PAPER_SEGMENTS, input(100.0), 10.0);
     // the plan needs 300 bar at most here: the governor never acts
     let peak = out
         .iter()
@@ -104,8 +87,8 @@ fn a_feasible_plan_is_the_plan_bit_for_bit() {
 fn twice_the_mass_is_re_timed_within_the_pressure_limit_and_back_to_one() {
     let c = controller(2.0);
     let tau = 130.0;
-    let plan = SpeedTrajectory::new(0.0, &PAPER).unwrap();
-    let out = run(&c, &PAPER, input(tau), 12.0);
+    let plan = SpeedTrajectory::new(0.0, &PAPER_SEGMENTS).unwrap();
+    let out = run(&c, &PAPER_SEGMENTS, input(tau), 12.0);
     // as planned, the acceleration needs far more than dp_max = 400 bar
     let planned = (0..=10_000)
         .map(|k| {
@@ -151,7 +134,7 @@ fn twice_the_mass_is_re_timed_within_the_pressure_limit_and_back_to_one() {
 fn lambda_is_c2_within_its_limits_and_the_delay_its_integral() {
     let c = controller(2.0);
     let g = GovernorConfig::DEFAULT;
-    let out = run(&c, &PAPER, input(130.0), 12.0);
+    let out = run(&c, &PAPER_SEGMENTS, input(130.0), 12.0);
     let r = g.rate_down_per_s.max(g.rate_up_per_s);
     let tau = g.smoothing_s;
     let mut lowest: f64 = 1.0;
@@ -188,7 +171,7 @@ fn lambda_is_c2_within_its_limits_and_the_delay_its_integral() {
 #[test]
 fn the_re_timed_derivatives_are_those_of_its_value() {
     let c = controller(2.0);
-    let out = run(&c, &PAPER, input(130.0), 12.0);
+    let out = run(&c, &PAPER_SEGMENTS, input(130.0), 12.0);
     let mut checked = 0;
     for w in out.windows(2) {
         let (a, b) = (w[0].reference, w[1].reference);
@@ -254,7 +237,7 @@ fn a_plan_beyond_the_pumps_flow_stops_short_of_it() {
 #[test]
 fn inputs_that_are_not_finite_hold_the_command() {
     let c = controller(2.0);
-    let plan = SpeedTrajectory::new(0.0, &PAPER).unwrap();
+    let plan = SpeedTrajectory::new(0.0, &PAPER_SEGMENTS).unwrap();
     let mut g = ReferenceGovernor::new(&c, GovernorConfig::DEFAULT).unwrap();
     let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
     for k in 0..12_000u32 {

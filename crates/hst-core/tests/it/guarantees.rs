@@ -6,15 +6,12 @@ use crate::common::config;
 use hst_core::controller::{
     ConfigError, ConfigField, ControllerConfig, DriveController, Law, Measurements, Requirement,
 };
-use hst_core::smc::Switching;
+use hst_core::smc::SmcConfig;
 use hst_core::supervisor::sensor;
 use hst_core::trajectory::SpeedReference;
 
 fn paper() -> ControllerConfig {
-    config(Switching::BoundaryLayer {
-        phi_p: 2e7,
-        phi_m: 5.0,
-    })
+    config(SmcConfig::PAPER.switching)
 }
 
 /// The configurations the C interface used to accept and then answer with

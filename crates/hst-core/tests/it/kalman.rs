@@ -13,14 +13,11 @@ const TS: f64 = 1e-3;
 const COUNTS: u32 = 4096;
 const SIGMA_PA: f64 = 1e4; // 0.1 bar per line
 
+/// The filter's defaults, its σ_p the sensors' noise simulated here.
 fn kalman_config() -> KalmanConfig {
     KalmanConfig {
         pressure_noise_std_pa: SIGMA_PA,
-        leakage_walk_m3_s_per_sqrt_s: 0.05e-3 / 60.0,
-        torque_walk_nm_per_sqrt_s: 1.0,
-        torque_rate_walk_nm_s_per_sqrt_s: 20.0,
-        leakage_coefficient_walk_m3_s_pa_per_sqrt_s: 1e-4 * 1e-3 / 60.0 / 1e5,
-        leakage_jump_threshold: 25.0,
+        ..KalmanConfig::DEFAULT
     }
 }
 

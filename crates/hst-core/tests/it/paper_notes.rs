@@ -8,7 +8,9 @@ use hst_core::model;
 use hst_core::observer::{DisturbanceEstimate, DisturbanceObserver, ObserverInput};
 use hst_core::params::DriveParams;
 use hst_core::smc::{sliding_mode_law, LawInput, LawOutput, SmcConfig, Switching};
-use hst_core::trajectory::{pressure_reference, PressureReference, Segment, SpeedTrajectory};
+use hst_core::trajectory::{
+    pressure_reference, PressureReference, Segment, SpeedTrajectory, PAPER_SEGMENTS,
+};
 
 use crate::common::{config, reference, smc};
 
@@ -105,21 +107,14 @@ fn s_dot_numeric(
 }
 
 fn mid_acceleration_state() -> (Setup, f64, [f64; 4], (f64, f64)) {
-    mid_acceleration_state_with(Switching::BoundaryLayer {
-        phi_p: 2e7,
-        phi_m: 5.0,
-    })
+    mid_acceleration_state_with(SmcConfig::PAPER.switching)
 }
 
 fn mid_acceleration_state_with(switching: Switching) -> (Setup, f64, [f64; 4], (f64, f64)) {
     let setup = Setup {
         cfg: config(switching),
         smc: smc(switching),
-        segs: [Segment {
-            from_s: 0.5,
-            to_s: 5.5,
-            omega_rad_s: 120.0,
-        }],
+        segs: [PAPER_SEGMENTS[0]],
     };
     // near the reference at t = 2 s, a little off it: the motor at u_Md, the
     // pump delivering the flow the reference needs, Δp 0.5 bar high, ω 0.05 rad/s low
@@ -310,11 +305,8 @@ fn measurements(dp: f64) -> Measurements {
 /// stays finite and continuous through the sign change and is held there.
 #[test]
 fn dp_sign_change_keeps_motor_command_finite() {
-    let mut cfg = smc(Switching::BoundaryLayer {
-        phi_p: 2e7,
-        phi_m: 5.0,
-    });
-    cfg.motor_gain_dp_min_pa = 5e5;
+    // the paper's gains with their Δp_min of 5 bar, where the damped inverse acts
+    let cfg = SmcConfig::PAPER;
     let p = reference();
     let law_at = |dp: f64| {
         sliding_mode_law(
@@ -377,10 +369,7 @@ fn dp_sign_change_keeps_motor_command_finite() {
 /// paper-notes §3: the integral of s does not wind up while the command is saturated.
 #[test]
 fn integral_does_not_wind_up_while_pump_saturated() {
-    let cfg = config(Switching::BoundaryLayer {
-        phi_p: 2e7,
-        phi_m: 5.0,
-    });
+    let cfg = config(SmcConfig::PAPER.switching);
     let mut c = DriveController::new(cfg).unwrap();
     // Δp far below a reference that asks for much more pressure: u_P at +1
     let r = hst_core::trajectory::SpeedReference {
