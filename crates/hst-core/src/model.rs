@@ -322,6 +322,19 @@ mod tests {
         ]
     }
 
+    /// The operating point of state `x` and input `u` in the order of [`f`].
+    fn point(x: &[f64; 4], u: &[f64; 2], pump_speed: f64) -> OperatingPoint {
+        OperatingPoint {
+            alpha_p: x[0],
+            alpha_m: x[1],
+            dp_pa: x[2],
+            omega_m_rad_s: x[3],
+            pump_speed_rad_s: pump_speed,
+            u_p: u[0],
+            u_m: u[1],
+        }
+    }
+
     #[test]
     fn the_jacobians_are_the_central_differences_of_the_model() {
         let p = DriveParams::REFERENCE;
@@ -329,16 +342,7 @@ mod tests {
         for (dp, w) in [(8.0e6, 40.0), (-3.0e6, 0.02), (1.5e7, -5.0)] {
             let x = [0.4, 0.7, dp, w];
             let u = [0.5, 0.6];
-            let op = OperatingPoint {
-                alpha_p: x[0],
-                alpha_m: x[1],
-                dp_pa: x[2],
-                omega_m_rad_s: x[3],
-                pump_speed_rad_s: 200.0,
-                u_p: u[0],
-                u_m: u[1],
-            };
-            let jac = jacobians(&p, &op);
+            let jac = jacobians(&p, &point(&x, &u, 200.0));
             let scale = [1.0, 1.0, 1.0e7, 10.0];
             for k in 0..4 {
                 let h = 1e-6 * scale[k];
@@ -375,17 +379,9 @@ mod tests {
     #[test]
     fn rate_is_the_f_the_jacobians_differentiate() {
         let p = DriveParams::REFERENCE;
-        let x = [0.4, 0.7, 8.0e6, 40.0];
-        let op = OperatingPoint {
-            alpha_p: x[0],
-            alpha_m: x[1],
-            dp_pa: x[2],
-            omega_m_rad_s: x[3],
-            pump_speed_rad_s: 200.0,
-            u_p: 0.5,
-            u_m: 0.6,
-        };
-        assert_eq!(rate(&p, &op), f(&p, &x, &[0.5, 0.6], 200.0));
+        let (x, u) = ([0.4, 0.7, 8.0e6, 40.0], [0.5, 0.6]);
+        let op = point(&x, &u, 200.0);
+        assert_eq!(rate(&p, &op), f(&p, &x, &u, 200.0));
         // held at its stop: no motion
         let held = OperatingPoint {
             alpha_p: 1.0,

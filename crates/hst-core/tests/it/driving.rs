@@ -11,6 +11,14 @@ use hst_core::params::DriveParams;
 const TS: f64 = 1e-3;
 const RPM: f64 = std::f64::consts::TAU / 60.0;
 
+/// The drive at rest, the engine at 2000 rpm, the pump at half stroke, no load.
+const AT_REST: DriveState = DriveState {
+    pump_speed_rad_s: 2000.0 * RPM,
+    alpha_p: 0.5,
+    omega_rad_s: 0.0,
+    tau_u_hat_nm: 0.0,
+};
+
 fn config() -> DrivingConfig {
     let mut full_load = [(0.0, 0.0); MAX_CURVE_POINTS];
     for (i, (rpm, nm)) in [
@@ -56,10 +64,8 @@ fn op(pedal: f64, direction: Direction, inching: f64) -> OperatorInput {
 /// no disturbance.
 fn follow(out: &DrivingOutput) -> DriveState {
     DriveState {
-        pump_speed_rad_s: 2000.0 * RPM,
-        alpha_p: 0.5,
         omega_rad_s: out.reference.omega_rad_s,
-        tau_u_hat_nm: 0.0,
+        ..AT_REST
     }
 }
 
@@ -71,12 +77,7 @@ fn drive(
     state: impl Fn(&DrivingOutput) -> DriveState,
 ) -> Vec<DrivingOutput> {
     let mut out = Vec::with_capacity(n);
-    let mut state_now = DriveState {
-        pump_speed_rad_s: 2000.0 * RPM,
-        alpha_p: 0.5,
-        omega_rad_s: 0.0,
-        tau_u_hat_nm: 0.0,
-    };
+    let mut state_now = AT_REST;
     for k in 0..n {
         let o = f.step(&input(k), &state_now);
         state_now = state(&o);
@@ -199,12 +200,7 @@ fn a_shuttle_at_full_speed_brakes_through_zero_without_a_jerk_spike() {
 #[test]
 fn inching_scales_the_demand_and_caps_the_pressure() {
     let mut f = functions(config());
-    let state = DriveState {
-        pump_speed_rad_s: 2000.0 * RPM,
-        alpha_p: 0.5,
-        omega_rad_s: 0.0,
-        tau_u_hat_nm: 0.0,
-    };
+    let state = AT_REST;
     let free = f.step(&op(1.0, Direction::Forward, 0.0), &state);
     let half = f.step(&op(1.0, Direction::Forward, 0.5), &state);
     let full = f.step(&op(1.0, Direction::Forward, 1.0), &state);
@@ -242,8 +238,7 @@ fn anti_stall_gives_the_pump_the_engines_torque_and_none_at_the_stall_speed() {
     let sagging = DriveState {
         pump_speed_rad_s: 1300.0 * RPM,
         alpha_p: 0.9,
-        omega_rad_s: 0.0,
-        tau_u_hat_nm: 0.0,
+        ..AT_REST
     };
     let o = g.step(&op(1.0, Direction::Forward, 0.0), &sagging);
     assert!(o.status.anti_stall && o.dp_cap_pa < 0.35 * 4e7, "{o:?}");
@@ -263,12 +258,7 @@ fn a_load_the_cap_cannot_drive_holds_the_reference_to_the_vehicle() {
     let pile = 1.5 * p.motor_displacement_m3_per_rad * 0.8 * 4e7;
     let mut speed = 0.0f64;
     let mut worst_gap = 0.0f64;
-    let state = DriveState {
-        pump_speed_rad_s: 2000.0 * RPM,
-        alpha_p: 0.5,
-        omega_rad_s: 0.0,
-        tau_u_hat_nm: 0.0,
-    };
+    let state = AT_REST;
     // up to speed free, then into the pile: the vehicle decelerates at
     // what the capped pressure leaves; the reference must not run ahead
     let mut last = f.step(&op(1.0, Direction::Forward, 0.0), &state);
@@ -310,9 +300,7 @@ fn the_demand_is_held_to_the_pumps_flow_at_the_engine_speed() {
     let p = DriveParams::REFERENCE;
     let slow = DriveState {
         pump_speed_rad_s: 800.0 * RPM,
-        alpha_p: 0.5,
-        omega_rad_s: 0.0,
-        tau_u_hat_nm: 0.0,
+        ..AT_REST
     };
     let o = f.step(&op(1.0, Direction::Forward, 0.0), &slow);
     let flow_max = 0.95 * p.pump_displacement_m3_per_rad * 800.0 * RPM
