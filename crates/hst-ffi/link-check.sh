@@ -34,10 +34,14 @@ for f in hst_controller_size hst_controller_align hst_error_name hst_config_defa
     hst_driving_reset; do
     roots+=("--undefined=$f")
 done
-# every exported function of the library must be a root
-exported=$(grep -c '^pub .*extern "C" fn hst_' crates/hst-ffi/src/lib.rs)
-if [ "$exported" -ne "${#roots[@]}" ]; then
-    echo "link-check.sh lists ${#roots[@]} functions, src/lib.rs exports $exported" >&2
+# every exported function of the library (in any module of src/) must be a
+# root, and every root an exported function
+exported=$(grep -rhoE '^pub .*extern "C" fn hst_[A-Za-z0-9_]+' crates/hst-ffi/src \
+    | sed 's/.* fn //' | sort)
+listed=$(printf '%s\n' "${roots[@]#--undefined=}" | sort)
+if [ "$exported" != "$listed" ]; then
+    echo "link-check.sh lists ${#roots[@]} functions, src/ exports $(wc -l <<<"$exported"):" >&2
+    diff <(echo "$listed") <(echo "$exported") >&2 || true
     exit 1
 fi
 
