@@ -8,7 +8,7 @@
 //! The default run is small; for a campaign:
 //!
 //! ```sh
-//! PROPTEST_CASES=100000 cargo test --release -p hst-ffi --test fuzz_api -- --nocapture
+//! PROPTEST_CASES=100000 cargo test --release -p hst-ffi --test it fuzz_api -- --nocapture
 //! ```
 //!
 //! prints the number of cases, accepted configurations and steps.

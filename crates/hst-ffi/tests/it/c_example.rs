@@ -6,9 +6,7 @@
 //! text, bit for bit (`%.17g` round-trips every f64).
 #![cfg(unix)]
 
-mod common;
-
-use common::c_default_scenario;
+use crate::common::c_default_scenario;
 use std::f64::consts::TAU;
 use std::path::{Path, PathBuf};
 use std::process::Command;

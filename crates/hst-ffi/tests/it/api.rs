@@ -2,9 +2,7 @@
 //! law against its scenario, the error paths, and the FFI step against the
 //! Rust controller.
 
-mod common;
-
-use common::{c_default_scenario, default_config, Mem};
+use crate::common::{c_default_scenario, default_config, Mem};
 use std::ffi::CStr;
 
 use hst_core::controller::{ControllerConfig, DriveController, Measurements};

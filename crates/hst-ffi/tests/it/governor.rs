@@ -3,9 +3,7 @@
 //! and `DriveController`, bit for bit (a plan that needs re-timing, and a
 //! feasible one that passes through as planned), and the error paths.
 
-mod common;
-
-use common::{c_default_scenario, default_config, Mem};
+use crate::common::{c_default_scenario, default_config, Mem};
 use std::f64::consts::TAU;
 use std::ffi::CStr;
 use std::mem::MaybeUninit;

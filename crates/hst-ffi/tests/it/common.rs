@@ -1,6 +1,5 @@
 //! What the C API's tests share: caller-provided controller memory, the
 //! default configuration, and what it is as a scenario.
-#![allow(dead_code)] // each test file uses a part
 
 use hst_ffi::*;
 use hst_sim::scenario::{defaults_of_format, Scenario};

@@ -5,9 +5,7 @@
 //! simulated run, every bad setting refused by its name, the pointer
 //! errors, and hostile inputs (proptest).
 
-mod common;
-
-use common::{c_default_scenario, default_config, Mem};
+use crate::common::{c_default_scenario, default_config, Mem};
 use std::f64::consts::TAU;
 use std::ffi::{c_char, CStr};
 use std::mem::MaybeUninit;
