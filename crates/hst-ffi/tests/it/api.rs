@@ -2,7 +2,7 @@
 //! law against its scenario, the error paths, and the FFI step against the
 //! Rust controller.
 
-use crate::common::{c_default_scenario, default_config, Mem};
+use crate::common::{c_default_scenario, check, default_config, error_name, Mem};
 use std::ffi::CStr;
 
 use hst_core::controller::{ControllerConfig, DriveController, Measurements};
@@ -133,32 +133,15 @@ fn sizes_and_alignment() {
     assert_eq!(hst_controller_align(), HST_CONTROLLER_ALIGN);
 }
 
-fn name(code: i32) -> String {
-    // SAFETY: hst_error_name returns a static NUL-terminated string.
-    unsafe { CStr::from_ptr(hst_error_name(code)) }
-        .to_str()
-        .expect("ASCII")
-        .to_string()
-}
-
 #[test]
 fn every_code_has_its_name() {
     for code in hst_status::ALL {
-        assert_eq!(name(code as i32), format!("{code:?}"));
+        assert_eq!(error_name(code as i32), format!("{code:?}"));
         assert_eq!(hst_status::from_code(code as i32), Some(code));
     }
-    assert_eq!(name(1), "HST_ERR_UNKNOWN");
-    assert_eq!(name(-13), "HST_ERR_UNKNOWN");
-    assert_eq!(name(i32::MIN), "HST_ERR_UNKNOWN");
-}
-
-fn check(cfg: &hst_config) -> (hst_status, String) {
-    let mut field = [0 as std::ffi::c_char; 64];
-    // SAFETY: valid pointers, the buffer's real size.
-    let code = unsafe { hst_config_check(cfg, field.as_mut_ptr(), field.len()) };
-    // SAFETY: hst_config_check NUL-terminates within the buffer.
-    let field = unsafe { CStr::from_ptr(field.as_ptr()) };
-    (code, field.to_str().expect("UTF-8").to_string())
+    assert_eq!(error_name(1), "HST_ERR_UNKNOWN");
+    assert_eq!(error_name(-13), "HST_ERR_UNKNOWN");
+    assert_eq!(error_name(i32::MIN), "HST_ERR_UNKNOWN");
 }
 
 #[test]

@@ -5,10 +5,11 @@
 //! simulated run, every bad setting refused by its name, the pointer
 //! errors, and hostile inputs (proptest).
 
-use crate::common::{c_default_scenario, default_config, Mem};
+use crate::common::{
+    c_default_scenario, check as check_config, checked, default_config, default_driving_config,
+    measurements, DrivingMem, Mem,
+};
 use std::f64::consts::TAU;
-use std::ffi::{c_char, CStr};
-use std::mem::MaybeUninit;
 
 use hst_core::controller::{DriveController, Measurements};
 use hst_core::driving::{
@@ -18,33 +19,9 @@ use hst_core::driving::{
 use hst_core::engine::MAX_CURVE_POINTS;
 use hst_ffi::hst_status::*;
 use hst_ffi::*;
-use hst_sim::trace::TraceRow;
 use proptest::prelude::*;
 
 const RPM: f64 = TAU / 60.0;
-
-/// Driving functions' memory as a C caller would provide it.
-#[repr(C, align(8))]
-struct DrivingMem([u8; HST_DRIVING_SIZE]);
-
-impl DrivingMem {
-    fn new() -> Box<Self> {
-        Box::new(DrivingMem([0; HST_DRIVING_SIZE]))
-    }
-    fn ptr(&mut self) -> *mut hst_driving {
-        self.0.as_mut_ptr().cast()
-    }
-}
-
-/// What `hst_driving_config_default` writes.
-fn default_driving_config() -> hst_driving_config {
-    let mut cfg = MaybeUninit::<hst_driving_config>::uninit();
-    // SAFETY: a writable hst_driving_config.
-    unsafe {
-        hst_driving_config_default(cfg.as_mut_ptr());
-        cfg.assume_init()
-    }
-}
 
 /// The C settings of the core's `cfg`.
 fn c_driving(cfg: &DrivingConfig) -> hst_driving_config {
@@ -318,29 +295,6 @@ fn the_c_step_is_the_rust_step_bit_for_bit() {
     }
 }
 
-/// What the ECU measured along the run `rows` (the trace's pressures, tilt
-/// angles and pump speed; the encoder counts of its motor speed, integrated).
-fn measurements(rows: &[TraceRow], counts_per_rev: u32) -> Vec<hst_measurements> {
-    let mut theta = 0.0;
-    let mut prev: Option<&TraceRow> = None;
-    rows.iter()
-        .map(|r| {
-            if let Some(p) = prev {
-                theta += 0.5 * (r.t_s - p.t_s) * (r.omega_rad_s + p.omega_rad_s);
-            }
-            prev = Some(r);
-            hst_measurements {
-                p_a_pa: r.p_a_bar * 1e5,
-                p_b_pa: r.p_b_bar * 1e5,
-                encoder_count: (theta / TAU * f64::from(counts_per_rev)).floor() as i64 as i32,
-                alpha_p: r.alpha_p,
-                alpha_m: r.alpha_m,
-                pump_speed_rad_s: r.omega_p_rad_s,
-            }
-        })
-        .collect()
-}
-
 /// The ECU loop in C (hst_driving_step, then hst_controller_step_capped
 /// with its reference and cap, its ω̂_M and τ̂_U into the next drive state)
 /// is the Rust loop (`DrivingFunctions::step`, `DriveController::step_capped`)
@@ -433,12 +387,7 @@ fn the_c_loop_is_the_rust_loop_along_a_run_under_the_operator() {
 }
 
 fn check(cfg: *const hst_driving_config) -> (hst_status, String) {
-    let mut field = [0x55 as c_char; 32];
-    // SAFETY: `cfg` null or valid; the buffer's real size.
-    let code = unsafe { hst_driving_config_check(cfg, field.as_mut_ptr(), field.len()) };
-    // SAFETY: NUL-terminated within the buffer.
-    let field = unsafe { CStr::from_ptr(field.as_ptr()) };
-    (code, field.to_str().expect("UTF-8").to_string())
+    checked(hst_driving_config_check, cfg)
 }
 
 /// `c` with `field` set to `value` (`curve_len`: its integer part, at most
@@ -551,9 +500,7 @@ fn init_checks_the_controller_then_the_settings_then_the_speed() {
     bad_d.smoothing_s = 0.0;
     let mut bad_c = default_config();
     bad_c.sample_time_s = 0.0;
-    let mut field = [0 as c_char; 64];
-    // SAFETY: valid pointers.
-    let want = unsafe { hst_config_check(&bad_c, field.as_mut_ptr(), field.len()) };
+    let (want, _) = check_config(&bad_c);
     assert_eq!(want, HST_ERR_CONFIG_NOT_POSITIVE);
     assert_eq!(init(&mut mem, &bad_c, &bad_d, f64::NAN), want);
     bad_c = default_config();

@@ -14,10 +14,10 @@
 //! prints the number of cases, accepted configurations and steps.
 
 use std::collections::BTreeMap;
-use std::ffi::{c_char, CStr};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
+use crate::common::{check, Mem};
 use hst_core::controller::ConfigField;
 use hst_ffi::hst_status::*;
 use hst_ffi::*;
@@ -355,18 +355,6 @@ impl Sample {
     }
 }
 
-#[repr(C, align(8))]
-struct Mem([u8; HST_CONTROLLER_SIZE]);
-
-fn check(cfg: &hst_config) -> (hst_status, String) {
-    let mut field = [0 as c_char; 64];
-    // SAFETY: valid pointers, the buffer's real size.
-    let code = unsafe { hst_config_check(cfg, field.as_mut_ptr(), field.len()) };
-    // SAFETY: hst_config_check NUL-terminates within the buffer.
-    let field = unsafe { CStr::from_ptr(field.as_ptr()) };
-    (code, field.to_str().expect("UTF-8").to_string())
-}
-
 #[test]
 fn every_step_of_every_accepted_configuration_gives_finite_commands() {
     let cases = std::env::var("PROPTEST_CASES")
@@ -403,8 +391,8 @@ fn every_step_of_every_accepted_configuration_gives_finite_commands() {
     let result = runner.run(&strategy, |(d, start, roughness, samples)| {
         let cfg = d.config(&ranges);
         let (code, field) = check(&cfg);
-        let mut mem = Box::new(Mem([0; HST_CONTROLLER_SIZE]));
-        let c: *mut hst_controller = mem.0.as_mut_ptr().cast();
+        let mut mem = Mem::new();
+        let c = mem.ptr();
         // SAFETY: valid memory of the stated size, a valid config.
         let init = unsafe { hst_controller_init(c, HST_CONTROLLER_SIZE, &cfg) };
         prop_assert_eq!(init, code, "init and check disagree");

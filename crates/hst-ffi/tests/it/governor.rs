@@ -3,10 +3,10 @@
 //! and `DriveController`, bit for bit (a plan that needs re-timing, and a
 //! feasible one that passes through as planned), and the error paths.
 
-use crate::common::{c_default_scenario, default_config, Mem};
-use std::f64::consts::TAU;
-use std::ffi::CStr;
-use std::mem::MaybeUninit;
+use crate::common::{
+    c_default_scenario, check, checked, default_config, default_governor_config, error_name,
+    measurements, GovMem, Mem,
+};
 
 use hst_core::controller::{ControllerConfig, DriveController, Measurements};
 use hst_core::governor::{GovernorConfig, GovernorField, GovernorInput, ReferenceGovernor};
@@ -14,38 +14,7 @@ use hst_core::trajectory::{Segment, SpeedReference, SpeedTrajectory};
 use hst_ffi::hst_status::*;
 use hst_ffi::*;
 use hst_sim::scenario::Scenario;
-use hst_sim::trace::TraceRow;
 use proptest::prelude::*;
-
-/// Governor memory as a C caller would provide it.
-#[repr(C, align(8))]
-struct GovMem([u8; HST_GOVERNOR_SIZE]);
-
-impl GovMem {
-    fn new() -> Box<Self> {
-        Box::new(GovMem([0; HST_GOVERNOR_SIZE]))
-    }
-    fn ptr(&mut self) -> *mut hst_governor {
-        self.0.as_mut_ptr().cast()
-    }
-}
-
-fn default_governor_config() -> hst_governor_config {
-    let mut cfg = MaybeUninit::<hst_governor_config>::uninit();
-    // SAFETY: a writable hst_governor_config.
-    unsafe {
-        hst_governor_config_default(cfg.as_mut_ptr());
-        cfg.assume_init()
-    }
-}
-
-fn name(code: hst_status) -> String {
-    // SAFETY: hst_error_name returns a static NUL-terminated string.
-    unsafe { CStr::from_ptr(hst_error_name(code as i32)) }
-        .to_str()
-        .expect("ASCII")
-        .to_string()
-}
 
 /// The `paper` scenario with what hst_config_default selects (stated), then `sets`.
 fn scenario(sets: &[&str]) -> Scenario {
@@ -73,29 +42,6 @@ fn c_segments(segments: &[Segment]) -> Vec<hst_segment> {
             from_s: s.from_s,
             to_s: s.to_s,
             omega_rad_s: s.omega_rad_s,
-        })
-        .collect()
-}
-
-/// What the ECU measured along the run `rows` (the trace's pressures, tilt
-/// angles and pump speed; the encoder counts of its motor speed, integrated).
-fn measurements(rows: &[TraceRow], counts_per_rev: u32) -> Vec<hst_measurements> {
-    let mut theta = 0.0;
-    let mut prev: Option<&TraceRow> = None;
-    rows.iter()
-        .map(|r| {
-            if let Some(p) = prev {
-                theta += 0.5 * (r.t_s - p.t_s) * (r.omega_rad_s + p.omega_rad_s);
-            }
-            prev = Some(r);
-            hst_measurements {
-                p_a_pa: r.p_a_bar * 1e5,
-                p_b_pa: r.p_b_bar * 1e5,
-                encoder_count: (theta / TAU * f64::from(counts_per_rev)).floor() as i64 as i32,
-                alpha_p: r.alpha_p,
-                alpha_m: r.alpha_m,
-                pump_speed_rad_s: r.omega_p_rad_s,
-            }
         })
         .collect()
 }
@@ -371,19 +317,20 @@ fn sizes_alignment_defaults_and_names() {
         scenario(&[]).reference.governor.to_core(),
         d.to_governor_config()
     );
-    assert_eq!(name(HST_ERR_SEGMENT_INVALID), "HST_ERR_SEGMENT_INVALID");
-    assert_eq!(name(HST_ERR_TOO_MANY_SEGMENTS), "HST_ERR_TOO_MANY_SEGMENTS");
+    assert_eq!(
+        error_name(HST_ERR_SEGMENT_INVALID as i32),
+        "HST_ERR_SEGMENT_INVALID"
+    );
+    assert_eq!(
+        error_name(HST_ERR_TOO_MANY_SEGMENTS as i32),
+        "HST_ERR_TOO_MANY_SEGMENTS"
+    );
     // SAFETY: null is allowed.
     unsafe { hst_governor_config_default(std::ptr::null_mut()) };
 }
 
 fn governor_check(cfg: *const hst_governor_config) -> (hst_status, String) {
-    let mut field = [0x55 as std::ffi::c_char; 32];
-    // SAFETY: `cfg` null or valid; the buffer's real size.
-    let code = unsafe { hst_governor_config_check(cfg, field.as_mut_ptr(), field.len()) };
-    // SAFETY: NUL-terminated within the buffer.
-    let field = unsafe { CStr::from_ptr(field.as_ptr()) };
-    (code, field.to_str().expect("UTF-8").to_string())
+    checked(hst_governor_config_check, cfg)
 }
 
 fn set(c: &mut hst_governor_config, field: GovernorField, value: f64) {
@@ -447,9 +394,7 @@ fn out_of_range_settings_are_refused_and_named() {
     // the controller's configuration is checked first, as hst_controller_init does
     let mut bad_c = default_config();
     bad_c.sample_time_s = 0.0;
-    let mut field = [0 as std::ffi::c_char; 64];
-    // SAFETY: valid pointers.
-    let want = unsafe { hst_config_check(&bad_c, field.as_mut_ptr(), field.len()) };
+    let (want, _) = check(&bad_c);
     assert_ne!(want, HST_OK);
     let mut bad_g = default_governor_config();
     bad_g.lambda_min = 0.0;

@@ -149,6 +149,16 @@ fn field_doc(h: &str, within: &str, name: &str) -> String {
         .join(" ")
 }
 
+/// `stated` (e.g. "Range: [0, 0.5].") is in the doc comment of the field
+/// `name` of the struct `within` in `h`.
+fn assert_stated(h: &str, within: &str, name: &str, stated: &str) {
+    let doc = field_doc(h, within, name);
+    assert!(
+        doc.contains(stated),
+        "hst.h: `{name}` does not state `{stated}`: {doc}"
+    );
+}
+
 /// The range of a governor setting as the core checks it
 /// (`hst_core::governor::GovernorField::range`), written as the
 /// controller's ranges are (`hst_core::config_check::Range`).
@@ -167,12 +177,12 @@ fn governor_range(field: hst_core::governor::GovernorField) -> hst_core::config_
 fn every_governor_range_is_stated_in_the_header() {
     let h = generate();
     for field in hst_core::governor::GovernorField::ALL {
-        let name = field.name();
         let range = governor_range(field);
-        let doc = field_doc(&h, "hst_governor_config", name);
-        assert!(
-            doc.contains(&format!("Range: {range}.")),
-            "hst.h: `{name}` does not state its range {range}: {doc}"
+        assert_stated(
+            &h,
+            "hst_governor_config",
+            field.name(),
+            &format!("Range: {range}."),
         );
     }
 }
@@ -184,12 +194,12 @@ fn every_governor_range_is_stated_in_the_header() {
 fn every_driving_rule_is_stated_in_the_header() {
     let h = generate();
     for field in hst_core::driving::DrivingField::ALL {
-        let name = field.name();
         let rule = field.rule();
-        let doc = field_doc(&h, "hst_driving_config", name);
-        assert!(
-            doc.contains(&format!("Rule: {rule}.")),
-            "hst.h: `{name}` does not state its rule ({rule}): {doc}"
+        assert_stated(
+            &h,
+            "hst_driving_config",
+            field.name(),
+            &format!("Rule: {rule}."),
         );
     }
 }
@@ -207,26 +217,7 @@ fn every_range_is_stated_in_the_header_and_the_readme() {
     for &field in hst_core::controller::ConfigField::ALL {
         let name = hst_ffi::c_field(field);
         let range = field.range();
-        let lines: Vec<&str> = h.lines().collect();
-        let at = lines
-            .iter()
-            .position(|l| {
-                let l = l.trim();
-                (l.starts_with("double ") || l.starts_with("uint32_t "))
-                    && l.ends_with(&format!(" {name};"))
-            })
-            .unwrap_or_else(|| panic!("hst.h has no field `{name}`"));
-        let doc: String = lines[..at]
-            .iter()
-            .rev()
-            .take_while(|l| l.trim().starts_with("//"))
-            .map(|l| l.trim().trim_start_matches('/').trim())
-            .collect::<Vec<_>>()
-            .join(" ");
-        assert!(
-            doc.contains(&format!("Range: {range}.")),
-            "hst.h: `{name}` does not state its range {range}: {doc}"
-        );
+        assert_stated(&h, "hst_config", name, &format!("Range: {range}."));
         assert!(
             readme.contains(&format!("| `{name}` | {range} |")),
             "README.md: no row `| `{name}` | {range} |`"
