@@ -2,7 +2,7 @@
  * bench.c: host time of one hst_controller_step.
  *
  * Records 10 s at 1 kHz of a closed loop with the crude plant of step.c
- * (nominal model, Euler steps) following the paper's first move
+ * (plant.h: nominal model, Euler steps) following the paper's first move
  * (0 -> 120 rad/s between 0.5 s and 5.5 s, 7th-order rest-to-rest), then
  * replays the recorded measurements and references through a reset
  * controller PASSES times (argument 1, default 20) and prints the mean
@@ -26,9 +26,9 @@
 #include <time.h>
 
 #include "hst.h"
+#include "plant.h"
 
 #define SAMPLES 10000
-#define TAU_RAD 6.283185307179586
 
 static uint64_t controller_mem[HST_CONTROLLER_SIZE / 8];
 static hst_measurements measurements[SAMPLES];
@@ -83,38 +83,18 @@ int main(int argc, char **argv) {
 
     /* record a closed loop */
     const double ts = cfg.sample_time_s;
-    const double pump_speed = 2000.0 * TAU_RAD / 60.0;
-    double alpha_p = 0.0, alpha_m = 0.8, omega = 0.0, theta = 0.0;
-    double dp = cfg.load_torque_nm / (cfg.motor_displacement_m3_per_rad * alpha_m);
+    plant p = plant_at_rest(&cfg);
     long faults = 0;
     hst_output out;
     for (int k = 0; k < SAMPLES; ++k) {
         double ripple = (double)((k * 37) % 11 - 5) * 100.0;
-        hst_measurements *m = &measurements[k];
-        m->p_a_pa = cfg.charge_pressure_pa + (dp > 0.0 ? dp : 0.0) + ripple;
-        m->p_b_pa = cfg.charge_pressure_pa + (dp < 0.0 ? -dp : 0.0) - ripple;
-        m->encoder_count =
-            (int32_t)(int64_t)floor(theta / TAU_RAD * (double)cfg.encoder_counts_per_rev);
-        m->alpha_p = alpha_p;
-        m->alpha_m = alpha_m;
-        m->pump_speed_rad_s = pump_speed;
+        measurements[k] = plant_measure(&p, ripple);
         references[k] = reference_at(k * ts);
-        if (hst_controller_step(ctrl, m, &references[k], &out) != HST_OK) {
+        if (hst_controller_step(ctrl, &measurements[k], &references[k], &out) != HST_OK) {
             return 1;
         }
         faults += out.fault != 0;
-        double dp_dot = (2.0 * (cfg.pump_displacement_m3_per_rad * alpha_p * pump_speed -
-                                cfg.motor_displacement_m3_per_rad * alpha_m * omega) -
-                         2.0 * cfg.internal_leakage_m3_per_s_pa * dp) /
-                        cfg.capacitance_m3_per_pa;
-        double omega_dot = (cfg.motor_displacement_m3_per_rad * dp * alpha_m -
-                            cfg.damping_nm_s_per_rad * omega - cfg.load_torque_nm) /
-                           cfg.inertia_kg_m2;
-        alpha_p += ts / cfg.pump_time_constant_s * (out.u_p - alpha_p);
-        alpha_m += ts / cfg.motor_time_constant_s * (out.u_m - alpha_m);
-        theta += ts * omega;
-        omega += ts * omega_dot;
-        dp += ts * dp_dot;
+        plant_step(&p, out.u_p, out.u_m);
     }
 
     /* replay */
@@ -131,7 +111,7 @@ int main(int argc, char **argv) {
     printf("%s: %d samples x %d passes: %.1f ns per hst_controller_step, faults %ld, "
            "omega at 10 s %.2f rad/s (checksum %.6g)\n",
            kalman ? "kalman" : "paper", SAMPLES, passes,
-           elapsed / ((double)SAMPLES * passes) * 1e9, faults, omega, sink);
+           elapsed / ((double)SAMPLES * passes) * 1e9, faults, p.omega, sink);
     printf("controller state: %zu bytes (hst_controller_size), %d provided (HST_CONTROLLER_SIZE)\n",
            hst_controller_size(), HST_CONTROLLER_SIZE);
     return 0;

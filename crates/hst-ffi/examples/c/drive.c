@@ -9,17 +9,17 @@
  * the speed reference and the pressure cap (hst_driving_step, fed with the
  * measured pump speed and angle and the previous controller step's
  * estimates), and the controller tracks that reference within that cap
- * (hst_controller_step_capped). The plant is the nominal model integrated
- * with Euler steps (no friction), the engine at 2000 rpm. The operator
- * floors the pedal from 0.2 s (the reference ramps up at the comfort
- * acceleration), inches at half travel from 1.5 s to 2 s (the pressure cap
- * drops from 400 to 225 bar), shuttles to reverse at 2.5 s (the reference
- * brakes through zero and reverses) and puts the lever to neutral at 4.5 s
- * (back to rest).
+ * (hst_controller_step_capped). The plant (plant.h) is the nominal model
+ * integrated with Euler steps (no friction), the engine at 2000 rpm. The
+ * operator floors the pedal from 0.2 s (the reference ramps up at the
+ * comfort acceleration), inches at half travel from 1.5 s to 2 s (the
+ * pressure cap drops from 400 to 225 bar), shuttles to reverse at 2.5 s (the
+ * reference brakes through zero and reverses) and puts the lever to neutral
+ * at 4.5 s (back to rest).
  *
  * Prints every 20th sample: k omega_ref_rad_s dp_cap_pa driving_status u_p
- * u_m status fault, the numbers with %.17g (tests/c_example.rs replays the
- * same loop through the Rust API and compares the text). Returns 0.
+ * u_m status fault, the numbers with %.17g (tests/it/c_example.rs replays
+ * the same loop through the Rust API and compares the text). Returns 0.
  *
  * Build (host):
  *   cargo build -p hst-ffi
@@ -31,10 +31,10 @@
 #include <stdio.h>
 
 #include "hst.h"
+#include "plant.h"
 
 #define SAMPLES 6000
 #define PRINT_EVERY 20
-#define TAU_RAD 6.283185307179586
 
 /* no heap: the controller's and the driving functions' memory */
 static uint64_t controller_mem[HST_CONTROLLER_SIZE / 8];
@@ -77,12 +77,9 @@ int main(void) {
         return 1;
     }
 
-    /* the plant: nominal model, Euler steps of one sample */
+    /* the plant: nominal model, Euler steps of one sample (plant.h) */
     const double ts = cfg.sample_time_s;
-    const double pump_speed = 2000.0 * TAU_RAD / 60.0; /* engine at 2000 rpm */
-    double alpha_p = 0.0, alpha_m = 0.8;
-    double omega = 0.0, theta = 0.0;
-    double dp = cfg.load_torque_nm / (cfg.motor_displacement_m3_per_rad * alpha_m);
+    plant p = plant_at_rest(&cfg);
 
     /* no estimate before the first controller step */
     hst_output out;
@@ -91,14 +88,7 @@ int main(void) {
 
     for (int k = 0; k < SAMPLES; ++k) {
         /* measure */
-        hst_measurements m;
-        m.p_a_pa = cfg.charge_pressure_pa + (dp > 0.0 ? dp : 0.0);
-        m.p_b_pa = cfg.charge_pressure_pa + (dp < 0.0 ? -dp : 0.0);
-        m.encoder_count =
-            (int32_t)(int64_t)floor(theta / TAU_RAD * (double)cfg.encoder_counts_per_rev);
-        m.alpha_p = alpha_p;
-        m.alpha_m = alpha_m;
-        m.pump_speed_rad_s = pump_speed;
+        hst_measurements m = plant_measure(&p, 0.0);
 
         /* the driving functions, then the controller within their cap */
         hst_operator op = operator_at(k * ts);
@@ -125,18 +115,7 @@ int main(void) {
         }
 
         /* apply the commands and hold them over the sample */
-        double dp_dot = (2.0 * (cfg.pump_displacement_m3_per_rad * alpha_p * pump_speed -
-                                cfg.motor_displacement_m3_per_rad * alpha_m * omega) -
-                         2.0 * cfg.internal_leakage_m3_per_s_pa * dp) /
-                        cfg.capacitance_m3_per_pa;
-        double omega_dot = (cfg.motor_displacement_m3_per_rad * dp * alpha_m -
-                            cfg.damping_nm_s_per_rad * omega - cfg.load_torque_nm) /
-                           cfg.inertia_kg_m2;
-        alpha_p += ts / cfg.pump_time_constant_s * (out.u_p - alpha_p);
-        alpha_m += ts / cfg.motor_time_constant_s * (out.u_m - alpha_m);
-        theta += ts * omega;
-        omega += ts * omega_dot;
-        dp += ts * dp_dot;
+        plant_step(&p, out.u_p, out.u_m);
     }
     return 0;
 }

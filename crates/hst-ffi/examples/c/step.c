@@ -10,8 +10,8 @@
  * displacement); the commands stay valid and are still applied.
  *
  * Prints one line per sample: k u_p u_m status rejected fault, the commands
- * with %.17g (tests/c_example.rs replays the same loop through the Rust API
- * and compares the text). Returns 0.
+ * with %.17g (tests/it/c_example.rs replays the same loop through the Rust
+ * API and compares the text). Returns 0. The plant: plant.h.
  *
  * With the argument "kalman" the controller uses the Kalman front end
  * (HST_ESTIMATOR_KALMAN, the kalman_* defaults) and the critically damped
@@ -29,10 +29,10 @@
 #include <string.h>
 
 #include "hst.h"
+#include "plant.h"
 
 #define SAMPLES 50
 #define FAULT_AT 40
-#define TAU_RAD 6.283185307179586
 
 /* the controller's memory: no heap */
 static uint64_t controller_mem[HST_CONTROLLER_SIZE / 8];
@@ -60,23 +60,12 @@ int main(int argc, char **argv) {
 
     /* the plant: nominal model, Euler steps of one sample */
     const double ts = cfg.sample_time_s;
-    const double pump_speed = 2000.0 * TAU_RAD / 60.0; /* engine at 2000 rpm */
-    double alpha_p = 0.0, alpha_m = 0.8;
-    double omega = 0.0, theta = 0.0;
-    double dp = cfg.load_torque_nm / (cfg.motor_displacement_m3_per_rad * alpha_m);
-    double u_p = 0.0, u_m = alpha_m;
+    plant p = plant_at_rest(&cfg);
 
     for (int k = 0; k < SAMPLES; ++k) {
         /* measure (a deterministic ±500 Pa ripple on both lines) */
         double ripple = (double)((k * 37) % 11 - 5) * 100.0;
-        hst_measurements m;
-        m.p_a_pa = cfg.charge_pressure_pa + (dp > 0.0 ? dp : 0.0) + ripple;
-        m.p_b_pa = cfg.charge_pressure_pa + (dp < 0.0 ? -dp : 0.0) - ripple;
-        m.encoder_count =
-            (int32_t)(int64_t)floor(theta / TAU_RAD * (double)cfg.encoder_counts_per_rev);
-        m.alpha_p = alpha_p;
-        m.alpha_m = alpha_m;
-        m.pump_speed_rad_s = pump_speed;
+        hst_measurements m = plant_measure(&p, ripple);
         if (k == FAULT_AT) {
             m.p_a_pa = NAN; /* the line-A sensor fails */
         }
@@ -100,20 +89,7 @@ int main(int argc, char **argv) {
                (unsigned)out.rejected, (unsigned)out.fault);
 
         /* apply the commands and hold them over the sample */
-        u_p = out.u_p;
-        u_m = out.u_m;
-        double dp_dot = (2.0 * (cfg.pump_displacement_m3_per_rad * alpha_p * pump_speed -
-                                cfg.motor_displacement_m3_per_rad * alpha_m * omega) -
-                         2.0 * cfg.internal_leakage_m3_per_s_pa * dp) /
-                        cfg.capacitance_m3_per_pa;
-        double omega_dot = (cfg.motor_displacement_m3_per_rad * dp * alpha_m -
-                            cfg.damping_nm_s_per_rad * omega - cfg.load_torque_nm) /
-                           cfg.inertia_kg_m2;
-        alpha_p += ts / cfg.pump_time_constant_s * (u_p - alpha_p);
-        alpha_m += ts / cfg.motor_time_constant_s * (u_m - alpha_m);
-        theta += ts * omega;
-        omega += ts * omega_dot;
-        dp += ts * dp_dot;
+        plant_step(&p, out.u_p, out.u_m);
     }
     return 0;
 }

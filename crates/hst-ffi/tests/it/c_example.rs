@@ -12,8 +12,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use hst_core::controller::{DriveController, Measurements, Status};
+use hst_core::controller::{ControllerConfig, DriveController, Measurements, Status};
 use hst_core::driving::{Direction, DriveState, DrivingFunctions, OperatorInput};
+use hst_core::params::DriveParams;
 use hst_core::trajectory::SpeedReference;
 use hst_ffi::*;
 
@@ -210,6 +211,72 @@ fn status_bits(s: &Status) -> u32 {
     .fold(0, |bits, (_, b)| bits | b)
 }
 
+/// `examples/c/plant.h` in Rust, operation for operation: the nominal model
+/// integrated with Euler steps of one sample (no friction), from rest with
+/// the pressure that holds the rolling resistance, the engine at 2000 rpm.
+struct Plant {
+    p: DriveParams,
+    ts: f64,
+    counts_per_rev: u32,
+    pump_speed: f64,
+    alpha_p: f64,
+    alpha_m: f64,
+    omega: f64,
+    theta: f64,
+    dp: f64,
+}
+
+impl Plant {
+    fn at_rest(cfg: &ControllerConfig) -> Self {
+        let p = cfg.nominal;
+        let alpha_m = 0.8;
+        Self {
+            p,
+            ts: cfg.sample_time_s,
+            counts_per_rev: cfg.encoder_counts_per_rev,
+            pump_speed: 2000.0 * TAU / 60.0,
+            alpha_p: 0.0,
+            alpha_m,
+            omega: 0.0,
+            theta: 0.0,
+            dp: p.load_torque_nm / (p.motor_displacement_m3_per_rad * alpha_m),
+        }
+    }
+
+    /// What the ECU measures, `ripple` Pa added to line A and taken from line B.
+    fn measure(&self, ripple: f64) -> Measurements {
+        let (p, dp) = (&self.p, self.dp);
+        Measurements {
+            p_a_pa: p.charge_pressure_pa + if dp > 0.0 { dp } else { 0.0 } + ripple,
+            p_b_pa: p.charge_pressure_pa + if dp < 0.0 { -dp } else { 0.0 } - ripple,
+            encoder_count: (self.theta / TAU * f64::from(self.counts_per_rev)).floor() as i64
+                as i32,
+            alpha_p: self.alpha_p,
+            alpha_m: self.alpha_m,
+            pump_speed_rad_s: self.pump_speed,
+        }
+    }
+
+    /// Applies the commands `u_p`, `u_m` and holds them over the sample.
+    fn step(&mut self, u_p: f64, u_m: f64) {
+        let (p, ts) = (&self.p, self.ts);
+        let dp_dot = (2.0
+            * (p.pump_displacement_m3_per_rad * self.alpha_p * self.pump_speed
+                - p.motor_displacement_m3_per_rad * self.alpha_m * self.omega)
+            - 2.0 * p.internal_leakage_m3_per_s_pa * self.dp)
+            / p.capacitance_m3_per_pa;
+        let omega_dot = (p.motor_displacement_m3_per_rad * self.dp * self.alpha_m
+            - p.damping_nm_s_per_rad * self.omega
+            - p.load_torque_nm)
+            / p.inertia_kg_m2;
+        self.alpha_p += ts / p.pump_time_constant_s * (u_p - self.alpha_p);
+        self.alpha_m += ts / p.motor_time_constant_s * (u_m - self.alpha_m);
+        self.theta += ts * self.omega;
+        self.omega += ts * omega_dot;
+        self.dp += ts * dp_dot;
+    }
+}
+
 /// The `paper` scenario with what `step.c kalman` selects: the Kalman front
 /// end (with hst_config_default's leakage-coefficient walk, 0.0001
 /// L/min/bar/√s) and the critically damped torque filter.
@@ -227,25 +294,13 @@ fn rust_lines(sets: &[&str]) -> Vec<String> {
     const FAULT_AT: i32 = 40;
     // what hst_config_default selects, stated: the scenario's own choice may differ
     let cfg = c_default_scenario(sets).controller_config();
-    let p = cfg.nominal;
     let mut ctrl = DriveController::new(cfg).expect("valid configuration");
     let ts = cfg.sample_time_s;
-    let pump_speed = 2000.0 * TAU / 60.0;
-    let (mut alpha_p, mut alpha_m) = (0.0, 0.8);
-    let (mut omega, mut theta) = (0.0, 0.0);
-    let mut dp = p.load_torque_nm / (p.motor_displacement_m3_per_rad * alpha_m);
+    let mut plant = Plant::at_rest(&cfg);
     let mut lines = Vec::new();
     for k in 0..SAMPLES {
         let ripple = f64::from((k * 37) % 11 - 5) * 100.0;
-        let mut m = Measurements {
-            p_a_pa: p.charge_pressure_pa + if dp > 0.0 { dp } else { 0.0 } + ripple,
-            p_b_pa: p.charge_pressure_pa + if dp < 0.0 { -dp } else { 0.0 } - ripple,
-            encoder_count: (theta / TAU * f64::from(cfg.encoder_counts_per_rev)).floor() as i64
-                as i32,
-            alpha_p,
-            alpha_m,
-            pump_speed_rad_s: pump_speed,
-        };
+        let mut m = plant.measure(ripple);
         if k == FAULT_AT {
             m.p_a_pa = f64::NAN;
         }
@@ -266,21 +321,7 @@ fn rust_lines(sets: &[&str]) -> Vec<String> {
             out.status.rejected,
             out.status.fault
         ));
-        let (u_p, u_m) = (out.u_p, out.u_m);
-        let dp_dot = (2.0
-            * (p.pump_displacement_m3_per_rad * alpha_p * pump_speed
-                - p.motor_displacement_m3_per_rad * alpha_m * omega)
-            - 2.0 * p.internal_leakage_m3_per_s_pa * dp)
-            / p.capacitance_m3_per_pa;
-        let omega_dot = (p.motor_displacement_m3_per_rad * dp * alpha_m
-            - p.damping_nm_s_per_rad * omega
-            - p.load_torque_nm)
-            / p.inertia_kg_m2;
-        alpha_p += ts / p.pump_time_constant_s * (u_p - alpha_p);
-        alpha_m += ts / p.motor_time_constant_s * (u_m - alpha_m);
-        theta += ts * omega;
-        omega += ts * omega_dot;
-        dp += ts * dp_dot;
+        plant.step(out.u_p, out.u_m);
     }
     lines
 }
@@ -367,22 +408,11 @@ fn rust_drive_lines() -> Vec<String> {
     let ts = cfg.sample_time_s;
     let mut driving = DrivingFunctions::try_new(dcfg, p, cfg.u_md, cfg.dp_ref_max_pa, ts, 0.0)
         .expect("valid settings");
-    let pump_speed = 2000.0 * TAU / 60.0;
-    let (mut alpha_p, mut alpha_m) = (0.0, 0.8);
-    let (mut omega, mut theta) = (0.0, 0.0);
-    let mut dp = p.load_torque_nm / (p.motor_displacement_m3_per_rad * alpha_m);
+    let mut plant = Plant::at_rest(&cfg);
     let (mut omega_hat, mut tau_hat) = (f64::NAN, f64::NAN);
     let mut lines = Vec::new();
     for k in 0..6000 {
-        let m = Measurements {
-            p_a_pa: p.charge_pressure_pa + if dp > 0.0 { dp } else { 0.0 },
-            p_b_pa: p.charge_pressure_pa + if dp < 0.0 { -dp } else { 0.0 },
-            encoder_count: (theta / TAU * f64::from(cfg.encoder_counts_per_rev)).floor() as i64
-                as i32,
-            alpha_p,
-            alpha_m,
-            pump_speed_rad_s: pump_speed,
-        };
+        let m = plant.measure(0.0);
         let d = driving.step(
             &drive_operator(f64::from(k) * ts),
             &DriveState {
@@ -412,20 +442,7 @@ fn rust_drive_lines() -> Vec<String> {
             ));
         }
         (omega_hat, tau_hat) = (out.omega_hat_rad_s, out.disturbance.tau_u_nm);
-        let dp_dot = (2.0
-            * (p.pump_displacement_m3_per_rad * alpha_p * pump_speed
-                - p.motor_displacement_m3_per_rad * alpha_m * omega)
-            - 2.0 * p.internal_leakage_m3_per_s_pa * dp)
-            / p.capacitance_m3_per_pa;
-        let omega_dot = (p.motor_displacement_m3_per_rad * dp * alpha_m
-            - p.damping_nm_s_per_rad * omega
-            - p.load_torque_nm)
-            / p.inertia_kg_m2;
-        alpha_p += ts / p.pump_time_constant_s * (out.u_p - alpha_p);
-        alpha_m += ts / p.motor_time_constant_s * (out.u_m - alpha_m);
-        theta += ts * omega;
-        omega += ts * omega_dot;
-        dp += ts * dp_dot;
+        plant.step(out.u_p, out.u_m);
     }
     lines
 }
