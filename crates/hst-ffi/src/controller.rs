@@ -284,7 +284,7 @@ pub unsafe extern "C" fn hst_controller_step(
     out: *mut hst_output,
 ) -> hst_status {
     // SAFETY: the caller's contract, passed on.
-    unsafe { step_with_cap(c, m, r, f64::INFINITY, out) }
+    unsafe { hst_controller_step_capped(c, m, r, f64::INFINITY, out) }
 }
 
 /// hst_controller_step with |Δp_d| held to at most `dp_cap_pa` at this
@@ -299,22 +299,6 @@ pub unsafe extern "C" fn hst_controller_step(
 /// As hst_controller_step.
 #[no_mangle]
 pub unsafe extern "C" fn hst_controller_step_capped(
-    c: *mut hst_controller,
-    m: *const hst_measurements,
-    r: *const hst_reference,
-    dp_cap_pa: f64,
-    out: *mut hst_output,
-) -> hst_status {
-    // SAFETY: the caller's contract, passed on.
-    unsafe { step_with_cap(c, m, r, dp_cap_pa, out) }
-}
-
-/// The step of both: see hst_controller_step.
-///
-/// # Safety
-///
-/// As hst_controller_step.
-unsafe fn step_with_cap(
     c: *mut hst_controller,
     m: *const hst_measurements,
     r: *const hst_reference,
