@@ -61,20 +61,33 @@ pub fn default_driving_config() -> hst_driving_config {
 /// A `*_config_check` function.
 pub type CheckFn<T> = unsafe extern "C" fn(*const T, *mut c_char, usize) -> hst_status;
 
-/// `check(cfg)`: the code and the field it names (into a 64-byte buffer
-/// that is not zero before: the NUL is the function's).
-pub fn checked<T>(check: CheckFn<T>, cfg: *const T) -> (hst_status, String) {
+/// A configuration of the C API and its `*_config_check` function.
+pub trait Checked: Sized {
+    const CHECK: CheckFn<Self>;
+}
+
+impl Checked for hst_config {
+    const CHECK: CheckFn<Self> = hst_config_check;
+}
+
+impl Checked for hst_governor_config {
+    const CHECK: CheckFn<Self> = hst_governor_config_check;
+}
+
+impl Checked for hst_driving_config {
+    const CHECK: CheckFn<Self> = hst_driving_config_check;
+}
+
+/// Its `*_config_check` on `cfg` (null or valid): the code and the field it
+/// names (into a 64-byte buffer that is not zero before: the NUL is the
+/// function's).
+pub fn check<T: Checked>(cfg: *const T) -> (hst_status, String) {
     let mut field = [0x55 as c_char; 64];
     // SAFETY: `cfg` null or valid; the buffer's real size.
-    let code = unsafe { check(cfg, field.as_mut_ptr(), field.len()) };
+    let code = unsafe { T::CHECK(cfg, field.as_mut_ptr(), field.len()) };
     // SAFETY: NUL-terminated within the buffer.
     let field = unsafe { CStr::from_ptr(field.as_ptr()) };
     (code, field.to_str().expect("UTF-8").to_string())
-}
-
-/// [`checked`] by `hst_config_check`.
-pub fn check(cfg: *const hst_config) -> (hst_status, String) {
-    checked(hst_config_check, cfg)
 }
 
 /// `hst_error_name(code)`.

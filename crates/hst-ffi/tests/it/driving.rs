@@ -6,8 +6,8 @@
 //! errors, and hostile inputs (proptest).
 
 use crate::common::{
-    c_default_scenario, check as check_config, checked, default_config, default_driving_config,
-    measurements, DrivingMem, Mem,
+    c_default_scenario, check, default_config, default_driving_config, measurements, DrivingMem,
+    Mem,
 };
 use std::f64::consts::TAU;
 
@@ -386,10 +386,6 @@ fn the_c_loop_is_the_rust_loop_along_a_run_under_the_operator() {
     );
 }
 
-fn check(cfg: *const hst_driving_config) -> (hst_status, String) {
-    checked(hst_driving_config_check, cfg)
-}
-
 /// `c` with `field` set to `value` (`curve_len`: its integer part, at most
 /// u32::MAX; `full_load`: the second point's speed).
 fn set(c: &mut hst_driving_config, field: DrivingField, value: f64) {
@@ -435,7 +431,10 @@ fn bad_values(field: DrivingField) -> Vec<f64> {
 fn every_bad_setting_is_refused_by_its_name() {
     let c = default_config();
     assert_eq!(check(&default_driving_config()), (HST_OK, String::new()));
-    assert_eq!(check(std::ptr::null()), (HST_ERR_NULL, String::new()));
+    assert_eq!(
+        check(std::ptr::null::<hst_driving_config>()),
+        (HST_ERR_NULL, String::new())
+    );
     let mut mem = DrivingMem::new();
     let op = hst_operator::default();
     let s = hst_drive_state::default();
@@ -500,7 +499,7 @@ fn init_checks_the_controller_then_the_settings_then_the_speed() {
     bad_d.smoothing_s = 0.0;
     let mut bad_c = default_config();
     bad_c.sample_time_s = 0.0;
-    let (want, _) = check_config(&bad_c);
+    let (want, _) = check(&bad_c);
     assert_eq!(want, HST_ERR_CONFIG_NOT_POSITIVE);
     assert_eq!(init(&mut mem, &bad_c, &bad_d, f64::NAN), want);
     bad_c = default_config();

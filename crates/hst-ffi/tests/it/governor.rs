@@ -4,8 +4,8 @@
 //! feasible one that passes through as planned), and the error paths.
 
 use crate::common::{
-    c_default_scenario, check, checked, default_config, default_governor_config, error_name,
-    measurements, GovMem, Mem,
+    c_default_scenario, check, default_config, default_governor_config, error_name, measurements,
+    GovMem, Mem,
 };
 
 use hst_core::controller::{ControllerConfig, DriveController, Measurements};
@@ -329,10 +329,6 @@ fn sizes_alignment_defaults_and_names() {
     unsafe { hst_governor_config_default(std::ptr::null_mut()) };
 }
 
-fn governor_check(cfg: *const hst_governor_config) -> (hst_status, String) {
-    checked(hst_governor_config_check, cfg)
-}
-
 fn set(c: &mut hst_governor_config, field: GovernorField, value: f64) {
     match field {
         GovernorField::PressureMargin => c.pressure_margin = value,
@@ -347,12 +343,9 @@ fn set(c: &mut hst_governor_config, field: GovernorField, value: f64) {
 #[test]
 fn out_of_range_settings_are_refused_and_named() {
     let c = default_config();
+    assert_eq!(check(&default_governor_config()), (HST_OK, String::new()));
     assert_eq!(
-        governor_check(&default_governor_config()),
-        (HST_OK, String::new())
-    );
-    assert_eq!(
-        governor_check(std::ptr::null()),
+        check(std::ptr::null::<hst_governor_config>()),
         (HST_ERR_NULL, String::new())
     );
     let mut gmem = GovMem::new();
@@ -370,7 +363,7 @@ fn out_of_range_settings_are_refused_and_named() {
             let mut g = default_governor_config();
             set(&mut g, field, bad);
             let want = (HST_ERR_CONFIG_OUT_OF_RANGE, field.name().to_string());
-            assert_eq!(governor_check(&g), want, "{field:?} = {bad}");
+            assert_eq!(check(&g), want, "{field:?} = {bad}");
             // a good governor there before is no longer usable
             assert_eq!(
                 init_governor(&mut gmem, &c, &default_governor_config()),
@@ -387,7 +380,7 @@ fn out_of_range_settings_are_refused_and_named() {
         for good in [min, max] {
             let mut g = default_governor_config();
             set(&mut g, field, good);
-            assert_eq!(governor_check(&g), (HST_OK, String::new()));
+            assert_eq!(check(&g), (HST_OK, String::new()));
             assert_eq!(init_governor(&mut gmem, &c, &g), HST_OK);
         }
     }
@@ -758,7 +751,7 @@ proptest! {
                 set(&mut g, field, *v);
             }
         }
-        let (code, field) = governor_check(&g);
+        let (code, field) = check(&g);
         let mut gmem = GovMem::new();
         prop_assert_eq!(init_governor(&mut gmem, &c, &g), code);
         let Ok(core) = g.to_valid_governor_config() else {
