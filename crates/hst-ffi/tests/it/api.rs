@@ -156,259 +156,154 @@ fn invalid_configurations_name_the_kind_and_the_field() {
     fn kalman(c: &mut hst_config) {
         c.estimator = HST_ESTIMATOR_KALMAN;
     }
+    // `field = value` (after `pre`: the law or front end that reads the
+    // field) is refused with `code`, naming the field
+    macro_rules! refused {
+        ($pre:ident, $field:ident = $value:expr, $code:expr) => {
+            (
+                |c: &mut hst_config| {
+                    $pre(c);
+                    c.$field = $value;
+                },
+                $code,
+                stringify!($field),
+            )
+        };
+        ($field:ident = $value:expr, $code:expr) => {
+            (
+                |c: &mut hst_config| c.$field = $value,
+                $code,
+                stringify!($field),
+            )
+        };
+    }
     let cases: [(Edit, hst_status, &str); 42] = [
-        (
-            |c| c.sample_time_s = 0.0,
-            HST_ERR_CONFIG_NOT_POSITIVE,
-            "sample_time_s",
+        refused!(sample_time_s = 0.0, HST_ERR_CONFIG_NOT_POSITIVE),
+        refused!(sample_time_s = f64::NAN, HST_ERR_CONFIG_NOT_POSITIVE),
+        refused!(inertia_kg_m2 = -1.0, HST_ERR_CONFIG_NOT_POSITIVE),
+        refused!(damping_nm_s_per_rad = -1.0, HST_ERR_CONFIG_NEGATIVE),
+        refused!(capacitance_m3_per_pa = 0.0, HST_ERR_CONFIG_NOT_POSITIVE),
+        refused!(u_md = 1.5, HST_ERR_CONFIG_OUT_OF_RANGE),
+        refused!(motor_min_displacement = 1.0, HST_ERR_CONFIG_OUT_OF_RANGE),
+        refused!(encoder_counts_per_rev = 0, HST_ERR_CONFIG_NOT_POSITIVE),
+        refused!(smc_lambda_p_per_s = 0.0, HST_ERR_CONFIG_NOT_POSITIVE),
+        refused!(smc_eta_p_pa_per_s2 = -1.0, HST_ERR_CONFIG_NEGATIVE),
+        refused!(
+            smc_time_constant_ratio_min = 1.2,
+            HST_ERR_CONFIG_OUT_OF_RANGE
         ),
-        (
-            |c| c.sample_time_s = f64::NAN,
-            HST_ERR_CONFIG_NOT_POSITIVE,
-            "sample_time_s",
+        refused!(
+            smc_time_constant_ratio_max = 0.9,
+            HST_ERR_CONFIG_OUT_OF_RANGE
         ),
-        (
-            |c| c.inertia_kg_m2 = -1.0,
-            HST_ERR_CONFIG_NOT_POSITIVE,
-            "inertia_kg_m2",
+        refused!(
+            smc_boundary_layer_m_rad_per_s2 = 0.0,
+            HST_ERR_CONFIG_NOT_POSITIVE
         ),
-        (
-            |c| c.damping_nm_s_per_rad = -1.0,
-            HST_ERR_CONFIG_NEGATIVE,
-            "damping_nm_s_per_rad",
+        refused!(
+            twisting,
+            super_twisting_beta_m_rad_per_s4 = -1.0,
+            HST_ERR_CONFIG_NEGATIVE
         ),
-        (
-            |c| c.capacitance_m3_per_pa = 0.0,
-            HST_ERR_CONFIG_NOT_POSITIVE,
-            "capacitance_m3_per_pa",
+        refused!(
+            pi,
+            pi_ki_high_per_s = f64::INFINITY,
+            HST_ERR_CONFIG_NEGATIVE
         ),
-        (|c| c.u_md = 1.5, HST_ERR_CONFIG_OUT_OF_RANGE, "u_md"),
-        (
-            |c| c.motor_min_displacement = 1.0,
-            HST_ERR_CONFIG_OUT_OF_RANGE,
-            "motor_min_displacement",
+        refused!(pi, pi_corner_fraction = 0.0, HST_ERR_CONFIG_NOT_POSITIVE),
+        refused!(observer_s_b2_per_s = 1000.0, HST_ERR_CONFIG_OUT_OF_RANGE),
+        refused!(
+            supervision_pressure_max_pa = -2e5,
+            HST_ERR_CONFIG_OUT_OF_RANGE
         ),
-        (
-            |c| c.encoder_counts_per_rev = 0,
-            HST_ERR_CONFIG_NOT_POSITIVE,
-            "encoder_counts_per_rev",
+        refused!(
+            supervision_encoder_max_step_counts = 0,
+            HST_ERR_CONFIG_NOT_POSITIVE
         ),
-        (
-            |c| c.smc_lambda_p_per_s = 0.0,
-            HST_ERR_CONFIG_NOT_POSITIVE,
-            "smc_lambda_p_per_s",
+        refused!(
+            supervision_leakage_max_m3_s = f64::NAN,
+            HST_ERR_CONFIG_NOT_POSITIVE
         ),
-        (
-            |c| c.smc_eta_p_pa_per_s2 = -1.0,
-            HST_ERR_CONFIG_NEGATIVE,
-            "smc_eta_p_pa_per_s2",
+        refused!(
+            supervision_disturbance_torque_max_nm = 0.0,
+            HST_ERR_CONFIG_NOT_POSITIVE
         ),
-        (
-            |c| c.smc_time_constant_ratio_min = 1.2,
-            HST_ERR_CONFIG_OUT_OF_RANGE,
-            "smc_time_constant_ratio_min",
+        refused!(law = 5, HST_ERR_CONFIG_UNKNOWN_ENUM),
+        refused!(switching = -1, HST_ERR_CONFIG_UNKNOWN_ENUM),
+        refused!(speed_method = 2, HST_ERR_CONFIG_UNKNOWN_ENUM),
+        refused!(estimator = 2, HST_ERR_CONFIG_UNKNOWN_ENUM),
+        refused!(estimator = -1, HST_ERR_CONFIG_UNKNOWN_ENUM),
+        refused!(reference_torque_filter = 2, HST_ERR_CONFIG_UNKNOWN_ENUM),
+        refused!(smc_pressure_priority = 2, HST_ERR_CONFIG_UNKNOWN_ENUM),
+        refused!(
+            kalman,
+            kalman_pressure_noise_std_pa = f64::NAN,
+            HST_ERR_CONFIG_NOT_POSITIVE
         ),
-        (
-            |c| c.smc_time_constant_ratio_max = 0.9,
-            HST_ERR_CONFIG_OUT_OF_RANGE,
-            "smc_time_constant_ratio_max",
+        refused!(
+            kalman,
+            kalman_pressure_noise_std_pa = 0.0,
+            HST_ERR_CONFIG_NOT_POSITIVE
         ),
-        (
-            |c| c.smc_boundary_layer_m_rad_per_s2 = 0.0,
-            HST_ERR_CONFIG_NOT_POSITIVE,
-            "smc_boundary_layer_m_rad_per_s2",
+        refused!(
+            kalman,
+            kalman_pressure_noise_std_pa = 0.5,
+            HST_ERR_CONFIG_OUT_OF_RANGE
+        ), // below 1 Pa
+        refused!(
+            kalman,
+            kalman_leakage_walk_m3_s_per_sqrt_s = -1e-7,
+            HST_ERR_CONFIG_NEGATIVE
         ),
-        (
-            |c| {
-                twisting(c);
-                c.super_twisting_beta_m_rad_per_s4 = -1.0;
-            },
-            HST_ERR_CONFIG_NEGATIVE,
-            "super_twisting_beta_m_rad_per_s4",
+        refused!(
+            kalman,
+            kalman_leakage_walk_m3_s_per_sqrt_s = 11.0,
+            HST_ERR_CONFIG_OUT_OF_RANGE
         ),
-        (
-            |c| {
-                pi(c);
-                c.pi_ki_high_per_s = f64::INFINITY;
-            },
-            HST_ERR_CONFIG_NEGATIVE,
-            "pi_ki_high_per_s",
+        refused!(
+            kalman,
+            kalman_leakage_coefficient_walk_m3_s_pa_per_sqrt_s = f64::NAN,
+            HST_ERR_CONFIG_NEGATIVE
         ),
-        (
-            |c| {
-                pi(c);
-                c.pi_corner_fraction = 0.0;
-            },
-            HST_ERR_CONFIG_NOT_POSITIVE,
-            "pi_corner_fraction",
+        refused!(
+            kalman,
+            kalman_leakage_coefficient_walk_m3_s_pa_per_sqrt_s = 1e-6,
+            HST_ERR_CONFIG_OUT_OF_RANGE
         ),
-        (
-            |c| c.observer_s_b2_per_s = 1000.0,
-            HST_ERR_CONFIG_OUT_OF_RANGE,
-            "observer_s_b2_per_s",
+        refused!(
+            kalman,
+            kalman_torque_walk_nm_per_sqrt_s = -1.0,
+            HST_ERR_CONFIG_NEGATIVE
         ),
-        (
-            |c| c.supervision_pressure_max_pa = -2e5,
-            HST_ERR_CONFIG_OUT_OF_RANGE,
-            "supervision_pressure_max_pa",
+        refused!(
+            kalman,
+            kalman_torque_walk_nm_per_sqrt_s = f64::INFINITY,
+            HST_ERR_CONFIG_NEGATIVE
         ),
-        (
-            |c| c.supervision_encoder_max_step_counts = 0,
-            HST_ERR_CONFIG_NOT_POSITIVE,
-            "supervision_encoder_max_step_counts",
+        refused!(
+            kalman,
+            kalman_torque_rate_walk_nm_s_per_sqrt_s = f64::NAN,
+            HST_ERR_CONFIG_NEGATIVE
         ),
-        (
-            |c| c.supervision_leakage_max_m3_s = f64::NAN,
-            HST_ERR_CONFIG_NOT_POSITIVE,
-            "supervision_leakage_max_m3_s",
+        refused!(
+            kalman,
+            kalman_torque_rate_walk_nm_s_per_sqrt_s = 1e11,
+            HST_ERR_CONFIG_OUT_OF_RANGE
         ),
-        (
-            |c| c.supervision_disturbance_torque_max_nm = 0.0,
-            HST_ERR_CONFIG_NOT_POSITIVE,
-            "supervision_disturbance_torque_max_nm",
+        refused!(
+            kalman,
+            kalman_leakage_jump_threshold = -25.0,
+            HST_ERR_CONFIG_NOT_POSITIVE
         ),
-        (|c| c.law = 5, HST_ERR_CONFIG_UNKNOWN_ENUM, "law"),
-        (
-            |c| c.switching = -1,
-            HST_ERR_CONFIG_UNKNOWN_ENUM,
-            "switching",
+        refused!(
+            kalman,
+            kalman_leakage_jump_threshold = 0.5,
+            HST_ERR_CONFIG_OUT_OF_RANGE
         ),
-        (
-            |c| c.speed_method = 2,
-            HST_ERR_CONFIG_UNKNOWN_ENUM,
-            "speed_method",
-        ),
-        (
-            |c| c.estimator = 2,
-            HST_ERR_CONFIG_UNKNOWN_ENUM,
-            "estimator",
-        ),
-        (
-            |c| c.estimator = -1,
-            HST_ERR_CONFIG_UNKNOWN_ENUM,
-            "estimator",
-        ),
-        (
-            |c| c.reference_torque_filter = 2,
-            HST_ERR_CONFIG_UNKNOWN_ENUM,
-            "reference_torque_filter",
-        ),
-        (
-            |c| c.smc_pressure_priority = 2,
-            HST_ERR_CONFIG_UNKNOWN_ENUM,
-            "smc_pressure_priority",
-        ),
-        (
-            |c| {
-                kalman(c);
-                c.kalman_pressure_noise_std_pa = f64::NAN;
-            },
-            HST_ERR_CONFIG_NOT_POSITIVE,
-            "kalman_pressure_noise_std_pa",
-        ),
-        (
-            |c| {
-                kalman(c);
-                c.kalman_pressure_noise_std_pa = 0.0;
-            },
-            HST_ERR_CONFIG_NOT_POSITIVE,
-            "kalman_pressure_noise_std_pa",
-        ),
-        (
-            |c| {
-                kalman(c);
-                c.kalman_pressure_noise_std_pa = 0.5; // below 1 Pa
-            },
-            HST_ERR_CONFIG_OUT_OF_RANGE,
-            "kalman_pressure_noise_std_pa",
-        ),
-        (
-            |c| {
-                kalman(c);
-                c.kalman_leakage_walk_m3_s_per_sqrt_s = -1e-7;
-            },
-            HST_ERR_CONFIG_NEGATIVE,
-            "kalman_leakage_walk_m3_s_per_sqrt_s",
-        ),
-        (
-            |c| {
-                kalman(c);
-                c.kalman_leakage_walk_m3_s_per_sqrt_s = 11.0;
-            },
-            HST_ERR_CONFIG_OUT_OF_RANGE,
-            "kalman_leakage_walk_m3_s_per_sqrt_s",
-        ),
-        (
-            |c| {
-                kalman(c);
-                c.kalman_leakage_coefficient_walk_m3_s_pa_per_sqrt_s = f64::NAN;
-            },
-            HST_ERR_CONFIG_NEGATIVE,
-            "kalman_leakage_coefficient_walk_m3_s_pa_per_sqrt_s",
-        ),
-        (
-            |c| {
-                kalman(c);
-                c.kalman_leakage_coefficient_walk_m3_s_pa_per_sqrt_s = 1e-6;
-            },
-            HST_ERR_CONFIG_OUT_OF_RANGE,
-            "kalman_leakage_coefficient_walk_m3_s_pa_per_sqrt_s",
-        ),
-        (
-            |c| {
-                kalman(c);
-                c.kalman_torque_walk_nm_per_sqrt_s = -1.0;
-            },
-            HST_ERR_CONFIG_NEGATIVE,
-            "kalman_torque_walk_nm_per_sqrt_s",
-        ),
-        (
-            |c| {
-                kalman(c);
-                c.kalman_torque_walk_nm_per_sqrt_s = f64::INFINITY;
-            },
-            HST_ERR_CONFIG_NEGATIVE,
-            "kalman_torque_walk_nm_per_sqrt_s",
-        ),
-        (
-            |c| {
-                kalman(c);
-                c.kalman_torque_rate_walk_nm_s_per_sqrt_s = f64::NAN;
-            },
-            HST_ERR_CONFIG_NEGATIVE,
-            "kalman_torque_rate_walk_nm_s_per_sqrt_s",
-        ),
-        (
-            |c| {
-                kalman(c);
-                c.kalman_torque_rate_walk_nm_s_per_sqrt_s = 1e11;
-            },
-            HST_ERR_CONFIG_OUT_OF_RANGE,
-            "kalman_torque_rate_walk_nm_s_per_sqrt_s",
-        ),
-        (
-            |c| {
-                kalman(c);
-                c.kalman_leakage_jump_threshold = -25.0;
-            },
-            HST_ERR_CONFIG_NOT_POSITIVE,
-            "kalman_leakage_jump_threshold",
-        ),
-        (
-            |c| {
-                kalman(c);
-                c.kalman_leakage_jump_threshold = 0.5;
-            },
-            HST_ERR_CONFIG_OUT_OF_RANGE,
-            "kalman_leakage_jump_threshold",
-        ),
-        (
-            |c| {
-                kalman(c);
-                c.kalman_leakage_jump_threshold = 1e13;
-            },
-            HST_ERR_CONFIG_OUT_OF_RANGE,
-            "kalman_leakage_jump_threshold",
+        refused!(
+            kalman,
+            kalman_leakage_jump_threshold = 1e13,
+            HST_ERR_CONFIG_OUT_OF_RANGE
         ),
     ];
     for (set, code, field) in cases {
