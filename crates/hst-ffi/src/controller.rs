@@ -8,7 +8,8 @@ use hst_core::controller::{DriveController, Measurements, Status, StepOutput};
 use hst_core::supervisor::sensor;
 use hst_core::trajectory::SpeedReference;
 
-use crate::config::{hst_config, ConfigIssue};
+use crate::check::ConfigIssue;
+use crate::config::hst_config;
 use crate::handle::{self, marked_slot, marked_slot_mut, read};
 use crate::memory::{hst_controller, ControllerState};
 use crate::status::hst_status::{self, *};

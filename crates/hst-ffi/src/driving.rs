@@ -11,7 +11,8 @@ use hst_core::driving::{
 };
 use hst_core::engine::MAX_CURVE_POINTS;
 
-use crate::config::{check_config, hst_config, write_default, ConfigIssue};
+use crate::check::{check_config, write_default, ConfigIssue};
+use crate::config::hst_config;
 use crate::controller::hst_reference;
 use crate::handle::{self, marked_slot_mut, read, Handle};
 use crate::status::hst_status::{self, *};

@@ -8,7 +8,8 @@ use core::mem::{align_of, size_of};
 use hst_core::governor::{GovernorConfig, GovernorError, GovernorInput, ReferenceGovernor};
 use hst_core::trajectory::{Segment, SpeedTrajectory};
 
-use crate::config::{check_config, hst_config, write_default, ConfigIssue};
+use crate::check::{check_config, write_default, ConfigIssue};
+use crate::config::hst_config;
 use crate::controller::hst_reference;
 use crate::handle::{self, marked_slot_mut, read, Handle};
 use crate::status::hst_status::{self, *};

@@ -8,7 +8,7 @@
 
 use core::mem::{align_of, size_of};
 
-use crate::config::ConfigIssue;
+use crate::check::ConfigIssue;
 use crate::status::hst_status::{self, *};
 
 /// An opaque C handle: what its memory holds once its `*_init` has set it up.

@@ -31,8 +31,9 @@
 //! # Safety contract of the C API
 //!
 //! Every pointer argument may be null (that is reported as
-//! [`HST_ERR_NULL`]); a non-null pointer must point to readable (or, for
-//! outputs, writable) memory of the pointed-to type. Input and output
+//! [`HST_ERR_NULL`](hst_status::HST_ERR_NULL)); a non-null pointer must
+//! point to readable (or, for outputs, writable) memory of the pointed-to
+//! type. Input and output
 //! structs are read and written unaligned, so any address works. The
 //! controller handle must be aligned to [`HST_CONTROLLER_ALIGN`] and hold at
 //! least [`hst_controller_size`] bytes (a governor handle: aligned to
@@ -110,6 +111,11 @@ mod driving;
 // The handles' slot and init protocol (no C items).
 mod handle;
 
+// ConfigIssue, c_field, the bodies of the *_config_default and
+// *_config_check functions (no C items).
+mod check;
+
+pub use check::*;
 pub use config::*;
 pub use controller::*;
 pub use driving::*;
