@@ -1,4 +1,7 @@
-//! The return codes (`hst_status`) and their names.
+//! The return codes (`hst_status`) and their names. (The status bits and
+//! sensor masks of the controller's output, HST_STATUS_* and HST_SENSOR_*,
+//! are the controller's: [`crate::controller`], where the header has them,
+//! after the configuration's enumerations.)
 
 use core::ffi::c_char;
 
