@@ -9,8 +9,8 @@
 //! `cargo run --release --example convergence [-- SCENARIO [key=value]...]`
 //! (default `paper`; e.g. `paper-two-line` for the two-line plant).
 
+use hst_scenario::{ControllerKind, IntegratorMethod, Scenario};
 use hst_sim::runner::run;
-use hst_sim::scenario::{ControllerKind, IntegratorMethod, Scenario};
 use std::io::Write;
 use std::time::Instant;
 

@@ -7,8 +7,8 @@
 //! load; and a load the engine cannot carry on `paper-two-line` (an engine
 //! of 160 N·m, 380 N·m at the motor from 6 s), with and without anti-stall.
 
+use hst_scenario::Scenario;
 use hst_sim::runner::run;
-use hst_sim::scenario::Scenario;
 use hst_sim::trace::TraceRow;
 use std::io::Write;
 

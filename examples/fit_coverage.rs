@@ -21,13 +21,12 @@
 //! without error), `--duration S` (12), `--first K` (start at machine K),
 //! `--segments N` (1), `--cases` (a line per machine).
 
-#[path = "../crates/hst-sim/tests/rig/mod.rs"]
-mod rig;
+use hst_testkit::rig;
 
-use hst_sim::measured::fit::{fit, FitSpec};
-use hst_sim::measured::plant::Drive;
-use hst_sim::measured::replay::Window;
-use hst_sim::scenario::ScenarioSource;
+use hst_measured::fit::{fit, FitSpec};
+use hst_measured::plant::Drive;
+use hst_measured::replay::Window;
+use hst_scenario::ScenarioSource;
 use rig::{Logging, Machine};
 use std::time::Instant;
 

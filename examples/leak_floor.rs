@@ -16,8 +16,8 @@
 //! the peak on `paper-leak` and what false steps cost on `paper` (noise
 //! seeds 1-5): the noise's floor.
 
+use hst_scenario::{ControllerKind, Disturbance, ScenarioSource};
 use hst_sim::runner::run;
-use hst_sim::scenario::{ControllerKind, Disturbance, ScenarioSource};
 use hst_sim::trace::TraceRow;
 use std::io::Write;
 

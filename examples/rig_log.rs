@@ -8,8 +8,7 @@
 //! `cargo run --release --example rig_log -- [FILE [SEED [DURATION_S]]]`
 //! (default `out/rig-log.csv`, seed 1, 12 s).
 
-#[path = "../crates/hst-sim/tests/rig/mod.rs"]
-mod rig;
+use hst_testkit::rig;
 
 use rig::{Logging, Machine};
 

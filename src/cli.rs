@@ -2,7 +2,7 @@
 //! only checks what the user typed; the work is done by the library crates.
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use hst_sim::tune::{CostWeights, TuneStart};
+use hst_campaign::tune::{CostWeights, TuneStart};
 use std::path::PathBuf;
 
 /// `hst`: simulation and robust control of hydrostatic drive trains.

@@ -1,10 +1,12 @@
 //! The peak memory of `hst run` and `hst compare` does not grow with the
 //! length of the runs: the trace is streamed to `trace.csv`, the metrics
 //! accumulated and the figures' series decimated as the run goes. (One test
-//! in its own binary: the peak is that of this process's finished
-//! children.)
+//! in its own binary, beside `tests/it/`: the peak is that of this small
+//! process's finished children; a child forked from a larger test process
+//! would inherit its peak, Linux's `ru_maxrss`.)
 #![cfg(target_os = "linux")]
 
+#[path = "it/common.rs"]
 mod common;
 
 use common::{hst_ok, p};

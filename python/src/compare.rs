@@ -7,9 +7,9 @@
 use crate::errors::ScenarioError;
 use crate::scenario::source;
 use crate::signals::interruptible;
-use hst_sim::compare::{default_scenarios, CompareError, Comparison};
+use hst_campaign::compare::{default_scenarios, CompareError, Comparison};
 use hst_sim::metrics::METRIC_TABLE;
-use hst_sim::scenario::{ControllerKind, ScenarioError as LibScenarioError};
+use hst_scenario::{ControllerKind, ScenarioError as LibScenarioError};
 use hst_sim::trace::{TraceRow, TraceSink, TRACE_COLUMNS};
 use numpy::PyArray1;
 use pyo3::exceptions::PyRuntimeError;
@@ -43,7 +43,7 @@ fn compare_detached(
     controllers: Option<&[String]>,
     set: &[String],
     cancel: &AtomicBool,
-) -> Result<Vec<hst_sim::compare::ComparedRun<Columns>>, Failure> {
+) -> Result<Vec<hst_campaign::compare::ComparedRun<Columns>>, Failure> {
     let names: Vec<String> = match scenarios {
         Some(s) => s.to_vec(),
         None => default_scenarios().into_iter().map(String::from).collect(),

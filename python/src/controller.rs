@@ -7,7 +7,7 @@ use crate::scenario::build;
 use hst_core::controller::Measurements;
 use hst_core::driving::{Direction, OperatorInput};
 use hst_core::trajectory::{Segment, SpeedReference};
-use hst_sim::scenario::Scenario;
+use hst_scenario::Scenario;
 use hst_sim::closed_loop::operator_view;
 use hst_sim::controller::{ControllerStep, ScenarioController, Tracked};
 use hst_sim::plant::{PlantStepper, Reading};

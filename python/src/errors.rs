@@ -24,7 +24,7 @@ pyo3::create_exception!(
 );
 
 /// A scenario error as [`ScenarioError`], worded as the CLI words it.
-pub fn scenario_error(e: &hst_sim::scenario::ScenarioError) -> PyErr {
+pub fn scenario_error(e: &hst_scenario::ScenarioError) -> PyErr {
     ScenarioError::new_err(e.to_string())
 }
 

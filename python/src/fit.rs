@@ -1,15 +1,15 @@
 //! `fit`: a scenario's `[plant]` keys fitted to a measured log as `hst fit`
-//! fits them (output-error least squares, `hst_sim::measured::fit`), the
+//! fits them (output-error least squares, `hst_measured::fit`), the
 //! result as `fit.json` holds it; Ctrl-C stops it within a simulation's
 //! row ([`crate::signals::interruptible`], `fit_cancellable`).
 
 use crate::errors::ScenarioError;
 use crate::scenario::source;
 use crate::signals::interruptible;
-use hst_sim::measured::fit::{fit_cancellable, FitError, FitReport, FitSpec};
-use hst_sim::measured::plant::Drive;
-use hst_sim::measured::replay::Window;
-use hst_sim::scenario::ScenarioError as LibScenarioError;
+use hst_measured::fit::{fit_cancellable, FitError, FitReport, FitSpec};
+use hst_measured::plant::Drive;
+use hst_measured::replay::Window;
+use hst_scenario::ScenarioError as LibScenarioError;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;

@@ -2,7 +2,7 @@
 //! or TOML text; `list_scenarios` and `show`.
 
 use crate::errors::scenario_error;
-use hst_sim::scenario::{Scenario, ScenarioError, ScenarioSource, BUILTIN};
+use hst_scenario::{Scenario, ScenarioError, ScenarioSource, BUILTIN};
 use pyo3::prelude::*;
 use std::path::Path;
 

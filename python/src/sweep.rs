@@ -4,7 +4,7 @@
 //! them to `runs.csv`): at most [`MAX_HELD_RUNS`] of them, some 200 B each.
 
 use crate::errors::ScenarioError;
-use hst_sim::sweep::{RunRow, Sweep, SweepError, METRIC_NAMES};
+use hst_campaign::sweep::{RunRow, Sweep, SweepError, METRIC_NAMES};
 use numpy::PyArray1;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -34,7 +34,7 @@ fn sweep_error(e: &SweepError) -> PyErr {
 /// The spec named `arg`: a built-in sweep, else an existing file, else
 /// TOML text if it looks like TOML, else the CLI's error.
 fn spec(arg: &str) -> Result<(String, Sweep), SweepError> {
-    let is_builtin = hst_sim::sweep::builtin_sweep(arg).is_some();
+    let is_builtin = hst_campaign::sweep::builtin_sweep(arg).is_some();
     if !is_builtin && !Path::new(arg).exists() && (arg.contains('=') || arg.contains('\n')) {
         return Ok((
             TEXT_NAME.to_string(),

@@ -1,9 +1,9 @@
-//! `hst compare`: [`hst_sim::compare`] runs, [`hst_report::comparison`] writes.
+//! `hst compare`: [`hst_campaign::compare`] runs, [`hst_report::comparison`] writes.
 
 use super::out;
 use crate::cli::CompareArgs;
-use hst_sim::compare::{default_scenarios, Comparison};
-use hst_sim::scenario::{ControllerKind, ScenarioSource};
+use hst_campaign::compare::{default_scenarios, Comparison};
+use hst_scenario::{ControllerKind, ScenarioSource};
 
 /// Compares, writes the folder, prints the table.
 pub fn compare(args: &CompareArgs) -> anyhow::Result<()> {

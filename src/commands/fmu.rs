@@ -4,7 +4,7 @@ use super::{input, out};
 use crate::cli::{FmuArgs, PartArg};
 use hst_fmu::package::{find_library, write_fmu, FmuSpec};
 use hst_fmu::variables::Part;
-use hst_sim::scenario::ScenarioSource;
+use hst_scenario::ScenarioSource;
 
 /// `hst fmu`.
 pub fn fmu(args: &FmuArgs) -> anyhow::Result<()> {

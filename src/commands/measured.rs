@@ -3,10 +3,10 @@
 
 use super::{input, out};
 use crate::cli::{DriveArg, FitArgs, LogArgs, ReplayArgs};
-use hst_sim::measured::fit::{fit as fit_log, FitSpec};
-use hst_sim::measured::plant::Drive;
-use hst_sim::measured::replay::{scan, LogSpec, Window};
-use hst_sim::scenario::ScenarioSource;
+use hst_measured::fit::{fit as fit_log, FitSpec};
+use hst_measured::plant::Drive;
+use hst_measured::replay::{scan, LogSpec, Window};
+use hst_scenario::ScenarioSource;
 use std::path::{Path, PathBuf};
 
 fn drive(d: Option<DriveArg>) -> Option<Drive> {

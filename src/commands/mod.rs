@@ -10,14 +10,14 @@ pub mod sweep;
 pub mod tune;
 
 use crate::cli::ShowArgs;
+use hst_campaign::compare::CompareError;
+use hst_campaign::sweep::SweepError;
+use hst_campaign::tune::TuneError;
+use hst_measured::fit::FitError;
+use hst_measured::replay::ReplayError;
 use hst_report::measured::MeasuredOutputError;
 use hst_report::output::OutputError;
-use hst_sim::compare::CompareError;
-use hst_sim::measured::fit::FitError;
-use hst_sim::measured::replay::ReplayError;
-use hst_sim::scenario::{ControllerKind, Scenario, ScenarioError, ScenarioSource, BUILTIN};
-use hst_sim::sweep::SweepError;
-use hst_sim::tune::TuneError;
+use hst_scenario::{ControllerKind, Scenario, ScenarioError, ScenarioSource, BUILTIN};
 
 /// `write!` to stdout, returning from the command with the error if stdout
 /// is closed.

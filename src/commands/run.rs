@@ -2,7 +2,7 @@
 
 use super::out;
 use crate::cli::RunArgs;
-use hst_sim::scenario::ScenarioSource;
+use hst_scenario::ScenarioSource;
 use std::path::PathBuf;
 
 /// Runs the scenario into its folder, prints the summary.

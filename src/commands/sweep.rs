@@ -1,10 +1,10 @@
 //! `hst sweep` and `hst merge`: worker threads, Ctrl-C and a progress bar
-//! around [`hst_sim::sweep`], figures by [`hst_report::sweep_figures`].
+//! around [`hst_campaign::sweep`], figures by [`hst_report::sweep_figures`].
 
 use super::{input, out};
 use crate::cli::{MergeArgs, SweepArgs};
 use anyhow::Context;
-use hst_sim::sweep::{
+use hst_campaign::sweep::{
     run_sweep, DrawFigures, Remedy, RowSource, Shard, Summary, Sweep, SweepError, SweepOptions,
     SweepOutcome, SweepProgress, BUILTIN_SWEEPS,
 };
@@ -191,7 +191,7 @@ pub fn sweep(args: &SweepArgs) -> anyhow::Result<()> {
     };
     match outcome.map_err(|e| with_flags(e, arg))? {
         SweepOutcome::Interrupted { done, total } => {
-            let runs_csv = dir.join(hst_sim::sweep::RUNS_FILE);
+            let runs_csv = dir.join(hst_campaign::sweep::RUNS_FILE);
             match done {
                 Some(done) => eprint!(
                     "interrupted: {done} of {total} runs are in {}",
@@ -233,7 +233,7 @@ pub fn sweep(args: &SweepArgs) -> anyhow::Result<()> {
 pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
     let figures = AtomicUsize::new(0);
     let (runs, summary) =
-        hst_sim::sweep::merge_shards(&args.out, &args.shards, Some(&draw_figures(&figures)))
+        hst_campaign::sweep::merge_shards(&args.out, &args.shards, Some(&draw_figures(&figures)))
             .map_err(|e| with_flags(e, "SPEC"))?;
     out!("{}", summary.table());
     out!(

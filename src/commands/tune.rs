@@ -1,10 +1,10 @@
-//! `hst tune`: a progress bar around [`hst_sim::tune::tune`].
+//! `hst tune`: a progress bar around [`hst_campaign::tune::tune`].
 
 use super::{input, out};
 use crate::cli::TuneArgs;
 use anyhow::Context;
-use hst_sim::scenario::{ControllerKind, ScenarioSource};
-use hst_sim::tune::{gains_fragment, tune as search, CostWeights, TuneSpec, TuneStart};
+use hst_campaign::tune::{gains_fragment, tune as search, CostWeights, TuneSpec, TuneStart};
+use hst_scenario::{ControllerKind, ScenarioSource};
 use std::path::PathBuf;
 
 /// Tunes, writes the gains fragment, prints the result.
@@ -70,7 +70,7 @@ pub fn tune(args: &TuneArgs) -> anyhow::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/tune").join(format!("{}.toml", kind.name())));
-    hst_sim::tune::write_fragment(&path, &fragment)
+    hst_campaign::tune::write_fragment(&path, &fragment)
         .with_context(|| format!("cannot write {}", path.display()))?;
     out!(
         "tuned {} on {}: J {:.4} -> {:.4} in {} gain sets ({:.1} s); wrote {}\n",

@@ -318,8 +318,8 @@ pub struct hst_config {
 impl Default for hst_config {
     /// The reference vehicle with the smc-observer gains: the `paper`
     /// scenario's plant and controller as format 1 meant them
-    /// (`hst_sim::scenario::defaults_of_format(1)`), each converted to SI
-    /// exactly as `hst_sim::scenario::Scenario::controller_config` does.
+    /// (`hst_scenario::defaults_of_format(1)`), each converted to SI
+    /// exactly as `hst_scenario::Scenario::controller_config` does.
     fn default() -> Self {
         use core::f64::consts::TAU;
         // [plant], data-sheet units

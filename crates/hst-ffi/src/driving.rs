@@ -223,10 +223,10 @@ impl hst_driving_config {
 
 impl Default for hst_driving_config {
     /// The defaults of a scenario's `[operator]`
-    /// (`hst_sim::scenario::Operator::default`) on the reference vehicle
+    /// (`hst_scenario::Operator::default`) on the reference vehicle
     /// (wheel 0.6 m, gearbox 2.5, axle 10) and engine (`[engine]`'s
     /// full-load curve), converted exactly as
-    /// `hst_sim::scenario::Operator::to_driving_config` does.
+    /// `hst_scenario::Operator::to_driving_config` does.
     fn default() -> Self {
         use core::f64::consts::TAU;
         let (ig, ia, r) = (2.5, 10.0, 0.6); // gearbox, axle ratio; wheel radius, m

@@ -20,11 +20,11 @@ use crate::variables::{
 use hst_core::controller::Measurements;
 use hst_core::driving::{Direction, OperatorInput};
 use hst_core::trajectory::{Segment, SpeedReference};
+use hst_scenario::{Scenario, ScenarioSource};
 use hst_sim::closed_loop::{operator_view, ClosedLoop};
 use hst_sim::controller::{ControllerStep, ScenarioController, Tracked};
 use hst_sim::error::RunError;
 use hst_sim::plant::{PlantStepper, Reading};
-use hst_sim::scenario::{Scenario, ScenarioSource};
 use std::f64::consts::TAU;
 use std::path::Path;
 use std::sync::Arc;

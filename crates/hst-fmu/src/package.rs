@@ -5,7 +5,7 @@
 
 use crate::model_description::{guid, model_description, Header};
 use crate::variables::{variables, Part};
-use hst_sim::scenario::Scenario;
+use hst_scenario::Scenario;
 use std::io::{Cursor, Write};
 use std::path::{Path, PathBuf};
 
@@ -181,7 +181,7 @@ pub fn write_fmu(out: &Path, spec: &FmuSpec<'_>) -> Result<Packed, PackageError>
         .finish()
         .map_err(|e| PackageError(format!("packing the FMU: {e}")))?
         .into_inner();
-    hst_sim::atomic::write_atomic(out, &bytes).map_err(io(&out.display().to_string()))?;
+    hst_io::atomic::write_atomic(out, &bytes).map_err(io(&out.display().to_string()))?;
     let count = |c| vars.iter().filter(|v| v.causality == c).count();
     use crate::variables::Causality::{Input, Output, Parameter};
     Ok(Packed {

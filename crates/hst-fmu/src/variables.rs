@@ -11,7 +11,7 @@
 //! scenario key (`plant.vehicle_mass_kg`, `controller.smc.lambda_p_per_s`).
 
 use hst_core::controller::Measurements;
-use hst_sim::scenario::{EngineModel, Scenario};
+use hst_scenario::{EngineModel, Scenario};
 use hst_sim::trace::TRACE_COLUMNS;
 
 /// Which part of the drive an FMU is.

@@ -2,14 +2,14 @@
 //! `comparison.json`, one overlay figure per scenario (PNG and SVG) and a
 //! self-contained `report.html`. [`write_comparison`] runs the comparison
 //! and writes the folder, which appears whole
-//! ([`hst_sim::atomic::write_folder`]).
+//! ([`hst_io::atomic::write_folder`]).
 
 use crate::output::OutputError;
 use crate::plot::TraceSeries;
 use crate::report::RunRecord;
-use hst_sim::atomic::{write_atomic, write_folder, FolderKind};
-use hst_sim::compare::{ComparedRun, Comparison};
-use hst_sim::scenario::tuned_gains;
+use hst_campaign::compare::{ComparedRun, Comparison};
+use hst_io::atomic::{write_atomic, write_folder, FolderKind};
+use hst_scenario::tuned_gains;
 use std::path::Path;
 
 /// A comparison's folder: [`write_comparison`] replaces only one that is

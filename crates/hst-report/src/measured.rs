@@ -22,11 +22,11 @@ use crate::plot::axes::YRange;
 use crate::plot::files::write_png_and_svg;
 use crate::plot::series::{Series, SignalSeries};
 use crate::plot::style::{LineStyle, BLUE, VERMILLION};
-use hst_sim::atomic::{write_atomic, write_folder, FolderKind};
-use hst_sim::measured::channels::Channel;
-use hst_sim::measured::fit::FitReport;
-use hst_sim::measured::replay::{replay, LogScan, LogSpec, ReplayError, ReplayReport};
-use hst_sim::scenario::Scenario;
+use hst_io::atomic::{write_atomic, write_folder, FolderKind};
+use hst_measured::channels::Channel;
+use hst_measured::fit::FitReport;
+use hst_measured::replay::{replay, LogScan, LogSpec, ReplayError, ReplayReport};
+use hst_scenario::Scenario;
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -114,8 +114,8 @@ impl MeasuredOutputError {
     }
 }
 
-impl From<hst_sim::atomic::FolderError> for MeasuredOutputError {
-    fn from(e: hst_sim::atomic::FolderError) -> Self {
+impl From<hst_io::atomic::FolderError> for MeasuredOutputError {
+    fn from(e: hst_io::atomic::FolderError) -> Self {
         Self::Output(e.into())
     }
 }
@@ -135,7 +135,7 @@ pub fn write_replay(
         };
         let file = std::fs::File::create(&path).map_err(io)?;
         let mut csv = csv::Writer::from_writer(std::io::BufWriter::new(file));
-        let channels = hst_sim::measured::channels::channels(&scan.columns, scan.drive);
+        let channels = hst_measured::channels::channels(&scan.columns, scan.drive);
         let mut header = vec!["t_s".to_string()];
         for c in &channels {
             header.push(format!("{}_meas", c.name()));

@@ -2,17 +2,17 @@
 //! resolved scenario, every key, to rerun it exactly), the paper's figures,
 //! `report.html`, and the summary table for the terminal. [`write_run`]
 //! runs the scenario and writes them as it goes, into a folder that appears
-//! whole ([`hst_sim::atomic::write_folder`]).
+//! whole ([`hst_io::atomic::write_folder`]).
 
 use crate::driving_figure::{write_driving_figure, EngineThresholds, DRIVING_FIGURE_STEM};
 use crate::paper_figures::{write_paper_figures, PAPER_FIGURE_STEMS};
 use crate::plot::{FigureError, TraceSeries};
 use crate::report::{compared_metrics, RunRecord, N_COMPARED};
-use hst_sim::atomic::{write_atomic, write_folder, FolderError, FolderKind};
+use hst_io::atomic::{write_atomic, write_folder, FolderError, FolderKind};
+use hst_scenario::{Disturbance, Scenario};
 use hst_sim::error::RunError;
 use hst_sim::metrics::{MetricInfo, Metrics, MetricsAccumulator, TerminalColumn, METRIC_TABLE};
 use hst_sim::runner::run_with;
-use hst_sim::scenario::{Disturbance, Scenario};
 use hst_sim::step::RunStats;
 use hst_sim::trace::{TraceRow, TraceSink, TRACE_COLUMNS};
 use std::io::Write;

@@ -8,9 +8,9 @@ use hst_core::controller::{DriveController, Measurements};
 use hst_core::integrate::OdeSystem;
 use hst_core::model::{hydro_mech_rate, ExtraDisturbance, HydroMechState};
 use hst_core::trajectory::SpeedReference;
+use hst_scenario::Scenario;
 use hst_sim::metrics::MetricsAccumulator;
 use hst_sim::runner::{run, run_with};
-use hst_sim::scenario::Scenario;
 use hst_sim::truth::{stage_decays, ControlOriented, SampleSystem, Wheels};
 
 fn paper() -> Scenario {

@@ -6,13 +6,13 @@
 use crate::controller::{ControllerStep, ScenarioController, Tracked};
 use crate::error::RunError;
 use crate::plant::{PlantStepper, Reading};
-use crate::scenario::{OperatorView, Scenario};
 use crate::step::RunStats;
 use crate::trace::TraceRow;
 use crate::truth::Outputs;
 use hst_core::driving::OperatorInput;
 use hst_core::params::DriveParams;
 use hst_core::trajectory::Segment;
+use hst_scenario::{OperatorView, Scenario};
 use std::sync::Arc;
 
 /// The whole closed loop of a scenario, stepped one sample at a time by its

@@ -7,11 +7,11 @@
 //! (`controller.kind = "open-loop"`, [`table_value`]).
 
 use crate::error::RunError;
-use crate::scenario::{table_value, ControllerKind, InputTable, Scenario};
 use hst_core::controller::{DriveController, Measurements, StepOutput};
 use hst_core::driving::{DriveState, DrivingFunctions, DrivingOutput, OperatorInput};
 use hst_core::governor::{GovernorInput, ReferenceGovernor};
 use hst_core::trajectory::{SpeedPlan, SpeedReference};
+use hst_scenario::{table_value, ControllerKind, InputTable, Scenario};
 
 /// What the controller tracks at a sample.
 #[derive(Clone, Copy)]

@@ -1,9 +1,9 @@
 //! Why a run, a stepped plant or a log's simulation stopped.
 
-use crate::scenario::NotLoaded;
 use crate::truth::Outputs;
 use hst_core::controller::ConfigError;
 use hst_core::governor::GovernorError;
+use hst_scenario::NotLoaded;
 
 /// Why a run stopped.
 #[derive(Debug, thiserror::Error)]

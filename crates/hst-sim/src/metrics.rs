@@ -29,8 +29,8 @@
 //! labels and unit, how it compares and how it is read from [`Metrics`].
 //! [`METRIC_NAMES`] and [`metric_values`] are derived from it.
 
-use crate::scenario::{EngineModel, Scenario};
 use crate::trace::TraceRow;
+use hst_scenario::{EngineModel, Scenario};
 use serde::{Deserialize, Serialize};
 
 /// The metrics of one run, as written to `metrics.json`.

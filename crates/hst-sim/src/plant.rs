@@ -15,20 +15,20 @@
 //! per reading).
 
 use crate::error::RunError;
-use crate::scenario::{Disturbance, EngineModel, Scenario};
 use crate::sensors::{FaultInjector, Sensors, TrueOutputs};
 use crate::step::{settle, Integrator, RunStats};
 use crate::truth::{
     engine_torque_nm, extra_disturbance, stage_decays, true_disturbances, with_load,
     ControlOriented, Outputs, SampleSystem, Truth, TwoLine, Wheels,
 };
-use crate::vehicle::{PlantModel, VehicleParams};
 use hst_core::actuator::ActuatorPath;
 use hst_core::controller::Measurements;
 use hst_core::engine::EngineParams;
 use hst_core::model::{self, line_pressures};
 use hst_core::params::DriveParams;
 use hst_core::trajectory::{pressure_reference, SpeedPlan};
+use hst_scenario::vehicle::{PlantModel, VehicleParams};
+use hst_scenario::{Disturbance, EngineModel, Scenario};
 
 /// What the plant is at an instant, and what its sensors read.
 #[derive(Clone, Copy, Debug, PartialEq)]

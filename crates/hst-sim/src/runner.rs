@@ -17,9 +17,9 @@
 
 use crate::closed_loop::ClosedLoop;
 use crate::error::RunError;
-use crate::scenario::Scenario;
 use crate::step::RunStats;
 use crate::trace::TraceRow;
+use hst_scenario::Scenario;
 use std::ops::ControlFlow;
 
 /// Runs a validated scenario; calls `sink` with each sample's row.

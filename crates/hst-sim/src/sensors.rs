@@ -56,7 +56,7 @@ pub struct TrueOutputs {
 
 impl Sensors {
     /// The sensors of a scenario's `[sensors]` (data-sheet units).
-    pub fn new(settings: &crate::scenario::Sensors) -> Self {
+    pub fn new(settings: &hst_scenario::Sensors) -> Self {
         let mut pump_rng = ChaCha8Rng::seed_from_u64(settings.seed);
         pump_rng.set_stream(1);
         Self {
@@ -115,8 +115,8 @@ mod tests {
 
     /// `[sensors]` with pressure noise `std_pa`, a 4096-count encoder, the
     /// ideal pump-speed reading, and `seed`.
-    fn settings(std_pa: f64, seed: u64) -> crate::scenario::Sensors {
-        crate::scenario::Sensors {
+    fn settings(std_pa: f64, seed: u64) -> hst_scenario::Sensors {
+        hst_scenario::Sensors {
             pressure_noise_std_bar: std_pa * 1e-5,
             encoder_counts_per_rev: 4096,
             pump_speed_resolution_rpm: 0.0,
@@ -171,7 +171,7 @@ mod tests {
     /// exact at 2000 rpm, and a ramp read as a staircase.
     #[test]
     fn pump_speed_is_read_in_steps_of_its_resolution() {
-        let mut s = Sensors::new(&crate::scenario::Sensors::default());
+        let mut s = Sensors::new(&hst_scenario::Sensors::default());
         let w = 2000.0 * RPM;
         assert!((s.pump_speed(w) - w).abs() < 1e-12);
         for k in 0..1000 {
@@ -186,7 +186,7 @@ mod tests {
     /// its own: the pressure noise of a seed is the same with it.
     #[test]
     fn pump_speed_noise_has_its_deviation_and_its_own_stream() {
-        let noisy = crate::scenario::Sensors {
+        let noisy = hst_scenario::Sensors {
             pump_speed_noise_std_rpm: 1.0,
             ..settings(1e4, 5)
         };
@@ -213,14 +213,14 @@ mod tests {
 /// Applies the scenario's sensor faults to what the controller sees.
 #[derive(Clone, Debug, Default)]
 pub struct FaultInjector {
-    faults: Vec<crate::scenario::Fault>,
+    faults: Vec<hst_scenario::Fault>,
     /// The readings frozen by a stuck or dropped-out sensor, once active.
     frozen: Vec<Option<Measurements>>,
 }
 
 impl FaultInjector {
     /// The faults of a scenario.
-    pub fn new(faults: &[crate::scenario::Fault]) -> Self {
+    pub fn new(faults: &[hst_scenario::Fault]) -> Self {
         Self {
             faults: faults.to_vec(),
             frozen: vec![None; faults.len()],
@@ -229,7 +229,7 @@ impl FaultInjector {
 
     /// The measurement at time `t_s` with the active faults applied.
     pub fn apply(&mut self, t_s: f64, m: Measurements) -> Measurements {
-        use crate::scenario::{FaultKind, SensorName};
+        use hst_scenario::{FaultKind, SensorName};
         let mut out = m;
         for (f, frozen) in self.faults.iter().zip(self.frozen.iter_mut()) {
             if t_s < f.at_s {

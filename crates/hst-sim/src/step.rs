@@ -14,9 +14,9 @@
 //!   (vapour floor, a locked shaft, a stalled engine), then checked: finite,
 //!   and within what the model describes ([`Truth::check`]).
 
-use crate::scenario::{Disturbance, IntegratorMethod};
 use crate::truth::{extra_disturbance, Truth};
 use hst_core::integrate::{Dopri5, IntegrateError, OdeSystem, Rk4};
+use hst_scenario::{Disturbance, IntegratorMethod};
 
 /// Counters of a run or of a stepped plant.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -47,7 +47,7 @@ impl<const N: usize> Integrator<N> {
     /// The integrator of `settings`, DP5 with the absolute tolerances
     /// `abs_tol` per state, held to `max_evaluations` plant evaluations.
     pub fn new(
-        settings: &crate::scenario::Integrator,
+        settings: &hst_scenario::Integrator,
         max_evaluations: u64,
         abs_tol: [f64; N],
     ) -> Self {

@@ -15,14 +15,14 @@
 //! r_w/(i_g i_a) with the truth's own wheel radius and ratios, for a
 //! [`Disturbance::Pile`]).
 
-use crate::scenario::Disturbance;
-use crate::vehicle::VehicleParams;
 use hst_core::actuator::ActuatorPath;
 use hst_core::engine::EngineParams;
 use hst_core::integrate::OdeSystem;
 use hst_core::model::{self, line_pressures, ExtraDisturbance, HydroMechState};
 use hst_core::params::DriveParams;
 use hst_core::two_line::{TwoLineParams, TwoLineState};
+use hst_scenario::vehicle::VehicleParams;
+use hst_scenario::Disturbance;
 
 /// Where the vehicle is and how it moves, for the events that act by
 /// position, speed or weight ([`Disturbance::Pile`], [`Disturbance::Grade`]):

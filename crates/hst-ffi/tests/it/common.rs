@@ -5,7 +5,7 @@
 //! scenario.
 
 use hst_ffi::*;
-use hst_sim::scenario::{defaults_of_format, Scenario};
+use hst_scenario::{defaults_of_format, Scenario};
 use hst_sim::trace::TraceRow;
 use std::f64::consts::TAU;
 use std::ffi::{c_char, CStr};
@@ -124,7 +124,7 @@ pub fn measurements(rows: &[TraceRow], counts_per_rev: u32) -> Vec<hst_measureme
 
 /// The built-in `paper` scenario as format 1 meant it (the paper's front
 /// end, the first-order torque filter, no pressure priority, the gains of
-/// then: `hst_sim::scenario::defaults_of_format`), then `sets`: what
+/// then: `hst_scenario::defaults_of_format`), then `sets`: what
 /// `hst_config_default` must equal, changed by `sets`.
 pub fn c_default_scenario(sets: &[&str]) -> Scenario {
     let mut all = defaults_of_format(1);

@@ -13,7 +13,7 @@ use hst_core::governor::{GovernorConfig, GovernorField, GovernorInput, Reference
 use hst_core::trajectory::{Segment, SpeedReference, SpeedTrajectory};
 use hst_ffi::hst_status::*;
 use hst_ffi::*;
-use hst_sim::scenario::Scenario;
+use hst_scenario::Scenario;
 use proptest::prelude::*;
 
 /// The `paper` scenario with what hst_config_default selects (stated), then `sets`.
@@ -22,7 +22,7 @@ fn scenario(sets: &[&str]) -> Scenario {
 }
 
 /// The twice-as-heavy vehicle: as planned, its acceleration needs more
-/// than dp_ref_max_pa (crates/hst-sim/tests/closed_loop.rs).
+/// than dp_ref_max_pa (crates/hst-sim/tests/it/closed_loop.rs).
 const HEAVY: &str = "plant.vehicle_mass_kg=12000.0";
 
 /// hst_config_default with the vehicle of `cfg` (the vehicle mass enters

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use hst_sim::atomic::write_atomic;
+use hst_io::atomic::write_atomic;
 
 use super::target::{render_png, render_svg};
 use super::{Content, Figure, FigureError};

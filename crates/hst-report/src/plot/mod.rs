@@ -12,7 +12,7 @@
 //!   white background under the title, and what each target needs from the
 //!   drawing code;
 //! - `files`: the output directory and the files, each written with
-//!   [`hst_sim::atomic::write_atomic`], so a crash never leaves a
+//!   [`hst_io::atomic::write_atomic`], so a crash never leaves a
 //!   half-written figure;
 //! - `font`: the bundled DejaVu Sans (`assets/DejaVuSans.ttf`, registered
 //!   once as the `"sans-serif"` family, so no system fonts are needed) and the
@@ -77,7 +77,7 @@ pub enum FigureError {
     },
     /// The rows of a campaign could not be read for its figures.
     #[error(transparent)]
-    Rows(#[from] hst_sim::sweep::SweepError),
+    Rows(#[from] hst_campaign::sweep::SweepError),
 }
 
 /// What every figure has around its content: a name, a size and a title.

@@ -2,7 +2,7 @@
 //! keys, each key binned, a cell coloured by the worst value of the metric
 //! over its runs.
 
-use hst_sim::sweep::{AxisScale, Layout, RunRow};
+use hst_campaign::sweep::{AxisScale, Layout, RunRow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

@@ -1,6 +1,6 @@
 //! The histograms of a campaign: six panels, one per [`HISTOGRAM_METRICS`].
 
-use hst_sim::sweep::{Layout, RunRow, Summary};
+use hst_campaign::sweep::{Layout, RunRow, Summary};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};

@@ -17,8 +17,8 @@
 
 use std::path::{Path, PathBuf};
 
+use hst_campaign::sweep::{metric_index, RowSource, Summary, SweepError};
 use hst_sim::metrics::METRIC_TABLE;
-use hst_sim::sweep::{metric_index, RowSource, Summary, SweepError};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -175,7 +175,9 @@ fn sig(v: f64) -> String {
 mod tests {
     use super::*;
     use crate::plot::files::tests::file_names as names;
-    use hst_sim::sweep::{AxisScale, KeyAxis, Layout, RunRow, RunStatus, SweepRuns, N_METRICS};
+    use hst_campaign::sweep::{
+        AxisScale, KeyAxis, Layout, RunRow, RunStatus, SweepRuns, N_METRICS,
+    };
 
     fn runs(keys: Vec<KeyAxis>, n: usize, with_failed: bool) -> SweepRuns {
         let rows = (0..n)

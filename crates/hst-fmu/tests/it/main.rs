@@ -1,0 +1,3 @@
+//! The integration tests of hst-fmu: one binary, a module per concern.
+
+mod fmu;

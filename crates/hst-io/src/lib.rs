@@ -1,0 +1,12 @@
+//! # hst-io
+//!
+//! How hst touches files, one rule each: every input file is read through
+//! [`input`] (regular files only, bounded in size; TOML errors worded
+//! without echoing the file), every time series through [`timeseries`]
+//! (bounded lines and columns, checked row by row), and every finished
+//! file or folder appears through [`atomic`] (written beside, renamed in
+//! whole). No other crate of hst writes a file.
+
+pub mod atomic;
+pub mod input;
+pub mod timeseries;

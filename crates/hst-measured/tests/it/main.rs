@@ -1,0 +1,3 @@
+//! The integration tests of hst-measured: one binary, a module per concern.
+
+mod measured;

@@ -1,0 +1,451 @@
+//! The conversion of a scenario's settings (data-sheet units) to the core's
+//! SI types: the controller configuration, the engine, the reference
+//! segments; and back ([`Scenario::origin`]): the scenario key a field of the
+//! core's configuration comes from, to name it when the core rejects it.
+
+use crate::{
+    ControllerKind, Engine, EstimatorKind, Reference, Scenario, SpeedMethodKind, SwitchingKind,
+    TorqueFilterKind,
+};
+use hst_core::controller::{ConfigField, ControllerConfig, Estimator, Law, TorqueFilter};
+use hst_core::estimator::SpeedMethod;
+use hst_core::kalman::KalmanConfig;
+use hst_core::pi::PiConfig;
+use hst_core::smc::{SmcConfig, SuperTwisting, Switching};
+use hst_core::supervisor::SupervisionConfig;
+use hst_core::trajectory::Segment;
+
+/// One L/min per bar in m³/(s·Pa).
+const L_MIN_BAR: f64 = 1e-3 / 60.0 / 1e5;
+
+impl Engine {
+    /// The core's engine parameters, SI.
+    pub fn to_engine_params(&self) -> hst_core::engine::EngineParams {
+        let rpm = std::f64::consts::TAU / 60.0;
+        let mut full_load = [(0.0, 0.0); hst_core::engine::MAX_CURVE_POINTS];
+        for (slot, p) in full_load.iter_mut().zip(&self.full_load_torque) {
+            *slot = (p[0] * rpm, p[1]);
+        }
+        hst_core::engine::EngineParams {
+            inertia_kg_m2: self.inertia_kg_m2,
+            high_idle_rad_s: self.high_idle_rpm * rpm,
+            droop: self.droop,
+            drag_torque_nm: self.drag_torque_nm,
+            stall_speed_rad_s: self.stall_rpm * rpm,
+            full_load,
+            curve_len: self
+                .full_load_torque
+                .len()
+                .min(hst_core::engine::MAX_CURVE_POINTS),
+        }
+    }
+}
+
+impl Reference {
+    /// The segments as the core's type.
+    pub fn core_segments(&self) -> Vec<Segment> {
+        self.segments
+            .iter()
+            .map(|s| Segment {
+                from_s: s.from_s,
+                to_s: s.to_s,
+                omega_rad_s: s.omega_rad_s,
+            })
+            .collect()
+    }
+}
+
+/// Where a field of the core's configuration comes from in a scenario.
+pub(super) struct Origin {
+    /// The scenario key.
+    pub key: &'static str,
+    /// Its value as the scenario gives it (data-sheet units).
+    pub value: String,
+    /// The core's value is computed from this key and others (not only a
+    /// change of unit).
+    pub derived: bool,
+}
+
+impl Scenario {
+    /// The controller configuration in SI, for the core. An open-loop
+    /// scenario gets the smc-observer configuration (it runs in shadow mode).
+    pub fn controller_config(&self) -> ControllerConfig {
+        self.controller_config_for(self.controller.kind)
+    }
+
+    /// The configuration of `kind` from this scenario's settings: bar → Pa
+    /// (×10⁵), rpm → rad/s (×2π/60), L/min → m³/s (×10⁻³/60), and the
+    /// encoder step ⌈ω_max T_s N/(2π)⌉ ≥ 1 from the largest motor speed.
+    pub(super) fn controller_config_for(&self, kind: ControllerKind) -> ControllerConfig {
+        let c = &self.controller;
+        let g = &c.smc;
+        let phi_p = g.boundary_layer_p_bar_per_s * 1e5;
+        let phi_m = g.boundary_layer_m_rad_per_s2;
+        let st = &c.super_twisting;
+        let smc = |switching: Switching, disturbance_compensation: bool| {
+            Law::SlidingMode(SmcConfig {
+                lambda_p_per_s: g.lambda_p_per_s,
+                lambda_m_per_s: g.lambda_m_per_s,
+                eta_p: g.eta_p_bar_per_s2 * 1e5,
+                eta_m: g.eta_m_rad_per_s3,
+                time_constant_ratio_min: g.time_constant_ratio_min,
+                time_constant_ratio_max: g.time_constant_ratio_max,
+                switching,
+                motor_gain_dp_min_pa: g.motor_gain_dp_min_bar * 1e5,
+                disturbance_compensation,
+                pressure_priority: g.pressure_priority,
+            })
+        };
+        let configured = match g.switching {
+            SwitchingKind::Sign => Switching::Sign,
+            SwitchingKind::BoundaryLayer => Switching::BoundaryLayer { phi_p, phi_m },
+        };
+        let law = match kind {
+            ControllerKind::SmcObserver | ControllerKind::OpenLoop => smc(configured, true),
+            ControllerKind::Smc => smc(configured, false),
+            ControllerKind::InverseDynamics => smc(Switching::Off, true),
+            ControllerKind::SuperTwisting => smc(
+                Switching::SuperTwisting(SuperTwisting {
+                    phi_p,
+                    phi_m,
+                    alpha_p: st.alpha_p_bar_per_s2 * 1e5,
+                    beta_p: st.beta_p_bar_per_s3 * 1e5,
+                    alpha_m: st.alpha_m_rad_per_s3,
+                    beta_m: st.beta_m_rad_per_s4,
+                }),
+                true,
+            ),
+            ControllerKind::PiScheduled => Law::PiScheduled(PiConfig {
+                kp_low: c.pi.kp_low,
+                kp_high: c.pi.kp_high,
+                ki_low_per_s: c.pi.ki_low_per_s,
+                ki_high_per_s: c.pi.ki_high_per_s,
+                corner_fraction: c.pi.corner_fraction,
+                pressure_damping_per_pa: c.pi.pressure_damping_per_bar * 1e-5,
+                damping_filter_s: c.pi.damping_filter_s,
+            }),
+        };
+        ControllerConfig {
+            nominal: self.plant.to_drive_params(),
+            sample_time_s: c.sample_time_s,
+            law,
+            estimator: match c.estimator {
+                EstimatorKind::Paper => Estimator::Paper,
+                EstimatorKind::Kalman => Estimator::Kalman(KalmanConfig {
+                    pressure_noise_std_pa: c.kalman.pressure_noise_std_bar * 1e5,
+                    leakage_walk_m3_s_per_sqrt_s: c.kalman.leakage_walk_l_min_per_sqrt_s * 1e-3
+                        / 60.0,
+                    torque_walk_nm_per_sqrt_s: c.kalman.torque_walk_nm_per_sqrt_s,
+                    torque_rate_walk_nm_s_per_sqrt_s: c.kalman.torque_rate_walk_nm_s_per_sqrt_s,
+                    leakage_coefficient_walk_m3_s_pa_per_sqrt_s: c
+                        .kalman
+                        .leakage_coefficient_walk_l_min_bar_per_sqrt_s
+                        * L_MIN_BAR,
+                    leakage_jump_threshold: c.kalman.leakage_jump_threshold,
+                }),
+            },
+            observer_s_b1_per_s: c.observer.s_b1_per_s,
+            observer_s_b2_per_s: c.observer.s_b2_per_s,
+            encoder_counts_per_rev: self.sensors.encoder_counts_per_rev,
+            speed_method: match c.speed_estimator.method {
+                SpeedMethodKind::TrackingObserver => SpeedMethod::TrackingObserver,
+                SpeedMethodKind::Difference => SpeedMethod::Difference,
+            },
+            speed_estimator_bandwidth_rad_s: c.speed_estimator.bandwidth_rad_s,
+            pump_speed_estimator_bandwidth_rad_s: c.speed_estimator.pump_bandwidth_rad_s,
+            u_md: c.pressure_reference.u_md,
+            dp_ref_max_pa: c.pressure_reference.dp_max_bar * 1e5,
+            reference_torque_filter_s: c.pressure_reference.torque_filter_s,
+            reference_torque_filter: match c.pressure_reference.torque_filter {
+                TorqueFilterKind::FirstOrder => TorqueFilter::FirstOrder,
+                TorqueFilterKind::CriticallyDamped => TorqueFilter::CriticallyDamped,
+            },
+            supervision: {
+                let sv = &c.supervision;
+                let counts = f64::from(self.sensors.encoder_counts_per_rev);
+                SupervisionConfig {
+                    pressure_min_pa: sv.pressure_min_bar * 1e5,
+                    pressure_max_pa: sv.pressure_max_bar * 1e5,
+                    charge_pressure_pa: self.plant.charge_pressure_bar * 1e5,
+                    low_line_tolerance_pa: sv.low_line_tolerance_bar * 1e5,
+                    angle_tolerance: sv.angle_tolerance,
+                    motor_min_displacement: self.plant.motor_min_displacement,
+                    pump_speed_max_rad_s: sv.pump_speed_max_rpm * std::f64::consts::TAU / 60.0,
+                    encoder_max_step: (sv.motor_speed_max_rad_s * c.sample_time_s * counts
+                        / std::f64::consts::TAU)
+                        .ceil()
+                        .max(1.0) as u32,
+                    frozen_time_s: sv.frozen_time_s,
+                    ramp_to_neutral_s: sv.ramp_to_neutral_s,
+                    leakage_max_m3_s: sv.leakage_max_l_min * 1e-3 / 60.0,
+                    disturbance_torque_max_nm: sv.disturbance_torque_max_nm,
+                }
+            },
+        }
+    }
+
+    /// The scenario key `field` of [`Scenario::controller_config`] is
+    /// converted from, and its value: the inverse of the conversion above.
+    pub(super) fn origin(&self, field: ConfigField) -> Origin {
+        use ConfigField as F;
+        let (p, c) = (&self.plant, &self.controller);
+        let (g, st, pi, sv) = (&c.smc, &c.super_twisting, &c.pi, &c.supervision);
+        let (key, value, derived): (_, &dyn std::fmt::Display, _) = match field {
+            F::NominalPumpDisplacement => {
+                ("plant.pump_displacement_cc", &p.pump_displacement_cc, false)
+            }
+            F::NominalMotorDisplacement => (
+                "plant.motor_displacement_cc",
+                &p.motor_displacement_cc,
+                false,
+            ),
+            F::NominalCapacitance => ("plant.line_volume_l", &p.line_volume_l, true),
+            F::NominalInternalLeakage => (
+                "plant.internal_leakage_m3_per_s_pa",
+                &p.internal_leakage_m3_per_s_pa,
+                false,
+            ),
+            F::NominalExternalLeakageA => (
+                "plant.external_leakage_a_m3_per_s_pa",
+                &p.external_leakage_a_m3_per_s_pa,
+                false,
+            ),
+            F::NominalExternalLeakageB => (
+                "plant.external_leakage_b_m3_per_s_pa",
+                &p.external_leakage_b_m3_per_s_pa,
+                false,
+            ),
+            F::NominalChargePressure | F::SupervisionChargePressure => {
+                ("plant.charge_pressure_bar", &p.charge_pressure_bar, false)
+            }
+            F::NominalInertia => ("plant.vehicle_mass_kg", &p.vehicle_mass_kg, true),
+            F::NominalDamping => (
+                "plant.shaft_damping_nm_s_per_rad",
+                &p.shaft_damping_nm_s_per_rad,
+                true,
+            ),
+            F::NominalPumpTimeConstant => {
+                ("plant.pump_time_constant_s", &p.pump_time_constant_s, false)
+            }
+            F::NominalMotorTimeConstant => (
+                "plant.motor_time_constant_s",
+                &p.motor_time_constant_s,
+                false,
+            ),
+            F::NominalMotorMinDisplacement | F::SupervisionMotorMinDisplacement => (
+                "plant.motor_min_displacement",
+                &p.motor_min_displacement,
+                false,
+            ),
+            F::NominalMotorFriction => ("plant.motor_friction_nm", &p.motor_friction_nm, false),
+            F::NominalGearboxFriction => {
+                ("plant.gearbox_friction_nm", &p.gearbox_friction_nm, false)
+            }
+            F::NominalGearboxRatio => ("plant.gearbox_ratio", &p.gearbox_ratio, false),
+            F::NominalFrictionSmoothing => (
+                "plant.friction_smoothing_rad_s",
+                &p.friction_smoothing_rad_s,
+                false,
+            ),
+            F::NominalLoadTorque => ("plant.rolling_resistance", &p.rolling_resistance, true),
+            F::SampleTime => ("controller.sample_time_s", &c.sample_time_s, false),
+            F::LawLambdaP => ("controller.smc.lambda_p_per_s", &g.lambda_p_per_s, false),
+            F::LawLambdaM => ("controller.smc.lambda_m_per_s", &g.lambda_m_per_s, false),
+            F::LawEtaP => (
+                "controller.smc.eta_p_bar_per_s2",
+                &g.eta_p_bar_per_s2,
+                false,
+            ),
+            F::LawEtaM => (
+                "controller.smc.eta_m_rad_per_s3",
+                &g.eta_m_rad_per_s3,
+                false,
+            ),
+            F::LawTimeConstantRatioMin => (
+                "controller.smc.time_constant_ratio_min",
+                &g.time_constant_ratio_min,
+                false,
+            ),
+            F::LawTimeConstantRatioMax => (
+                "controller.smc.time_constant_ratio_max",
+                &g.time_constant_ratio_max,
+                false,
+            ),
+            F::LawSwitchingPhiP => (
+                "controller.smc.boundary_layer_p_bar_per_s",
+                &g.boundary_layer_p_bar_per_s,
+                false,
+            ),
+            F::LawSwitchingPhiM => (
+                "controller.smc.boundary_layer_m_rad_per_s2",
+                &g.boundary_layer_m_rad_per_s2,
+                false,
+            ),
+            F::LawSwitchingAlphaP => (
+                "controller.super_twisting.alpha_p_bar_per_s2",
+                &st.alpha_p_bar_per_s2,
+                false,
+            ),
+            F::LawSwitchingBetaP => (
+                "controller.super_twisting.beta_p_bar_per_s3",
+                &st.beta_p_bar_per_s3,
+                false,
+            ),
+            F::LawSwitchingAlphaM => (
+                "controller.super_twisting.alpha_m_rad_per_s3",
+                &st.alpha_m_rad_per_s3,
+                false,
+            ),
+            F::LawSwitchingBetaM => (
+                "controller.super_twisting.beta_m_rad_per_s4",
+                &st.beta_m_rad_per_s4,
+                false,
+            ),
+            F::LawMotorGainDpMin => (
+                "controller.smc.motor_gain_dp_min_bar",
+                &g.motor_gain_dp_min_bar,
+                false,
+            ),
+            F::LawKpLow => ("controller.pi.kp_low", &pi.kp_low, false),
+            F::LawKpHigh => ("controller.pi.kp_high", &pi.kp_high, false),
+            F::LawKiLow => ("controller.pi.ki_low_per_s", &pi.ki_low_per_s, false),
+            F::LawKiHigh => ("controller.pi.ki_high_per_s", &pi.ki_high_per_s, false),
+            F::LawCornerFraction => ("controller.pi.corner_fraction", &pi.corner_fraction, false),
+            F::LawPressureDamping => (
+                "controller.pi.pressure_damping_per_bar",
+                &pi.pressure_damping_per_bar,
+                false,
+            ),
+            F::LawDampingFilter => (
+                "controller.pi.damping_filter_s",
+                &pi.damping_filter_s,
+                false,
+            ),
+            F::ObserverSB1 => (
+                "controller.observer.s_b1_per_s",
+                &c.observer.s_b1_per_s,
+                false,
+            ),
+            F::ObserverSB2 => (
+                "controller.observer.s_b2_per_s",
+                &c.observer.s_b2_per_s,
+                false,
+            ),
+            F::EncoderCountsPerRev => (
+                "sensors.encoder_counts_per_rev",
+                &self.sensors.encoder_counts_per_rev,
+                false,
+            ),
+            F::SpeedEstimatorBandwidth => (
+                "controller.speed_estimator.bandwidth_rad_s",
+                &c.speed_estimator.bandwidth_rad_s,
+                false,
+            ),
+            F::PumpSpeedEstimatorBandwidth => (
+                "controller.speed_estimator.pump_bandwidth_rad_s",
+                &c.speed_estimator.pump_bandwidth_rad_s,
+                false,
+            ),
+            F::UMd => (
+                "controller.pressure_reference.u_md",
+                &c.pressure_reference.u_md,
+                false,
+            ),
+            F::DpRefMax => (
+                "controller.pressure_reference.dp_max_bar",
+                &c.pressure_reference.dp_max_bar,
+                false,
+            ),
+            F::ReferenceTorqueFilter => (
+                "controller.pressure_reference.torque_filter_s",
+                &c.pressure_reference.torque_filter_s,
+                false,
+            ),
+            F::KalmanPressureNoise => (
+                "controller.kalman.pressure_noise_std_bar",
+                &c.kalman.pressure_noise_std_bar,
+                false,
+            ),
+            F::KalmanLeakageWalk => (
+                "controller.kalman.leakage_walk_l_min_per_sqrt_s",
+                &c.kalman.leakage_walk_l_min_per_sqrt_s,
+                false,
+            ),
+            F::KalmanLeakageCoefficientWalk => (
+                "controller.kalman.leakage_coefficient_walk_l_min_bar_per_sqrt_s",
+                &c.kalman.leakage_coefficient_walk_l_min_bar_per_sqrt_s,
+                false,
+            ),
+            F::KalmanTorqueWalk => (
+                "controller.kalman.torque_walk_nm_per_sqrt_s",
+                &c.kalman.torque_walk_nm_per_sqrt_s,
+                false,
+            ),
+            F::KalmanTorqueRateWalk => (
+                "controller.kalman.torque_rate_walk_nm_s_per_sqrt_s",
+                &c.kalman.torque_rate_walk_nm_s_per_sqrt_s,
+                false,
+            ),
+            F::KalmanLeakageJumpThreshold => (
+                "controller.kalman.leakage_jump_threshold",
+                &c.kalman.leakage_jump_threshold,
+                false,
+            ),
+            F::SupervisionPressureMin => (
+                "controller.supervision.pressure_min_bar",
+                &sv.pressure_min_bar,
+                false,
+            ),
+            F::SupervisionPressureMax => (
+                "controller.supervision.pressure_max_bar",
+                &sv.pressure_max_bar,
+                false,
+            ),
+            F::SupervisionLowLineTolerance => (
+                "controller.supervision.low_line_tolerance_bar",
+                &sv.low_line_tolerance_bar,
+                false,
+            ),
+            F::SupervisionAngleTolerance => (
+                "controller.supervision.angle_tolerance",
+                &sv.angle_tolerance,
+                false,
+            ),
+            F::SupervisionPumpSpeedMax => (
+                "controller.supervision.pump_speed_max_rpm",
+                &sv.pump_speed_max_rpm,
+                false,
+            ),
+            F::SupervisionEncoderMaxStep => (
+                "controller.supervision.motor_speed_max_rad_s",
+                &sv.motor_speed_max_rad_s,
+                true,
+            ),
+            F::SupervisionFrozenTime => (
+                "controller.supervision.frozen_time_s",
+                &sv.frozen_time_s,
+                false,
+            ),
+            F::SupervisionRampToNeutral => (
+                "controller.supervision.ramp_to_neutral_s",
+                &sv.ramp_to_neutral_s,
+                false,
+            ),
+            F::SupervisionLeakageMax => (
+                "controller.supervision.leakage_max_l_min",
+                &sv.leakage_max_l_min,
+                false,
+            ),
+            F::SupervisionDisturbanceTorqueMax => (
+                "controller.supervision.disturbance_torque_max_nm",
+                &sv.disturbance_torque_max_nm,
+                false,
+            ),
+        };
+        Origin {
+            key,
+            value: value.to_string(),
+            derived,
+        }
+    }
+}

@@ -1,0 +1,3 @@
+//! The integration tests of hst-scenario: one binary, a module per concern.
+
+mod scenarios;

@@ -1,0 +1,10 @@
+//! The integration tests of the `hst` binary and the repository (golden
+//! outputs, the README): one binary, a module per concern.
+
+mod cli;
+mod common;
+mod golden;
+mod measured_cli;
+mod readme;
+mod run_folder;
+mod sweep_cli;
