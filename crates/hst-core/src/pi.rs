@@ -60,6 +60,23 @@ pub struct PiConfig {
     pub damping_filter_s: f64,
 }
 
+impl PiConfig {
+    /// The scheduled PI baseline's defaults (`[controller.pi]`, which are
+    /// also `hst_config_default`'s `pi_*`): K_p = 0.5 and K_i = 1/s at
+    /// standstill and above the corner speed, the corner at 0.9 of the speed
+    /// at full stroke, K_d = 0.002 per bar (2·10⁻⁸ /Pa) of high-passed
+    /// pressure through T_d = 1 s.
+    pub const DEFAULT: PiConfig = PiConfig {
+        kp_low: 0.5,
+        kp_high: 0.5,
+        ki_low_per_s: 1.0,
+        ki_high_per_s: 1.0,
+        corner_fraction: 0.9,
+        pressure_damping_per_pa: 0.002 * 1e-5,
+        damping_filter_s: 1.0,
+    };
+}
+
 /// What the PI acts on.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PiInput {

@@ -132,6 +132,22 @@ pub struct SuperTwisting {
     pub beta_m: f64,
 }
 
+impl SuperTwisting {
+    /// The super-twisting gains of the `super-twisting` controller's
+    /// defaults (`[controller.super_twisting]`, which are also
+    /// `hst_config_default`'s `super_twisting_*`) on the paper's boundary
+    /// layer (Φ of [`SmcConfig::PAPER`]): a_P = 2·10⁹ Pa/s² (20 000 bar/s²),
+    /// b_P = 10¹⁰ Pa/s³ (100 000 bar/s³), a_M = 50 rad/s³, b_M = 500 rad/s⁴.
+    pub const DEFAULT: SuperTwisting = SuperTwisting {
+        phi_p: 2e7,
+        phi_m: 5.0,
+        alpha_p: 2e9,
+        beta_p: 1e10,
+        alpha_m: 50.0,
+        beta_m: 500.0,
+    };
+}
+
 /// How the switching term acts on the sliding variable.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Switching {

@@ -318,107 +318,97 @@ pub struct hst_config {
 impl Default for hst_config {
     /// The reference vehicle with the smc-observer gains: the `paper`
     /// scenario's plant and controller as format 1 meant them
-    /// (`hst_scenario::defaults_of_format(1)`), each converted to SI
-    /// exactly as `hst_scenario::Scenario::controller_config` does.
+    /// (`hst_scenario::defaults_of_format(1)`): hst-core's
+    /// [`ControllerConfig::PAPER`], with the super-twisting, PI and Kalman
+    /// defaults ([`SuperTwisting::DEFAULT`], [`PiConfig::DEFAULT`],
+    /// [`KalmanConfig::DEFAULT`]) for the laws and the front end it does
+    /// not select. A test holds it equal to the scenario's configuration.
     fn default() -> Self {
-        use core::f64::consts::TAU;
-        // [plant], data-sheet units
-        let pump_displacement_cc = 56.0;
-        let motor_displacement_cc = 80.0;
-        let line_volume_l = 2.0;
-        let bulk_modulus_bar = 10000.0;
-        let charge_pressure_bar = 20.0;
-        let (ig, ia, r) = (2.5, 10.0, 0.6); // gearbox, axle ratio; wheel radius, m
-        let (motor_inertia, gearbox_inertia, axle_inertia) = (0.008, 0.5, 1.0); // kg·m²
-        let vehicle_mass_kg = 6000.0;
-        let shaft_damping_nm_s_per_rad = 5.0;
-        let rolling_resistance = 0.03;
-        let gravity_m_s2 = 9.81;
-        // [controller.smc] and [controller.super_twisting], bar-based
-        let bar = 1e5;
-        // [controller.kalman], L/min- and bar-based
-        let l_min_bar = 1e-3 / 60.0 / 1e5;
-        // [controller.supervision]
-        let sample_time_s = 0.001;
-        let encoder_counts_per_rev: u32 = 4096;
-        let motor_speed_max_rad_s = 400.0;
-        let encoder_max_step = libm::fmax(
-            libm::ceil(
-                motor_speed_max_rad_s * sample_time_s * f64::from(encoder_counts_per_rev) / TAU,
-            ),
-            1.0,
-        ) as u32;
+        let c = ControllerConfig::PAPER;
+        let p = c.nominal;
+        let smc = SmcConfig::PAPER;
+        let (phi_p, phi_m) = match smc.switching {
+            Switching::BoundaryLayer { phi_p, phi_m } => (phi_p, phi_m),
+            _ => (SuperTwisting::DEFAULT.phi_p, SuperTwisting::DEFAULT.phi_m),
+        };
+        let st = SuperTwisting::DEFAULT;
+        let pi = PiConfig::DEFAULT;
+        let k = KalmanConfig::DEFAULT;
+        let sv = c.supervision;
         Self {
-            pump_displacement_m3_per_rad: pump_displacement_cc * 1e-6 / TAU,
-            motor_displacement_m3_per_rad: motor_displacement_cc * 1e-6 / TAU,
-            capacitance_m3_per_pa: line_volume_l * 1e-3 / (bulk_modulus_bar * 1e5),
-            internal_leakage_m3_per_s_pa: 1.5e-12,
-            external_leakage_a_m3_per_s_pa: 5e-13,
-            external_leakage_b_m3_per_s_pa: 5e-13,
-            charge_pressure_pa: charge_pressure_bar * 1e5,
-            pump_time_constant_s: 0.1,
-            motor_time_constant_s: 0.1,
-            motor_min_displacement: 0.25,
-            inertia_kg_m2: motor_inertia
-                + gearbox_inertia / (ig * ig)
-                + (axle_inertia + vehicle_mass_kg * r * r) / (ia * ia * ig * ig),
-            damping_nm_s_per_rad: shaft_damping_nm_s_per_rad / (ig * ig),
-            motor_friction_nm: 10.0,
-            gearbox_friction_nm: 5.0,
-            gearbox_ratio: ig,
-            friction_smoothing_rad_s: 0.1,
-            load_torque_nm: rolling_resistance * vehicle_mass_kg * gravity_m_s2 * r / (ia * ig),
-            sample_time_s,
+            pump_displacement_m3_per_rad: p.pump_displacement_m3_per_rad,
+            motor_displacement_m3_per_rad: p.motor_displacement_m3_per_rad,
+            capacitance_m3_per_pa: p.capacitance_m3_per_pa,
+            internal_leakage_m3_per_s_pa: p.internal_leakage_m3_per_s_pa,
+            external_leakage_a_m3_per_s_pa: p.external_leakage_a_m3_per_s_pa,
+            external_leakage_b_m3_per_s_pa: p.external_leakage_b_m3_per_s_pa,
+            charge_pressure_pa: p.charge_pressure_pa,
+            pump_time_constant_s: p.pump_time_constant_s,
+            motor_time_constant_s: p.motor_time_constant_s,
+            motor_min_displacement: p.motor_min_displacement,
+            inertia_kg_m2: p.inertia_kg_m2,
+            damping_nm_s_per_rad: p.damping_nm_s_per_rad,
+            motor_friction_nm: p.motor_friction_nm,
+            gearbox_friction_nm: p.gearbox_friction_nm,
+            gearbox_ratio: p.gearbox_ratio,
+            friction_smoothing_rad_s: p.friction_smoothing_rad_s,
+            load_torque_nm: p.load_torque_nm,
+            sample_time_s: c.sample_time_s,
             law: HST_LAW_SMC_OBSERVER,
             switching: HST_SWITCHING_BOUNDARY_LAYER,
-            smc_lambda_p_per_s: 30.0,
-            smc_lambda_m_per_s: 20.0,
-            smc_eta_p_pa_per_s2: 20000.0 * bar,
-            smc_eta_m_rad_per_s3: 50.0,
-            smc_time_constant_ratio_min: 0.5,
-            smc_time_constant_ratio_max: 1.5,
-            smc_boundary_layer_p_pa_per_s: 200.0 * bar,
-            smc_boundary_layer_m_rad_per_s2: 5.0,
-            smc_motor_gain_dp_min_pa: 5.0 * bar,
-            smc_pressure_priority: HST_PRESSURE_PRIORITY_OFF,
-            super_twisting_alpha_p_pa_per_s2: 20000.0 * bar,
-            super_twisting_beta_p_pa_per_s3: 100000.0 * bar,
-            super_twisting_alpha_m_rad_per_s3: 50.0,
-            super_twisting_beta_m_rad_per_s4: 500.0,
-            pi_kp_low: 0.5,
-            pi_kp_high: 0.5,
-            pi_ki_low_per_s: 1.0,
-            pi_ki_high_per_s: 1.0,
-            pi_corner_fraction: 0.9,
-            pi_pressure_damping_per_pa: 0.002 * 1e-5,
-            pi_damping_filter_s: 1.0,
-            observer_s_b1_per_s: 300.0,
-            observer_s_b2_per_s: 20.0,
-            encoder_counts_per_rev,
+            smc_lambda_p_per_s: smc.lambda_p_per_s,
+            smc_lambda_m_per_s: smc.lambda_m_per_s,
+            smc_eta_p_pa_per_s2: smc.eta_p,
+            smc_eta_m_rad_per_s3: smc.eta_m,
+            smc_time_constant_ratio_min: smc.time_constant_ratio_min,
+            smc_time_constant_ratio_max: smc.time_constant_ratio_max,
+            smc_boundary_layer_p_pa_per_s: phi_p,
+            smc_boundary_layer_m_rad_per_s2: phi_m,
+            smc_motor_gain_dp_min_pa: smc.motor_gain_dp_min_pa,
+            smc_pressure_priority: if smc.pressure_priority {
+                HST_PRESSURE_PRIORITY_ON
+            } else {
+                HST_PRESSURE_PRIORITY_OFF
+            },
+            super_twisting_alpha_p_pa_per_s2: st.alpha_p,
+            super_twisting_beta_p_pa_per_s3: st.beta_p,
+            super_twisting_alpha_m_rad_per_s3: st.alpha_m,
+            super_twisting_beta_m_rad_per_s4: st.beta_m,
+            pi_kp_low: pi.kp_low,
+            pi_kp_high: pi.kp_high,
+            pi_ki_low_per_s: pi.ki_low_per_s,
+            pi_ki_high_per_s: pi.ki_high_per_s,
+            pi_corner_fraction: pi.corner_fraction,
+            pi_pressure_damping_per_pa: pi.pressure_damping_per_pa,
+            pi_damping_filter_s: pi.damping_filter_s,
+            observer_s_b1_per_s: c.observer_s_b1_per_s,
+            observer_s_b2_per_s: c.observer_s_b2_per_s,
+            encoder_counts_per_rev: c.encoder_counts_per_rev,
             estimator: HST_ESTIMATOR_PAPER,
             reference_torque_filter: HST_TORQUE_FILTER_FIRST_ORDER,
             speed_method: HST_SPEED_TRACKING_OBSERVER,
-            speed_estimator_bandwidth_rad_s: 60.0,
-            pump_speed_estimator_bandwidth_rad_s: 50.0,
-            u_md: 0.8,
-            dp_ref_max_pa: 400.0 * 1e5,
-            reference_torque_filter_s: 0.05,
-            kalman_pressure_noise_std_pa: 0.1 * bar,
-            kalman_leakage_walk_m3_s_per_sqrt_s: 0.05 * 1e-3 / 60.0,
-            kalman_leakage_coefficient_walk_m3_s_pa_per_sqrt_s: 0.0001 * l_min_bar,
-            kalman_torque_walk_nm_per_sqrt_s: 1.0,
-            kalman_torque_rate_walk_nm_s_per_sqrt_s: 20.0,
-            kalman_leakage_jump_threshold: 25.0,
-            supervision_pressure_min_pa: -1e5,
-            supervision_pressure_max_pa: 600.0 * 1e5,
-            supervision_low_line_tolerance_pa: 10.0 * 1e5,
-            supervision_angle_tolerance: 0.05,
-            supervision_pump_speed_max_rad_s: 3500.0 * TAU / 60.0,
-            supervision_encoder_max_step_counts: encoder_max_step,
-            supervision_frozen_time_s: 0.05,
-            supervision_ramp_to_neutral_s: 3.0,
-            supervision_leakage_max_m3_s: 30.0 * 1e-3 / 60.0,
-            supervision_disturbance_torque_max_nm: 600.0,
+            speed_estimator_bandwidth_rad_s: c.speed_estimator_bandwidth_rad_s,
+            pump_speed_estimator_bandwidth_rad_s: c.pump_speed_estimator_bandwidth_rad_s,
+            u_md: c.u_md,
+            dp_ref_max_pa: c.dp_ref_max_pa,
+            reference_torque_filter_s: c.reference_torque_filter_s,
+            kalman_pressure_noise_std_pa: k.pressure_noise_std_pa,
+            kalman_leakage_walk_m3_s_per_sqrt_s: k.leakage_walk_m3_s_per_sqrt_s,
+            kalman_leakage_coefficient_walk_m3_s_pa_per_sqrt_s: k
+                .leakage_coefficient_walk_m3_s_pa_per_sqrt_s,
+            kalman_torque_walk_nm_per_sqrt_s: k.torque_walk_nm_per_sqrt_s,
+            kalman_torque_rate_walk_nm_s_per_sqrt_s: k.torque_rate_walk_nm_s_per_sqrt_s,
+            kalman_leakage_jump_threshold: k.leakage_jump_threshold,
+            supervision_pressure_min_pa: sv.pressure_min_pa,
+            supervision_pressure_max_pa: sv.pressure_max_pa,
+            supervision_low_line_tolerance_pa: sv.low_line_tolerance_pa,
+            supervision_angle_tolerance: sv.angle_tolerance,
+            supervision_pump_speed_max_rad_s: sv.pump_speed_max_rad_s,
+            supervision_encoder_max_step_counts: sv.encoder_max_step,
+            supervision_frozen_time_s: sv.frozen_time_s,
+            supervision_ramp_to_neutral_s: sv.ramp_to_neutral_s,
+            supervision_leakage_max_m3_s: sv.leakage_max_m3_s,
+            supervision_disturbance_torque_max_nm: sv.disturbance_torque_max_nm,
         }
     }
 }

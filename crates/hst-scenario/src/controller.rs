@@ -10,8 +10,22 @@
 use crate::error::Check;
 use crate::files::{InputTables, Loaded};
 use crate::ScenarioError;
+use hst_core::controller::ControllerConfig;
+use hst_core::kalman::KalmanConfig;
+use hst_core::pi::PiConfig;
+use hst_core::smc::SuperTwisting;
+use hst_core::supervisor::SupervisionConfig;
 use serde::{Deserialize, Serialize};
 
+/// The defaults the core holds once, in SI (`hst_core`'s `PAPER`,
+/// `REFERENCE` and `DEFAULT` constants), read here in the keys' units.
+const PAPER: ControllerConfig = ControllerConfig::PAPER;
+const SV: SupervisionConfig = SupervisionConfig::REFERENCE;
+const KALMAN: KalmanConfig = KalmanConfig::DEFAULT;
+const ST: SuperTwisting = SuperTwisting::DEFAULT;
+const PI: PiConfig = PiConfig::DEFAULT;
+/// Pa per bar.
+const BAR: f64 = 1e5;
 /// Which controller drives the plant.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -114,7 +128,7 @@ impl Default for Controller {
     fn default() -> Self {
         Self {
             kind: ControllerKind::SmcObserver,
-            sample_time_s: 0.001,
+            sample_time_s: PAPER.sample_time_s,
             estimator: EstimatorKind::Kalman,
             u_p: Vec::new(),
             u_m: Vec::new(),
@@ -290,10 +304,10 @@ pub struct SuperTwistingGains {
 impl Default for SuperTwistingGains {
     fn default() -> Self {
         Self {
-            alpha_p_bar_per_s2: 20000.0,
-            beta_p_bar_per_s3: 100000.0,
-            alpha_m_rad_per_s3: 50.0,
-            beta_m_rad_per_s4: 500.0,
+            alpha_p_bar_per_s2: ST.alpha_p / BAR,
+            beta_p_bar_per_s3: ST.beta_p / BAR,
+            alpha_m_rad_per_s3: ST.alpha_m,
+            beta_m_rad_per_s4: ST.beta_m,
         }
     }
 }
@@ -322,13 +336,13 @@ pub struct PiGains {
 impl Default for PiGains {
     fn default() -> Self {
         Self {
-            kp_low: 0.5,
-            kp_high: 0.5,
-            ki_low_per_s: 1.0,
-            ki_high_per_s: 1.0,
-            corner_fraction: 0.9,
-            pressure_damping_per_bar: 0.002,
-            damping_filter_s: 1.0,
+            kp_low: PI.kp_low,
+            kp_high: PI.kp_high,
+            ki_low_per_s: PI.ki_low_per_s,
+            ki_high_per_s: PI.ki_high_per_s,
+            corner_fraction: PI.corner_fraction,
+            pressure_damping_per_bar: PI.pressure_damping_per_pa * BAR,
+            damping_filter_s: PI.damping_filter_s,
         }
     }
 }
@@ -346,8 +360,8 @@ pub struct ObserverGains {
 impl Default for ObserverGains {
     fn default() -> Self {
         Self {
-            s_b1_per_s: 300.0,
-            s_b2_per_s: 20.0,
+            s_b1_per_s: PAPER.observer_s_b1_per_s,
+            s_b2_per_s: PAPER.observer_s_b2_per_s,
         }
     }
 }
@@ -379,8 +393,8 @@ impl Default for SpeedEstimatorSettings {
     fn default() -> Self {
         Self {
             method: SpeedMethodKind::TrackingObserver,
-            bandwidth_rad_s: 60.0,
-            pump_bandwidth_rad_s: 50.0,
+            bandwidth_rad_s: PAPER.speed_estimator_bandwidth_rad_s,
+            pump_bandwidth_rad_s: PAPER.pump_speed_estimator_bandwidth_rad_s,
         }
     }
 }
@@ -421,12 +435,14 @@ pub struct KalmanSettings {
 impl Default for KalmanSettings {
     fn default() -> Self {
         Self {
-            pressure_noise_std_bar: 0.1,
+            pressure_noise_std_bar: KALMAN.pressure_noise_std_pa / BAR,
+            // in L/min (hst-core holds these in SI, where the conversion
+            // back is not exact; a test holds the two equal)
             leakage_walk_l_min_per_sqrt_s: 0.05,
-            torque_walk_nm_per_sqrt_s: 1.0,
-            torque_rate_walk_nm_s_per_sqrt_s: 20.0,
+            torque_walk_nm_per_sqrt_s: KALMAN.torque_walk_nm_per_sqrt_s,
+            torque_rate_walk_nm_s_per_sqrt_s: KALMAN.torque_rate_walk_nm_s_per_sqrt_s,
             leakage_coefficient_walk_l_min_bar_per_sqrt_s: 0.0001,
-            leakage_jump_threshold: 25.0,
+            leakage_jump_threshold: KALMAN.leakage_jump_threshold,
         }
     }
 }
@@ -460,9 +476,9 @@ pub enum TorqueFilterKind {
 impl Default for PressureReferenceSettings {
     fn default() -> Self {
         Self {
-            u_md: 0.8,
-            dp_max_bar: 400.0,
-            torque_filter_s: 0.05,
+            u_md: PAPER.u_md,
+            dp_max_bar: PAPER.dp_ref_max_pa / BAR,
+            torque_filter_s: PAPER.reference_torque_filter_s,
             torque_filter: TorqueFilterKind::CriticallyDamped,
         }
     }
@@ -497,16 +513,16 @@ pub struct SupervisionSettings {
 impl Default for SupervisionSettings {
     fn default() -> Self {
         Self {
-            pressure_min_bar: -1.0,
-            pressure_max_bar: 600.0,
-            low_line_tolerance_bar: 10.0,
-            angle_tolerance: 0.05,
-            pump_speed_max_rpm: 3500.0,
+            pressure_min_bar: SV.pressure_min_pa / BAR,
+            pressure_max_bar: SV.pressure_max_pa / BAR,
+            low_line_tolerance_bar: SV.low_line_tolerance_pa / BAR,
+            angle_tolerance: SV.angle_tolerance,
+            pump_speed_max_rpm: SV.pump_speed_max_rad_s * 60.0 / std::f64::consts::TAU,
             motor_speed_max_rad_s: 400.0,
-            frozen_time_s: 0.05,
-            ramp_to_neutral_s: 3.0,
-            leakage_max_l_min: 30.0,
-            disturbance_torque_max_nm: 600.0,
+            frozen_time_s: SV.frozen_time_s,
+            ramp_to_neutral_s: SV.ramp_to_neutral_s,
+            leakage_max_l_min: SV.leakage_max_m3_s * 60.0 / 1e-3,
+            disturbance_torque_max_nm: SV.disturbance_torque_max_nm,
         }
     }
 }

@@ -449,3 +449,25 @@ impl Scenario {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::{EstimatorKind, Scenario};
+    use hst_core::controller::{ControllerConfig, Estimator};
+    use hst_core::kalman::KalmanConfig;
+    use hst_core::supervisor::SupervisionConfig;
+
+    /// The defaults written in the keys' units where the core's SI value
+    /// does not convert back exactly (the Kalman filter's L/min, the
+    /// largest motor speed behind the encoder step) are the core's, bit
+    /// for bit.
+    #[test]
+    fn the_defaults_in_data_sheet_units_are_the_cores_constants() {
+        let mut sc = Scenario::default();
+        sc.controller.estimator = EstimatorKind::Kalman;
+        let c = sc.controller_config();
+        assert_eq!(c.estimator, Estimator::Kalman(KalmanConfig::DEFAULT));
+        assert_eq!(c.supervision, SupervisionConfig::REFERENCE);
+        assert_eq!(c.nominal, ControllerConfig::PAPER.nominal);
+    }
+}

@@ -23,6 +23,7 @@
 //! other `format` is an error naming it.
 
 use crate::ScenarioError;
+use hst_core::smc::{SmcConfig, Switching};
 
 /// The format this release writes and reads natively.
 pub const FORMAT: i64 = 3;
@@ -38,13 +39,43 @@ const CHANGED: [(i64, &[&str], &str, Meant); 9] = [
         "torque_filter",
         Meant::Text("first-order"),
     ),
-    (3, SMC, "lambda_p_per_s", Meant::Number(30.0)),
-    (3, SMC, "lambda_m_per_s", Meant::Number(20.0)),
-    (3, SMC, "eta_p_bar_per_s2", Meant::Number(20000.0)),
-    (3, SMC, "eta_m_rad_per_s3", Meant::Number(50.0)),
-    (3, SMC, "boundary_layer_p_bar_per_s", Meant::Number(200.0)),
-    (3, SMC, "boundary_layer_m_rad_per_s2", Meant::Number(5.0)),
+    (
+        3,
+        SMC,
+        "lambda_p_per_s",
+        Meant::Number(PAPER.lambda_p_per_s),
+    ),
+    (
+        3,
+        SMC,
+        "lambda_m_per_s",
+        Meant::Number(PAPER.lambda_m_per_s),
+    ),
+    (3, SMC, "eta_p_bar_per_s2", Meant::Number(PAPER.eta_p / 1e5)),
+    (3, SMC, "eta_m_rad_per_s3", Meant::Number(PAPER.eta_m)),
+    (
+        3,
+        SMC,
+        "boundary_layer_p_bar_per_s",
+        Meant::Number(PAPER_PHI.0 / 1e5),
+    ),
+    (
+        3,
+        SMC,
+        "boundary_layer_m_rad_per_s2",
+        Meant::Number(PAPER_PHI.1),
+    ),
 ];
+
+/// The paper's sliding-mode gains (`hst_core`'s [`SmcConfig::PAPER`]):
+/// the hand-chosen gains formats 1 and 2 meant.
+const PAPER: SmcConfig = SmcConfig::PAPER;
+
+/// The boundary layer (Φ_P in Pa/s, Φ_M in rad/s²) of [`PAPER`].
+const PAPER_PHI: (f64, f64) = match PAPER.switching {
+    Switching::BoundaryLayer { phi_p, phi_m } => (phi_p, phi_m),
+    _ => panic!("the paper's sliding-mode gains have a boundary layer"),
+};
 
 const SMC: &[&str] = &["controller", "smc"];
 

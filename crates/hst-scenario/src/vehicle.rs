@@ -2,13 +2,13 @@
 //! `reference-parameters.md`), their per-key scale factors for the simulated
 //! truth, and the one conversion to the core's SI [`DriveParams`].
 
-use hst_core::params::DriveParams;
+use hst_core::params::{DataSheet, DriveParams};
 use hst_core::two_line::TwoLineParams;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
-/// Standard gravity for the rolling-resistance load, m/s².
-pub const GRAVITY_M_S2: f64 = 9.81;
+/// The reference vehicle's data sheet: the defaults of the keys it has.
+const SHEET: DataSheet = DataSheet::REFERENCE;
 
 /// How a parameter value is checked.
 #[derive(Clone, Copy, Debug)]
@@ -151,59 +151,59 @@ macro_rules! vehicle_params {
 
 vehicle_params! {
     /// V_gP: pump displacement, cm³/rev (Rexroth A4VG 56).
-    pump_displacement_cc: 56.0, Positive;
+    pump_displacement_cc: SHEET.pump_displacement_cc, Positive;
     /// V_gM: motor displacement, cm³/rev (Rexroth A6VM 80).
-    motor_displacement_cc: 80.0, Positive;
+    motor_displacement_cc: SHEET.motor_displacement_cc, Positive;
     /// n_P: pump (engine) speed, rpm.
     pump_speed_rpm: 2000.0, Positive;
     /// V_A = V_B: volume of one line, L.
-    line_volume_l: 2.0, Positive;
+    line_volume_l: SHEET.line_volume_l, Positive;
     /// β: effective bulk modulus of the oil with hoses, bar.
-    bulk_modulus_bar: 10000.0, Positive;
+    bulk_modulus_bar: SHEET.bulk_modulus_bar, Positive;
     /// p_c: charge pressure, bar.
-    charge_pressure_bar: 20.0, NonNegative;
+    charge_pressure_bar: SHEET.charge_pressure_bar, NonNegative;
     /// p_max: setting of the high-pressure relief valves, bar.
     relief_pressure_bar: 450.0, Positive;
     /// k_IL: internal leakage coefficient, m³/(s·Pa).
-    internal_leakage_m3_per_s_pa: 1.5e-12, NonNegative;
+    internal_leakage_m3_per_s_pa: SHEET.internal_leakage_m3_per_s_pa, NonNegative;
     /// k_ELA: external leakage coefficient of line A, m³/(s·Pa).
-    external_leakage_a_m3_per_s_pa: 5e-13, NonNegative;
+    external_leakage_a_m3_per_s_pa: SHEET.external_leakage_a_m3_per_s_pa, NonNegative;
     /// k_ELB: external leakage coefficient of line B, m³/(s·Pa).
-    external_leakage_b_m3_per_s_pa: 5e-13, NonNegative;
+    external_leakage_b_m3_per_s_pa: SHEET.external_leakage_b_m3_per_s_pa, NonNegative;
     /// T_uP: time constant of the pump's swashplate servo, s.
-    pump_time_constant_s: 0.1, Positive;
+    pump_time_constant_s: SHEET.pump_time_constant_s, Positive;
     /// T_uM: time constant of the motor's bent-axis servo, s.
-    motor_time_constant_s: 0.1, Positive;
+    motor_time_constant_s: SHEET.motor_time_constant_s, Positive;
     /// ε_M: lower stop of the normalised motor angle.
-    motor_min_displacement: 0.25, UnitOpen;
+    motor_min_displacement: SHEET.motor_min_displacement, UnitOpen;
     /// α_P,max: largest swashplate angle, degrees.
     pump_max_angle_deg: 18.0, Positive;
     /// α_M,max: largest bent-axis angle, degrees.
     motor_max_angle_deg: 20.0, Positive;
     /// J_M: motor inertia, kg·m².
-    motor_inertia_kg_m2: 0.008, NonNegative;
+    motor_inertia_kg_m2: SHEET.motor_inertia_kg_m2, NonNegative;
     /// J_g: gearbox inertia, kg·m².
-    gearbox_inertia_kg_m2: 0.5, NonNegative;
+    gearbox_inertia_kg_m2: SHEET.gearbox_inertia_kg_m2, NonNegative;
     /// J_a: axle inertia, kg·m².
-    axle_inertia_kg_m2: 1.0, NonNegative;
+    axle_inertia_kg_m2: SHEET.axle_inertia_kg_m2, NonNegative;
     /// m_v: vehicle mass, kg.
-    vehicle_mass_kg: 6000.0, Positive;
+    vehicle_mass_kg: SHEET.vehicle_mass_kg, Positive;
     /// r_w: wheel radius, m.
-    wheel_radius_m: 0.6, Positive;
+    wheel_radius_m: SHEET.wheel_radius_m, Positive;
     /// i_g: gearbox ratio.
-    gearbox_ratio: 2.5, Positive;
+    gearbox_ratio: SHEET.gearbox_ratio, Positive;
     /// i_a: axle ratio.
-    axle_ratio: 10.0, Positive;
+    axle_ratio: SHEET.axle_ratio, Positive;
     /// d_g: viscous damping at the drive shaft, N·m·s/rad.
-    shaft_damping_nm_s_per_rad: 5.0, NonNegative;
+    shaft_damping_nm_s_per_rad: SHEET.shaft_damping_nm_s_per_rad, NonNegative;
     /// τ_Mf: Coulomb friction of the motor, N·m.
-    motor_friction_nm: 10.0, NonNegative;
+    motor_friction_nm: SHEET.motor_friction_nm, NonNegative;
     /// τ_gf: Coulomb friction of the gearbox at the motor shaft, N·m.
-    gearbox_friction_nm: 5.0, NonNegative;
+    gearbox_friction_nm: SHEET.gearbox_friction_nm, NonNegative;
     /// ε: smoothing speed of the friction's tanh, rad/s.
-    friction_smoothing_rad_s: 0.1, Positive;
+    friction_smoothing_rad_s: SHEET.friction_smoothing_rad_s, Positive;
     /// f_r: rolling resistance; load at the wheel τ_L = f_r m_v g r_w.
-    rolling_resistance: 0.03, NonNegative;
+    rolling_resistance: SHEET.rolling_resistance, NonNegative;
     /// Two-line model: pressure override of the relief valves at their rated flow, bar.
     relief_override_bar: 20.0, Positive;
     /// Two-line model: rated flow of a relief valve, L/min.
@@ -254,33 +254,39 @@ impl VehicleParams {
         self.wheel_radius_m / (self.gearbox_ratio * self.axle_ratio)
     }
 
-    /// The lumped SI parameters of the control-oriented model (eq. 2, 4, 10, 15).
-    pub fn to_drive_params(&self) -> DriveParams {
-        let ig = self.gearbox_ratio;
-        let ia = self.axle_ratio;
-        let r = self.wheel_radius_m;
-        DriveParams {
-            pump_displacement_m3_per_rad: self.pump_displacement_cc * 1e-6 / TAU,
-            motor_displacement_m3_per_rad: self.motor_displacement_cc * 1e-6 / TAU,
-            capacitance_m3_per_pa: self.line_volume_l * 1e-3 / (self.bulk_modulus_bar * 1e5),
+    /// The keys of the data sheet the control-oriented model lumps.
+    pub fn data_sheet(&self) -> DataSheet {
+        DataSheet {
+            pump_displacement_cc: self.pump_displacement_cc,
+            motor_displacement_cc: self.motor_displacement_cc,
+            line_volume_l: self.line_volume_l,
+            bulk_modulus_bar: self.bulk_modulus_bar,
+            charge_pressure_bar: self.charge_pressure_bar,
             internal_leakage_m3_per_s_pa: self.internal_leakage_m3_per_s_pa,
             external_leakage_a_m3_per_s_pa: self.external_leakage_a_m3_per_s_pa,
             external_leakage_b_m3_per_s_pa: self.external_leakage_b_m3_per_s_pa,
-            charge_pressure_pa: self.charge_pressure_bar * 1e5,
             pump_time_constant_s: self.pump_time_constant_s,
             motor_time_constant_s: self.motor_time_constant_s,
             motor_min_displacement: self.motor_min_displacement,
-            inertia_kg_m2: self.motor_inertia_kg_m2
-                + self.gearbox_inertia_kg_m2 / (ig * ig)
-                + (self.axle_inertia_kg_m2 + self.vehicle_mass_kg * r * r) / (ia * ia * ig * ig),
-            damping_nm_s_per_rad: self.shaft_damping_nm_s_per_rad / (ig * ig),
+            motor_inertia_kg_m2: self.motor_inertia_kg_m2,
+            gearbox_inertia_kg_m2: self.gearbox_inertia_kg_m2,
+            axle_inertia_kg_m2: self.axle_inertia_kg_m2,
+            vehicle_mass_kg: self.vehicle_mass_kg,
+            wheel_radius_m: self.wheel_radius_m,
+            gearbox_ratio: self.gearbox_ratio,
+            axle_ratio: self.axle_ratio,
+            shaft_damping_nm_s_per_rad: self.shaft_damping_nm_s_per_rad,
             motor_friction_nm: self.motor_friction_nm,
             gearbox_friction_nm: self.gearbox_friction_nm,
-            gearbox_ratio: ig,
             friction_smoothing_rad_s: self.friction_smoothing_rad_s,
-            load_torque_nm: self.rolling_resistance * self.vehicle_mass_kg * GRAVITY_M_S2 * r
-                / (ia * ig),
+            rolling_resistance: self.rolling_resistance,
         }
+    }
+
+    /// The lumped SI parameters of the control-oriented model (eq. 2, 4,
+    /// 10, 15: [`DataSheet::to_drive_params`]).
+    pub fn to_drive_params(&self) -> DriveParams {
+        self.data_sheet().to_drive_params()
     }
 }
 
