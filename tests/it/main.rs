@@ -5,6 +5,7 @@ mod cli;
 mod common;
 mod golden;
 mod measured_cli;
+mod module_graph;
 mod readme;
 mod run_folder;
 mod sweep_cli;

@@ -8,7 +8,7 @@
 //! scenario knows.
 
 use crate::error::Check;
-use crate::files::{InputTables, Loaded};
+use crate::tables::{InputTables, Loaded};
 use crate::ScenarioError;
 use hst_core::controller::ControllerConfig;
 use hst_core::kalman::KalmanConfig;

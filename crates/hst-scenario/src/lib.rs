@@ -38,6 +38,7 @@ mod reference;
 mod sensors;
 mod simulation;
 mod source;
+mod tables;
 mod validate;
 pub mod vehicle;
 
@@ -48,7 +49,7 @@ pub use controller::{
     SuperTwistingGains, SupervisionSettings, SwitchingKind, TorqueFilterKind,
 };
 pub use error::ScenarioError;
-pub use files::{table_value, InputTable, InputTables, NotLoaded, Plan};
+pub use files::Plan;
 pub use format::{defaults_of_format, FORMAT};
 pub use limits::Limits;
 pub use operator::{Operator, OperatorTables, OperatorView};
@@ -57,6 +58,7 @@ pub use reference::{Reference, SegmentConfig, DEFAULT_CSV_SMOOTHING_S};
 pub use sensors::{Fault, FaultKind, SensorName, Sensors};
 pub use simulation::{Initial, Integrator, IntegratorMethod, MetricsSettings, MAX_SUBSTEPS};
 pub use source::{ScenarioSource, MAX_INCLUDE_DEPTH, MAX_SCENARIO_LAYERS};
+pub use tables::{table_value, InputTable, InputTables, NotLoaded};
 
 use crate::vehicle::VehicleParams;
 use serde::{Deserialize, Serialize};

@@ -4,7 +4,7 @@
 //! comes from it instead of `[reference]`'s segments.
 
 use crate::error::Check;
-use crate::files::{table_value, InputTable, Loaded, NotLoaded};
+use crate::tables::{table_value, InputTable, Loaded, NotLoaded};
 use crate::vehicle::VehicleParams;
 use crate::ScenarioError;
 use hst_core::driving::{Direction, DrivingConfig, DrivingField, OperatorInput};

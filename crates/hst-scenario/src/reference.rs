@@ -8,7 +8,7 @@
 
 use crate::cycle::SmoothedCycle;
 use crate::error::Check;
-use crate::files::Loaded;
+use crate::tables::Loaded;
 use crate::ScenarioError;
 use hst_core::governor::GovernorConfig;
 use hst_core::trajectory::{SpeedTrajectory, TrajectoryError};
