@@ -560,7 +560,7 @@ pub fn stated_costs(fragment: &str) -> Option<(f64, f64)> {
 /// Writes a gains fragment to `path` atomically, creating its folder.
 pub fn write_fragment(path: &std::path::Path, fragment: &str) -> std::io::Result<()> {
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent)?;
+        hst_io::files::create_dir_all(parent)?;
     }
     hst_io::atomic::write_atomic(path, fragment.as_bytes())
 }

@@ -3,14 +3,15 @@
 //! sorted in memory, spilled to temporary files beside `runs.csv` and
 //! merged at most [`FAN_IN`] at a time), and [`merge`] interleaves streams
 //! that are sorted already (the shards of a campaign). Every temporary file
-//! is removed when its stream is dropped.
+//! ([`hst_io::files::TempFile`]) is removed when its stream is dropped.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
-use std::fs::{self, File};
+use std::fs::File;
 use std::io::{BufReader, BufWriter, Write};
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::path::Path;
+
+use hst_io::files::TempFile;
 
 use super::runs_csv::{Placed, RowFormat};
 use super::{io_err, SweepError, RUNS_FILE};
@@ -169,8 +170,9 @@ impl Iterator for Merge<'_> {
 
 /// A temporary file of sorted rows, each line its row's line in the file
 /// it came from and then the row as `runs.csv` writes it; removed on drop.
+/// It is `.runs.csv.sort-{pid}-{n}` in the scratch folder.
 struct TempRows {
-    path: PathBuf,
+    temp: TempFile,
 }
 
 impl TempRows {
@@ -180,27 +182,31 @@ impl TempRows {
         format: &RowFormat,
         rows: impl Iterator<Item = Result<Placed, SweepError>> + 'a,
     ) -> Result<Self, SweepError> {
-        static NEXT: AtomicU64 = AtomicU64::new(0);
-        let n = NEXT.fetch_add(1, Ordering::Relaxed);
         let temp = TempRows {
-            path: scratch.join(format!(".{RUNS_FILE}.sort-{}-{n}", std::process::id())),
+            temp: TempFile::in_dir(scratch, &format!(".{RUNS_FILE}.sort")),
         };
-        let file = File::create(&temp.path).map_err(io_err("create", &temp.path))?;
+        let path = temp.path();
+        let file = temp.temp.create().map_err(io_err("create", path))?;
         let mut w = BufWriter::new(file);
         for placed in rows {
             let (line, row) = placed?;
             w.write_all(format!("{line},").as_bytes())
                 .and_then(|()| w.write_all(&format.line(&row)))
-                .map_err(io_err("write", &temp.path))?;
+                .map_err(io_err("write", path))?;
         }
-        w.flush().map_err(io_err("write", &temp.path))?;
+        w.flush().map_err(io_err("write", path))?;
         Ok(temp)
+    }
+
+    /// Where the file is.
+    fn path(&self) -> &Path {
+        self.temp.path()
     }
 
     /// The file as an input of a merge: read back, then removed.
     fn input<'a>(self, format: &'a RowFormat) -> Input<'a> {
         Box::new(move || {
-            let file = File::open(&self.path).map_err(io_err("read", &self.path))?;
+            let file = File::open(self.path()).map_err(io_err("read", self.path()))?;
             let records = csv::ReaderBuilder::new()
                 .has_headers(false)
                 .flexible(true)
@@ -212,12 +218,6 @@ impl TempRows {
                 records,
             }) as Sorted<'a>)
         })
-    }
-}
-
-impl Drop for TempRows {
-    fn drop(&mut self) {
-        let _ = fs::remove_file(&self.path);
     }
 }
 
@@ -234,7 +234,7 @@ impl Iterator for TempReader<'_> {
     fn next(&mut self) -> Option<Self::Item> {
         let rec = self.records.next()?;
         let corrupt = |line: Option<&csv::Position>, message: String| SweepError::Corrupt {
-            path: self.temp.path.display().to_string(),
+            path: self.temp.path().display().to_string(),
             line: line.map_or(0, |p| p.line()),
             message,
         };
@@ -257,6 +257,7 @@ mod tests {
     use super::*;
     use crate::sweep::runs_csv::tests::{format, row};
     use crate::sweep::RunStatus;
+    use std::fs;
 
     fn names(dir: &Path) -> Vec<String> {
         let mut v: Vec<String> = fs::read_dir(dir)

@@ -5,14 +5,14 @@
 //! ([`Pending`]), a finished folder read back, and merge's folder written
 //! in whole ([`write_folder`]). The files are described in
 //! `docs/campaigns.md`. Every file but the appended `runs.csv` is written
-//! through [`hst_io::atomic`].
+//! through [`hst_io::atomic`]; the folder, its lock, the appends and the
+//! removal of stale temporary files go through [`hst_io::files`].
 
 use serde::{Deserialize, Serialize};
-use std::fs::{self, File, OpenOptions, TryLockError};
+use std::fs::{self, File};
 use std::io::{self, BufRead, BufReader, Read, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Mutex;
 
 use super::runs_csv::{RowFormat, RowReader};
 use super::sort::{self, Input, Sorted, Sorter};
@@ -21,6 +21,7 @@ use super::{
     Summary, Sweep, SweepError, SweepSpec,
 };
 use hst_io::atomic::{AtomicFile, FolderKind};
+use hst_io::files::{self, AppendFile, LockError};
 
 /// `runs.csv`: one line per run.
 pub const RUNS_FILE: &str = "runs.csv";
@@ -126,12 +127,10 @@ fn dir_entries(dir: &Path) -> Result<Vec<String>, SweepError> {
 
 /// A campaign folder held by this process while the value lives:
 /// exclusively by a campaign that runs or resumes there, shared by the
-/// merges that read it. The lock is the operating system's advisory lock
-/// ([`File::try_lock`]) on the folder itself, so that no lock file joins
-/// the campaign's files; on a network file system it may hold only among
-/// the processes of one machine.
+/// merges that read it ([`hst_io::files::FolderLock`]: the operating
+/// system's advisory lock on the folder itself, no lock file).
 pub(super) struct FolderLock {
-    _folder: File,
+    _lock: files::FolderLock,
 }
 
 impl FolderLock {
@@ -146,35 +145,21 @@ impl FolderLock {
     }
 
     fn take(dir: &Path, exclusive: bool) -> Result<Self, SweepError> {
-        let folder = open_folder(dir).map_err(io_err("open", dir))?;
         let taken = if exclusive {
-            folder.try_lock()
+            files::FolderLock::try_exclusive(dir)
         } else {
-            folder.try_lock_shared()
+            files::FolderLock::try_shared(dir)
         };
         match taken {
-            Ok(()) => Ok(FolderLock { _folder: folder }),
-            Err(TryLockError::WouldBlock) => Err(campaign_err(
+            Ok(lock) => Ok(FolderLock { _lock: lock }),
+            Err(LockError::InUse) => Err(campaign_err(
                 dir,
                 "is in use by another hst process (a campaign that runs there, or a merge that reads it); try again when it has ended",
                 None,
             )),
-            Err(TryLockError::Error(e)) => Err(io_err("lock", dir)(e)),
+            Err(LockError::Io { action, source }) => Err(io_err(action, dir)(source)),
         }
     }
-}
-
-/// A folder opened read-only, to be locked.
-fn open_folder(dir: &Path) -> io::Result<File> {
-    let mut options = OpenOptions::new();
-    options.read(true);
-    #[cfg(windows)]
-    {
-        use std::os::windows::fs::OpenOptionsExt;
-        // FILE_FLAG_BACKUP_SEMANTICS: needed to open a folder.
-        options.custom_flags(0x0200_0000);
-    }
-    options.open(dir)
 }
 
 /// The cancel flag of a campaign, checked row by row in the long passes.
@@ -225,7 +210,7 @@ pub(super) fn open(
     cancel: Cancel,
 ) -> Result<Opened, SweepError> {
     let expected = CampaignFile::of(sweep, shard);
-    fs::create_dir_all(dir).map_err(io_err("create", dir))?;
+    files::create_dir_all(dir).map_err(io_err("create", dir))?;
     let lock = FolderLock::exclusive(dir)?;
     let fresh = check_folder(dir, &expected, resume)?;
     remove_stale_temporaries(dir)?;
@@ -271,7 +256,7 @@ fn remove_stale_temporaries(dir: &Path) -> Result<(), SweepError> {
         let path = dir.join(&name);
         let ours = name.starts_with('.') && (name.contains(".tmp-") || name.starts_with(&sorting));
         if ours && path.is_file() {
-            fs::remove_file(&path).map_err(io_err("remove", &path))?;
+            files::remove_file(&path).map_err(io_err("remove", &path))?;
         }
     }
     Ok(())
@@ -347,25 +332,23 @@ pub(super) fn check_merge_folder(out: &Path) -> Result<(), SweepError> {
     }
 }
 
-/// `runs.csv` open for appending, one complete line per run, from any thread.
+/// `runs.csv` open for appending, one complete line per run, from any
+/// thread ([`AppendFile`]).
 pub(super) struct Appender {
     path: PathBuf,
     format: RowFormat,
-    file: Mutex<File>,
+    file: AppendFile,
 }
 
 impl Appender {
     /// `dir/runs.csv`, which [`open`] has prepared.
     pub(super) fn open(dir: &Path, format: &RowFormat) -> Result<Self, SweepError> {
         let path = dir.join(RUNS_FILE);
-        let file = OpenOptions::new()
-            .append(true)
-            .open(&path)
-            .map_err(io_err("open", &path))?;
+        let file = AppendFile::open(&path).map_err(io_err("open", &path))?;
         Ok(Appender {
             path,
             format: format.clone(),
-            file: Mutex::new(file),
+            file,
         })
     }
 
@@ -373,14 +356,12 @@ impl Appender {
     /// leaves at most a partial last line.
     pub(super) fn append(&self, row: &RunRow) -> Result<(), SweepError> {
         let line = self.format.line(row);
-        let mut f = self.file.lock().unwrap_or_else(|p| p.into_inner());
-        f.write_all(&line).map_err(io_err("write", &self.path))
+        self.file.append(&line).map_err(io_err("write", &self.path))
     }
 
     /// Syncs the file to the disk.
     pub(super) fn close(self) -> Result<(), SweepError> {
-        let file = self.file.into_inner().unwrap_or_else(|p| p.into_inner());
-        file.sync_all().map_err(io_err("write", &self.path))
+        self.file.sync().map_err(io_err("write", &self.path))
     }
 }
 
