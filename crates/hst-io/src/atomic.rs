@@ -8,9 +8,9 @@
 //! full disk leaves at most a stray `.{name}.tmp-{pid}` beside it, never a
 //! truncated figure, CSV or JSON under the name a reader looks for.
 //!
-//! A folder is filled under a temporary name beside it and swapped in once
-//! complete, so that it always holds the files of exactly one complete run:
-//! see [`write_folder`] for the rules.
+//! A folder is filled under a temporary name beside it ([`StagingFolder`])
+//! and swapped in once complete, so that it always holds the files of
+//! exactly one complete run: see [`write_folder`] for the rules.
 
 use std::fs::{self, File};
 use std::io::{self, BufWriter, Write};
@@ -190,8 +190,8 @@ static FOLDER_SEQ: AtomicU64 = AtomicU64::new(0);
 /// returned.
 ///
 /// `fill` gets an empty folder beside `target` (`.{name}.tmp-{pid}-{n}`, in
-/// the same parent, so that the final rename stays on one file system) and
-/// writes every file there. Then, under a lock on the parent, the new folder
+/// the same parent, so that the final rename stays on one file system: a
+/// [`StagingFolder`]) and writes every file there. Then, under a lock on the parent, the new folder
 /// takes the place of an existing `target` — in one atomic exchange on
 /// Linux, else by renaming `target` away (`.{name}.old-{pid}-{n}`) and the
 /// new one in — and the old one is removed. So:
@@ -219,7 +219,7 @@ static FOLDER_SEQ: AtomicU64 = AtomicU64::new(0);
 pub fn write_folder<T, E: From<FolderError>>(
     target: &Path,
     kind: &FolderKind,
-    fill: impl FnOnce(&Path) -> Result<T, E>,
+    fill: impl FnOnce(&StagingFolder) -> Result<T, E>,
 ) -> Result<T, E> {
     let target = resolve(target)?;
     let (parent, name) = split(&target)?;
@@ -230,9 +230,9 @@ pub fn write_folder<T, E: From<FolderError>>(
         if _lock.is_some() {
             remove_leftovers(&parent, &name);
         }
-        Staging::create(&parent, &name)?
+        StagingFolder::new_in(&parent, &name)?
     };
-    let value = fill(&staging.path)?;
+    let value = fill(&staging)?;
     sync_dir(&staging.path);
     let old = {
         let _lock = lock_dir(&parent);
@@ -337,9 +337,14 @@ fn remove_leftovers(parent: &Path, name: &str) {
     }
 }
 
-/// The temporary folder of [`write_folder`], locked while its writer lives
-/// and removed on drop unless it was swapped in.
-struct Staging {
+/// The folder that [`write_folder`] hands its `fill`: empty at first, beside
+/// the target, locked while its writer lives, and removed unless it is
+/// swapped in. The folder appears whole or not at all, so a file in it need
+/// not appear whole by itself: [`StagingFolder::create`] streams one in
+/// (synced by [`StagedFile::finish`]), [`StagingFolder::write`] writes one
+/// whole; what writes through other calls of hst-io (figures, scratch
+/// files) takes [`StagingFolder::path`].
+pub struct StagingFolder {
     path: PathBuf,
     seq: u64,
     /// Holds the lock on the folder.
@@ -347,9 +352,39 @@ struct Staging {
     swapped: bool,
 }
 
-impl Staging {
+impl StagingFolder {
+    /// The folder.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Creates the file `name` (a name, not a path) in the folder, to be
+    /// written piece by piece and then [`StagedFile::finish`]ed.
+    pub fn create(&self, name: &str) -> io::Result<StagedFile> {
+        let file = File::create(self.file_path(name)?)?;
+        Ok(StagedFile { file })
+    }
+
+    /// Writes the file `name` (a name, not a path) in the folder with
+    /// `bytes` whole ([`write_atomic`]).
+    pub fn write(&self, name: &str, bytes: &[u8]) -> io::Result<()> {
+        write_atomic(&self.file_path(name)?, bytes)
+    }
+
+    /// `name` in the folder; an error unless it is a plain file name.
+    fn file_path(&self, name: &str) -> io::Result<PathBuf> {
+        let mut parts = Path::new(name).components();
+        match (parts.next(), parts.next()) {
+            (Some(std::path::Component::Normal(_)), None) => Ok(self.path.join(name)),
+            _ => Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!("{name:?} is not the name of a file"),
+            )),
+        }
+    }
+
     /// `parent/.{name}.tmp-{pid}-{n}`, created empty and locked.
-    fn create(parent: &Path, name: &str) -> Result<Self, FolderError> {
+    fn new_in(parent: &Path, name: &str) -> Result<Self, FolderError> {
         loop {
             let seq = FOLDER_SEQ.fetch_add(1, Ordering::Relaxed);
             let path = parent.join(format!(".{name}.tmp-{}-{seq}", std::process::id()));
@@ -402,6 +437,36 @@ impl Staging {
     }
 }
 
+/// A file being written in a [`StagingFolder`] ([`StagingFolder::create`]):
+/// unbuffered (wrap it in a [`BufWriter`] or a CSV writer), synced to the
+/// disk by [`StagedFile::finish`]. A file dropped unfinished stays in the
+/// folder as far as it was written: `fill` finishes each file before it
+/// returns `Ok`, else returns the error.
+pub struct StagedFile {
+    file: File,
+}
+
+impl StagedFile {
+    /// Syncs the file to the disk and closes it.
+    pub fn finish(self) -> io::Result<()> {
+        self.file.sync_all()
+    }
+}
+
+impl Write for StagedFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.file.write(buf)
+    }
+
+    fn write_vectored(&mut self, bufs: &[io::IoSlice<'_>]) -> io::Result<usize> {
+        self.file.write_vectored(bufs)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.file.flush()
+    }
+}
+
 /// Exchanges the folders `a` and `b` atomically (`renameat2` with
 /// `RENAME_EXCHANGE`); an error where the file system cannot.
 #[cfg(target_os = "linux")]
@@ -416,7 +481,7 @@ fn exchange(_: &Path, _: &Path) -> io::Result<()> {
     Err(io::ErrorKind::Unsupported.into())
 }
 
-impl Drop for Staging {
+impl Drop for StagingFolder {
     fn drop(&mut self) {
         if !self.swapped {
             let _ = fs::remove_dir_all(&self.path);
@@ -500,10 +565,11 @@ mod tests {
     /// Writes `files` (name, content) into the folder it is given.
     fn fill_with<'a>(
         files: &'a [(&'a str, &'a str)],
-    ) -> impl FnOnce(&Path) -> Result<(), FolderError> + 'a {
+    ) -> impl FnOnce(&StagingFolder) -> Result<(), FolderError> + 'a {
         move |dir| {
             for (name, text) in files {
-                write_atomic(&dir.join(name), text.as_bytes()).map_err(io_err("write", dir))?;
+                dir.write(name, text.as_bytes())
+                    .map_err(io_err("write", dir.path()))?;
             }
             Ok(())
         }
@@ -541,9 +607,9 @@ mod tests {
         let target = parent.path().join("deep").join("run");
         let seen = write_folder(&target, &LETTERS, |dir| {
             assert!(!target.exists(), "the target appears only when complete");
-            assert_eq!(dir.parent(), target.parent());
+            assert_eq!(dir.path().parent(), target.parent());
             fill_with(&[("a.txt", "1"), ("b.txt", "2")])(dir)?;
-            Ok::<_, FolderError>(dir.to_path_buf())
+            Ok::<_, FolderError>(dir.path().to_path_buf())
         })
         .unwrap();
         assert!(!seen.exists());
@@ -615,7 +681,7 @@ mod tests {
         let before = snapshot(&target);
         let e = write_folder(&target, &LETTERS, |dir| {
             fill_with(&[("a.txt", "new")])(dir)?;
-            Err::<(), _>(io_err("write", dir)(io::Error::other("disk full")))
+            Err::<(), _>(io_err("write", dir.path())(io::Error::other("disk full")))
         })
         .unwrap_err();
         assert!(e.to_string().contains("disk full"));
@@ -671,6 +737,34 @@ mod tests {
         let seen = snapshot(&target);
         assert_eq!(seen.len(), 3, "{seen:?}");
         assert!(seen.iter().all(|(_, t)| *t == seen[0].1), "mixed: {seen:?}");
+        assert_eq!(entries(parent.path()), ["run"]);
+    }
+
+    #[test]
+    fn files_stream_into_the_staging_folder_by_name_only() {
+        let parent = tempfile::tempdir().unwrap();
+        let target = parent.path().join("run");
+        write_folder(&target, &LETTERS, |dir| {
+            let mut a = dir.create("a.txt").map_err(io_err("create", dir.path()))?;
+            a.write_all(b"streamed, ").unwrap();
+            a.write_all(b"then synced").unwrap();
+            a.finish().unwrap();
+            dir.write("b.txt", b"whole").unwrap();
+            for bad in ["", "../c.txt", "sub/c.txt", "/tmp/c.txt", ".."] {
+                let e = dir.write(bad, b"x").unwrap_err();
+                assert_eq!(e.kind(), io::ErrorKind::InvalidInput, "{bad:?}");
+                assert!(dir.create(bad).is_err(), "{bad:?}");
+            }
+            Ok::<_, FolderError>(())
+        })
+        .unwrap();
+        assert_eq!(
+            snapshot(&target),
+            [
+                ("a.txt".into(), "streamed, then synced".into()),
+                ("b.txt".into(), "whole".into())
+            ]
+        );
         assert_eq!(entries(parent.path()), ["run"]);
     }
 

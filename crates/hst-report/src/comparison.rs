@@ -8,7 +8,7 @@ use crate::output::OutputError;
 use crate::plot::TraceSeries;
 use crate::report::RunRecord;
 use hst_campaign::compare::{ComparedRun, Comparison};
-use hst_io::atomic::{write_atomic, write_folder, FolderKind};
+use hst_io::atomic::{write_folder, FolderKind, StagingFolder};
 use hst_scenario::tuned_gains;
 use std::path::Path;
 
@@ -51,16 +51,21 @@ pub fn write_comparison(
     })
 }
 
-/// Writes the files of the comparison into `dir`.
+/// Writes the files of the comparison into the folder being filled.
 fn write_files(
-    dir: &Path,
+    staging: &StagingFolder,
     runs: &[ComparedRun<TraceSeries>],
     comparison: &Comparison,
 ) -> Result<(), OutputError> {
+    let dir = staging.path();
     let records: Vec<RunRecord> = runs.iter().map(record).collect();
     let write = |file: &str, bytes: &[u8]| {
-        let path = dir.join(file);
-        write_atomic(&path, bytes).map_err(|source| OutputError::Io { path, source })
+        staging
+            .write(file, bytes)
+            .map_err(|source| OutputError::Io {
+                path: dir.join(file),
+                source,
+            })
     };
     write("comparison.csv", &crate::output::comparison_csv(&records))?;
     write(

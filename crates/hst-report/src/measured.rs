@@ -22,7 +22,7 @@ use crate::plot::axes::YRange;
 use crate::plot::files::write_png_and_svg;
 use crate::plot::series::{Series, SignalSeries};
 use crate::plot::style::{LineStyle, BLUE, VERMILLION};
-use hst_io::atomic::{write_atomic, write_folder, FolderKind};
+use hst_io::atomic::{write_folder, FolderKind, StagingFolder};
 use hst_measured::channels::Channel;
 use hst_measured::fit::FitReport;
 use hst_measured::replay::{replay, LogScan, LogSpec, ReplayError, ReplayReport};
@@ -84,9 +84,10 @@ pub const FIT_FOLDER: FolderKind = FolderKind {
     owns: |name| owns("fit", &FIT_FILES, name),
 };
 
-fn write(dir: &Path, name: &str, bytes: &[u8]) -> Result<PathBuf, OutputError> {
-    let path = dir.join(name);
-    write_atomic(&path, bytes).map_err(|source| OutputError::Io {
+/// Writes `bytes` to `name` in the folder being filled; returns its path.
+fn write(dir: &StagingFolder, name: &str, bytes: &[u8]) -> Result<PathBuf, OutputError> {
+    let path = dir.path().join(name);
+    dir.write(name, bytes).map_err(|source| OutputError::Io {
         path: path.clone(),
         source,
     })?;
@@ -128,12 +129,12 @@ pub fn write_replay(
     scan: &LogScan,
 ) -> Result<(ReplayReport, Vec<PathBuf>), MeasuredOutputError> {
     write_folder(dir, &REPLAY_FOLDER, |tmp| {
-        let path = tmp.join(REPLAY_FILES[0]);
+        let path = tmp.path().join(REPLAY_FILES[0]);
         let io = |source: std::io::Error| OutputError::Io {
             path: path.clone(),
             source,
         };
-        let file = std::fs::File::create(&path).map_err(io)?;
+        let file = tmp.create(REPLAY_FILES[0]).map_err(io)?;
         let mut csv = csv::Writer::from_writer(std::io::BufWriter::new(file));
         let channels = hst_measured::channels::channels(&scan.columns, scan.drive);
         let mut header = vec!["t_s".to_string()];
@@ -175,7 +176,7 @@ pub fn write_replay(
             .map_err(io)
             .and_then(|()| csv.into_inner().map_err(|e| io(e.into_error())))
             .and_then(|w| w.into_inner().map_err(|e| io(e.into_error())))
-            .and_then(|f| f.sync_all().map_err(io))?;
+            .and_then(|f| f.finish().map_err(io))?;
         let mut files = vec![path.clone()];
         files.push(write(
             tmp,
@@ -203,7 +204,8 @@ pub fn write_replay(
                 residual,
             );
             files.extend(
-                write_png_and_svg(tmp, stem("replay", *c), &figure).map_err(OutputError::from)?,
+                write_png_and_svg(tmp.path(), stem("replay", *c), &figure)
+                    .map_err(OutputError::from)?,
             );
         }
         Ok::<_, MeasuredOutputError>((report, files))
@@ -436,7 +438,7 @@ pub fn write_fit(
                 lines,
                 line("measured − after", series.points(3), BLUE, 1),
             );
-            files.extend(write_png_and_svg(tmp, stem("fit", *c), &figure)?);
+            files.extend(write_png_and_svg(tmp.path(), stem("fit", *c), &figure)?);
         }
         Ok::<_, OutputError>(files)
     })?;

@@ -8,7 +8,7 @@ use crate::driving_figure::{write_driving_figure, EngineThresholds, DRIVING_FIGU
 use crate::paper_figures::{write_paper_figures, PAPER_FIGURE_STEMS};
 use crate::plot::{FigureError, TraceSeries};
 use crate::report::{compared_metrics, RunRecord, N_COMPARED};
-use hst_io::atomic::{write_atomic, write_folder, FolderError, FolderKind};
+use hst_io::atomic::{write_folder, FolderError, FolderKind, StagedFile, StagingFolder};
 use hst_scenario::{Disturbance, Scenario};
 use hst_sim::error::RunError;
 use hst_sim::metrics::{MetricInfo, Metrics, MetricsAccumulator, TerminalColumn, METRIC_TABLE};
@@ -101,10 +101,16 @@ pub fn metrics_json(m: &Metrics) -> String {
     serde_json::to_string_pretty(m).unwrap_or_default() + "\n"
 }
 
-/// Writes `bytes` to `dir/name`; returns the name.
-fn write(dir: &Path, name: &'static str, bytes: &[u8]) -> Result<&'static str, OutputError> {
-    let path = dir.join(name);
-    write_atomic(&path, bytes).map_err(|source| OutputError::Io { path, source })?;
+/// Writes `bytes` to `name` in the folder being filled; returns the name.
+fn write(
+    dir: &StagingFolder,
+    name: &'static str,
+    bytes: &[u8],
+) -> Result<&'static str, OutputError> {
+    dir.write(name, bytes).map_err(|source| OutputError::Io {
+        path: dir.path().join(name),
+        source,
+    })?;
     Ok(name)
 }
 
@@ -144,12 +150,12 @@ pub struct WrittenRun {
 /// that stops ([`OutputError::Run`]) leaves `dir` as it was.
 pub fn write_run(dir: &Path, name: &str, scenario: &Scenario) -> Result<WrittenRun, OutputError> {
     let (stats, metrics, names) = write_folder(dir, &RUN_FOLDER, |tmp| {
-        let path = tmp.join(RUN_FILES[0]);
+        let path = tmp.path().join(RUN_FILES[0]);
         let io = |source| OutputError::Io {
             path: path.clone(),
             source,
         };
-        let mut csv = TraceCsv::new(std::fs::File::create(&path).map_err(io)?);
+        let mut csv = TraceCsv::new(tmp.create(RUN_FILES[0]).map_err(io)?);
         let mut acc = MetricsAccumulator::for_scenario(scenario);
         let mut trace = TraceSeries::new(scenario.samples());
         let stats = run_with(scenario, |r| {
@@ -161,7 +167,7 @@ pub fn write_run(dir: &Path, name: &str, scenario: &Scenario) -> Result<WrittenR
             scenario: name.to_string(),
             source,
         })?;
-        csv.finish().and_then(|f| f.sync_all()).map_err(io)?;
+        csv.finish().and_then(StagedFile::finish).map_err(io)?;
         let m = acc.finish();
         let toml = scenario.to_toml();
         let mut names = vec![
@@ -173,14 +179,14 @@ pub fn write_run(dir: &Path, name: &str, scenario: &Scenario) -> Result<WrittenR
             Disturbance::ExtraLeakage { at_s, .. } => Some(*at_s),
             _ => None,
         });
-        let mut figures = write_paper_figures(tmp, &trace, leak_at)?;
+        let mut figures = write_paper_figures(tmp.path(), &trace, leak_at)?;
         let mut stems = PAPER_FIGURE_STEMS[..figures.len() / 2].to_vec();
         if let Some(op) = &scenario.operator {
             let marks = EngineThresholds {
                 anti_stall_rpm: op.stall_speed_rpm,
                 stall_rpm: scenario.engine.stall_rpm,
             };
-            figures.extend(write_driving_figure(tmp, &trace, marks)?);
+            figures.extend(write_driving_figure(tmp.path(), &trace, marks)?);
             stems.push(DRIVING_FIGURE_STEM);
         }
         // report.html inlines the SVGs just written: PNG then SVG per figure

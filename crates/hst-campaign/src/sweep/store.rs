@@ -20,7 +20,7 @@ use super::{
     campaign_err, fnv1a64, io_err, DrawFigures, Layout, Remedy, RunRow, RunStatus, RunsFile, Shard,
     Summary, Sweep, SweepError, SweepSpec,
 };
-use hst_io::atomic::{AtomicFile, FolderKind};
+use hst_io::atomic::{AtomicFile, FolderKind, StagingFolder};
 use hst_io::files::{self, AppendFile, LockError};
 
 /// `runs.csv`: one line per run.
@@ -672,17 +672,23 @@ pub(super) fn write_merged(
     figures: Option<DrawFigures>,
 ) -> Result<(RunsFile, Summary), SweepError> {
     let format = campaign.row_format(layout);
-    let summary = write_folder(out, |tmp| {
+    let summary = write_folder(out, |staging| {
+        let tmp = staging.path();
+        let write = |file: &str, bytes: &[u8]| {
+            staging
+                .write(file, bytes)
+                .map_err(io_err("write", &tmp.join(file)))
+        };
         for file in [SPEC_FILE, SCENARIO_FILE] {
             let src = first.join(file);
             let bytes = fs::read(&src).map_err(io_err("read", &src))?;
-            write_atomic(&tmp.join(file), &bytes)?;
+            write(file, &bytes)?;
         }
         let whole = CampaignFile {
             shard: Shard::WHOLE.to_string(),
             ..campaign.clone()
         };
-        write_atomic(&tmp.join(CAMPAIGN_FILE), whole.text().as_bytes())?;
+        write(CAMPAIGN_FILE, whole.text().as_bytes())?;
         let inputs: Vec<Input> = parts
             .iter()
             .map(|p| Box::new(move || Ok(Box::new(p.reader()?) as Sorted)) as Input)
@@ -740,7 +746,7 @@ const MERGED_FOLDER: FolderKind = FolderKind {
 /// as it was.
 fn write_folder<T>(
     out: &Path,
-    fill: impl FnOnce(&Path) -> Result<T, SweepError>,
+    fill: impl FnOnce(&StagingFolder) -> Result<T, SweepError>,
 ) -> Result<T, SweepError> {
     hst_io::atomic::write_folder(out, &MERGED_FOLDER, fill)
 }
