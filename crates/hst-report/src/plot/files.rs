@@ -10,7 +10,7 @@ use super::{Content, Figure, FigureError};
 
 /// Creates `dir` and its parents if missing.
 pub(crate) fn create_dir(dir: &Path) -> Result<(), FigureError> {
-    std::fs::create_dir_all(dir).map_err(|source| FigureError::Io {
+    hst_io::files::create_dir_all(dir).map_err(|source| FigureError::Io {
         path: dir.to_path_buf(),
         source,
     })
