@@ -1,6 +1,7 @@
 //! The integration tests of the `hst` binary and the repository (golden
 //! outputs, the README): one binary, a module per concern.
 
+mod architecture;
 mod cli;
 mod common;
 mod golden;

@@ -7,7 +7,8 @@
 //! folder appears through [`atomic`] (written beside, renamed in whole), and
 //! every other write goes through [`files`] (folders created, a folder
 //! locked, a file appended to by whole records, scratch files removed on
-//! drop). No other crate of hst writes a file.
+//! drop). No other crate of hst writes a file: the root package's test
+//! `architecture::only_hst_io_writes_files` checks it.
 
 pub mod atomic;
 pub mod files;
