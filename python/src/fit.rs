@@ -6,9 +6,12 @@
 use crate::errors::ScenarioError;
 use crate::scenario::source;
 use crate::signals::interruptible;
-use hst_measured::fit::{fit_cancellable, FitError, FitReport, FitSpec};
+use hst_measured::fit::{
+    fit_cancellable, FitError, FitReport, FitSpec, ParamError, ParamReason, ParamWarning,
+    MAX_FIT_ROWS,
+};
 use hst_measured::plant::Drive;
-use hst_measured::replay::Window;
+use hst_measured::replay::{ReplayError, Window};
 use hst_scenario::ScenarioError as LibScenarioError;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -19,6 +22,51 @@ use std::path::PathBuf;
 enum Failure {
     Scenario(LibScenarioError),
     Fit(FitError),
+}
+
+/// A fit's error as this package says it: the arguments of [`fit`] by
+/// their names.
+fn fit_message(e: &FitError) -> String {
+    match e {
+        FitError::Param(ParamError { entry, reason }) => match reason {
+            ParamReason::NoParams => format!("params: {reason}"),
+            ParamReason::NotPositive { key, .. } => {
+                format!("params `{entry}`: {reason} (set one with set={{\"{key}\": …}})")
+            }
+            _ => format!("params `{entry}`: {reason}"),
+        },
+        FitError::Segments(e) => format!("segments {}: {e}", e.segments),
+        FitError::TooManyRows { log, rows } => format!(
+            "{log}: {rows} rows in the window, more than the {MAX_FIT_ROWS} a fit holds in \
+             memory: fit a window (from_s, to_s)"
+        ),
+        FitError::Start(why) => format!(
+            "the plant at the start does not replay the log: {why} (multiple shooting, \
+             segments > 1, follows a log that single shooting cannot; or start closer with \
+             set)"
+        ),
+        FitError::Log(ReplayError::DriveColumns { log, drive }) => {
+            let [a, b] = drive.columns();
+            format!(
+                "{log}: drive = \"{}\" needs the columns `{a}` and `{b}`",
+                drive.name()
+            )
+        }
+        FitError::Log(ReplayError::Evaluations { log, over }) => format!(
+            "{log}: {over}: raise the limit in the scenario, or fit a window (from_s, to_s)"
+        ),
+        e => e.to_string(),
+    }
+}
+
+/// A fitted parameter's warning as this package says it.
+fn param_warning(w: &ParamWarning) -> String {
+    match w {
+        ParamWarning::AtBound { key, lower, upper } => format!(
+            "at its bound [{lower:e}, {upper:e}]: widen the bounds (params=\"{key}=LO:HI\")"
+        ),
+        w => w.to_string(),
+    }
 }
 
 /// The NRMSE per channel, as `fit.json` keys them.
@@ -99,8 +147,8 @@ pub fn fit<'py>(
     })?;
     let (r, seconds, fitted) = result.map_err(|f| match f {
         Failure::Scenario(e) => ScenarioError::new_err(e.to_string()),
-        Failure::Fit(e) if e.is_input() => ScenarioError::new_err(e.to_string()),
-        Failure::Fit(e) => PyRuntimeError::new_err(e.to_string()),
+        Failure::Fit(e) if e.is_input() => ScenarioError::new_err(fit_message(&e)),
+        Failure::Fit(e) => PyRuntimeError::new_err(fit_message(&e)),
     })?;
     let mut params = Vec::with_capacity(r.params.len());
     for p in &r.params {
@@ -112,7 +160,8 @@ pub fn fit<'py>(
         d.set_item("value", p.value)?;
         d.set_item("standard_error", p.standard_error)?;
         d.set_item("interval_95", [p.interval_95.0, p.interval_95.1])?;
-        d.set_item("warnings", &p.warnings)?;
+        let warnings: Vec<String> = p.issues.iter().map(param_warning).collect();
+        d.set_item("warnings", warnings)?;
         params.push(d);
     }
     let out = PyDict::new(py);

@@ -1,11 +1,15 @@
 //! `hst replay` and `hst fit`: a log through a scenario's plant, and the
-//! plant's keys fitted to it.
+//! plant's keys fitted to it. The library's errors and warnings say the
+//! facts; where one has a remedy, it is said here with the flags that give
+//! it.
 
 use super::{input, out};
 use crate::cli::{DriveArg, FitArgs, LogArgs, ReplayArgs};
-use hst_measured::fit::{fit as fit_log, FitSpec};
+use hst_measured::fit::{
+    fit as fit_log, FitError, FitSpec, ParamError, ParamReason, ParamWarning, MAX_FIT_ROWS,
+};
 use hst_measured::plant::Drive;
-use hst_measured::replay::{scan, LogSpec, Window};
+use hst_measured::replay::{scan, LogSpec, ReplayError, Window};
 use hst_scenario::ScenarioSource;
 use std::path::{Path, PathBuf};
 
@@ -35,6 +39,59 @@ fn window(args: &LogArgs) -> anyhow::Result<Window> {
     Ok(w)
 }
 
+/// A replay's error as `hst` says it: a remedy with the flags that give it.
+fn replay_error(e: ReplayError) -> anyhow::Error {
+    match e {
+        ReplayError::DriveColumns { log, drive } => {
+            let [a, b] = drive.columns();
+            input(format!(
+                "{log}: --drive {} needs the columns `{a}` and `{b}`",
+                drive.name()
+            ))
+        }
+        ReplayError::Evaluations { log, over } => input(format!(
+            "{log}: {over}: raise the limit in the scenario, or replay a window (--from-s, \
+             --to-s)"
+        )),
+        e => e.into(),
+    }
+}
+
+/// A fit's error as `hst` says it: the parameters and the segments as the
+/// flags that name them, a remedy with the flags that give it.
+fn fit_error(e: FitError) -> anyhow::Error {
+    match e {
+        FitError::Log(e) => replay_error(e),
+        FitError::Param(ParamError { entry, reason }) => input(match &reason {
+            ParamReason::NotPositive { key, .. } => {
+                format!("--params `{entry}`: {reason} (set one with --set {key}=…)")
+            }
+            _ => format!("--params `{entry}`: {reason}"),
+        }),
+        FitError::Segments(e) => input(format!("--params `--segments {}`: {e}", e.segments)),
+        FitError::TooManyRows { log, rows } => input(format!(
+            "{log}: {rows} rows in the window, more than the {MAX_FIT_ROWS} a fit holds in \
+             memory: fit a window (--from-s, --to-s)"
+        )),
+        FitError::Start(why) => anyhow::anyhow!(
+            "the plant at the start does not replay the log: {why} (multiple shooting, \
+             --segments N, follows a log that single shooting cannot; or start closer with \
+             --set)"
+        ),
+        e => e.into(),
+    }
+}
+
+/// A fitted parameter's warning as `hst` says it.
+fn param_warning(w: &ParamWarning) -> String {
+    match w {
+        ParamWarning::AtBound { key, lower, upper } => {
+            format!("at its bound [{lower:e}, {upper:e}]: widen the bounds (--params {key}=LO:HI)")
+        }
+        w => w.to_string(),
+    }
+}
+
 /// `out/<prefix>-<the log's file stem>`.
 fn default_out(prefix: &str, log: &Path) -> PathBuf {
     let stem = log
@@ -60,7 +117,7 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<()> {
         window: window(&args.log)?,
     };
     let started = std::time::Instant::now();
-    let scanned = scan(&spec)?;
+    let scanned = scan(&spec).map_err(replay_error)?;
     let dir = args
         .out
         .clone()
@@ -124,7 +181,10 @@ pub fn fit(args: &FitArgs) -> anyhow::Result<()> {
         bar.set_message(format!("cost {cost:.6e}"));
     });
     bar.finish_and_clear();
-    let report = result?;
+    let mut report = result.map_err(fit_error)?;
+    for p in &mut report.params {
+        p.warnings = p.issues.iter().map(param_warning).collect();
+    }
     let seconds = started.elapsed().as_secs_f64();
     let mut overrides = spec.overrides.clone();
     overrides.extend(report.overrides());

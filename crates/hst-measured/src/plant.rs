@@ -61,6 +61,14 @@ impl Drive {
             Drive::Angles => "angles",
         }
     }
+
+    /// The log's columns it needs.
+    pub fn columns(self) -> [&'static str; 2] {
+        match self {
+            Drive::Commands => ["u_p", "u_m"],
+            Drive::Angles => ["alpha_p", "alpha_m"],
+        }
+    }
 }
 
 /// The plant a log drives: a scenario's `[plant]`, engine and events.

@@ -64,6 +64,27 @@ pub enum ReplayError {
         /// Why.
         message: String,
     },
+    /// The drive asked for ([`LogSpec::drive`]) needs columns the log has
+    /// not.
+    #[error(
+        "{log}: driving the plant by the {} needs the columns `{}` and `{}`",
+        .drive.name(), .drive.columns()[0], .drive.columns()[1]
+    )]
+    DriveColumns {
+        /// The log.
+        log: String,
+        /// The drive.
+        drive: Drive,
+    },
+    /// Replaying the log takes more plant evaluations than the scenario's
+    /// limit allows.
+    #[error("{log}: {over}: raise the limit in the scenario, or replay a window of the log")]
+    Evaluations {
+        /// The log.
+        log: String,
+        /// Where and by what limit.
+        over: EvaluationLimit,
+    },
     /// The simulation left physics.
     #[error("replay of {log}: {source}")]
     Diverged {
@@ -73,6 +94,26 @@ pub enum ReplayError {
         #[source]
         source: RunError,
     },
+}
+
+/// Where a replay passes the scenario's `limits.max_plant_evaluations`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EvaluationLimit {
+    /// The time of the row the count passes the limit at, s.
+    pub t_s: f64,
+    /// The limit.
+    pub limit: u64,
+}
+
+impl std::fmt::Display for EvaluationLimit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "replaying it up to t = {} s takes more than limits.max_plant_evaluations = {} \
+             plant evaluations (RK4 steps of at most 0.25 ms between rows)",
+            self.t_s, self.limit
+        )
+    }
 }
 
 impl ReplayError {
@@ -144,15 +185,17 @@ pub fn scan(spec: &LogSpec) -> Result<LogScan, ReplayError> {
     };
     let columns = rows.reader.columns();
     let drive = match spec.drive {
-        Some(Drive::Angles) if !columns.angles => {
-            return Err(setup(
-                "--drive angles needs the columns `alpha_p` and `alpha_m`".into(),
-            ))
+        Some(drive @ Drive::Angles) if !columns.angles => {
+            return Err(ReplayError::DriveColumns {
+                log: log.clone(),
+                drive,
+            })
         }
-        Some(Drive::Commands) if !columns.commands => {
-            return Err(setup(
-                "--drive commands needs the columns `u_p` and `u_m`".into(),
-            ))
+        Some(drive @ Drive::Commands) if !columns.commands => {
+            return Err(ReplayError::DriveColumns {
+                log: log.clone(),
+                drive,
+            })
         }
         Some(d) => d,
         None if columns.angles => Drive::Angles,
@@ -165,12 +208,10 @@ pub fn scan(spec: &LogSpec) -> Result<LogScan, ReplayError> {
         if let Some(p) = last {
             evaluations = evaluations.saturating_add(evaluations_between(p.t_s, r.t_s));
             if evaluations > limit {
-                return Err(setup(format!(
-                    "replaying it up to t = {} s takes more than limits.max_plant_evaluations \
-                     = {limit} plant evaluations (RK4 steps of at most 0.25 ms between rows): \
-                     raise the limit in the scenario, or replay a window (--from-s, --to-s)",
-                    r.t_s
-                )));
+                return Err(ReplayError::Evaluations {
+                    log: log.clone(),
+                    over: EvaluationLimit { t_s: r.t_s, limit },
+                });
             }
         }
         let in_window = head

@@ -23,9 +23,9 @@ mod problem;
 mod search;
 mod uncertainty;
 
-pub use params::{parse_params, FitParam, MAX_PARAMS};
-pub use problem::{MAX_SEGMENTS, MIN_SEGMENT_ROWS, PENALTY};
-pub use uncertainty::{FittedParam, MAX_CORRELATION, MAX_LAG_ROWS, MAX_RELATIVE_SE};
+pub use params::{parse_params, FitParam, ParamError, ParamReason, MAX_PARAMS};
+pub use problem::{SegmentsError, MAX_SEGMENTS, MIN_SEGMENT_ROWS, PENALTY};
+pub use uncertainty::{FittedParam, ParamWarning, MAX_CORRELATION, MAX_LAG_ROWS, MAX_RELATIVE_SE};
 
 use crate::channels::{channels, Channel, FitStats};
 use crate::log::LogRow;
@@ -70,19 +70,33 @@ pub enum FitError {
     /// The log.
     #[error(transparent)]
     Log(#[from] ReplayError),
-    /// A parameter named on the command line.
-    #[error("--params `{param}`: {message}")]
-    Param {
-        /// As typed.
-        param: String,
-        /// Why.
-        message: String,
+    /// An entry of [`FitSpec::params`].
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    /// [`FitSpec::segments`]: the log cannot be cut into that many.
+    #[error("{n} shooting segments: {0}", n = .0.segments)]
+    Segments(#[from] SegmentsError),
+    /// The window holds more than [`MAX_FIT_ROWS`] rows.
+    #[error(
+        "{log}: {rows} rows in the window, more than the {MAX_FIT_ROWS} a fit holds in \
+         memory: fit a window of the log"
+    )]
+    TooManyRows {
+        /// The log.
+        log: String,
+        /// Its rows in the window.
+        rows: u64,
     },
-    /// The simulation at the start failed: nothing to fit from.
-    #[error("the plant at the start does not replay the log: {0}")]
+    /// The simulation at the start failed (single shooting): nothing to
+    /// fit from. Why it stopped.
+    #[error(
+        "the plant at the start does not replay the log: {0} (multiple shooting, more \
+         than one segment, follows a log that single shooting cannot; or start from \
+         values closer to the log's)"
+    )]
     Start(String),
     /// The caller's cancel flag was set ([`fit_cancellable`]).
-    #[error("the fit was cancelled")]
+    #[error("{}", problem::CANCELLED)]
     Cancelled,
 }
 
@@ -92,7 +106,7 @@ impl FitError {
         match self {
             FitError::Scenario(e) => e.is_input(),
             FitError::Log(e) => e.is_input(),
-            FitError::Param { .. } => true,
+            FitError::Param(_) | FitError::Segments(_) | FitError::TooManyRows { .. } => true,
             FitError::Start(_) | FitError::Cancelled => false,
         }
     }
@@ -186,14 +200,10 @@ fn fit_until(
     };
     let scan = scan(&log_spec)?;
     if scan.rows > MAX_FIT_ROWS {
-        return Err(FitError::Log(ReplayError::Setup {
+        return Err(FitError::TooManyRows {
             log: scan.log.clone(),
-            message: format!(
-                "{} rows in the window, more than the {MAX_FIT_ROWS} a fit holds in memory: \
-                 fit a window (--from-s, --to-s)",
-                scan.rows
-            ),
-        }));
+            rows: scan.rows,
+        });
     }
     let rows = load_rows(&log_spec, &scan)?;
     let chans = channels(&scan.columns, scan.drive);
@@ -222,11 +232,8 @@ fn fit_until(
     start.resize(problem.dimension(), 0.0);
     let first = problem.simulate(&start);
     check(&problem)?;
-    if let (Some(why), 1) = (&first.stopped, problem.segments()) {
-        return Err(FitError::Start(format!(
-            "{why} (multiple shooting, --segments N, follows a log that single shooting \
-             cannot; or start closer with --set)"
-        )));
+    if let (Some(why), 1) = (first.stopped.as_ref(), problem.segments()) {
+        return Err(FitError::Start(why.clone()));
     }
     let before = first.values;
     let found = search::search(&problem, &start);

@@ -28,7 +28,6 @@
 //! converges; at the estimate the defects are at the level of the noise.
 
 use super::params::FitParam;
-use super::FitError;
 use crate::channels::{initial_state, Channel, Comparator, FitStats, INITIAL_WINDOW_ROWS};
 use crate::log::LogRow;
 use crate::plant::{LogPlant, LogSimulator, Simulated};
@@ -46,6 +45,25 @@ pub const MIN_SEGMENT_ROWS: usize = 50;
 
 /// The residual of a row the simulation did not reach.
 pub const PENALTY: f64 = 10.0;
+
+/// Why a simulation stopped where the caller cancelled the fit (the words
+/// of [`super::FitError::Cancelled`]).
+pub(super) const CANCELLED: &str = "the fit was cancelled";
+
+/// A count of shooting segments the log cannot be cut into.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error(
+    "between 1 (single shooting) and {most} for this log ({rows} rows, at least \
+     {MIN_SEGMENT_ROWS} per segment, at most {MAX_SEGMENTS} segments)"
+)]
+pub struct SegmentsError {
+    /// The count asked for.
+    pub segments: usize,
+    /// The most this log allows.
+    pub most: usize,
+    /// The log's rows.
+    pub rows: usize,
+}
 
 /// The working coordinates w of a fit: ln θ of each parameter, then for
 /// each shooting segment the offsets of its initial Δp (bar) and ω_M
@@ -120,7 +138,7 @@ impl<'a> Problem<'a> {
     /// The problem of `setup`'s log with the channels `channels`: the
     /// measured values through the same comparator as the simulation,
     /// their spreads, the shooting segments.
-    pub(super) fn new(setup: Setup<'a>, channels: &[Channel]) -> Result<Self, FitError> {
+    pub(super) fn new(setup: Setup<'a>, channels: &[Channel]) -> Result<Self, SegmentsError> {
         let Setup {
             source,
             overrides,
@@ -260,7 +278,7 @@ impl<'a> Problem<'a> {
             let mut failed = None;
             for i in a..b {
                 if self.cancelled() {
-                    failed = Some(FitError::Cancelled.to_string());
+                    failed = Some(CANCELLED.to_string());
                     break;
                 }
                 if i > a {
@@ -398,16 +416,14 @@ fn segments(
     rows: &[LogRow],
     scan: &LogScan,
     counts_per_rev: f64,
-) -> Result<(Vec<usize>, Vec<LogRow>), FitError> {
+) -> Result<(Vec<usize>, Vec<LogRow>), SegmentsError> {
     let n = rows.len();
     let most = (n / MIN_SEGMENT_ROWS).clamp(1, MAX_SEGMENTS);
     if segments == 0 || segments > most {
-        return Err(FitError::Param {
-            param: format!("--segments {segments}"),
-            message: format!(
-                "between 1 (single shooting) and {most} for this log ({n} rows, at least \
-                 {MIN_SEGMENT_ROWS} per segment, at most {MAX_SEGMENTS} segments)"
-            ),
+        return Err(SegmentsError {
+            segments,
+            most,
+            rows: n,
         });
     }
     let mut bounds: Vec<usize> = (0..segments).map(|k| k * n / segments).collect();

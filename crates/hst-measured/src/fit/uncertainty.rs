@@ -64,8 +64,64 @@ pub struct FittedParam {
     pub standard_error: f64,
     /// Its 95 % interval.
     pub interval_95: (f64, f64),
-    /// Why the log may not determine it (empty: it does).
+    /// Why the log may not determine it (empty: it does): [`Self::issues`]
+    /// in words.
     pub warnings: Vec<String>,
+    /// The same, as facts, for a caller that words them itself.
+    pub issues: Vec<ParamWarning>,
+}
+
+/// Why the log may not determine a fitted parameter (module docs,
+/// "Identifiability").
+#[derive(Clone, Debug, PartialEq)]
+pub enum ParamWarning {
+    /// A direction of J that is flat carries it (or its standard error is
+    /// not finite).
+    Flat,
+    /// Its standard error of ln θ is above [`MAX_RELATIVE_SE`].
+    Wide {
+        /// The factor its 95 % interval spans, e^{2·1.96·se}.
+        factor: f64,
+    },
+    /// Its correlation with another is beyond [`MAX_CORRELATION`].
+    Correlated {
+        /// The other's key.
+        other: String,
+        /// The correlation.
+        rho: f64,
+    },
+    /// The estimate is at a bound.
+    AtBound {
+        /// Its key.
+        key: String,
+        /// The lower bound.
+        lower: f64,
+        /// The upper bound.
+        upper: f64,
+    },
+}
+
+impl std::fmt::Display for ParamWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Flat => {
+                f.write_str("not identifiable from this log: the fit is flat in this parameter")
+            }
+            Self::Wide { factor } => write!(
+                f,
+                "not identifiable from this log: its 95 % interval spans a factor of {factor:.1}"
+            ),
+            Self::Correlated { other, rho } => write!(
+                f,
+                "strongly correlated with {other} (ρ = {rho:.3}): the log determines a \
+                 combination of the two, not each"
+            ),
+            Self::AtBound { key, lower, upper } => write!(
+                f,
+                "at its bound [{lower:e}, {upper:e}]: widen the bounds ({key}=LO:HI)"
+            ),
+        }
+    }
 }
 
 /// The estimate's uncertainty and warnings, the correlation matrix (of the
@@ -162,34 +218,31 @@ pub(super) fn uncertainty(problem: &Problem, w: &[f64]) -> Uncertainty {
         .enumerate()
         .map(|(i, param)| {
             let value = w[i].exp();
-            let mut warnings = Vec::new();
+            let mut issues = Vec::new();
             if flat[i] || !se[i].is_finite() {
-                warnings.push(
-                    "not identifiable from this log: the fit is flat in this parameter".into(),
-                );
+                issues.push(ParamWarning::Flat);
             } else if se[i] > MAX_RELATIVE_SE {
-                warnings.push(format!(
-                    "not identifiable from this log: its 95 % interval spans a factor of {:.1}",
-                    (2.0 * 1.96 * se[i]).exp()
-                ));
+                issues.push(ParamWarning::Wide {
+                    factor: (2.0 * 1.96 * se[i]).exp(),
+                });
             }
             for (k, other) in problem.params.iter().enumerate() {
                 if k != i && correlation[i][k].abs() > MAX_CORRELATION {
-                    warnings.push(format!(
-                        "strongly correlated with {} (ρ = {:.3}): the log determines a \
-                         combination of the two, not each",
-                        other.key, correlation[i][k]
-                    ));
+                    issues.push(ParamWarning::Correlated {
+                        other: other.key.clone(),
+                        rho: correlation[i][k],
+                    });
                 }
             }
             let (lo, hi) = (param.lower, param.upper);
             if (value / lo).ln() < 1e-3 * (hi / lo).ln()
                 || (hi / value).ln() < 1e-3 * (hi / lo).ln()
             {
-                warnings.push(format!(
-                    "at its bound [{lo:e}, {hi:e}]: widen the bounds (--params {}=LO:HI)",
-                    param.key
-                ));
+                issues.push(ParamWarning::AtBound {
+                    key: param.key.clone(),
+                    lower: lo,
+                    upper: hi,
+                });
             }
             let half = 1.96 * se[i];
             FittedParam {
@@ -197,7 +250,8 @@ pub(super) fn uncertainty(problem: &Problem, w: &[f64]) -> Uncertainty {
                 value,
                 standard_error: value * se[i],
                 interval_95: (value * (-half).exp(), value * half.exp()),
-                warnings,
+                warnings: issues.iter().map(ToString::to_string).collect(),
+                issues,
             }
         })
         .collect();

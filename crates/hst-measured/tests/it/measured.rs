@@ -276,7 +276,7 @@ fn multiple_shooting_follows_where_single_shooting_fails() {
     spec.overrides = vec!["plant.vehicle_mass_kg=30000".into()];
     let e = fit(&spec, &|_, _| {}).unwrap_err().to_string();
     assert!(
-        e.contains("does not replay the log") && e.contains("--segments"),
+        e.contains("does not replay the log") && e.contains("multiple shooting"),
         "{e}"
     );
     spec.segments = 12;
@@ -284,9 +284,14 @@ fn multiple_shooting_follows_where_single_shooting_fails() {
     all_recovered("12 segments", &report.params, truth);
     // too many segments for the log
     spec.segments = 1000;
-    let e = fit(&spec, &|_, _| {}).unwrap_err().to_string();
+    let e = fit(&spec, &|_, _| {}).unwrap_err();
     assert!(
-        e.contains("--segments 1000") && e.contains("between 1 (single shooting) and"),
+        matches!(&e, FitError::Segments(s) if s.segments == 1000 && s.most < 1000),
+        "{e}"
+    );
+    let e = e.to_string();
+    assert!(
+        e.starts_with("1000 shooting segments: between 1 (single shooting) and"),
         "{e}"
     );
 }
