@@ -2,9 +2,27 @@
 
 use super::{input, out};
 use crate::cli::{FmuArgs, PartArg};
-use hst_fmu::package::{find_library, write_fmu, FmuSpec};
+use hst_fmu::package::{find_library, write_fmu, FmuSpec, LibraryError};
 use hst_fmu::variables::Part;
 use hst_scenario::ScenarioSource;
+
+/// The library not found, as `hst` says it: with the flag that names it,
+/// and the command that builds it.
+fn library_error(e: LibraryError) -> anyhow::Error {
+    match e {
+        LibraryError::NoSuchFile(p) => anyhow::anyhow!("--library {}: no such file", p.display()),
+        LibraryError::NotBuilt {
+            name,
+            candidates: [beside, deps],
+        } => anyhow::anyhow!(
+            "the FMU library {name} is neither at {} nor at {}: build it with `cargo build \
+             --release -p hst-fmu`, or name it with --library",
+            beside.display(),
+            deps.display()
+        ),
+        e => e.into(),
+    }
+}
 
 /// `hst fmu`.
 pub fn fmu(args: &FmuArgs) -> anyhow::Result<()> {
@@ -21,7 +39,7 @@ pub fn fmu(args: &FmuArgs) -> anyhow::Result<()> {
             args.out.display()
         )));
     }
-    let library = find_library(args.library.as_deref())?;
+    let library = find_library(args.library.as_deref()).map_err(library_error)?;
     let packed = write_fmu(
         &args.out,
         &FmuSpec {

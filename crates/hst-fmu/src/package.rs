@@ -35,22 +35,42 @@ pub fn library_file_name() -> String {
     )
 }
 
+/// Why the shared library to pack was not found ([`find_library`]).
+#[derive(Debug, thiserror::Error)]
+pub enum LibraryError {
+    /// The library named is no file.
+    #[error("the FMU library {}: no such file", .0.display())]
+    NoSuchFile(PathBuf),
+    /// Where the running program is cannot be told.
+    #[error("cannot tell where hst runs from: {0}")]
+    NoProgram(std::io::Error),
+    /// None is named, and none is beside the running program.
+    #[error(
+        "the FMU library {name} is neither at {} nor at {}: build it (the package \
+         hst-fmu, release profile), or name it",
+        .candidates[0].display(),
+        .candidates[1].display()
+    )]
+    NotBuilt {
+        /// Its file name ([`library_file_name`]).
+        name: String,
+        /// Where it was looked for.
+        candidates: [PathBuf; 2],
+    },
+}
+
 /// Where the shared library is: `given`, or beside the running program
 /// (where `cargo build` puts it: the target folder, or its `deps/` when it
 /// was built as a dependency of `hst`; of both, the one built last).
-pub fn find_library(given: Option<&Path>) -> Result<PathBuf, PackageError> {
+pub fn find_library(given: Option<&Path>) -> Result<PathBuf, LibraryError> {
     if let Some(p) = given {
         return if p.is_file() {
             Ok(p.to_path_buf())
         } else {
-            Err(PackageError(format!(
-                "--library {}: no such file",
-                p.display()
-            )))
+            Err(LibraryError::NoSuchFile(p.to_path_buf()))
         };
     }
-    let exe = std::env::current_exe()
-        .map_err(|e| PackageError(format!("cannot tell where hst runs from: {e}")))?;
+    let exe = std::env::current_exe().map_err(LibraryError::NoProgram)?;
     let dir = exe.parent().unwrap_or(Path::new("."));
     let name = library_file_name();
     let candidates = [dir.join(&name), dir.join("deps").join(&name)];
@@ -60,14 +80,7 @@ pub fn find_library(given: Option<&Path>) -> Result<PathBuf, PackageError> {
         .filter(|p| p.is_file())
         .max_by_key(|p| modified(p))
         .cloned()
-        .ok_or_else(|| {
-            PackageError(format!(
-                "the FMU library {name} is neither at {} nor at {}: build it with \
-                 `cargo build --release -p hst-fmu`, or name it with --library",
-                candidates[0].display(),
-                candidates[1].display()
-            ))
-        })
+        .ok_or(LibraryError::NotBuilt { name, candidates })
 }
 
 /// The largest shared library packed, bytes.
