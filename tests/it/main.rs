@@ -5,6 +5,7 @@ mod cli;
 mod common;
 mod golden;
 mod measured_cli;
+mod no_cli_flags;
 mod readme;
 mod run_folder;
 mod sweep_cli;
