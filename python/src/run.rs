@@ -5,11 +5,11 @@
 use crate::errors::{run_error, scenario_error};
 use crate::scenario::build;
 use crate::signals::{cancelled, interruptible};
-use hst_sim::metrics::{Metrics, MetricsAccumulator, METRIC_TABLE};
+use hst_scenario::ScenarioError;
 use hst_sim::error::RunError;
+use hst_sim::metrics::{Metrics, MetricsAccumulator, METRIC_TABLE};
 use hst_sim::runner::run_until;
 use hst_sim::step::RunStats;
-use hst_scenario::ScenarioError;
 use hst_sim::trace::TRACE_COLUMNS;
 use numpy::PyArray1;
 use pyo3::prelude::*;
