@@ -1,14 +1,22 @@
-//! Helpers shared by the scenario and simulation tests: a built-in scenario
-//! with overrides, run to its rows and metrics, and the key a scenario that
-//! must be rejected is rejected for.
+//! Helpers shared by the scenario and simulation tests: a file written for a
+//! test, a built-in scenario with overrides, run to its rows and metrics,
+//! and the key a scenario that must be rejected is rejected for.
 
 use hst_scenario::{ControllerKind, Scenario, ScenarioError, ScenarioSource};
 use hst_sim::metrics::{metrics_of_run, Metrics};
 use hst_sim::runner::run;
 use hst_sim::trace::TraceRow;
+use std::path::{Path, PathBuf};
 
 fn owned(sets: &[&str]) -> Vec<String> {
     sets.iter().map(|s| s.to_string()).collect()
+}
+
+/// `text` written to the file `name` in the folder `dir`; its path.
+pub fn write_file(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    path
 }
 
 /// The built-in scenario `name` with the overrides `sets` (`key=value`).
