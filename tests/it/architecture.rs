@@ -1,5 +1,6 @@
 //! Architecture invariants, checked on the source text of the workspace.
 
+use crate::common::rust_files;
 use std::path::{Path, PathBuf};
 
 /// What writes to the file system, as it appears in Rust source: the
@@ -187,26 +188,6 @@ fn item_end(lines: &[&str], start: usize) -> usize {
     lines.len()
 }
 
-/// The `.rs` files under `dir`, but for test modules kept in files of their
-/// own (`tests.rs`, or under a folder `tests`).
-fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
-        .map(|e| e.unwrap().path())
-        .collect();
-    entries.sort();
-    for path in entries {
-        let name = path.file_name().unwrap().to_string_lossy();
-        if path.is_dir() {
-            if name != "tests" {
-                rust_files(&path, out);
-            }
-        } else if name.ends_with(".rs") && name != "tests.rs" {
-            out.push(path);
-        }
-    }
-}
-
 /// The source folders that must not write files: `src/` of every crate
 /// under `crates/` but hst-io (the one that writes) and hst-testkit (test
 /// code), of the Python bindings, and of the `hst` binary.
@@ -238,7 +219,7 @@ fn only_hst_io_writes_files() {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut files = Vec::new();
     for dir in non_io_sources(repo) {
-        rust_files(&dir, &mut files);
+        rust_files(&dir, true, &mut files);
     }
     // the scan sees the crates that used to write, and the bindings
     for expected in [

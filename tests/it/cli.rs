@@ -1,6 +1,9 @@
 //! The `hst` binary end to end: outputs, listing, showing, exit statuses.
 
-use crate::common::{assert_input_error, hst, hst_ok, p, stderr};
+use crate::common::{
+    assert_exit, assert_figures, assert_input_error, hst, hst_in, hst_ok, hst_text, names, p, read,
+    read_json, run_args, run_into, stderr, write,
+};
 use hst_scenario::ControllerKind;
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -9,19 +12,17 @@ use std::process::{Command, Stdio};
 fn run_writes_trace_metrics_scenario_and_figures() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("leak");
-    let o = hst(&["run", "paper-leak", "--out", out.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let stdout = String::from_utf8_lossy(&o.stdout);
+    let stdout = run_into(&out, "paper-leak", &[]);
     assert!(
         stdout.contains("e_omega") && stdout.contains("e_dp"),
         "{stdout}"
     );
-    let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let trace = read(&out.join("trace.csv"));
     let mut lines = trace.lines();
     let header = lines.next().unwrap();
     assert_eq!(header, hst_sim::trace::TRACE_COLUMNS.join(","));
     assert_eq!(lines.count(), 10_001);
-    let metrics = std::fs::read_to_string(out.join("metrics.json")).unwrap();
+    let metrics = read(&out.join("metrics.json"));
     for key in [
         "omega_err_max_rad_s",
         "dp_err_rms_bar",
@@ -31,42 +32,29 @@ fn run_writes_trace_metrics_scenario_and_figures() {
     ] {
         assert!(metrics.contains(key), "{key} missing in {metrics}");
     }
-    for stem in [
-        "fig5_references",
-        "fig6_disturbances",
-        "fig7_tracking",
-        "fig8_tilt_angles",
-        "fig9_extra_leakage",
-    ] {
-        for ext in ["png", "svg"] {
-            let f = out.join(format!("{stem}.{ext}"));
-            assert!(
-                f.metadata().map(|m| m.len() > 1000).unwrap_or(false),
-                "{} missing",
-                f.display()
-            );
-        }
-    }
-    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert_figures(
+        &out,
+        &[
+            "fig5_references",
+            "fig6_disturbances",
+            "fig7_tracking",
+            "fig8_tilt_angles",
+            "fig9_extra_leakage",
+        ],
+    );
+    let html = read(&out.join("report.html"));
     assert!(
         html.contains("<svg") && html.contains("dp_err_max_bar") && html.contains("[truth.scale]")
     );
     // the written scenario reruns to the same trace
     let again = dir.path().join("again");
-    let o = hst(&[
-        "run",
-        out.join("scenario.toml").to_str().unwrap(),
-        "--out",
-        again.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    run_into(&again, p(&out.join("scenario.toml")), &[]);
     assert_eq!(
         std::fs::read(out.join("trace.csv")).unwrap(),
         std::fs::read(again.join("trace.csv")).unwrap()
     );
     // no temporary files left behind
-    for entry in std::fs::read_dir(&out).unwrap() {
-        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+    for name in names(&out) {
         assert!(!name.starts_with('.'), "left over: {name}");
     }
     assert!(!stdout.contains("driving:"), "{stdout}");
@@ -77,34 +65,17 @@ fn run_writes_trace_metrics_scenario_and_figures() {
 fn a_run_under_the_driving_functions_prints_their_metrics_and_draws_their_figure() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("shuttle");
-    let o = hst(&[
-        "run",
-        "shuttle",
-        "--set",
-        "duration_s=4.0",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let stdout = String::from_utf8_lossy(&o.stdout);
+    let stdout = run_into(&out, "shuttle", &["duration_s=4.0"]);
     let line = stdout
         .lines()
         .find(|l| l.trim_start().starts_with("driving:"))
         .unwrap_or_else(|| panic!("{stdout}"));
-    let metrics: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    let metrics = read_json(&out.join("metrics.json"));
     let top = metrics["vehicle_speed_max_km_h"].as_f64().unwrap();
     assert!(line.contains(&format!("top speed {top:.2} km/h")), "{line}");
     assert_eq!(metrics["stalled"], serde_json::Value::Bool(false));
-    for ext in ["png", "svg"] {
-        let f = out.join(format!("driving.{ext}"));
-        assert!(
-            f.metadata().map(|m| m.len() > 1000).unwrap_or(false),
-            "{}",
-            f.display()
-        );
-    }
-    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert_figures(&out, &["driving"]);
+    let html = read(&out.join("report.html"));
     assert!(
         html.contains("fig-driving"),
         "the report inlines the figure"
@@ -113,9 +84,7 @@ fn a_run_under_the_driving_functions_prints_their_metrics_and_draws_their_figure
 
 #[test]
 fn list_and_show() {
-    let o = hst(&["list"]);
-    assert!(o.status.success());
-    let text = String::from_utf8_lossy(&o.stdout);
+    let text = hst_text(&["list"]);
     for name in ["paper", "paper-leak", "nominal"] {
         assert!(
             text.lines().any(|l| l.trim_start().starts_with(name)),
@@ -131,9 +100,7 @@ fn list_and_show() {
             "{kind} missing in {text}"
         );
     }
-    let o = hst(&["show", "paper", "--set", "duration_s=3.5"]);
-    assert!(o.status.success());
-    let text = String::from_utf8_lossy(&o.stdout);
+    let text = hst_text(&["show", "paper", "--set", "duration_s=3.5"]);
     assert!(text.contains("duration_s = 3.5"));
     assert!(text.contains("[truth.scale]") && text.contains("vehicle_mass_kg = 1.1"));
 }
@@ -141,74 +108,56 @@ fn list_and_show() {
 #[test]
 fn bad_input_exits_with_status_2_and_says_why() {
     let dir = tempfile::tempdir().unwrap();
-    let write = |name: &str, text: &str| {
-        let p = dir.path().join(name);
-        std::fs::write(&p, text).unwrap();
-        p.to_string_lossy().into_owned()
-    };
-    let syntax = write("syntax.toml", "duration_s = 10.0\n[plant\n");
+    let file = |name: &str, text: &str| p(&write(dir.path(), name, text)).to_string();
+    let syntax = file("syntax.toml", "duration_s = 10.0\n[plant\n");
     assert_input_error(&["run", &syntax, "--out", "/nonexistent"], "line 2, column");
-    let zero = write("zero.toml", "include = [\"/dev/zero\"]\n");
+    let zero = file("zero.toml", "include = [\"/dev/zero\"]\n");
     assert_input_error(
         &["run", &zero],
         "include `/dev/zero`: not a regular file (a character device)",
     );
-    write("secret", "s3cret line\n");
-    let includer = write("includer.toml", "include = [\"secret\"]\n");
+    file("secret", "s3cret line\n");
+    let includer = file("includer.toml", "include = [\"secret\"]\n");
     assert_input_error(&["run", &includer], "secret: line 1, column 8: expected");
     assert!(!stderr(&hst(&["run", &includer])).contains("s3cret"));
-    let unknown = write("unknown.toml", "[plant]\nvehicle_mas_kg = 1.0\n");
-    assert_input_error(&["run", &unknown], "vehicle_mas_kg");
-    let mass = write("mass.toml", "[plant]\nvehicle_mass_kg = -1.0\n");
-    assert_input_error(&["run", &mass], "plant.vehicle_mass_kg");
-    assert_input_error(
-        &["run", "paper", "--set", "plant.motor_min_displacement=1.2"],
-        "motor_min_displacement",
-    );
-    assert_input_error(
-        &["run", "paper", "--set", "controller.sample_time_s=0"],
-        "controller.sample_time_s",
-    );
-    assert_input_error(
-        &["run", "paper", "--set", "controller.sample_time_s=11"],
-        "exceeds duration_s",
-    );
-    assert_input_error(
-        &[
-            "run",
-            "paper",
-            "--set",
+    for (name, text, needle) in [
+        (
+            "unknown.toml",
+            "[plant]\nvehicle_mas_kg = 1.0\n",
+            "vehicle_mas_kg",
+        ),
+        (
+            "mass.toml",
+            "[plant]\nvehicle_mass_kg = -1.0\n",
+            "plant.vehicle_mass_kg",
+        ),
+    ] {
+        assert_input_error(&["run", &file(name, text)], needle);
+    }
+    for (set, needle) in [
+        ("plant.motor_min_displacement=1.2", "motor_min_displacement"),
+        ("controller.sample_time_s=0", "controller.sample_time_s"),
+        ("controller.sample_time_s=11", "exceeds duration_s"),
+        (
             "reference.segments=[{from_s=2.0,to_s=1.0,omega_rad_s=5.0}]",
-        ],
-        "reference.segments[0].to_s",
-    );
+            "reference.segments[0].to_s",
+        ),
+        ("novalue", "key=value"),
+    ] {
+        assert_input_error(&["run", "paper", "--set", set], needle);
+    }
     assert_input_error(&["run", "no-such-scenario"], "neither a built-in scenario");
-    assert_input_error(&["run", "paper", "--set", "novalue"], "key=value");
     assert!(!Path::new("/nonexistent").exists());
-}
-
-/// `hst args` run in the folder `cwd`, which must succeed; its stdout.
-fn hst_in(cwd: &Path, args: &[&str]) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_hst"))
-        .current_dir(cwd)
-        .args(args)
-        .output()
-        .expect("hst runs");
-    assert!(o.status.success(), "hst {}: {}", args.join(" "), stderr(&o));
-    String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
 #[test]
 fn the_example_cycle_runs_from_its_scenario_file_or_an_override_and_reruns_anywhere() {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = tempfile::tempdir().unwrap();
-    let out = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let out = |name: &str| p(&dir.path().join(name)).to_string();
     // the cycle beside the scenario file that names it, run from elsewhere
     let file = repo.join("examples/cycles/loader-cycle.toml");
-    let stdout = hst_in(
-        dir.path(),
-        &["run", file.to_str().unwrap(), "--out", &out("file")],
-    );
+    let stdout = hst_in(dir.path(), &["run", p(&file), "--out", &out("file")]);
     assert!(
         stdout.contains("scenario loader-cycle") && stdout.contains("in 40001 samples"),
         "{stdout}"
@@ -234,7 +183,7 @@ fn the_example_cycle_runs_from_its_scenario_file_or_an_override_and_reruns_anywh
     // the scenario.toml it wrote names the cycle absolute: moved, it reruns
     let moved = dir.path().join("moved.toml");
     std::fs::copy(dir.path().join("file/scenario.toml"), &moved).unwrap();
-    let written = std::fs::read_to_string(&moved).unwrap();
+    let written = read(&moved);
     let csv = std::fs::canonicalize(repo.join("examples/cycles/loader-cycle.csv")).unwrap();
     assert!(
         written.contains(&format!(
@@ -243,14 +192,14 @@ fn the_example_cycle_runs_from_its_scenario_file_or_an_override_and_reruns_anywh
         )),
         "{written}"
     );
-    hst_in(
-        Path::new("/"),
-        &["run", moved.to_str().unwrap(), "--out", &out("again")],
-    );
+    hst_in(Path::new("/"), &["run", p(&moved), "--out", &out("again")]);
     assert_eq!(trace("file"), trace("again"));
     // a bad cycle is bad input, named by key, file, line and column
-    let bad = dir.path().join("bad.csv");
-    std::fs::write(&bad, "t_s,omega_ref_rad_s\n0,0\n0.1,fast\n").unwrap();
+    let bad = write(
+        dir.path(),
+        "bad.csv",
+        "t_s,omega_ref_rad_s\n0,0\n0.1,fast\n",
+    );
     let set = format!("reference.csv={}", bad.display());
     assert_input_error(
         &[
@@ -272,28 +221,16 @@ fn the_example_cycle_runs_from_its_scenario_file_or_an_override_and_reruns_anywh
 fn a_diverging_run_exits_with_status_1_naming_time_and_state() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("stall");
-    let o = hst(&[
-        "run",
-        "nominal",
-        "--out",
-        out.to_str().unwrap(),
-        "--set",
+    let sets = [
         "controller.kind=open-loop",
-        "--set",
         "controller.u_p=[[0.0, 1.0]]",
-        "--set",
         "controller.u_m=[[0.0, 0.25]]",
-        "--set",
         "initial.alpha_m=0.25",
-        "--set",
         "disturbance=[{kind=\"load-torque-step\",at_s=0.0,torque_nm=10000.0}]",
-    ]);
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    let e = stderr(&o);
-    assert!(
-        e.contains("diverged at t = ") && e.contains("Δp = ") && e.contains("ω_M = "),
-        "{e}"
-    );
+    ];
+    let o = hst(&run_args(&out, "nominal", &sets));
+    let e = assert_exit(&o, 1, "diverged at t = ");
+    assert!(e.contains("Δp = ") && e.contains("ω_M = "), "{e}");
     assert!(!out.join("trace.csv").exists(), "no garbage output");
 }
 
@@ -301,7 +238,7 @@ fn a_diverging_run_exits_with_status_1_naming_time_and_state() {
 fn compare_writes_tables_overlays_and_a_self_contained_report() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("cmp");
-    let o = hst(&[
+    let stdout = hst_text(&[
         "compare",
         "paper",
         "nominal",
@@ -310,10 +247,9 @@ fn compare_writes_tables_overlays_and_a_self_contained_report() {
         "--set",
         "duration_s=3.0",
         "--out",
-        out.to_str().unwrap(),
+        p(&out),
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let csv = std::fs::read_to_string(out.join("comparison.csv")).unwrap();
+    let csv = read(&out.join("comparison.csv"));
     let mut lines = csv.lines();
     assert_eq!(
         lines.next().unwrap(),
@@ -325,7 +261,7 @@ fn compare_writes_tables_overlays_and_a_self_contained_report() {
         rows[0].starts_with("paper,smc-observer,") && rows[3].starts_with("nominal,pi-scheduled,")
     );
     assert!(rows.iter().all(|r| r.ends_with(",ok")));
-    let json = std::fs::read_to_string(out.join("comparison.json")).unwrap();
+    let json = read(&out.join("comparison.json"));
     assert!(json.contains("\"controller\": \"pi-scheduled\""));
     for f in [
         "overlay_paper.png",
@@ -335,12 +271,11 @@ fn compare_writes_tables_overlays_and_a_self_contained_report() {
     ] {
         assert!(out.join(f).exists(), "{f}");
     }
-    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let html = read(&out.join("report.html"));
     assert!(
         html.contains("<svg") && html.contains("pi-scheduled") && html.contains("[controller.smc]")
     );
     assert!(!html.contains("src=\"http") && !html.contains("href=\"http"));
-    let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(
         stdout.contains("smc-observer") && stdout.contains("pi-scheduled"),
         "{stdout}"
@@ -351,7 +286,7 @@ fn compare_writes_tables_overlays_and_a_self_contained_report() {
 fn tune_writes_a_fragment_that_a_scenario_includes() {
     let dir = tempfile::tempdir().unwrap();
     let gains = dir.path().join("inverse.toml");
-    let o = hst(&[
+    hst_ok(&[
         "tune",
         "paper",
         "--controller",
@@ -361,24 +296,20 @@ fn tune_writes_a_fragment_that_a_scenario_includes() {
         "--set",
         "duration_s=2.0",
         "--out",
-        gains.to_str().unwrap(),
+        p(&gains),
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let text = std::fs::read_to_string(&gains).unwrap();
+    let text = read(&gains);
     assert!(
         text.starts_with("# Tuned gains of `inverse-dynamics`"),
         "{text}"
     );
     assert!(text.contains("kind = \"inverse-dynamics\"") && text.contains("lambda_p_per_s"));
-    let scenario = dir.path().join("use.toml");
-    std::fs::write(
-        &scenario,
+    let scenario = write(
+        dir.path(),
+        "use.toml",
         "base = \"paper\"\nduration_s = 2.0\ninclude = [\"inverse.toml\"]\n",
-    )
-    .unwrap();
-    let o = hst(&["show", scenario.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("kind = \"inverse-dynamics\""));
+    );
+    assert!(hst_text(&["show", p(&scenario)]).contains("kind = \"inverse-dynamics\""));
     assert_input_error(
         &["tune", "paper", "--controller", "lqr"],
         "unknown controller `lqr`",
@@ -417,61 +348,30 @@ fn a_closed_stdout_ends_quietly() {
 #[test]
 fn hst_fmu_writes_an_fmu_or_says_why_not_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
-    let fmu = dir.path().join("plant.fmu");
-    let stdout = String::from_utf8(hst_ok(&[
-        "fmu",
-        "--part",
-        "plant",
-        "--scenario",
-        "nominal",
-        "--out",
-        p(&fmu),
-    ]))
-    .unwrap();
+    // `hst fmu --part PART --scenario nominal`, then `more`, then `--out OUT`
+    let fmu = |part: &str, more: &[&str], out: &Path| -> Vec<String> {
+        let mut args = vec!["fmu", "--part", part, "--scenario", "nominal"];
+        args.extend(more);
+        args.extend(["--out", p(out)]);
+        args.into_iter().map(String::from).collect()
+    };
+    let file = dir.path().join("plant.fmu");
+    let stdout = hst_text(&fmu("plant", &[], &file));
     assert!(
         stdout.contains("plant of scenario nominal") && stdout.contains("4 inputs, 14 outputs"),
         "{stdout}"
     );
-    let bytes = std::fs::read(&fmu).unwrap();
+    let bytes = std::fs::read(&file).unwrap();
     assert_eq!(&bytes[..2], b"PK", "a zip");
     let bad = dir.path().join("bad.fmu");
     assert_input_error(
-        &[
-            "fmu",
-            "--part",
-            "plant",
-            "--scenario",
-            "nominal",
-            "--out",
-            p(&dir.path().join("x.zip")),
-        ],
+        &fmu("plant", &[], &dir.path().join("x.zip")),
         "ends in .fmu",
     );
-    assert_input_error(
-        &[
-            "fmu",
-            "--part",
-            "controller",
-            "--scenario",
-            "nominal",
-            "--set",
-            "plant.vehicle_mass_kg=-5",
-            "--out",
-            p(&bad),
-        ],
-        "vehicle_mass_kg",
-    );
-    let o = hst(&[
-        "fmu",
-        "--part",
-        "closed-loop",
-        "--scenario",
-        "nominal",
-        "--library",
-        p(&dir.path().join("none.so")),
-        "--out",
-        p(&bad),
-    ]);
+    let set = ["--set", "plant.vehicle_mass_kg=-5"];
+    assert_input_error(&fmu("controller", &set, &bad), "vehicle_mass_kg");
+    let none = dir.path().join("none.so");
+    let o = hst(&fmu("closed-loop", &["--library", p(&none)], &bad));
     assert!(
         !o.status.success() && stderr(&o).contains("none.so"),
         "{}",
@@ -479,9 +379,5 @@ fn hst_fmu_writes_an_fmu_or_says_why_not_and_writes_nothing() {
     );
     assert!(!bad.exists());
     // nothing but the one FMU in the folder: no temporary left behind
-    let names: Vec<_> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
-    assert_eq!(names, ["plant.fmu"]);
+    assert_eq!(names(dir.path()), ["plant.fmu"]);
 }

@@ -4,7 +4,7 @@
 
 use hst_testkit::rig;
 
-use crate::common::{assert_input_error, hst, hst_ok, p};
+use crate::common::{assert_input_error, hst, hst_ok, hst_text, p, read, read_json, write};
 
 fn rig_log(dir: &std::path::Path) -> std::path::PathBuf {
     let machine = rig::Machine {
@@ -19,9 +19,7 @@ fn rig_log(dir: &std::path::Path) -> std::path::PathBuf {
             ..rig::Logging::default()
         },
     );
-    let path = dir.join("rig.csv");
-    std::fs::write(&path, csv).unwrap();
-    path
+    write(dir, "rig.csv", &csv)
 }
 
 #[test]
@@ -29,7 +27,7 @@ fn replay_and_fit_write_their_folders_and_the_fit_is_included() {
     let tmp = tempfile::tempdir().unwrap();
     let log = rig_log(tmp.path());
     let out = tmp.path().join("replay");
-    let stdout = String::from_utf8(hst_ok(&["replay", p(&log), "--out", p(&out)])).unwrap();
+    let stdout = hst_text(&["replay", p(&log), "--out", p(&out)]);
     assert!(stdout.contains("dp_bar"), "{stdout}");
     for f in [
         "trace.csv",
@@ -40,9 +38,12 @@ fn replay_and_fit_write_their_folders_and_the_fit_is_included() {
     ] {
         assert!(out.join(f).is_file(), "{f}");
     }
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("replay.json")).unwrap()).unwrap();
-    let before = json["channels"]["dp_bar"]["nrmse"].as_f64().unwrap();
+    let nrmse = |out: &std::path::Path| {
+        read_json(&out.join("replay.json"))["channels"]["dp_bar"]["nrmse"]
+            .as_f64()
+            .unwrap()
+    };
+    let before = nrmse(&out);
     assert!(before > 0.02, "a 20 % heavier vehicle shows: {before}");
 
     let fit = tmp.path().join("fit");
@@ -54,55 +55,51 @@ fn replay_and_fit_write_their_folders_and_the_fit_is_included() {
         "--out",
         p(&fit),
     ]);
-    let fragment = std::fs::read_to_string(fit.join("fit.toml")).unwrap();
+    let fragment = read(&fit.join("fit.toml"));
     assert!(
         fragment.contains("[plant]") && fragment.contains("95 % interval"),
         "{fragment}"
     );
     // a scenario that includes the fragment replays the log better
-    std::fs::write(
-        tmp.path().join("fitted.toml"),
-        "format = 3\nbase = \"nominal\"\ninclude = [\"fit/fit.toml\"]\n",
-    )
-    .unwrap();
+    let text = "format = 3\nbase = \"nominal\"\ninclude = [\"fit/fit.toml\"]\n";
+    let fitted = write(tmp.path(), "fitted.toml", text);
     let again = tmp.path().join("again");
     hst_ok(&[
         "replay",
         p(&log),
         "--scenario",
-        p(&tmp.path().join("fitted.toml")),
+        p(&fitted),
         "--out",
         p(&again),
     ]);
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(again.join("replay.json")).unwrap()).unwrap();
-    let after = json["channels"]["dp_bar"]["nrmse"].as_f64().unwrap();
+    let after = nrmse(&again);
     assert!(after < 0.2 * before, "{before} -> {after}");
 }
 
 #[test]
 fn a_bad_log_or_parameter_is_an_input_error() {
     let tmp = tempfile::tempdir().unwrap();
-    let bad = tmp.path().join("bad.csv");
-    std::fs::write(
-        &bad,
-        "t_s,u_p,u_m,dp_bar,omega_m_rad_s\n0,0,1,0,0\n0,0,1,0,0\n",
-    )
-    .unwrap();
-    assert_input_error(
-        &["replay", p(&bad)],
-        "bad.csv, line 3, column `t_s`: 0 does not come after 0",
-    );
-    assert_input_error(&["replay", "no-such.csv"], "no-such.csv");
+    // two samples at the same time
+    let text = "t_s,u_p,u_m,dp_bar,omega_m_rad_s\n0,0,1,0,0\n0,0,1,0,0\n";
+    let bad = write(tmp.path(), "bad.csv", text);
     let log = rig_log(tmp.path());
-    assert_input_error(
-        &["fit", p(&log), "--params", "plant.nothing"],
-        "--params `plant.nothing`: no such numeric key",
-    );
-    assert_input_error(
-        &["replay", p(&log), "--from-s", "3", "--to-s", "1"],
-        "--from-s 3 lies after --to-s 1",
-    );
+    for (args, needle) in [
+        (
+            &["replay", p(&bad)][..],
+            "bad.csv, line 3, column `t_s`: 0 does not come after 0",
+        ),
+        (&["replay", "no-such.csv"], "no-such.csv"),
+        (
+            &["fit", p(&log), "--params", "plant.nothing"],
+            "--params `plant.nothing`: no such numeric key",
+        ),
+        (
+            &["replay", p(&log), "--from-s", "3", "--to-s", "1"],
+            "--from-s 3 lies after --to-s 1",
+        ),
+    ] {
+        assert_input_error(args, needle);
+    }
     // the output folder holds something else: refused, left as it was
     let mine = tmp.path().join("mine");
     std::fs::create_dir(&mine).unwrap();

@@ -5,6 +5,7 @@
 //! crate::{…}` group. The strongly connected components of that graph
 //! (Tarjan) are its cycles; every one must be a single module.
 
+use crate::common::rust_files;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
@@ -21,18 +22,6 @@ fn crate_sources() -> Vec<PathBuf> {
     }
     dirs.sort();
     dirs
-}
-
-/// Every `.rs` file below `dir`.
-fn rust_files(dir: &Path, into: &mut Vec<PathBuf>) {
-    for entry in std::fs::read_dir(dir).expect("a folder") {
-        let path = entry.expect("an entry").path();
-        if path.is_dir() {
-            rust_files(&path, into);
-        } else if path.extension().is_some_and(|e| e == "rs") {
-            into.push(path);
-        }
-    }
 }
 
 /// The code of a file without its comments (`//` to the end of the line;
@@ -103,7 +92,7 @@ fn named_modules(code: &str) -> BTreeSet<String> {
 /// The dependency graph of the top-level modules of the crate in `src`.
 fn module_graph(src: &Path) -> BTreeMap<String, BTreeSet<String>> {
     let mut files = Vec::new();
-    rust_files(src, &mut files);
+    rust_files(src, false, &mut files);
     let module_of = |file: &Path| -> Option<String> {
         let rel = file.strip_prefix(src).expect("below src");
         let first = rel.components().next()?.as_os_str().to_str()?.to_string();

@@ -13,26 +13,11 @@
 //! top-level module there); any other top-level `#[cfg(test)]` fails the
 //! check, to be looked at.
 
+use crate::common::rust_files;
 use std::path::{Path, PathBuf};
 
 /// Literals that may hold `--x`, each with why (none today).
 const ALLOWED: &[(&str, &str)] = &[];
-
-/// The `.rs` files under `dir`, sorted.
-fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
-        .map(|e| e.unwrap().path())
-        .collect();
-    entries.sort();
-    for p in entries {
-        if p.is_dir() {
-            rust_files(&p, out);
-        } else if p.extension().is_some_and(|x| x == "rs") {
-            out.push(p);
-        }
-    }
-}
 
 /// The files the rule holds for.
 fn library_sources(root: &Path) -> Vec<PathBuf> {
@@ -44,9 +29,9 @@ fn library_sources(root: &Path) -> Vec<PathBuf> {
         .collect();
     crates.sort();
     for c in crates {
-        rust_files(&c.join("src"), &mut files);
+        rust_files(&c.join("src"), false, &mut files);
     }
-    rust_files(&root.join("python/src"), &mut files);
+    rust_files(&root.join("python/src"), false, &mut files);
     files
 }
 

@@ -5,33 +5,14 @@
 //! fails, is killed or meets a full disk leaves the folder as it was; a
 //! folder with anything else in it is refused and left alone.
 
-use crate::common::{assert_input_error, hst, hst_ok, p, spawn, stderr};
+use crate::common::{
+    assert_exit, assert_input_error, hst, hst_ok, hst_text, names, p, read, run_into, snapshot,
+    spawn, stderr, write,
+};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
 use std::time::{Duration, Instant};
-
-/// Every file of `dir` with its bytes.
-fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| {
-            let e = e.unwrap();
-            let name = e.file_name().to_string_lossy().into_owned();
-            (name, std::fs::read(e.path()).unwrap())
-        })
-        .collect()
-}
-
-/// The names in `dir`, sorted.
-fn names(dir: &Path) -> Vec<String> {
-    let mut n: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    n.sort();
-    n
-}
 
 /// Waits for `child` at most `secs` (then kills it and fails); its exit code
 /// and stderr.
@@ -64,7 +45,7 @@ const DIVERGING: [&str; 8] = [
 /// `dir/run` holding a `paper` run of 1 s, and its files.
 fn old_run(dir: &Path) -> (PathBuf, BTreeMap<String, Vec<u8>>) {
     let out = dir.join("run");
-    hst_ok(&["run", "paper", "--set", "duration_s=1.0", "--out", p(&out)]);
+    run_into(&out, "paper", &["duration_s=1.0"]);
     let files = snapshot(&out);
     (out, files)
 }
@@ -123,34 +104,31 @@ fn a_run_beyond_the_limits_is_refused_up_front() {
             p(&out).into(),
         ]
     };
-    let refused = fine("60000");
-    let refused: Vec<&str> = refused.iter().map(String::as_str).collect();
     assert_input_error(
-        &refused,
+        &fine("60000"),
         "60001 samples, more than limits.max_samples = 60000",
     );
-    let admitted = fine("60001");
-    let admitted: Vec<&str> = admitted.iter().map(String::as_str).collect();
-    let o = hst_ok(&admitted);
-    assert!(String::from_utf8_lossy(&o).contains("in 60001 samples"));
+    assert!(hst_text(&fine("60001")).contains("in 60001 samples"));
 }
+
+/// Four runs; (4 s, 0.5 ms) is 8001 samples: beyond the campaign's limit,
+/// the others within.
+const LIMITED_CAMPAIGN: &str = "scenario = \"paper\"\nset = [\"limits.max_samples=5000\"]\n\
+    [vary]\nduration_s = { grid = [1.0, 4.0] }\n\
+    \"controller.sample_time_s\" = { grid = [0.001, 0.0005] }\n";
+
+/// One grid value far beyond the limit.
+const FAR_BEYOND_THE_LIMIT: &str =
+    "scenario = \"paper\"\n[vary]\nduration_s = { grid = [1.0, 1e9] }\n";
 
 #[test]
 fn a_campaign_run_beyond_the_limits_is_an_invalid_row() {
     let dir = tempfile::tempdir().unwrap();
-    // (4 s, 0.5 ms) is 8001 samples: beyond the campaign's limit, the others within
-    let spec = dir.path().join("limits.toml");
-    std::fs::write(
-        &spec,
-        "scenario = \"paper\"\nset = [\"limits.max_samples=5000\"]\n[vary]\n\
-         duration_s = { grid = [1.0, 4.0] }\n\
-         \"controller.sample_time_s\" = { grid = [0.001, 0.0005] }\n",
-    )
-    .unwrap();
+    let spec = write(dir.path(), "limits.toml", LIMITED_CAMPAIGN);
     let out = dir.path().join("sweep");
     let (code, e) = finish_within(spawn(&["sweep", p(&spec), "--out", p(&out)]), 120);
     assert_eq!(code, Some(0), "{e}");
-    let runs = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    let runs = read(&out.join("runs.csv"));
     let rows: Vec<&str> = runs.lines().skip(1).collect();
     assert_eq!(rows.len(), 4, "{runs}");
     assert_eq!(
@@ -169,12 +147,7 @@ fn a_campaign_run_beyond_the_limits_is_an_invalid_row() {
     );
 
     // one grid value far beyond the limit: never a campaign that stalls
-    let spec = dir.path().join("long.toml");
-    std::fs::write(
-        &spec,
-        "scenario = \"paper\"\n[vary]\nduration_s = { grid = [1.0, 1e9] }\n",
-    )
-    .unwrap();
+    let spec = write(dir.path(), "long.toml", FAR_BEYOND_THE_LIMIT);
     let out = dir.path().join("long");
     let (code, e) = finish_within(spawn(&["sweep", p(&spec), "--out", p(&out)]), 120);
     match code {
@@ -183,7 +156,7 @@ fn a_campaign_run_beyond_the_limits_is_an_invalid_row() {
             "{e}"
         ),
         Some(0) => {
-            let runs = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+            let runs = read(&out.join("runs.csv"));
             assert!(runs.contains(",invalid,") && runs.contains("limits.max_samples"));
         }
         other => panic!("exit {other:?}: {e}"),
@@ -194,11 +167,11 @@ fn a_campaign_run_beyond_the_limits_is_an_invalid_row() {
 fn a_run_replaces_its_folder_whole() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    hst_ok(&["run", "paper-leak", "--out", p(&out)]);
+    run_into(&out, "paper-leak", &[]);
     assert!(out.join("fig9_extra_leakage.svg").exists());
-    hst_ok(&["run", "paper", "--out", p(&out)]);
+    run_into(&out, "paper", &[]);
     let fresh = dir.path().join("fresh");
-    hst_ok(&["run", "paper", "--out", p(&fresh)]);
+    run_into(&fresh, "paper", &[]);
     let got = snapshot(&out);
     assert!(!got.contains_key("fig9_extra_leakage.png"), "stale Fig. 9");
     assert!(got == snapshot(&fresh), "not the files of `hst run paper`");
@@ -243,9 +216,7 @@ fn a_run_that_fails_or_cannot_write_leaves_the_folder_as_it_was() {
     let (out, before) = old_run(dir.path());
     let mut args = vec!["run", "paper", "--out", p(&out)];
     args.extend(DIVERGING);
-    let o = hst(&args);
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(stderr(&o).contains("diverged at t = "), "{}", stderr(&o));
+    assert_exit(&hst(&args), 1, "diverged at t = ");
     assert!(snapshot(&out) == before, "the old run was changed");
 
     let limited = |out: &Path| {
@@ -259,9 +230,7 @@ fn a_run_that_fails_or_cannot_write_leaves_the_folder_as_it_was() {
             .output()
             .unwrap()
     };
-    let o = limited(&out);
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(stderr(&o).contains("trace.csv"), "{}", stderr(&o));
+    assert_exit(&limited(&out), 1, "trace.csv");
     assert!(snapshot(&out) == before, "the old run was changed");
     let new = dir.path().join("new");
     let o = limited(&new);
@@ -275,8 +244,8 @@ fn a_folder_with_other_files_is_refused_and_untouched() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("mine");
     std::fs::create_dir(&out).unwrap();
-    std::fs::write(out.join("trace.csv"), "t_s\n0\n").unwrap();
-    std::fs::write(out.join("thesis.tex"), "\\chapter{Results}\n").unwrap();
+    write(&out, "trace.csv", "t_s\n0\n");
+    write(&out, "thesis.tex", "\\chapter{Results}\n");
     let before = snapshot(&out);
     assert_input_error(&["run", "paper", "--out", p(&out)], "thesis.tex");
     assert_input_error(
@@ -346,7 +315,7 @@ fn a_killed_run_leaves_the_folder_whole_and_the_next_run_clears_up() {
     let complete = after.len() == 12
         && String::from_utf8_lossy(&after["scenario.toml"]).contains("duration_s = 300.0");
     assert!(after == before || complete, "{:?}", after.keys());
-    hst_ok(&["run", "paper", "--set", "duration_s=1.0", "--out", p(&out)]);
+    run_into(&out, "paper", &["duration_s=1.0"]);
     assert!(snapshot(&out) == before);
     assert_eq!(names(dir.path()), ["run"], "the leftover is removed");
 }

@@ -2,18 +2,17 @@
 //! resumed equals an uninterrupted one, Ctrl-C stops cleanly, shards merge
 //! into the unsharded campaign, bad input is exit status 2.
 
-use crate::common::{hst, p, spawn, stderr};
+use crate::common::{
+    assert_exit, assert_input_error, hst, hst_ok, hst_text, p, snapshot, spawn, stderr, write,
+};
 use hst_scenario::ControllerKind;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
-/// 600 runs of 2 s (about 0.3 s on two cores in release).
-const LONG: &str = r#"
-scenario = "paper"
-set = ["duration_s=2.0"]
-runs = 300
-seed = 5
+/// What the campaigns here vary, and their bound: two draws on each of two
+/// sample times.
+const VARY: &str = r#"
 [vary]
 "truth.scale.vehicle_mass_kg" = { uniform = [0.9, 1.3] }
 "truth.scale.pump_time_constant_s" = { log_uniform = [0.5, 2.0] }
@@ -22,10 +21,18 @@ seed = 5
 omega_err_max_rad_s = 0.5
 "#;
 
+/// A campaign of `2 × runs` runs of 2 s of `paper` ([`VARY`]).
+fn campaign(runs: u64) -> String {
+    format!("scenario = \"paper\"\nset = [\"duration_s=2.0\"]\nruns = {runs}\nseed = 5\n{VARY}")
+}
+
+/// 600 runs of 2 s (about 0.3 s on two cores in release).
+fn long() -> String {
+    campaign(300)
+}
+
 fn write_spec(dir: &Path, text: &str) -> PathBuf {
-    let path = dir.join("spec.toml");
-    std::fs::write(&path, text).unwrap();
-    path
+    write(dir, "spec.toml", text)
 }
 
 /// Waits until `runs.csv` holds at least `lines` lines.
@@ -55,17 +62,24 @@ fn indices(runs_csv: &[u8]) -> Vec<u64> {
 }
 
 fn uninterrupted(spec: &Path, out: &Path) {
-    let o = hst(&["sweep", p(spec), "--out", p(out)]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    hst_ok(&["sweep", p(spec), "--out", p(out)]);
+}
+
+/// The campaign [`long`] written to `dir`, started into `dir/name` on two
+/// threads and under way (20 lines in `runs.csv`): its spec, its folder and
+/// the running `hst`.
+fn long_campaign_under_way(dir: &Path, name: &str) -> (PathBuf, PathBuf, Child) {
+    let spec = write_spec(dir, &long());
+    let out = dir.join(name);
+    let mut child = spawn(&["sweep", p(&spec), "--out", p(&out), "--threads", "2"]);
+    wait_for_lines(&mut child, &out.join("runs.csv"), 20);
+    (spec, out, child)
 }
 
 #[test]
 fn a_killed_campaign_resumes_to_the_uninterrupted_one() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = write_spec(dir.path(), LONG);
-    let killed = dir.path().join("killed");
-    let mut child = spawn(&["sweep", p(&spec), "--out", p(&killed), "--threads", "2"]);
-    wait_for_lines(&mut child, &killed.join("runs.csv"), 20);
+    let (spec, killed, mut child) = long_campaign_under_way(dir.path(), "killed");
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     let partial = std::fs::read(killed.join("runs.csv")).unwrap();
@@ -77,12 +91,9 @@ fn a_killed_campaign_resumes_to_the_uninterrupted_one() {
     assert!(!killed.join("summary.json").exists());
 
     // the folder is not taken over without --resume
-    let o = hst(&["sweep", p(&spec), "--out", p(&killed)]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("--resume"), "{}", stderr(&o));
+    assert_input_error(&["sweep", p(&spec), "--out", p(&killed)], "--resume");
 
-    let o = hst(&["sweep", p(&spec), "--out", p(&killed), "--resume"]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    hst_ok(&["sweep", p(&spec), "--out", p(&killed), "--resume"]);
     let resumed = std::fs::read(killed.join("runs.csv")).unwrap();
     assert_eq!(indices(&resumed), (0..600).collect::<Vec<u64>>());
     // every complete line written before the kill is kept, as it was
@@ -124,13 +135,8 @@ fn ctrl_c(child: Child) -> std::process::Output {
 #[test]
 fn ctrl_c_writes_the_runs_in_progress_and_resume_finishes() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = write_spec(dir.path(), LONG);
-    let out = dir.path().join("interrupted");
-    let mut child = spawn(&["sweep", p(&spec), "--out", p(&out), "--threads", "2"]);
-    wait_for_lines(&mut child, &out.join("runs.csv"), 20);
-    let o = ctrl_c(child);
-    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
-    assert!(stderr(&o).contains("--resume"), "{}", stderr(&o));
+    let (spec, out, child) = long_campaign_under_way(dir.path(), "interrupted");
+    assert_exit(&ctrl_c(child), 130, "--resume");
     let text = std::fs::read(out.join("runs.csv")).unwrap();
     assert!(
         text.ends_with(b"\n"),
@@ -138,29 +144,13 @@ fn ctrl_c_writes_the_runs_in_progress_and_resume_finishes() {
     );
     assert!(indices(&text).len() < 600);
 
-    let o = hst(&["sweep", p(&spec), "--out", p(&out), "--resume"]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    hst_ok(&["sweep", p(&spec), "--out", p(&out), "--resume"]);
     let reference = dir.path().join("reference");
     uninterrupted(&spec, &reference);
     assert!(
         std::fs::read(out.join("runs.csv")).unwrap()
             == std::fs::read(reference.join("runs.csv")).unwrap()
     );
-}
-
-fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| {
-            let e = e.unwrap();
-            (
-                e.file_name().to_string_lossy().into_owned(),
-                std::fs::read(e.path()).unwrap(),
-            )
-        })
-        .collect();
-    v.sort();
-    v
 }
 
 #[test]
@@ -185,7 +175,7 @@ dp_err_max_bar = 5.0
     let mut shards = Vec::new();
     for k in ["1/2", "2/2"] {
         let out = dir.path().join(format!("shard{}", &k[..1]));
-        let o = hst(&[
+        hst_ok(&[
             "sweep",
             p(&spec),
             "--out",
@@ -195,15 +185,13 @@ dp_err_max_bar = 5.0
             "--threads",
             "1",
         ]);
-        assert!(o.status.success(), "{}", stderr(&o));
         assert!(!out.join("sweep_histograms.png").exists());
         shards.push(out);
     }
     let merged = dir.path().join("merged");
-    let o = hst(&["merge", "--out", p(&merged), p(&shards[1]), p(&shards[0])]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let (a, b) = (files(&whole), files(&merged));
-    let names: Vec<&str> = a.iter().map(|(n, _)| n.as_str()).collect();
+    hst_ok(&["merge", "--out", p(&merged), p(&shards[1]), p(&shards[0])]);
+    let (a, b) = (snapshot(&whole), snapshot(&merged));
+    let names: Vec<&str> = a.keys().map(String::as_str).collect();
     assert_eq!(
         names,
         [
@@ -222,25 +210,23 @@ dp_err_max_bar = 5.0
     );
     assert!(a == b, "the merged folder differs from the unsharded one");
     // one shard alone is not the campaign
-    let o = hst(&["merge", "--out", p(&dir.path().join("m2")), p(&shards[0])]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("2/2"), "{}", stderr(&o));
+    assert_input_error(
+        &["merge", "--out", p(&dir.path().join("m2")), p(&shards[0])],
+        "2/2",
+    );
 }
 
 #[test]
 fn bad_input_is_exit_status_2() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = write_spec(
-        dir.path(),
-        "scenario = \"paper\"\n[vary]\n\"truth.scale.vehicle_mass_kg\" = { uniform = [1.5, 0.8] }\n",
-    );
+    // a range the wrong way round
+    let bounds = "{ uniform = [1.5, 0.8] }";
+    let text =
+        format!("scenario = \"paper\"\n[vary]\n\"truth.scale.vehicle_mass_kg\" = {bounds}\n");
+    let spec = write_spec(dir.path(), &text);
     let o = hst(&["sweep", p(&spec), "--out", p(&dir.path().join("x"))]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    let e = stderr(&o);
-    assert!(
-        e.contains("spec.toml") && e.contains("truth.scale.vehicle_mass_kg"),
-        "{e}"
-    );
+    let e = assert_exit(&o, 2, "spec.toml");
+    assert!(e.contains("truth.scale.vehicle_mass_kg"), "{e}");
     assert!(!e.contains("panicked"), "{e}");
     for args in [
         vec!["sweep", "no-such-sweep"],
@@ -265,26 +251,19 @@ fn bad_input_is_exit_status_2() {
 
 #[test]
 fn list_and_show_run() {
-    let o = hst(&["sweep", "--list"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let out = String::from_utf8_lossy(&o.stdout);
+    let out = hst_text(&["sweep", "--list"]);
     for kind in ControllerKind::CLOSED_LOOP.map(ControllerKind::name) {
         assert!(out.contains(&format!("paper-box-{kind} ")), "{out}");
     }
-    let o = hst(&["sweep", "paper-box-super-twisting", "--show-run", "17"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let toml = String::from_utf8_lossy(&o.stdout).into_owned();
+    let toml = hst_text(&["sweep", "paper-box-super-twisting", "--show-run", "17"]);
     assert!(toml.contains("kind = \"super-twisting\""), "{toml}");
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("run17.toml");
-    std::fs::write(&file, &toml).unwrap();
-    let o = hst(&["show", p(&file)]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    hst_ok(&["show", p(&write(dir.path(), "run17.toml", &toml))]);
 }
 
 /// 20 runs of 2 s.
 fn small() -> String {
-    LONG.replace("runs = 300", "runs = 10")
+    campaign(10)
 }
 
 #[test]
@@ -300,13 +279,10 @@ fn more_threads_than_cores_are_capped_with_a_message() {
         "--threads",
         "100000",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains(&format!(
-            "--threads 100000: more than the {cores} cores here; using {cores}"
-        )),
-        "{}",
-        stderr(&o)
+    assert_exit(
+        &o,
+        0,
+        &format!("--threads 100000: more than the {cores} cores here; using {cores}"),
     );
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains(&format!(", {cores} threads, in ")), "{out}");
@@ -324,31 +300,22 @@ fn a_folder_in_use_is_refused_with_exit_status_2() {
     );
     uninterrupted(&spec, &c);
     for (k, out) in [("1/2", &s1), ("2/2", &s2)] {
-        let o = hst(&["sweep", p(&spec), "--shard", k, "--out", p(out)]);
-        assert!(o.status.success(), "{}", stderr(&o));
+        hst_ok(&["sweep", p(&spec), "--shard", k, "--out", p(out)]);
     }
     // held as a running hst holds it
     let held = std::fs::File::open(&c).unwrap();
     held.try_lock().unwrap();
     let before = std::fs::read(c.join("runs.csv")).unwrap();
-    let o = hst(&["sweep", p(&spec), "--out", p(&c), "--resume"]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains(&format!(
-            "{}: is in use by another hst process",
-            c.display()
-        )),
-        "{}",
-        stderr(&o)
+    assert_input_error(
+        &["sweep", p(&spec), "--out", p(&c), "--resume"],
+        &format!("{}: is in use by another hst process", c.display()),
     );
     assert_eq!(std::fs::read(c.join("runs.csv")).unwrap(), before);
     drop(held);
     let held = std::fs::File::open(&s2).unwrap();
     held.try_lock().unwrap();
     let merged = dir.path().join("m");
-    let o = hst(&["merge", "--out", p(&merged), p(&s1), p(&s2)]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("is in use"), "{}", stderr(&o));
+    assert_input_error(&["merge", "--out", p(&merged), p(&s1), p(&s2)], "is in use");
     assert!(!merged.exists());
 }
 
@@ -365,7 +332,7 @@ fn peak_rss_kb(pid: u32) -> u64 {
 fn a_billion_runs_start_within_a_second_and_stop_on_ctrl_c() {
     let dir = tempfile::tempdir().unwrap();
     // 2 grid points of 5·10⁸ draws: the largest campaign a spec may ask for
-    let spec = write_spec(dir.path(), &LONG.replace("runs = 300", "runs = 500000000"));
+    let spec = write_spec(dir.path(), &campaign(500_000_000));
     let out = dir.path().join("c");
     for resume in [false, true] {
         let lines = std::fs::read(out.join("runs.csv"))
@@ -389,11 +356,6 @@ fn a_billion_runs_start_within_a_second_and_stop_on_ctrl_c() {
             "{:?}",
             stop.elapsed()
         );
-        assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
-        assert!(
-            stderr(&o).contains("of 1000000000 runs are in"),
-            "{}",
-            stderr(&o)
-        );
+        assert_exit(&o, 130, "of 1000000000 runs are in");
     }
 }
