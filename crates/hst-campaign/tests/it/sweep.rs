@@ -10,6 +10,7 @@ use hst_campaign::sweep::{
 };
 use hst_sim::metrics::MetricsAccumulator;
 use hst_sim::runner::run_with;
+use hst_testkit::common::write_file;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -80,6 +81,16 @@ fn run_in(s: &Sweep, out: &Path, threads: usize) -> Vec<RunRow> {
             .unwrap(),
     );
     rows(out)
+}
+
+/// [`MIXED`], and a temporary folder with the campaign run whole into its
+/// folder `name` (on two threads): the folder and that path.
+fn mixed_run_into(name: &str) -> (Sweep, tempfile::TempDir, PathBuf) {
+    let s = sweep(MIXED);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join(name);
+    run_in(&s, &out, 2);
+    (s, dir, out)
 }
 
 fn read(dir: &Path, file: &str) -> Vec<u8> {
@@ -263,10 +274,7 @@ omega_err_max_rad_s = 100.0
 /// Reference campaign and an interrupted one in the same spec.
 #[test]
 fn resume_after_an_interruption_gives_the_uninterrupted_campaign() {
-    let s = sweep(MIXED);
-    let dir = tempfile::tempdir().unwrap();
-    let reference = dir.path().join("reference");
-    run_in(&s, &reference, 2);
+    let (s, dir, reference) = mixed_run_into("reference");
 
     // Cancelled (as by Ctrl-C) after some runs, then a partial line as a kill leaves it.
     let b = dir.path().join("cancelled");
@@ -368,10 +376,7 @@ fn resume_runs_nothing(s: &Sweep, dir: &Path) {
 
 #[test]
 fn resume_refuses_another_spec_or_shard() {
-    let s = sweep(MIXED);
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("c");
-    run_in(&s, &out, 2);
+    let (s, dir, out) = mixed_run_into("c");
     let other = sweep(&MIXED.replace("seed = 11", "seed = 12"));
     let e = run_sweep(&other, &opts(&out, true, Shard::WHOLE)).unwrap_err();
     assert!(
@@ -397,10 +402,7 @@ fn resume_refuses_another_spec_or_shard() {
 
 #[test]
 fn shards_merged_are_the_unsharded_campaign() {
-    let s = sweep(MIXED);
-    let dir = tempfile::tempdir().unwrap();
-    let whole = dir.path().join("whole");
-    run_in(&s, &whole, 2);
+    let (s, dir, whole) = mixed_run_into("whole");
     let shard_dirs: Vec<PathBuf> = (1..=3)
         .map(|k| {
             let d = dir.path().join(format!("shard{k}"));
@@ -412,15 +414,16 @@ fn shards_merged_are_the_unsharded_campaign() {
             d
         })
         .collect();
+    // the error of merging `shards` into `dir/name`
+    let refusal = |name: &str, shards: &[PathBuf]| {
+        merge_shards(&dir.path().join(name), shards, None).unwrap_err()
+    };
+    // the first two shards, then `third`
+    let with_third = |third: PathBuf| [shard_dirs[0].clone(), shard_dirs[1].clone(), third];
     // every shard is needed, once
-    let e = merge_shards(&dir.path().join("m1"), &shard_dirs[..2], None).unwrap_err();
+    let e = refusal("m1", &shard_dirs[..2]);
     assert!(e.is_input() && e.to_string().contains("3/3"), "{e}");
-    let dup = [
-        shard_dirs[0].clone(),
-        shard_dirs[1].clone(),
-        shard_dirs[0].clone(),
-    ];
-    let e = merge_shards(&dir.path().join("m2"), &dup, None).unwrap_err();
+    let e = refusal("m2", &with_third(shard_dirs[0].clone()));
     assert!(e.is_input() && e.to_string().contains("1/3"), "{e}");
     // an incomplete shard is refused
     let cut = dir.path().join("cut");
@@ -431,12 +434,7 @@ fn shards_merged_are_the_unsharded_campaign() {
     let text = String::from_utf8(read(&shard_dirs[2], RUNS_FILE)).unwrap();
     let kept: Vec<&str> = text.lines().take(3).collect();
     std::fs::write(cut.join(RUNS_FILE), kept.join("\n") + "\n").unwrap();
-    let e = merge_shards(
-        &dir.path().join("m3"),
-        &[shard_dirs[0].clone(), shard_dirs[1].clone(), cut],
-        None,
-    )
-    .unwrap_err();
+    let e = refusal("m3", &with_third(cut));
     assert!(
         matches!(
             e,
@@ -453,12 +451,7 @@ fn shards_merged_are_the_unsharded_campaign() {
     let other = sweep(&MIXED.replace("seed = 11", "seed = 12"));
     let foreign = dir.path().join("foreign");
     complete(run_sweep(&other, &opts(&foreign, false, Shard { index: 3, count: 3 })).unwrap());
-    let e = merge_shards(
-        &dir.path().join("m4"),
-        &[shard_dirs[0].clone(), shard_dirs[1].clone(), foreign],
-        None,
-    )
-    .unwrap_err();
+    let e = refusal("m4", &with_third(foreign));
     assert!(
         e.is_input() && e.to_string().contains("same campaign"),
         "{e}"
@@ -897,10 +890,7 @@ fn a_merge_appears_in_whole_or_not_at_all() {
 
 #[test]
 fn summary_json_is_written_after_the_figures_and_a_stop_there_resumes() {
-    let s = sweep(MIXED);
-    let dir = tempfile::tempdir().unwrap();
-    let reference = dir.path().join("reference");
-    run_in(&s, &reference, 2);
+    let (s, dir, reference) = mixed_run_into("reference");
     let out = dir.path().join("c");
     let cancel = AtomicBool::new(false);
     // Ctrl-C while the figures are drawn: they stop at their next row.
@@ -932,17 +922,11 @@ fn shards_of_a_scenario_file_with_an_integer_key_merge() {
     // merge checks the rows on the folder's scenario.toml, not on the
     // spec's scenario file (which the shard folders do not hold)
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(
-        dir.path().join("light.toml"),
-        "base = \"paper\"\nduration_s = 1.0\n[truth.scale]\nvehicle_mass_kg = 0.9\n",
-    )
-    .unwrap();
-    std::fs::write(
-        dir.path().join("box.toml"),
-        "scenario = \"light.toml\"\ncontroller = \"pi-scheduled\"\nruns = 6\n[vary]\n\"sensors.encoder_counts_per_rev\" = { uniform = [1000, 5000] }\n",
-    )
-    .unwrap();
-    let s = Sweep::file(&dir.path().join("box.toml")).unwrap();
+    let light = "base = \"paper\"\nduration_s = 1.0\n[truth.scale]\nvehicle_mass_kg = 0.9\n";
+    write_file(dir.path(), "light.toml", light);
+    let spec = "scenario = \"light.toml\"\ncontroller = \"pi-scheduled\"\nruns = 6\n[vary]\n\
+                \"sensors.encoder_counts_per_rev\" = { uniform = [1000, 5000] }\n";
+    let s = Sweep::file(&write_file(dir.path(), "box.toml", spec)).unwrap();
     let (whole, shards) = campaign_and_shards(&s, dir.path());
     std::fs::remove_file(dir.path().join("light.toml")).unwrap();
     let out = dir.path().join("merged");

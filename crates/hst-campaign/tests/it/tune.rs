@@ -4,7 +4,7 @@
 use hst_campaign::tune::{tune, tuned_keys, CostWeights, TuneError, TuneSpec, TuneStart};
 use hst_scenario::{ControllerKind, EstimatorKind, ScenarioSource};
 use hst_sim::metrics::metrics;
-use hst_testkit::common::{all_finite, run_rows, with_tuned_gains};
+use hst_testkit::common::{all_finite, run_rows, with_tuned_gains, write_file};
 
 fn spec(kind: ControllerKind, budget: usize) -> TuneSpec {
     TuneSpec {
@@ -113,17 +113,10 @@ fn smc_observer_beats_the_scheduled_pi_on_the_papers_scenarios() {
 #[test]
 fn include_layers_a_gains_file_under_the_scenario() {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(
-        dir.path().join("gains.toml"),
-        "[controller]\nkind = \"pi-scheduled\"\n[controller.pi]\nkp_low = 0.7\n",
-    )
-    .unwrap();
-    let path = dir.path().join("s.toml");
-    std::fs::write(
-        &path,
-        "base = \"paper\"\ninclude = [\"gains.toml\"]\n[controller.pi]\nkp_high = 0.9\n",
-    )
-    .unwrap();
+    let gains = "[controller]\nkind = \"pi-scheduled\"\n[controller.pi]\nkp_low = 0.7\n";
+    write_file(dir.path(), "gains.toml", gains);
+    let text = "base = \"paper\"\ninclude = [\"gains.toml\"]\n[controller.pi]\nkp_high = 0.9\n";
+    let path = write_file(dir.path(), "s.toml", text);
     let sc = ScenarioSource::file(&path).unwrap().build(&[]).unwrap();
     assert_eq!(sc.controller.kind, ControllerKind::PiScheduled);
     assert_eq!(sc.controller.pi.kp_low, 0.7);
@@ -140,12 +133,8 @@ fn include_layers_a_gains_file_under_the_scenario() {
         .build(&[])
         .unwrap();
     assert_eq!(shipped.controller.kind, ControllerKind::PiScheduled);
-    let missing = ScenarioSource::file(&{
-        let p = dir.path().join("m.toml");
-        std::fs::write(&p, "include = [\"nope.toml\"]\n").unwrap();
-        p
-    })
-    .unwrap_err();
+    let missing = write_file(dir.path(), "m.toml", "include = [\"nope.toml\"]\n");
+    let missing = ScenarioSource::file(&missing).unwrap_err();
     assert!(missing.to_string().contains("nope.toml"), "{missing}");
     let unknown = ScenarioSource::from_toml("include = [\"gains:lqr\"]\n", "t", None).unwrap_err();
     assert!(unknown.to_string().contains("lqr"), "{unknown}");
