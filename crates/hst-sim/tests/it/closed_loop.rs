@@ -87,16 +87,13 @@ fn same_seed_is_bit_identical_and_another_seed_differs() {
 fn rk4_and_dopri5_agree_on_paper() {
     let (rk4, m_rk4) = run_metrics("paper", &[]);
     let (dp5, m_dp5) = run_metrics("paper", &["integrator.method=dopri5"]);
-    let max_dp = rk4
-        .iter()
-        .zip(&dp5)
-        .map(|(a, b)| (a.dp_bar - b.dp_bar).abs())
-        .fold(0.0, f64::max);
-    let max_w = rk4
-        .iter()
-        .zip(&dp5)
-        .map(|(a, b)| (a.omega_rad_s - b.omega_rad_s).abs())
-        .fold(0.0, f64::max);
+    // the largest difference of a column `f` between the two runs
+    let largest = |f: fn(&TraceRow) -> f64| {
+        let differences = rk4.iter().zip(&dp5).map(|(a, b)| (f(a) - f(b)).abs());
+        differences.fold(0.0, f64::max)
+    };
+    let max_dp = largest(|r| r.dp_bar);
+    let max_w = largest(|r| r.omega_rad_s);
     // the loop closes through a quantising encoder, so tiny integration
     // differences may flip a count: agreement to far below the noise level
     assert!(max_dp < 0.01, "max |Δp_rk4 − Δp_dp5| = {max_dp} bar");
@@ -106,10 +103,8 @@ fn rk4_and_dopri5_agree_on_paper() {
 
 #[test]
 fn reverse_driving_is_stable_with_the_same_gains() {
-    let (rows, m) = run_metrics(
-        "paper",
-        &["reference.segments=[{from_s=0.5,to_s=5.5,omega_rad_s=-120.0},{from_s=6.5,to_s=9.5,omega_rad_s=-40.0}]"],
-    );
+    let back = "{from_s=0.5,to_s=5.5,omega_rad_s=-120.0},{from_s=6.5,to_s=9.5,omega_rad_s=-40.0}";
+    let (rows, m) = run_metrics("paper", &[&format!("reference.segments=[{back}]")]);
     assert!(all_finite(&rows));
     assert!(rows.last().unwrap().omega_rad_s < -39.0);
     assert!(
@@ -256,10 +251,8 @@ fn two_millisecond_sample_time_is_stable_with_the_same_gains() {
 
 #[test]
 fn load_torque_step_is_rejected_by_the_observer() {
-    let (rows, m) = run_metrics(
-        "paper",
-        &["disturbance=[{kind=\"load-torque-step\",at_s=3.0,torque_nm=30.0}]"],
-    );
+    let step = "{kind=\"load-torque-step\",at_s=3.0,torque_nm=30.0}";
+    let (rows, m) = run_metrics("paper", &[&format!("disturbance=[{step}]")]);
     assert!(all_finite(&rows));
     assert!(m.omega_err_max_rad_s < 0.5, "{m:?}");
     // one second later τ̂_U has absorbed the extra 30 N·m
@@ -475,34 +468,40 @@ fn stepped_rows(sc: &hst_scenario::Scenario) -> Vec<[f64; 6]> {
     rows
 }
 
-#[test]
-fn the_stepped_plant_under_hsts_controller_is_the_run_bit_for_bit() {
-    for (name, sets) in [
-        ("paper", &[][..]),
-        ("paper-two-line", &["duration_s=1.0"][..]),
-        ("paper-leak", &["duration_s=6.0"][..]),
+/// Scenarios the stepped plant and the stepped loop are run on: each
+/// model, a leak, a sensor fault, the adaptive integrator, open loop.
+fn stepped_cases() -> Vec<(&'static str, Vec<&'static str>)> {
+    let open_loop = |duration, u_m| {
+        let u_p = "controller.u_p=[[0.0, 0.0], [0.5, 0.1]]";
+        vec![duration, "controller.kind=\"open-loop\"", u_p, u_m]
+    };
+    let dropout = "fault=[{kind=\"sensor-dropout\",sensor=\"encoder\",at_s=1.0}]";
+    vec![
+        ("paper", vec![]),
+        ("paper", vec!["duration_s=3.0"]),
+        ("paper-two-line", vec!["duration_s=1.0"]),
+        ("paper-leak", vec!["duration_s=5.0"]),
+        ("paper-leak", vec!["duration_s=6.0"]),
+        ("paper", vec!["duration_s=2.0", dropout]),
         (
             "paper",
-            &[
-                "duration_s=2.0",
-                "fault=[{kind=\"sensor-dropout\",sensor=\"encoder\",at_s=1.0}]",
-            ][..],
-        ),
-        (
-            "paper",
-            &["integrator.method=\"dopri5\"", "duration_s=1.0"][..],
+            vec!["integrator.method=\"dopri5\"", "duration_s=1.0"],
         ),
         (
             "nominal",
-            &[
-                "duration_s=1.0",
-                "controller.kind=\"open-loop\"",
-                "controller.u_p=[[0.0, 0.0], [0.5, 0.1]]",
-                "controller.u_m=[[0.0, 1.0], [0.8, 0.9]]",
-            ][..],
+            open_loop("duration_s=1.0", "controller.u_m=[[0.0, 1.0], [0.8, 0.9]]"),
         ),
-    ] {
-        let sc = scenario(name, sets);
+        (
+            "nominal",
+            open_loop("duration_s=0.8", "controller.u_m=[[0.0, 1.0]]"),
+        ),
+    ]
+}
+
+#[test]
+fn the_stepped_plant_under_hsts_controller_is_the_run_bit_for_bit() {
+    for (name, sets) in stepped_cases() {
+        let sc = scenario(name, &sets);
         let stepped = stepped_rows(&sc);
         let (rows, _) = run(&sc).unwrap();
         assert_eq!(rows.len(), stepped.len(), "{name} {sets:?}");
@@ -520,22 +519,9 @@ fn the_stepped_plant_under_hsts_controller_is_the_run_bit_for_bit() {
 
 #[test]
 fn the_stepped_closed_loop_gives_every_column_of_the_run_bit_for_bit() {
-    for (name, sets) in [
-        ("paper", &["duration_s=3.0"][..]),
-        ("paper-two-line", &["duration_s=1.0"][..]),
-        ("paper-leak", &["duration_s=5.0"][..]),
-        (
-            "nominal",
-            &[
-                "duration_s=0.8",
-                "controller.kind=\"open-loop\"",
-                "controller.u_p=[[0.0, 0.0], [0.5, 0.1]]",
-                "controller.u_m=[[0.0, 1.0]]",
-            ][..],
-        ),
-    ] {
+    for (name, sets) in stepped_cases() {
         hst_testkit::common::assert_the_stepped_loop_is_the_run(
-            &scenario(name, sets),
+            &scenario(name, &sets),
             &format!("{name} {sets:?}"),
         );
     }

@@ -260,18 +260,19 @@ fn a_bad_operator_setting_is_told_its_key_value_and_rule() {
 #[test]
 fn the_operator_from_a_csv_is_the_operator_inline() {
     use hst_scenario::ScenarioSource;
+    use hst_testkit::common::write_file;
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(
-        dir.path().join("ops.csv"),
-        "t_s,pedal,direction,inching,comment\n0.0,0.0,1,0.0,x\n0.5,1.0,1,0.0,y\n3.0,1.0,-1,0.2,z\n",
-    )
-    .unwrap();
-    let build = |operator: &str| {
-        let text = format!("base = \"nominal\"\nduration_s = 5.0\n[operator]\n{operator}\n");
-        ScenarioSource::from_toml(&text, "ops.toml", Some(dir.path()))
-            .and_then(|s| s.build(&[]))
-            .unwrap_or_else(|e| panic!("{e}"))
+    let csv =
+        "t_s,pedal,direction,inching,comment\n0.0,0.0,1,0.0,x\n0.5,1.0,1,0.0,y\n3.0,1.0,-1,0.2,z\n";
+    write_file(dir.path(), "ops.csv", csv);
+    // `nominal` with `[operator]` as `operator`, in the folder of the CSV
+    let source = |duration: &str, operator: &str| {
+        let text = format!("base = \"nominal\"\n{duration}[operator]\n{operator}\n");
+        ScenarioSource::from_toml(&text, "ops.toml", Some(dir.path())).and_then(|s| s.build(&[]))
     };
+    let build =
+        |operator: &str| source("duration_s = 5.0\n", operator).unwrap_or_else(|e| panic!("{e}"));
+    let refusal = |operator: &str| source("", operator).unwrap_err().to_string();
     let from_file = build("csv = \"ops.csv\"");
     let inline = build(
         "pedal = [[0.0, 0.0], [0.5, 1.0], [3.0, 1.0]]\n\
@@ -283,28 +284,16 @@ fn the_operator_from_a_csv_is_the_operator_inline() {
     assert_eq!(a, b);
     assert!(a[2900].omega_rad_s > 100.0 && a[5000].omega_rad_s < a[2900].omega_rad_s);
     // a value out of range names the file's table; a missing column the file
-    std::fs::write(dir.path().join("bad.csv"), "t_s,pedal\n0.0,0.5\n1.0,1.5\n").unwrap();
-    let text = "base = \"nominal\"\n[operator]\ncsv = \"bad.csv\"\n";
-    let e = ScenarioSource::from_toml(text, "ops.toml", Some(dir.path()))
-        .and_then(|s| s.build(&[]))
-        .unwrap_err()
-        .to_string();
+    write_file(dir.path(), "bad.csv", "t_s,pedal\n0.0,0.5\n1.0,1.5\n");
+    let e = refusal("csv = \"bad.csv\"");
     assert!(
         e.contains("operator.csv.pedal[1][1]") && e.contains("1.5"),
         "{e}"
     );
-    std::fs::write(dir.path().join("none.csv"), "t_s,throttle\n0.0,0.5\n").unwrap();
-    let text = "base = \"nominal\"\n[operator]\ncsv = \"none.csv\"\n";
-    let e = ScenarioSource::from_toml(text, "ops.toml", Some(dir.path()))
-        .and_then(|s| s.build(&[]))
-        .unwrap_err()
-        .to_string();
+    write_file(dir.path(), "none.csv", "t_s,throttle\n0.0,0.5\n");
+    let e = refusal("csv = \"none.csv\"");
     assert!(e.contains("none.csv") && e.contains("pedal"), "{e}");
     // both inline and a file: refused
-    let text = "base = \"nominal\"\n[operator]\ncsv = \"ops.csv\"\npedal = [[0.0, 1.0]]\n";
-    let e = ScenarioSource::from_toml(text, "ops.toml", Some(dir.path()))
-        .and_then(|s| s.build(&[]))
-        .unwrap_err()
-        .to_string();
+    let e = refusal("csv = \"ops.csv\"\npedal = [[0.0, 1.0]]");
     assert!(e.contains("operator.csv") && e.contains("not both"), "{e}");
 }

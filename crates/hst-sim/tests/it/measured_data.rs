@@ -141,21 +141,26 @@ fn derivative_errors(rows: &[TraceRow]) -> ([f64; 3], f64) {
     (worst, step / peak)
 }
 
+/// The derivatives the controller got along `rows` are those of the
+/// reference it tracked: within the trapezoid rule's own error, T_s² y‴/12
+/// (5e-5, 6e-4, 8e-3 on the loader cycle), and ω⃛ continuous: no sample
+/// moves it by more than 5 % of its range (the rows are 0.1 s apart, 100
+/// samples: a kink of ω_lin there would be an impulse).
+fn assert_the_derivatives_are_the_references(rows: &[TraceRow], what: &str) {
+    let (worst, jerk_step) = derivative_errors(rows);
+    eprintln!("{what}: trapezoid errors {worst:?}, largest step of ω⃛ {jerk_step:.4} of its peak");
+    assert!(
+        worst[0] < 1e-4 && worst[1] < 2e-3 && worst[2] < 0.05,
+        "{what}: {worst:?}"
+    );
+    assert!(jerk_step < 0.05, "{what}: {jerk_step}");
+}
+
 #[test]
 fn the_controller_gets_the_derivatives_of_the_reference_it_tracks() {
     let sc = cycle_scenario(loader_cycle().to_str().unwrap(), &["duration_s=40.0"]);
     let rows = run_rows(&sc, "loader cycle");
-    let (worst, jerk_step) = derivative_errors(&rows);
-    eprintln!("trapezoid errors {worst:?}, largest step of ω⃛ {jerk_step:.4} of its peak");
-    // the trapezoid rule's own error, T_s² y‴/12: 5e-5, 6e-4, 8e-3 here
-    assert!(
-        worst[0] < 1e-4 && worst[1] < 2e-3 && worst[2] < 0.05,
-        "{worst:?}"
-    );
-    // ω⃛ continuous: no sample moves it by more than 5 % of its range (the
-    // rows are 0.1 s apart, 100 samples: a kink of ω_lin there would be an
-    // impulse)
-    assert!(jerk_step < 0.05, "{jerk_step}");
+    assert_the_derivatives_are_the_references(&rows, "loader cycle");
     // the re-timed cycle too (a heavy vehicle): λ's derivatives enter
     let heavy = cycle_scenario(
         loader_cycle().to_str().unwrap(),
@@ -163,13 +168,7 @@ fn the_controller_gets_the_derivatives_of_the_reference_it_tracks() {
     );
     let rows = run_rows(&heavy, "heavy loader cycle");
     assert!(rows.last().unwrap().reference_delay_s > 0.0);
-    let (worst, jerk_step) = derivative_errors(&rows);
-    eprintln!("re-timed: trapezoid errors {worst:?}, ω⃛ step {jerk_step:.4}");
-    assert!(
-        worst[0] < 1e-4 && worst[1] < 2e-3 && worst[2] < 0.05,
-        "{worst:?}"
-    );
-    assert!(jerk_step < 0.05, "{jerk_step}");
+    assert_the_derivatives_are_the_references(&rows, "re-timed");
 }
 
 #[test]

@@ -43,6 +43,15 @@ fn pile(at_m: f64, max_force: Option<f64>) -> String {
     )
 }
 
+/// The governed engine, and on it the working hydraulics' torque `tau_h`
+/// over `window` (`at_s`, perhaps `until_s`, as TOML lines).
+fn hydraulics_on_the_governed_engine(window: &str, tau_h: f64) -> String {
+    format!(
+        "[engine]\nmodel = \"governed\"\n\
+         [[disturbance]]\nkind = \"hydraulics\"\n{window}torque_nm = {tau_h:?}\n"
+    )
+}
+
 /// Every sample of a scenario through [`ClosedLoop`]: the row and the
 /// plant's reading (which has θ_M, the trace does not).
 fn lockstep(sc: &Scenario) -> Vec<(TraceRow, Reading)> {
@@ -320,15 +329,9 @@ fn a_pile_with_a_limit_resists_at_most_its_limit() {
 /// `tau_h` and comes back once it ends.
 fn hydraulics_pull_the_engine_down(model: &str) {
     let tau_h = 150.0;
-    let sc = open_loop(
-        model,
-        6.0,
-        "[[0.0, 0.0]]",
-        &format!(
-            "[engine]\nmodel = \"governed\"\n\
-             [[disturbance]]\nkind = \"hydraulics\"\nat_s = 1.0\nuntil_s = 4.0\ntorque_nm = {tau_h:?}\n"
-        ),
-    );
+    let zero_stroke = "[[0.0, 0.0]]";
+    let load = hydraulics_on_the_governed_engine("at_s = 1.0\nuntil_s = 4.0\n", tau_h);
+    let sc = open_loop(model, 6.0, zero_stroke, &load);
     let e = sc.engine.to_engine_params();
     let (idle, loaded) = (e.steady_speed(0.0), e.steady_speed(tau_h));
     // the droop line: τ_E = τ_max(ω) (ω_hi − ω)/(δ ω_hi) = τ_H
@@ -366,15 +369,8 @@ fn hydraulics_pull_the_engine_down(model: &str) {
     assert!((rows[3999].omega_p_rad_s - loaded).abs() <= 1e-6 * loaded);
 
     // on from t = 0: the engine starts at its steady speed under the load
-    let sc = open_loop(
-        model,
-        1.0,
-        "[[0.0, 0.0]]",
-        &format!(
-            "[engine]\nmodel = \"governed\"\n\
-             [[disturbance]]\nkind = \"hydraulics\"\nat_s = 0.0\ntorque_nm = {tau_h:?}\n"
-        ),
-    );
+    let load = hydraulics_on_the_governed_engine("at_s = 0.0\n", tau_h);
+    let sc = open_loop(model, 1.0, zero_stroke, &load);
     let steps = lockstep(&sc);
     assert_eq!(steps[0].1.outputs.pump_speed_rad_s, loaded, "{model}");
     close(
@@ -399,9 +395,9 @@ fn the_working_hydraulics_add_to_the_drive_pump_on_the_engine() {
         40.0,
         &format!("[[0.0, {PUSH}]]"),
         &format!(
-            "{}[engine]\nmodel = \"governed\"\n\
-             [[disturbance]]\nkind = \"hydraulics\"\nat_s = 0.0\ntorque_nm = 100.0\n",
-            pile(PILE_AT_M, None)
+            "{}{}",
+            pile(PILE_AT_M, None),
+            hydraulics_on_the_governed_engine("at_s = 0.0\n", 100.0)
         ),
     );
     let steps = lockstep(&sc);
