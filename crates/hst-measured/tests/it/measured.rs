@@ -2,6 +2,7 @@
 //! equations, integrator, sampling and sensors) replayed through a
 //! scenario's plant and fitted.
 
+use hst_testkit::common::write_file;
 use hst_testkit::rig;
 
 use hst_measured::channels::{Channel, ENCODER_WINDOW_ROWS};
@@ -14,11 +15,26 @@ use rig::{Logging, Machine};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-fn write_log(dir: &Path, name: &str, machine: &Machine, logging: &Logging) -> PathBuf {
+/// The rig's log of `machine` under `logging`, written to `dir/rig.csv`.
+fn write_log(dir: &Path, machine: &Machine, logging: &Logging) -> PathBuf {
     let (csv, _) = rig::log(machine, logging);
-    let path = dir.join(name);
-    std::fs::write(&path, csv).unwrap();
-    path
+    write_file(dir, "rig.csv", &csv)
+}
+
+/// The default logging with the noise of `seed`.
+fn seeded(seed: u64) -> Logging {
+    Logging {
+        seed,
+        ..Logging::default()
+    }
+}
+
+/// The default logging, for `duration_s`.
+fn lasting(duration_s: f64) -> Logging {
+    Logging {
+        duration_s,
+        ..Logging::default()
+    }
 }
 
 fn nominal(sets: &[&str]) -> Scenario {
@@ -64,7 +80,7 @@ fn a_log_of_the_same_machine_replays_to_within_its_noise() {
             },
         ),
     ] {
-        let log = write_log(dir.path(), "rig.csv", &machine, &logging);
+        let log = write_log(dir.path(), &machine, &logging);
         for drive in [Drive::Angles, Drive::Commands] {
             let r = replayed(&log, &nominal(&[]), Some(drive));
             let (dp, w) = (nrmse(&r, Channel::Dp), nrmse(&r, Channel::Omega));
@@ -209,15 +225,7 @@ fn a_fit_recovers_the_machine_within_its_intervals() {
     let machine = different_machine();
     let truth = five_keys(&machine);
     for seed in [1, 2] {
-        let log = write_log(
-            dir.path(),
-            "rig.csv",
-            &machine,
-            &Logging {
-                seed,
-                ..Logging::default()
-            },
-        );
+        let log = write_log(dir.path(), &machine, &seeded(seed));
         let keys = params_of(&truth);
         let started = std::time::Instant::now();
         let report = fit(&fit_spec(&log, &keys, Some(Drive::Commands)), &|_, _| {}).unwrap();
@@ -245,7 +253,6 @@ fn a_fit_on_another_grid_with_the_angles_and_a_swinging_engine() {
     let machine = different_machine();
     let log = write_log(
         dir.path(),
-        "rig.csv",
         &machine,
         &Logging {
             interval_s: 2e-3,
@@ -270,7 +277,7 @@ fn multiple_shooting_follows_where_single_shooting_fails() {
     // 450 bar within 1.3 s; in 12 segments it converges to the truth
     let dir = tempfile::tempdir().unwrap();
     let machine = different_machine();
-    let log = write_log(dir.path(), "rig.csv", &machine, &Logging::default());
+    let log = write_log(dir.path(), &machine, &Logging::default());
     let truth = &five_keys(&machine)[..3];
     let mut spec = fit_spec(&log, &params_of(truth), None);
     spec.overrides = vec!["plant.vehicle_mass_kg=30000".into()];
@@ -299,15 +306,7 @@ fn multiple_shooting_follows_where_single_shooting_fails() {
 /// A fit of mass and bulk modulus on a 4 s log of the different machine
 /// written into `dir`.
 fn short_fit(dir: &Path) -> FitSpec {
-    let log = write_log(
-        dir,
-        "rig.csv",
-        &different_machine(),
-        &Logging {
-            duration_s: 4.0,
-            ..Logging::default()
-        },
-    );
+    let log = write_log(dir, &different_machine(), &lasting(4.0));
     fit_spec(&log, "plant.vehicle_mass_kg,plant.bulk_modulus_bar", None)
 }
 
@@ -357,12 +356,7 @@ fn a_cancelled_fit_stops_at_once_and_says_so() {
 #[test]
 fn a_log_that_cannot_tell_a_parameter_says_so() {
     let dir = tempfile::tempdir().unwrap();
-    let log = write_log(
-        dir.path(),
-        "rig.csv",
-        &different_machine(),
-        &Logging::default(),
-    );
+    let log = write_log(dir.path(), &different_machine(), &Logging::default());
     // the gearbox's and the axle's inertia enter only through J_V
     let report = fit(
         &fit_spec(
@@ -390,15 +384,7 @@ fn a_log_that_cannot_tell_a_parameter_says_so() {
 #[test]
 fn bad_parameters_and_logs_are_clear_errors() {
     let dir = tempfile::tempdir().unwrap();
-    let log = write_log(
-        dir.path(),
-        "rig.csv",
-        &Machine::reference(),
-        &Logging {
-            duration_s: 0.5,
-            ..Logging::default()
-        },
-    );
+    let log = write_log(dir.path(), &Machine::reference(), &lasting(0.5));
     for (params, want) in [
         ("controller.smc.lambda_p_per_s", "a numeric [plant] key"),
         ("plant.no_such_key", "no such numeric key"),
@@ -485,15 +471,7 @@ fn machines_drawn_from_the_40_percent_box_are_recovered() {
             motor_time_constant_s: r.motor_time_constant_s * draw(),
             ..r
         };
-        let log = write_log(
-            dir.path(),
-            "rig.csv",
-            &machine,
-            &Logging {
-                seed: 10 + case,
-                ..Logging::default()
-            },
-        );
+        let log = write_log(dir.path(), &machine, &seeded(10 + case));
         let truth = five_keys(&machine);
         let keys = params_of(&truth);
         let report = fit(&fit_spec(&log, &keys, Some(Drive::Commands)), &|_, _| {})
@@ -525,15 +503,7 @@ fn a_fit_whose_plant_leaves_the_model_says_so() {
     // this log reaches 456 bar, beyond the 450 bar relief setting that the
     // control-oriented model has no valve for: the fit cannot follow it
     let dir = tempfile::tempdir().unwrap();
-    let log = write_log(
-        dir.path(),
-        "rig.csv",
-        &different_machine(),
-        &Logging {
-            seed: 100,
-            ..Logging::default()
-        },
-    );
+    let log = write_log(dir.path(), &different_machine(), &seeded(100));
     let spec = fit_spec(
         &log,
         &params_of(&five_keys(&different_machine())),
@@ -557,12 +527,7 @@ fn a_log_replays_through_the_two_line_plant_and_a_governed_engine() {
     // the rig is the control-oriented model: the two-line plant (tan/sin
     // displacements, charge circuit) replays it, worse but to the end
     let dir = tempfile::tempdir().unwrap();
-    let log = write_log(
-        dir.path(),
-        "rig.csv",
-        &Machine::reference(),
-        &Logging::default(),
-    );
+    let log = write_log(dir.path(), &Machine::reference(), &Logging::default());
     let same = replayed(&log, &nominal(&[]), None);
     for scenario in [
         nominal(&["plant.model=two-line"]),
