@@ -137,27 +137,12 @@ const INVALID: &[(Bad, &str)] = {
         (Set("engine.full_load_torque=[[1000.0, 300.0], [900.0, 400.0]]"), "engine.full_load_torque[1]"),
         (Set("engine.full_load_torque=[[1000.0, -1.0]]"), "engine.full_load_torque[0]"),
         // [[disturbance]], [[fault]]
-        (
-            Set("disturbance=[{kind=\"extra-leakage\",at_s=-1.0,coefficient_m3_per_s_pa=0.0}]"),
-            "disturbance[0].at_s",
-        ),
-        (
-            Set("disturbance=[{kind=\"extra-leakage\",at_s=1.0,coefficient_m3_per_s_pa=-1e-12}]"),
-            "disturbance[0].coefficient_m3_per_s_pa",
-        ),
-        (
-            Set("disturbance=[{kind=\"load-torque-step\",at_s=1.0,torque_nm=nan}]"),
-            "disturbance[0].torque_nm",
-        ),
+        (Set("disturbance=[{kind=\"extra-leakage\",at_s=-1.0,coefficient_m3_per_s_pa=0.0}]"), "disturbance[0].at_s"),
+        (Set("disturbance=[{kind=\"extra-leakage\",at_s=1.0,coefficient_m3_per_s_pa=-1e-12}]"), "disturbance[0].coefficient_m3_per_s_pa"),
+        (Set("disturbance=[{kind=\"load-torque-step\",at_s=1.0,torque_nm=nan}]"), "disturbance[0].torque_nm"),
         (Set("fault=[{kind=\"sensor-stuck\",sensor=\"encoder\",at_s=-1.0}]"), "fault[0].at_s"),
-        (
-            Set("fault=[{kind=\"sensor-stuck\",sensor=\"encoder\",at_s=1.0,offset=2.0}]"),
-            "fault[0].offset",
-        ),
-        (
-            Set("fault=[{kind=\"sensor-offset\",sensor=\"pressure-a\",at_s=1.0,offset=inf}]"),
-            "fault[0].offset",
-        ),
+        (Set("fault=[{kind=\"sensor-stuck\",sensor=\"encoder\",at_s=1.0,offset=2.0}]"), "fault[0].offset"),
+        (Set("fault=[{kind=\"sensor-offset\",sensor=\"pressure-a\",at_s=1.0,offset=inf}]"), "fault[0].offset"),
         // [sensors]
         (Toml("[sensors]\npressure_noise_std_bar = -1.0\n"), "sensors.pressure_noise_std_bar"),
         (Set("sensors.encoder_counts_per_rev=0"), "sensors.encoder_counts_per_rev"),
@@ -167,14 +152,8 @@ const INVALID: &[(Bad, &str)] = {
         (Toml("duration_s = 1.0\n[controller]\nsample_time_s = 2.0\n"), "controller.sample_time_s"),
         (Toml("[controller]\nkind = \"open-loop\"\n"), "controller.u_p"),
         (Toml("[controller]\nu_p = [[0.0, 0.1]]\n"), "controller.u_p"),
-        (
-            Toml("[controller]\nkind = \"open-loop\"\nu_p = [[1.0, 0.1], [0.5, 0.2]]\nu_m = [[0.0, 0.8]]\n"),
-            "controller.u_p[1]",
-        ),
-        (
-            Toml("[controller]\nkind = \"open-loop\"\nu_p = [[0.0, 0.1]]\nu_m = [[0.0, nan]]\n"),
-            "controller.u_m",
-        ),
+        (Toml("[controller]\nkind = \"open-loop\"\nu_p = [[1.0, 0.1], [0.5, 0.2]]\nu_m = [[0.0, 0.8]]\n"), "controller.u_p[1]"),
+        (Toml("[controller]\nkind = \"open-loop\"\nu_p = [[0.0, 0.1]]\nu_m = [[0.0, nan]]\n"), "controller.u_m"),
         // [controller.smc]; the boundary layer also under sign switching
         // (super-twisting uses it), every law whichever kind runs
         (Set("controller.smc.lambda_p_per_s=0.0"), "controller.smc.lambda_p_per_s"),
@@ -185,10 +164,7 @@ const INVALID: &[(Bad, &str)] = {
         (Set("controller.smc.time_constant_ratio_min=1.5"), "controller.smc.time_constant_ratio_min"),
         (Set("controller.smc.time_constant_ratio_max=0.5"), "controller.smc.time_constant_ratio_max"),
         (Set("controller.smc.boundary_layer_p_bar_per_s=0.0"), "controller.smc.boundary_layer_p_bar_per_s"),
-        (
-            Toml("[controller.smc]\nswitching = \"sign\"\nboundary_layer_m_rad_per_s2 = 0.0\n"),
-            "controller.smc.boundary_layer_m_rad_per_s2",
-        ),
+        (Toml("[controller.smc]\nswitching = \"sign\"\nboundary_layer_m_rad_per_s2 = 0.0\n"), "controller.smc.boundary_layer_m_rad_per_s2"),
         (Set("controller.smc.motor_gain_dp_min_bar=0.0"), "controller.smc.motor_gain_dp_min_bar"),
         // [controller.super_twisting], [controller.pi] (kind smc-observer)
         (Set("controller.super_twisting.alpha_p_bar_per_s2=-1.0"), "controller.super_twisting.alpha_p_bar_per_s2"),
@@ -224,26 +200,14 @@ const INVALID: &[(Bad, &str)] = {
         (Set("controller.supervision.disturbance_torque_max_nm=-1.0"), "controller.supervision.disturbance_torque_max_nm"),
         // [reference]: the core's SpeedTrajectory::new
         (Set("reference.initial_omega_rad_s=nan"), "reference.initial_omega_rad_s"),
-        (
-            Toml("[reference]\nsegments = [{ from_s = 3.0, to_s = 1.0, omega_rad_s = 10.0 }]\n"),
-            "reference.segments[0].to_s",
-        ),
-        (
-            Toml("[reference]\nsegments = [{ from_s = 0.0, to_s = 2.0, omega_rad_s = 10.0 }, { from_s = 1.0, to_s = 3.0, omega_rad_s = 0.0 }]\n"),
-            "reference.segments[1].from_s",
-        ),
-        (
-            Set("reference.segments=[{from_s=0.5, to_s=3.0, omega_rad_s=inf}]"),
-            "reference.segments[0].omega_rad_s",
-        ),
+        (Toml("[reference]\nsegments = [{ from_s = 3.0, to_s = 1.0, omega_rad_s = 10.0 }]\n"), "reference.segments[0].to_s"),
+        (Toml("[reference]\nsegments = [{ from_s = 0.0, to_s = 2.0, omega_rad_s = 10.0 }, { from_s = 1.0, to_s = 3.0, omega_rad_s = 0.0 }]\n"), "reference.segments[1].from_s"),
+        (Set("reference.segments=[{from_s=0.5, to_s=3.0, omega_rad_s=inf}]"), "reference.segments[0].omega_rad_s"),
         // [reference.governor]: the core's GovernorConfig::validate, also without retime
         (Set("reference.governor.pressure_margin=0.6"), "reference.governor.pressure_margin"),
         (Set("reference.governor.flow_margin=-0.1"), "reference.governor.flow_margin"),
         (Set("reference.governor.lambda_min=0.0"), "reference.governor.lambda_min"),
-        (
-            Toml("[reference]\nretime = false\n[reference.governor]\nrate_down_per_s = nan\n"),
-            "reference.governor.rate_down_per_s",
-        ),
+        (Toml("[reference]\nretime = false\n[reference.governor]\nrate_down_per_s = nan\n"), "reference.governor.rate_down_per_s"),
         (Set("reference.governor.rate_up_per_s=1000.0"), "reference.governor.rate_up_per_s"),
         (Set("reference.governor.smoothing_s=0.0"), "reference.governor.smoothing_s"),
         // [integrator], [initial]
