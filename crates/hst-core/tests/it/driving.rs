@@ -436,22 +436,22 @@ fn every_bad_field_is_refused_by_its_name() {
 
 #[test]
 fn an_issue_names_its_field_and_rule() {
-    let show = |field| DrivingConfigIssue { field }.to_string();
+    use DrivingField as F;
+    let shown = [
+        F::Smoothing,
+        F::PedalDeadBand,
+        F::AntiStallOnset,
+        F::CurveLen,
+    ]
+    .map(|field| DrivingConfigIssue { field }.to_string());
     assert_eq!(
-        show(DrivingField::Smoothing),
-        "`smoothing_s` must be a finite number greater than 0"
-    );
-    assert_eq!(
-        show(DrivingField::PedalDeadBand),
-        "`pedal_dead_band` must lie within [0, 1)"
-    );
-    assert_eq!(
-        show(DrivingField::AntiStallOnset),
-        "`anti_stall_onset_rad_s` must be above stall_speed_rad_s"
-    );
-    assert_eq!(
-        show(DrivingField::CurveLen),
-        "`curve_len` must be at most 16"
+        shown,
+        [
+            "`smoothing_s` must be a finite number greater than 0",
+            "`pedal_dead_band` must lie within [0, 1)",
+            "`anti_stall_onset_rad_s` must be above stall_speed_rad_s",
+            "`curve_len` must be at most 16",
+        ]
     );
     let names: std::collections::BTreeSet<_> = DrivingField::ALL.iter().map(|f| f.name()).collect();
     assert_eq!(names.len(), DrivingField::ALL.len(), "names are distinct");

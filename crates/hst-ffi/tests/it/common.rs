@@ -4,6 +4,7 @@
 //! measures along a simulated run, and the default configuration as a
 //! scenario.
 
+use hst_ffi::hst_status::{HST_ERR_NULL, HST_OK};
 use hst_ffi::*;
 use hst_scenario::{defaults_of_format, Scenario};
 use hst_sim::trace::TraceRow;
@@ -88,6 +89,12 @@ pub fn check<T: Checked>(cfg: *const T) -> (hst_status, String) {
     // SAFETY: NUL-terminated within the buffer.
     let field = unsafe { CStr::from_ptr(field.as_ptr()) };
     (code, field.to_str().expect("UTF-8").to_string())
+}
+
+/// Its `*_config_check` passes `defaults` and refuses null, naming no field.
+pub fn assert_passes_and_refuses_null<T: Checked>(defaults: &T) {
+    assert_eq!(check(defaults), (HST_OK, String::new()));
+    assert_eq!(check(std::ptr::null::<T>()), (HST_ERR_NULL, String::new()));
 }
 
 /// `hst_error_name(code)`.

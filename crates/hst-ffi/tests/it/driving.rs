@@ -6,8 +6,8 @@
 //! errors, and hostile inputs (proptest).
 
 use crate::common::{
-    c_default_scenario, check, default_config, default_driving_config, measurements, DrivingMem,
-    Mem,
+    assert_passes_and_refuses_null, c_default_scenario, check, default_config,
+    default_driving_config, measurements, DrivingMem, Mem,
 };
 use std::f64::consts::TAU;
 
@@ -430,11 +430,7 @@ fn bad_values(field: DrivingField) -> Vec<f64> {
 #[test]
 fn every_bad_setting_is_refused_by_its_name() {
     let c = default_config();
-    assert_eq!(check(&default_driving_config()), (HST_OK, String::new()));
-    assert_eq!(
-        check(std::ptr::null::<hst_driving_config>()),
-        (HST_ERR_NULL, String::new())
-    );
+    assert_passes_and_refuses_null(&default_driving_config());
     let mut mem = DrivingMem::new();
     let op = hst_operator::default();
     let s = hst_drive_state::default();

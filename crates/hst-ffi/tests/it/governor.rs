@@ -4,8 +4,8 @@
 //! feasible one that passes through as planned), and the error paths.
 
 use crate::common::{
-    c_default_scenario, check, default_config, default_governor_config, error_name, measurements,
-    GovMem, Mem,
+    assert_passes_and_refuses_null, c_default_scenario, check, default_config,
+    default_governor_config, error_name, measurements, GovMem, Mem,
 };
 
 use hst_core::controller::{ControllerConfig, DriveController, Measurements};
@@ -343,11 +343,7 @@ fn set(c: &mut hst_governor_config, field: GovernorField, value: f64) {
 #[test]
 fn out_of_range_settings_are_refused_and_named() {
     let c = default_config();
-    assert_eq!(check(&default_governor_config()), (HST_OK, String::new()));
-    assert_eq!(
-        check(std::ptr::null::<hst_governor_config>()),
-        (HST_ERR_NULL, String::new())
-    );
+    assert_passes_and_refuses_null(&default_governor_config());
     let mut gmem = GovMem::new();
     for field in GovernorField::ALL {
         let (min, max) = field.range();
