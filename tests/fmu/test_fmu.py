@@ -12,21 +12,15 @@ from conftest import Slave  # noqa: E402
 
 PARTS = ["plant", "controller", "closed-loop"]
 # the trace columns a plant + controller pair gives: plant's true values and
-# the controller's commands, with the FMU output that holds each
+# the controller's commands, with the FMU output that holds each (of the
+# column's name but for the tilt angles)
+PLANT_OUTPUTS = ["omega_rad_s", "dp_bar", "p_a_bar", "p_b_bar", "omega_p_rad_s"]
+CONTROLLER_OUTPUTS = ["u_p", "u_m", "dp_ref_bar", "omega_ref_rad_s", "omega_meas_rad_s", "tau_u_hat_nm"]
 PAIR_COLUMNS = {
-    "omega_rad_s": ("plant", "omega_rad_s"),
-    "dp_bar": ("plant", "dp_bar"),
-    "p_a_bar": ("plant", "p_a_bar"),
-    "p_b_bar": ("plant", "p_b_bar"),
-    "omega_p_rad_s": ("plant", "omega_p_rad_s"),
+    **{c: ("plant", c) for c in PLANT_OUTPUTS},
     "alpha_p": ("plant", "alpha_p_true"),
     "alpha_m": ("plant", "alpha_m_true"),
-    "u_p": ("controller", "u_p"),
-    "u_m": ("controller", "u_m"),
-    "dp_ref_bar": ("controller", "dp_ref_bar"),
-    "omega_ref_rad_s": ("controller", "omega_ref_rad_s"),
-    "omega_meas_rad_s": ("controller", "omega_meas_rad_s"),
-    "tau_u_hat_nm": ("controller", "tau_u_hat_nm"),
+    **{c: ("controller", c) for c in CONTROLLER_OUTPUTS},
 }
 MEASUREMENTS = ["p_a_pa", "p_b_pa", "encoder_count", "alpha_p", "alpha_m", "pump_speed_rad_s"]
 
