@@ -316,7 +316,26 @@ pub extern "C" fn fmi2Reset(c: *mut c_void) -> Status {
     })
 }
 
-/// Reads `n` values into `out` by `get`.
+/// The `n` value references of a call whose `n` values are at `values`:
+/// none for `n` = 0 (neither array read), an error if either is null.
+///
+/// # Safety
+/// `vr` and `values` hold `n` elements (or `n` = 0).
+unsafe fn value_references<'a, T>(
+    vr: *const u32,
+    n: usize,
+    values: *const T,
+) -> Result<&'a [u32], String> {
+    if n == 0 {
+        Ok(&[])
+    } else if vr.is_null() || values.is_null() {
+        Err("a null array".into())
+    } else {
+        Ok(std::slice::from_raw_parts(vr, n))
+    }
+}
+
+/// Reads `n` values into `out`, each converted by `convert`.
 ///
 /// # Safety
 /// `vr` and `out` hold `n` elements (or `n` = 0).
@@ -329,23 +348,16 @@ unsafe fn get_values<T>(
     convert: fn(Value) -> Option<T>,
 ) -> Status {
     with(c, call, |comp| {
-        if n == 0 {
-            return Ok(OK);
-        }
-        if vr.is_null() || out.is_null() {
-            return Err("a null array".into());
-        }
-        let refs = std::slice::from_raw_parts(vr, n);
-        let out = std::slice::from_raw_parts_mut(out, n);
-        for (r, o) in refs.iter().zip(out) {
+        for (i, r) in value_references(vr, n, out)?.iter().enumerate() {
             let v = comp.instance.get(*r)?;
-            *o = convert(v).ok_or_else(|| format!("value reference {r} is of another type"))?;
+            *out.add(i) =
+                convert(v).ok_or_else(|| format!("value reference {r} is of another type"))?;
         }
         Ok(OK)
     })
 }
 
-/// Sets `n` values from `values` by `set`.
+/// Sets `n` values from `values`, each converted by `convert`.
 ///
 /// # Safety
 /// `vr` and `values` hold `n` elements (or `n` = 0).
@@ -358,18 +370,32 @@ unsafe fn set_values<T: Copy>(
     convert: fn(T) -> Value,
 ) -> Status {
     with(c, call, |comp| {
-        if n == 0 {
-            return Ok(OK);
-        }
-        if vr.is_null() || values.is_null() {
-            return Err("a null array".into());
-        }
-        let refs = std::slice::from_raw_parts(vr, n);
-        let values = std::slice::from_raw_parts(values, n);
-        for (r, v) in refs.iter().zip(values) {
-            comp.instance.set(*r, convert(*v))?;
+        for (i, r) in value_references(vr, n, values)?.iter().enumerate() {
+            comp.instance.set(*r, convert(*values.add(i)))?;
         }
         Ok(OK)
+    })
+}
+
+/// `fmi2GetString` and `fmi2SetString`: fine for no values, an error for
+/// any (this FMU has no string variables).
+///
+/// # Safety
+/// `vr` and `values` hold `n` elements (or `n` = 0).
+unsafe fn no_strings<T>(
+    c: *mut c_void,
+    call: &str,
+    vr: *const u32,
+    n: usize,
+    values: *const T,
+) -> Status {
+    with(c, call, |_| {
+        match value_references(vr, n, values)?.first() {
+            None => Ok(OK),
+            Some(r) => Err(format!(
+                "value reference {r}: this FMU has no string variables"
+            )),
+        }
     })
 }
 
@@ -435,18 +461,9 @@ pub unsafe extern "C" fn fmi2GetString(
     c: *mut c_void,
     vr: *const u32,
     n: usize,
-    _v: *mut *const c_char,
+    v: *mut *const c_char,
 ) -> Status {
-    with(c, "fmi2GetString", |_| {
-        if n == 0 {
-            Ok(OK)
-        } else {
-            Err(format!(
-                "value reference {}: this FMU has no string variables",
-                *vr
-            ))
-        }
-    })
+    no_strings(c, "fmi2GetString", vr, n, v)
 }
 
 /// # Safety
@@ -492,18 +509,9 @@ pub unsafe extern "C" fn fmi2SetString(
     c: *mut c_void,
     vr: *const u32,
     n: usize,
-    _v: *const *const c_char,
+    v: *const *const c_char,
 ) -> Status {
-    with(c, "fmi2SetString", |_| {
-        if n == 0 {
-            Ok(OK)
-        } else {
-            Err(format!(
-                "value reference {}: this FMU has no string variables",
-                *vr
-            ))
-        }
-    })
+    no_strings(c, "fmi2SetString", vr, n, v)
 }
 
 /// # Safety
@@ -666,18 +674,45 @@ pub unsafe extern "C" fn fmi2GetStatus(c: *mut c_void, _kind: c_int, value: *mut
     })
 }
 
+/// The `fmi2StatusKind`s this FMU reports, with their names.
+const LAST_SUCCESSFUL_TIME: (c_int, &str) = (2, "fmi2LastSuccessfulTime");
+const TERMINATED: (c_int, &str) = (3, "fmi2Terminated");
+
+/// The one status of its type this FMU reports, `(kind, name)`, into
+/// `*value` by `get`; any other kind (or a null `value`) an error.
+///
+/// # Safety
+/// `value` null or writable.
+unsafe fn reported_status<T>(
+    c: *mut c_void,
+    call: &str,
+    kind: c_int,
+    value: *mut T,
+    (reported, name): (c_int, &str),
+    get: fn(&Instance) -> T,
+) -> Status {
+    with(c, call, |comp| {
+        if kind != reported || value.is_null() {
+            return Err(format!("status kind {kind} is not {name}"));
+        }
+        *value = get(&comp.instance);
+        Ok(OK)
+    })
+}
+
 /// # Safety
 /// `value` null or writable.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetRealStatus(c: *mut c_void, kind: c_int, value: *mut f64) -> Status {
-    with(c, "fmi2GetRealStatus", |comp| {
-        // fmi2LastSuccessfulTime
-        if kind != 2 || value.is_null() {
-            return Err(format!("status kind {kind} is not fmi2LastSuccessfulTime"));
-        }
-        *value = comp.instance.time_s();
-        Ok(OK)
-    })
+    let time = Instance::time_s;
+    reported_status(
+        c,
+        "fmi2GetRealStatus",
+        kind,
+        value,
+        LAST_SUCCESSFUL_TIME,
+        time,
+    )
 }
 
 /// # Safety
@@ -701,14 +736,15 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
     kind: c_int,
     value: *mut c_int,
 ) -> Status {
-    with(c, "fmi2GetBooleanStatus", |comp| {
-        // fmi2Terminated
-        if kind != 3 || value.is_null() {
-            return Err(format!("status kind {kind} is not fmi2Terminated"));
-        }
-        *value = c_int::from(comp.instance.phase() == Phase::Terminated);
-        Ok(OK)
-    })
+    let terminated = |i: &Instance| c_int::from(i.phase() == Phase::Terminated);
+    reported_status(
+        c,
+        "fmi2GetBooleanStatus",
+        kind,
+        value,
+        TERMINATED,
+        terminated,
+    )
 }
 
 /// # Safety

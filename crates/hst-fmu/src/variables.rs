@@ -213,28 +213,21 @@ pub enum OperatorField {
 /// The three operator inputs of the controller's and the closed loop's
 /// variables.
 fn add_operator_inputs(add: &mut impl FnMut(&str, Causality, Value, &str, Role)) {
-    let op = |f| Role::Operator(f);
-    add(
-        "operator_pedal",
-        Causality::Input,
-        Value::Real(0.0),
-        "drive pedal, 0…1 (with operator_from_inputs)",
-        op(OperatorField::Pedal),
-    );
-    add(
-        "operator_direction",
-        Causality::Input,
-        Value::Integer(1),
-        "direction lever: 1 forward, -1 reverse, other values neutral (with operator_from_inputs)",
-        op(OperatorField::Direction),
-    );
-    add(
-        "operator_inching",
-        Causality::Input,
-        Value::Real(0.0),
-        "inching pedal, 0…1 (with operator_from_inputs)",
-        op(OperatorField::Inching),
-    );
+    use OperatorField::{Direction, Inching, Pedal};
+    let real = Value::Real(0.0);
+    for (name, start, what, field) in [
+        ("operator_pedal", real, "drive pedal, 0…1", Pedal),
+        (
+            "operator_direction",
+            Value::Integer(1),
+            "direction lever: 1 forward, -1 reverse, other values neutral",
+            Direction,
+        ),
+        ("operator_inching", real, "inching pedal, 0…1", Inching),
+    ] {
+        let what = format!("{what} (with operator_from_inputs)");
+        add(name, Causality::Input, start, &what, Role::Operator(field));
+    }
 }
 
 /// The parameter that selects the operator inputs.
@@ -518,102 +511,80 @@ pub fn variables(part: Part, scenario: &Scenario) -> Vec<Variable> {
         Part::Plant => {
             use PlantInput as I;
             use PlantOutput as O;
-            let r = |i| Role::PlantInput(i);
-            add(
-                "u_p",
-                Input,
-                Value::Real(init.alpha_p),
-                "pump valve command u_P (−1…1), held over the step",
-                r(I::UP),
-            );
-            add(
-                "u_m",
-                Input,
-                Value::Real(init.alpha_m),
-                "motor valve command u_M, held over the step",
-                r(I::UM),
-            );
-            add("load_torque_nm", Input, Value::Real(0.0), "load torque at the motor shaft beyond the scenario's (grade, rolling, events), N·m", r(I::LoadTorque));
+            for (name, start, what, input) in [
+                (
+                    "u_p",
+                    init.alpha_p,
+                    "pump valve command u_P (−1…1), held over the step",
+                    I::UP,
+                ),
+                (
+                    "u_m",
+                    init.alpha_m,
+                    "motor valve command u_M, held over the step",
+                    I::UM,
+                ),
+            ] {
+                add(
+                    name,
+                    Input,
+                    Value::Real(start),
+                    what,
+                    Role::PlantInput(input),
+                );
+            }
+            add("load_torque_nm", Input, Value::Real(0.0), "load torque at the motor shaft beyond the scenario's (grade, rolling, events), N·m", Role::PlantInput(I::LoadTorque));
             if scenario.engine.model == EngineModel::Constant {
                 add(
                     "pump_speed_rpm",
                     Input,
                     Value::Real(truth.pump_speed_rpm),
                     "pump (engine) speed, rpm, held over the step",
-                    r(I::PumpSpeed),
+                    Role::PlantInput(I::PumpSpeed),
                 );
             }
-            let o = |o| Role::PlantOutput(o);
-            let real = Value::Real(0.0);
             for m in Measurement::ALL {
                 let (name, what) = m.name_and_description();
                 let start = match m {
                     Measurement::Encoder => Value::Integer(0),
-                    _ => real,
+                    _ => Value::Real(0.0),
                 };
                 add(name, Output, start, what, Role::Measurement(m));
             }
-            add(
-                "omega_rad_s",
-                Output,
-                real,
-                "true motor speed ω_M, rad/s",
-                o(O::Omega),
-            );
-            add(
-                "dp_bar",
-                Output,
-                real,
-                "true pressure difference Δp = p_A − p_B, bar",
-                o(O::Dp),
-            );
-            add(
-                "p_a_bar",
-                Output,
-                real,
-                "true line A pressure (gauge), bar",
-                o(O::PaBar),
-            );
-            add(
-                "p_b_bar",
-                Output,
-                real,
-                "true line B pressure (gauge), bar",
-                o(O::PbBar),
-            );
-            add(
-                "omega_p_rad_s",
-                Output,
-                real,
-                "true pump speed ω_P, rad/s",
-                o(O::OmegaP),
-            );
-            add(
-                "theta_m_rad",
-                Output,
-                real,
-                "true motor shaft angle θ_M, rad",
-                o(O::Theta),
-            );
-            add(
-                "alpha_p_true",
-                Output,
-                real,
-                "true pump tilt angle α̃_P (the trace's alpha_p)",
-                o(O::AlphaPTrue),
-            );
-            add(
-                "alpha_m_true",
-                Output,
-                real,
-                "true motor tilt angle α̃_M (the trace's alpha_m)",
-                o(O::AlphaMTrue),
-            );
+            for (name, what, output) in [
+                ("omega_rad_s", "true motor speed ω_M, rad/s", O::Omega),
+                (
+                    "dp_bar",
+                    "true pressure difference Δp = p_A − p_B, bar",
+                    O::Dp,
+                ),
+                ("p_a_bar", "true line A pressure (gauge), bar", O::PaBar),
+                ("p_b_bar", "true line B pressure (gauge), bar", O::PbBar),
+                ("omega_p_rad_s", "true pump speed ω_P, rad/s", O::OmegaP),
+                ("theta_m_rad", "true motor shaft angle θ_M, rad", O::Theta),
+                (
+                    "alpha_p_true",
+                    "true pump tilt angle α̃_P (the trace's alpha_p)",
+                    O::AlphaPTrue,
+                ),
+                (
+                    "alpha_m_true",
+                    "true motor tilt angle α̃_M (the trace's alpha_m)",
+                    O::AlphaMTrue,
+                ),
+            ] {
+                add(
+                    name,
+                    Output,
+                    Value::Real(0.0),
+                    what,
+                    Role::PlantOutput(output),
+                );
+            }
         }
         Part::Controller => {
             use ControllerInput as I;
             use ControllerOutput as O;
-            let r = |i| Role::ControllerInput(i);
             let (pa0, pb0) = hst_core::model::line_pressures(
                 if init.dp_from_reference {
                     0.0
@@ -648,133 +619,98 @@ pub fn variables(part: Part, scenario: &Scenario) -> Vec<Variable> {
                     Input,
                     Value::Real(0.0),
                     &format!("{what} (with reference_from_inputs)"),
-                    r(I::Reference(i)),
+                    Role::ControllerInput(I::Reference(i)),
                 );
             }
             add_operator_inputs(&mut add);
-            let o = |o| Role::ControllerOutput(o);
-            let real = Value::Real(0.0);
-            let flag = Value::Boolean(false);
-            add(
-                "u_p",
-                Output,
-                real,
-                "pump valve command u_P, to hold until the next sample",
-                o(O::UP),
-            );
-            add(
-                "u_m",
-                Output,
-                real,
-                "motor valve command u_M, to hold until the next sample",
-                o(O::UM),
-            );
-            add(
-                "dp_ref_bar",
-                Output,
-                real,
-                "desired pressure difference Δp_d (eq. 43), bar",
-                o(O::DpRef),
-            );
-            add(
-                "omega_ref_rad_s",
-                Output,
-                real,
-                "the reference tracked ω_Md (re-timed where infeasible), rad/s",
-                o(O::OmegaRef),
-            );
-            add(
-                "omega_plan_rad_s",
-                Output,
-                real,
-                "the plan at t, rad/s",
-                o(O::OmegaPlan),
-            );
-            add(
-                "reference_delay_s",
-                Output,
-                real,
-                "how much later than planned the reference follows the plan, s",
-                o(O::Delay),
-            );
-            add(
-                "omega_meas_rad_s",
-                Output,
-                real,
-                "motor speed as the controller estimates it, rad/s",
-                o(O::OmegaHat),
-            );
-            add(
-                "dp_meas_bar",
-                Output,
-                real,
-                "Δp used by the law, bar",
-                o(O::DpMeas),
-            );
-            add(
-                "s_p",
-                Output,
-                real,
-                "sliding variable s_P (eq. 21), bar/s",
-                o(O::SP),
-            );
-            add(
-                "s_m",
-                Output,
-                real,
-                "sliding variable s_M (eq. 22), rad/s²",
-                o(O::SM),
-            );
-            add(
-                "q_u_hat_m3_s",
-                Output,
-                real,
-                "estimated lumped leakage flow q̂_U, m³/s",
-                o(O::QU),
-            );
-            add(
-                "tau_u_hat_nm",
-                Output,
-                real,
-                "estimated lumped disturbance torque τ̂_U, N·m",
-                o(O::TauU),
-            );
-            add(
-                "fault",
-                Output,
-                Value::Integer(0),
-                "latched fault mask (0: healthy)",
-                o(O::Fault),
-            );
-            add(
-                "pump_saturated",
-                Output,
-                flag,
-                "the pump command is at its limit",
-                o(O::PumpSaturated),
-            );
-            add(
-                "motor_saturated",
-                Output,
-                flag,
-                "the motor command is at its limit",
-                o(O::MotorSaturated),
-            );
-            add(
-                "dp_ref_limited",
-                Output,
-                flag,
-                "Δp_d is limited to its maximum",
-                o(O::DpRefLimited),
-            );
-            add(
-                "speed_valid",
-                Output,
-                flag,
-                "the speed estimate is valid",
-                o(O::SpeedValid),
-            );
-            add("rejected", Output, Value::Integer(0), "sensors whose measurement was rejected at this sample (bits of hst_core::supervisor::sensor)", o(O::Rejected));
+            let (real, flag, count) = (Value::Real(0.0), Value::Boolean(false), Value::Integer(0));
+            for (name, start, what, output) in [
+                (
+                    "u_p",
+                    real,
+                    "pump valve command u_P, to hold until the next sample",
+                    O::UP,
+                ),
+                (
+                    "u_m",
+                    real,
+                    "motor valve command u_M, to hold until the next sample",
+                    O::UM,
+                ),
+                (
+                    "dp_ref_bar",
+                    real,
+                    "desired pressure difference Δp_d (eq. 43), bar",
+                    O::DpRef,
+                ),
+                (
+                    "omega_ref_rad_s",
+                    real,
+                    "the reference tracked ω_Md (re-timed where infeasible), rad/s",
+                    O::OmegaRef,
+                ),
+                (
+                    "omega_plan_rad_s",
+                    real,
+                    "the plan at t, rad/s",
+                    O::OmegaPlan,
+                ),
+                (
+                    "reference_delay_s",
+                    real,
+                    "how much later than planned the reference follows the plan, s",
+                    O::Delay,
+                ),
+                (
+                    "omega_meas_rad_s",
+                    real,
+                    "motor speed as the controller estimates it, rad/s",
+                    O::OmegaHat,
+                ),
+                ("dp_meas_bar", real, "Δp used by the law, bar", O::DpMeas),
+                ("s_p", real, "sliding variable s_P (eq. 21), bar/s", O::SP),
+                ("s_m", real, "sliding variable s_M (eq. 22), rad/s²", O::SM),
+                (
+                    "q_u_hat_m3_s",
+                    real,
+                    "estimated lumped leakage flow q̂_U, m³/s",
+                    O::QU,
+                ),
+                (
+                    "tau_u_hat_nm",
+                    real,
+                    "estimated lumped disturbance torque τ̂_U, N·m",
+                    O::TauU,
+                ),
+                ("fault", count, "latched fault mask (0: healthy)", O::Fault),
+                (
+                    "pump_saturated",
+                    flag,
+                    "the pump command is at its limit",
+                    O::PumpSaturated,
+                ),
+                (
+                    "motor_saturated",
+                    flag,
+                    "the motor command is at its limit",
+                    O::MotorSaturated,
+                ),
+                (
+                    "dp_ref_limited",
+                    flag,
+                    "Δp_d is limited to its maximum",
+                    O::DpRefLimited,
+                ),
+                (
+                    "speed_valid",
+                    flag,
+                    "the speed estimate is valid",
+                    O::SpeedValid,
+                ),
+            ] {
+                add(name, Output, start, what, Role::ControllerOutput(output));
+            }
+            add("rejected", Output, count, "sensors whose measurement was rejected at this sample (bits of hst_core::supervisor::sensor)", Role::ControllerOutput(O::Rejected));
             add(
                 "reference_from_inputs",
                 Parameter,
