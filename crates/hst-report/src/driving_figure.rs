@@ -22,23 +22,11 @@ pub const DRIVING_FIGURE_STEM: &str = "driving";
 /// Size of the PNG in pixels.
 const SIZE_PX: (u32, u32) = (1200, 900);
 
-const MAIN: LineStyle = LineStyle {
-    color: BLUE,
-    width_px: 2,
-};
-const SECOND: LineStyle = LineStyle {
-    color: VERMILLION,
-    width_px: 2,
-};
-const THIRD: LineStyle = LineStyle {
-    color: RGBColor(0, 158, 115),
-    width_px: 2,
-};
+const MAIN: LineStyle = LineStyle::new(BLUE, 2);
+const SECOND: LineStyle = LineStyle::new(VERMILLION, 2);
+const THIRD: LineStyle = LineStyle::new(RGBColor(0, 158, 115), 2);
 /// A threshold or a cap: thin and grey.
-const LIMIT: LineStyle = LineStyle {
-    color: RGBColor(120, 120, 120),
-    width_px: 1,
-};
+const LIMIT: LineStyle = LineStyle::new(RGBColor(120, 120, 120), 1);
 
 /// The engine speeds the figure marks, rpm.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -78,6 +66,11 @@ fn level(label: &str, y: f64, t_range_s: (f64, f64)) -> Series {
     }
 }
 
+/// A limit of the trace's that varies over time.
+fn limit(trace: &TraceSeries, label: &str, y: Quantity) -> Series {
+    series(trace, label, LIMIT, y)
+}
+
 fn driving_figure(trace: &TraceSeries, thresholds: EngineThresholds) -> LineFigure {
     let t = time_range_of([trace]);
     line_figure(
@@ -98,7 +91,7 @@ fn driving_figure(trace: &TraceSeries, thresholds: EngineThresholds) -> LineFigu
                 "p in bar",
                 YRange::Padded,
                 vec![
-                    series(trace, "cap |Δp_d|", LIMIT, Quantity::DpCap),
+                    limit(trace, "cap |Δp_d|", Quantity::DpCap),
                     series(trace, "p_A", MAIN, Quantity::PA),
                     series(trace, "p_B", SECOND, Quantity::PB),
                 ],

@@ -65,18 +65,12 @@ a { color: #0b5394; }
 
 /// Escapes `&`, `<`, `>`, `"` and `'` for HTML text and attribute values.
 pub fn escape_html(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            c => out.push(c),
-        }
-    }
-    out
+    // `&` first: the other escapes add one
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+        .replace('\'', "&#39;")
 }
 
 /// `v` with 4 significant digits: fixed point for 0.001 ≤ |v| < 10 000
@@ -450,6 +444,23 @@ mod tests {
 
     const TOML: &str = "description = \"a < b && c > d\"\n[plant]\nvehicle_mass_kg = 6000.0\n";
 
+    /// A completed run of [`TOML`].
+    fn record<'a>(
+        scenario: &'a str,
+        controller: &'a str,
+        trace: &'a TraceSeries,
+        metrics: &'a Metrics,
+    ) -> RunRecord<'a> {
+        RunRecord {
+            scenario,
+            controller,
+            trace,
+            metrics,
+            scenario_toml: TOML,
+            failure: None,
+        }
+    }
+
     /// Checks that `html` is one self-contained page with no outside references.
     fn assert_self_contained(html: &str) {
         assert!(html.starts_with("<!DOCTYPE html>"));
@@ -487,14 +498,7 @@ mod tests {
     fn run_report_is_self_contained_and_escapes() {
         let trace = TraceSeries::from_rows(&[TraceRow::default(); 3]);
         let m = metrics(1.0);
-        let record = RunRecord {
-            scenario: "paper<1>",
-            controller: "smc-observer",
-            trace: &trace,
-            metrics: &m,
-            scenario_toml: TOML,
-            failure: None,
-        };
+        let record = record("paper<1>", "smc-observer", &trace, &m);
         let figures = [
             ("fig7_tracking", svg("Fig. 7")),
             ("fig8_tilt_angles", svg("Fig. 8")),
@@ -525,14 +529,7 @@ mod tests {
             .collect();
         let trace = TraceSeries::from_rows(&rows);
         let m = metrics(1.0);
-        let record = RunRecord {
-            scenario: "paper",
-            controller: "smc-observer",
-            trace: &trace,
-            metrics: &m,
-            scenario_toml: TOML,
-            failure: None,
-        };
+        let record = record("paper", "smc-observer", &trace, &m);
         let figures = crate::paper_figures::paper_figures_svg(&trace, Some(0.1)).unwrap();
         let figures: Vec<(&str, String)> = figures.into_iter().collect();
         let html = run_report_html("paper", &record, &figures);
@@ -557,19 +554,11 @@ mod tests {
                 TraceSeries::from_rows(&rows)
             })
             .collect();
-        let rec = |scenario, controller, trace, metrics| RunRecord {
-            scenario,
-            controller,
-            trace,
-            metrics,
-            scenario_toml: TOML,
-            failure: None,
-        };
         let runs = [
-            rec("paper", "smc-observer", &traces[0], &m1),
-            rec("paper", "pi-scheduled", &traces[1], &m2),
-            rec("leak<&>", "smc-observer", &traces[2], &m3),
-            rec("paper", "super-twisting", &traces[2], &m3),
+            record("paper", "smc-observer", &traces[0], &m1),
+            record("paper", "pi-scheduled", &traces[1], &m2),
+            record("leak<&>", "smc-observer", &traces[2], &m3),
+            record("paper", "super-twisting", &traces[2], &m3),
         ];
         let overlays: Vec<(String, String)> = crate::overlay::group_by_scenario(&runs)
             .into_iter()

@@ -237,10 +237,7 @@ fn line(
 ) -> Series {
     Series {
         label: label.to_string(),
-        style: LineStyle {
-            color,
-            width_px: width,
-        },
+        style: LineStyle::new(color, width),
         points,
     }
 }

@@ -120,10 +120,7 @@ pub fn group_by_scenario<'a>(runs: &[RunRecord<'a>]) -> Vec<(&'a str, Vec<RunRec
 }
 
 fn run_style(index: usize) -> LineStyle {
-    LineStyle {
-        color: PALETTE[index % PALETTE.len()],
-        width_px: 1,
-    }
+    LineStyle::new(PALETTE[index % PALETTE.len()], 1)
 }
 
 /// Σ|Δy| of the drawn points: how much ink a series puts down.

@@ -58,31 +58,16 @@ pub const PAPER_FIGURE_STEMS: [&str; 5] = [
 pub const FIGURE_SIZE_PX: (u32, u32) = (1200, 800);
 
 /// Desired trajectory: wide and light, drawn underneath what tracks it.
-const REFERENCE: LineStyle = LineStyle {
-    color: RGBColor(230, 159, 0),
-    width_px: 3,
-};
+const REFERENCE: LineStyle = LineStyle::new(RGBColor(230, 159, 0), 3);
 /// True (simulated) signal.
-const TRUE: LineStyle = LineStyle {
-    color: BLUE,
-    width_px: 2,
-};
+const TRUE: LineStyle = LineStyle::new(BLUE, 2);
 /// Measured-against-reference or error signal: thin, so chattering stays
 /// readable.
-const ACTUAL: LineStyle = LineStyle {
-    color: BLUE,
-    width_px: 1,
-};
+const ACTUAL: LineStyle = LineStyle::new(BLUE, 1);
 /// Observer estimate, drawn on top of the true signal.
-const ESTIMATE: LineStyle = LineStyle {
-    color: VERMILLION,
-    width_px: 1,
-};
+const ESTIMATE: LineStyle = LineStyle::new(VERMILLION, 1);
 /// Valve command, thin and light behind the tilt angle.
-const COMMAND: LineStyle = LineStyle {
-    color: RGBColor(170, 170, 170),
-    width_px: 1,
-};
+const COMMAND: LineStyle = LineStyle::new(RGBColor(170, 170, 170), 1);
 
 /// Writes the paper's Fig. 5–8, and Fig. 9 when `extra_leakage_at_s` is
 /// `Some`, as `{stem}.png` and `{stem}.svg` into `dir` (created if missing).
@@ -136,23 +121,19 @@ fn fig5(trace: &TraceSeries, t_range_s: (f64, f64)) -> LineFigure {
     };
     // a re-timed reference with the plan it was re-timed from, beneath it
     let speed = if trace.retimed() {
-        panel(
-            "desired motor speed ω_Md",
-            "ω_Md in rad/s",
-            YRange::Padded,
-            vec![
-                series(trace, "plan", REFERENCE, Quantity::OmegaPlan),
-                series(trace, "re-timed ω_Md", TRUE, Quantity::OmegaRef),
-            ],
-        )
+        vec![
+            series(trace, "plan", REFERENCE, Quantity::OmegaPlan),
+            series(trace, "re-timed ω_Md", TRUE, Quantity::OmegaRef),
+        ]
     } else {
-        one(
-            "desired motor speed ω_Md",
-            "ω_Md in rad/s",
-            "ω_Md",
-            Quantity::OmegaRef,
-        )
+        vec![series(trace, "ω_Md", TRUE, Quantity::OmegaRef)]
     };
+    let speed = panel(
+        "desired motor speed ω_Md",
+        "ω_Md in rad/s",
+        YRange::Padded,
+        speed,
+    );
     line_figure(
         PAPER_FIGURE_STEMS[0],
         "Fig. 5 – Desired trajectories and their time derivatives".into(),
@@ -195,19 +176,32 @@ fn fig5(trace: &TraceSeries, t_range_s: (f64, f64)) -> LineFigure {
     )
 }
 
-fn leakage_panel(trace: &TraceSeries) -> Panel {
+/// A true signal with the observer's estimate of it on top.
+fn estimate_panel(
+    trace: &TraceSeries,
+    (caption, y_desc): (&str, &str),
+    name: &str,
+    (true_value, estimate): (Quantity, Quantity),
+) -> Panel {
     panel(
-        "leakage volume flow q_U",
-        "q_U in L/min",
+        caption,
+        y_desc,
         YRange::Padded,
         vec![
-            series(trace, "true q_U", TRUE, Quantity::QUTrueLMin),
-            series(trace, "estimated q_U", ESTIMATE, Quantity::QUHatLMin),
+            series(trace, &format!("true {name}"), TRUE, true_value),
+            series(trace, &format!("estimated {name}"), ESTIMATE, estimate),
         ],
     )
 }
 
+fn leakage_panel(trace: &TraceSeries) -> Panel {
+    let quantities = (Quantity::QUTrueLMin, Quantity::QUHatLMin);
+    let caption = ("leakage volume flow q_U", "q_U in L/min");
+    estimate_panel(trace, caption, "q_U", quantities)
+}
+
 fn fig6(trace: &TraceSeries, t_range_s: (f64, f64)) -> LineFigure {
+    let torque = ("disturbance torque τ_U", "τ_U in N·m");
     line_figure(
         PAPER_FIGURE_STEMS[1],
         "Fig. 6 – Disturbance estimation".into(),
@@ -215,14 +209,11 @@ fn fig6(trace: &TraceSeries, t_range_s: (f64, f64)) -> LineFigure {
         t_range_s,
         (2, 1),
         vec![
-            panel(
-                "disturbance torque τ_U",
-                "τ_U in N·m",
-                YRange::Padded,
-                vec![
-                    series(trace, "true τ_U", TRUE, Quantity::TauUTrue),
-                    series(trace, "estimated τ_U", ESTIMATE, Quantity::TauUHat),
-                ],
+            estimate_panel(
+                trace,
+                torque,
+                "τ_U",
+                (Quantity::TauUTrue, Quantity::TauUHat),
             ),
             leakage_panel(trace),
         ],
@@ -244,6 +235,18 @@ fn pressure_error_panel(trace: &TraceSeries) -> Panel {
 }
 
 fn fig7(trace: &TraceSeries, t_range_s: (f64, f64)) -> LineFigure {
+    // a signal over its desired value, drawn wide beneath it
+    let tracking = |caption, y_desc, (desired, reference), (actual, quantity)| {
+        panel(
+            caption,
+            y_desc,
+            YRange::Padded,
+            vec![
+                series(trace, desired, REFERENCE, reference),
+                series(trace, actual, ACTUAL, quantity),
+            ],
+        )
+    };
     line_figure(
         PAPER_FIGURE_STEMS[2],
         "Fig. 7 – Tracking of pressure difference and motor speed".into(),
@@ -251,23 +254,17 @@ fn fig7(trace: &TraceSeries, t_range_s: (f64, f64)) -> LineFigure {
         t_range_s,
         (2, 2),
         vec![
-            panel(
+            tracking(
                 "pressure difference Δp",
                 "Δp in bar",
-                YRange::Padded,
-                vec![
-                    series(trace, "desired Δp_d", REFERENCE, Quantity::DpRef),
-                    series(trace, "Δp", ACTUAL, Quantity::Dp),
-                ],
+                ("desired Δp_d", Quantity::DpRef),
+                ("Δp", Quantity::Dp),
             ),
-            panel(
+            tracking(
                 "motor speed ω_M",
                 "ω_M in rad/s",
-                YRange::Padded,
-                vec![
-                    series(trace, "desired ω_Md", REFERENCE, Quantity::OmegaRef),
-                    series(trace, "ω_M", ACTUAL, Quantity::Omega),
-                ],
+                ("desired ω_Md", Quantity::OmegaRef),
+                ("ω_M", Quantity::Omega),
             ),
             pressure_error_panel(trace),
             speed_error_panel(trace),
@@ -276,6 +273,18 @@ fn fig7(trace: &TraceSeries, t_range_s: (f64, f64)) -> LineFigure {
 }
 
 fn fig8(trace: &TraceSeries, t_range_s: (f64, f64)) -> LineFigure {
+    // an actuator's tilt angle with its valve command thin behind it
+    let tilt = |part: &str, angle: &str, command: &str, quantities: (Quantity, Quantity)| {
+        panel(
+            &format!("{part}: normalised tilt angle {angle} and valve command {command}"),
+            &format!("{angle}, {command} in –"),
+            YRange::Padded,
+            vec![
+                series(trace, &format!("command {command}"), COMMAND, quantities.1),
+                series(trace, &format!("tilt angle {angle}"), TRUE, quantities.0),
+            ],
+        )
+    };
     line_figure(
         PAPER_FIGURE_STEMS[3],
         "Fig. 8 – Normalised tilt angles of pump and motor".into(),
@@ -283,24 +292,8 @@ fn fig8(trace: &TraceSeries, t_range_s: (f64, f64)) -> LineFigure {
         t_range_s,
         (2, 1),
         vec![
-            panel(
-                "pump: normalised tilt angle α_P and valve command u_P",
-                "α_P, u_P in –",
-                YRange::Padded,
-                vec![
-                    series(trace, "command u_P", COMMAND, Quantity::UP),
-                    series(trace, "tilt angle α_P", TRUE, Quantity::AlphaP),
-                ],
-            ),
-            panel(
-                "motor: normalised tilt angle α_M and valve command u_M",
-                "α_M, u_M in –",
-                YRange::Padded,
-                vec![
-                    series(trace, "command u_M", COMMAND, Quantity::UM),
-                    series(trace, "tilt angle α_M", TRUE, Quantity::AlphaM),
-                ],
-            ),
+            tilt("pump", "α_P", "u_P", (Quantity::AlphaP, Quantity::UP)),
+            tilt("motor", "α_M", "u_M", (Quantity::AlphaM, Quantity::UM)),
         ],
     )
 }

@@ -412,10 +412,7 @@ mod tests {
                 ..TraceRow::default()
             })
             .collect();
-        let style = LineStyle {
-            color: crate::plot::style::BLUE,
-            width_px: 1,
-        };
+        let style = LineStyle::new(crate::plot::style::BLUE, 1);
         let trace = TraceSeries::from_rows(&rows);
         let s = series(&trace, "Δp", style, Quantity::Dp);
         assert_eq!(s.points, [(0.0, 0.0), (3.0, 3.0)]);

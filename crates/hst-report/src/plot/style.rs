@@ -17,6 +17,11 @@ pub(crate) struct LineStyle {
 }
 
 impl LineStyle {
+    /// A line of `color`, `width_px` wide.
+    pub(crate) const fn new(color: RGBColor, width_px: u32) -> Self {
+        Self { color, width_px }
+    }
+
     /// The plotters stroke of this style.
     pub(crate) fn shape(self) -> ShapeStyle {
         self.color.stroke_width(self.width_px)

@@ -228,6 +228,13 @@ mod tests {
         }
     }
 
+    /// Writes the figures of `r` into a new folder: the folder and the paths.
+    fn write(r: &SweepRuns) -> (tempfile::TempDir, Vec<PathBuf>) {
+        let dir = tempfile::tempdir().unwrap();
+        let paths = write_sweep_figures(dir.path(), r, &Summary::of(r).unwrap()).unwrap();
+        (dir, paths)
+    }
+
     fn keys(n: usize) -> Vec<KeyAxis> {
         [
             KeyAxis {
@@ -250,9 +257,8 @@ mod tests {
 
     #[test]
     fn writes_histograms_and_a_heat_map_per_metric() {
-        let dir = tempfile::tempdir().unwrap();
         let r = runs(keys(3), 300, true);
-        let paths = write_sweep_figures(dir.path(), &r, &Summary::of(&r).unwrap()).unwrap();
+        let (dir, paths) = write(&r);
         assert_eq!(
             names(&paths),
             [
@@ -281,22 +287,15 @@ mod tests {
             assert!(svg.contains(label), "{label} missing");
         }
         // the same rows give the same bytes
-        let again = tempfile::tempdir().unwrap();
-        write_sweep_figures(again.path(), &r, &Summary::of(&r).unwrap()).unwrap();
-        for p in &paths {
-            let name = p.file_name().unwrap();
-            assert_eq!(
-                std::fs::read(p).unwrap(),
-                std::fs::read(again.path().join(name)).unwrap()
-            );
+        let (_again, again) = write(&r);
+        for (p, q) in paths.iter().zip(&again) {
+            assert_eq!(std::fs::read(p).unwrap(), std::fs::read(q).unwrap());
         }
     }
 
     #[test]
     fn one_varied_key_gives_no_heat_map_and_degenerate_data_no_panic() {
-        let dir = tempfile::tempdir().unwrap();
-        let r = runs(keys(1), 50, false);
-        let paths = write_sweep_figures(dir.path(), &r, &Summary::of(&r).unwrap()).unwrap();
+        let (_dir, paths) = write(&runs(keys(1), 50, false));
         assert_eq!(
             names(&paths),
             ["sweep_histograms.png", "sweep_histograms.svg"]
@@ -312,8 +311,7 @@ mod tests {
             all_failed,
             runs(keys(0), 10, false),
         ] {
-            let d = tempfile::tempdir().unwrap();
-            write_sweep_figures(d.path(), &r, &Summary::of(&r).unwrap()).unwrap();
+            write(&r);
         }
         // constant values
         let mut constant = runs(keys(3), 20, false);
@@ -321,8 +319,7 @@ mod tests {
             row.values = vec!["1".into(), "2".into(), "0.001".into()];
             row.metrics = Some([0.0; N_METRICS]);
         }
-        let d = tempfile::tempdir().unwrap();
-        write_sweep_figures(d.path(), &constant, &Summary::of(&constant).unwrap()).unwrap();
+        write(&constant);
     }
 
     #[test]
@@ -339,9 +336,8 @@ mod tests {
 
     #[test]
     fn svg_strings_are_the_files_contents() {
-        let dir = tempfile::tempdir().unwrap();
         let r = runs(keys(2), 40, true);
-        let paths = write_sweep_figures(dir.path(), &r, &Summary::of(&r).unwrap()).unwrap();
+        let (_dir, paths) = write(&r);
         let svgs = sweep_figures_svg(&r, &Summary::of(&r).unwrap()).unwrap();
         let stems: Vec<&str> = svgs.iter().map(|(stem, _)| *stem).collect();
         assert_eq!(stems, [HISTOGRAM_STEM, HEATMAP_STEMS[0], HEATMAP_STEMS[1]]);
