@@ -390,11 +390,8 @@ pub enum Requirement {
 impl Requirement {
     /// The requirement in words, naming the other field it involves (if any)
     /// by `name`: a crate above passes its own names for the fields.
-    pub fn describe<N: Fn(ConfigField) -> &'static str>(self, name: N) -> Described<N> {
-        Described {
-            requirement: self,
-            name,
-        }
+    pub fn describe<N: Fn(ConfigField) -> &'static str>(self, name: N) -> Described<Self, N> {
+        Described { rule: self, name }
     }
 }
 
@@ -404,16 +401,17 @@ impl fmt::Display for Requirement {
     }
 }
 
-/// A [`Requirement`] in words with the other field named by the caller
-/// ([`Requirement::describe`]).
-pub struct Described<N> {
-    requirement: Requirement,
-    name: N,
+/// A rule in words with the other field it involves named by the caller:
+/// a [`Requirement`] ([`Requirement::describe`]) or a
+/// [`crate::driving::DrivingRule`] (`DrivingRule::describe`).
+pub struct Described<R, N> {
+    pub(crate) rule: R,
+    pub(crate) name: N,
 }
 
-impl<N: Fn(ConfigField) -> &'static str> fmt::Display for Described<N> {
+impl<N: Fn(ConfigField) -> &'static str> fmt::Display for Described<Requirement, N> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self.requirement {
+        match self.rule {
             Requirement::Positive => f.write_str("must be a finite number greater than 0"),
             Requirement::NonNegative => f.write_str("must be a finite number of at least 0"),
             Requirement::NonZero => f.write_str("must be at least 1"),

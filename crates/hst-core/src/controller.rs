@@ -47,15 +47,19 @@ pub const COMMAND_HISTORY: usize = 64;
 #[derive(Clone, Debug)]
 #[allow(clippy::large_enum_variant)]
 enum FrontEnd {
-    /// The paper's: the speed estimator, the disturbance observer and the
-    /// model acceleration ω̇_M the speed estimator is fed with.
-    Paper {
-        speed: SpeedEstimator,
-        observer: DisturbanceObserver,
-        accel_prev: f64,
-    },
+    /// The paper's.
+    Paper(PaperFrontEnd),
     /// The Kalman filter.
     Kalman(DriveKalman),
+}
+
+/// The paper's front end: the speed estimator, the disturbance observer
+/// and the model acceleration ω̇_M the speed estimator is fed with.
+#[derive(Clone, Debug)]
+struct PaperFrontEnd {
+    speed: SpeedEstimator,
+    observer: DisturbanceObserver,
+    accel_prev: f64,
 }
 
 /// What the front end gives the law and the pressure reference at a sample.
@@ -68,7 +72,7 @@ struct FrontEndEstimate {
 impl FrontEnd {
     fn new(cfg: &ControllerConfig) -> Self {
         match cfg.estimator {
-            Estimator::Paper => Self::Paper {
+            Estimator::Paper => Self::Paper(PaperFrontEnd {
                 speed: SpeedEstimator::with_method(
                     cfg.speed_method,
                     cfg.encoder_counts_per_rev,
@@ -82,7 +86,7 @@ impl FrontEnd {
                     cfg.sample_time_s,
                 ),
                 accel_prev: 0.0,
-            },
+            }),
             Estimator::Kalman(k) => Self::Kalman(DriveKalman::new(
                 &k,
                 cfg.encoder_counts_per_rev,
@@ -95,15 +99,7 @@ impl FrontEnd {
 
     fn reset(&mut self) {
         match self {
-            Self::Paper {
-                speed,
-                observer,
-                accel_prev,
-            } => {
-                speed.reset();
-                observer.reset();
-                *accel_prev = 0.0;
-            }
+            Self::Paper(f) => f.reset(),
             Self::Kalman(k) => k.reset(),
         }
     }
@@ -111,29 +107,7 @@ impl FrontEnd {
     /// One sample of the front end on the measurements `m`, with ω̂_P.
     fn update(&mut self, p: &DriveParams, m: &Measurements, wp: f64) -> FrontEndEstimate {
         match self {
-            Self::Paper {
-                speed,
-                observer,
-                accel_prev,
-            } => {
-                let dp = m.p_a_pa - m.p_b_pa;
-                let omega = speed.update(m.encoder_count, *accel_prev);
-                let y = ObserverInput {
-                    dp_pa: dp,
-                    omega_m_rad_s: omega,
-                    alpha_p: m.alpha_p,
-                    alpha_m: m.alpha_m,
-                    pump_speed_rad_s: wp,
-                };
-                // the observer starts at the nominal model's disturbances
-                let est = observer.update(p, &y, || nominal_disturbance(p, dp, omega));
-                *accel_prev = model::omega_rate(p, m.alpha_m, dp, omega, est.tau_u_nm);
-                FrontEndEstimate {
-                    dp_pa: dp,
-                    omega_rad_s: omega,
-                    disturbance: est,
-                }
-            }
+            Self::Paper(f) => f.update(p, m, wp),
             Self::Kalman(k) => {
                 k.update(
                     p,
@@ -199,7 +173,7 @@ impl FrontEnd {
         omega_rad_s: f64,
     ) -> DisturbanceEstimate {
         match self {
-            Self::Paper { .. } => nominal_disturbance(p, dp_pa, omega_rad_s),
+            Self::Paper(_) => nominal_disturbance(p, dp_pa, omega_rad_s),
             Self::Kalman(k) => DisturbanceEstimate {
                 q_u_m3_s: model::leakage_flow(p, dp_pa),
                 tau_u_nm: k.nominal_torque_and_slope().0,
@@ -212,7 +186,7 @@ impl FrontEnd {
     /// start (the Kalman filter).
     fn speed_valid(&self) -> bool {
         match self {
-            Self::Paper { speed, .. } => speed.has_difference(),
+            Self::Paper(f) => f.speed.has_difference(),
             Self::Kalman(k) => k.has_updated(),
         }
     }
@@ -220,8 +194,40 @@ impl FrontEnd {
     /// Whether every state the next sample uses is finite.
     fn is_finite(&self) -> bool {
         match self {
-            Self::Paper { accel_prev, .. } => accel_prev.is_finite(),
+            Self::Paper(f) => f.accel_prev.is_finite(),
             Self::Kalman(k) => k.is_finite(),
+        }
+    }
+}
+
+impl PaperFrontEnd {
+    fn reset(&mut self) {
+        self.speed.reset();
+        self.observer.reset();
+        self.accel_prev = 0.0;
+    }
+
+    /// One sample on the measurements `m`, with ω̂_P: ω̂_M from the encoder
+    /// fed with the last model acceleration, then the observer (eq. 37–42).
+    fn update(&mut self, p: &DriveParams, m: &Measurements, wp: f64) -> FrontEndEstimate {
+        let dp = m.p_a_pa - m.p_b_pa;
+        let omega = self.speed.update(m.encoder_count, self.accel_prev);
+        let y = ObserverInput {
+            dp_pa: dp,
+            omega_m_rad_s: omega,
+            alpha_p: m.alpha_p,
+            alpha_m: m.alpha_m,
+            pump_speed_rad_s: wp,
+        };
+        // the observer starts at the nominal model's disturbances
+        let est = self
+            .observer
+            .update(p, &y, || nominal_disturbance(p, dp, omega));
+        self.accel_prev = model::omega_rate(p, m.alpha_m, dp, omega, est.tau_u_nm);
+        FrontEndEstimate {
+            dp_pa: dp,
+            omega_rad_s: omega,
+            disturbance: est,
         }
     }
 }

@@ -47,7 +47,7 @@
 //! their own names (hst-sim: the `[operator]` key; hst-ffi: the field of
 //! `hst_driving_config`) instead of checking the rules again.
 
-use crate::config_check::Requirement;
+use crate::config_check::{Described, Requirement};
 use crate::engine::{EngineParams, MAX_CURVE_POINTS};
 use crate::math::clamp;
 use crate::params::DriveParams;
@@ -242,28 +242,21 @@ pub enum DrivingRule {
     AscendingCurve,
 }
 
-impl DrivingRule {
-    /// The rule in words, naming the other field it involves (if any) by
-    /// `name`: a crate above passes its own names for the fields.
-    pub fn describe<N: Fn(DrivingField) -> &'static str>(self, name: N) -> DescribedRule<N> {
-        DescribedRule { rule: self, name }
-    }
-}
-
 impl fmt::Display for DrivingRule {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         self.describe(DrivingField::name).fmt(f)
     }
 }
 
-/// A [`DrivingRule`] in words with the other field named by the caller
-/// ([`DrivingRule::describe`]).
-pub struct DescribedRule<N> {
-    rule: DrivingRule,
-    name: N,
+impl DrivingRule {
+    /// The rule in words, naming the other field it involves (if any) by
+    /// `name`: a crate above passes its own names for the fields.
+    pub fn describe<N: Fn(DrivingField) -> &'static str>(self, name: N) -> Described<Self, N> {
+        Described { rule: self, name }
+    }
 }
 
-impl<N: Fn(DrivingField) -> &'static str> fmt::Display for DescribedRule<N> {
+impl<N: Fn(DrivingField) -> &'static str> fmt::Display for Described<DrivingRule, N> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self.rule {
             DrivingRule::Positive => Requirement::Positive.fmt(f),

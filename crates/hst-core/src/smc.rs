@@ -514,14 +514,7 @@ mod tests {
     #[test]
     fn super_twisting_term_is_continuous_through_zero() {
         let p = DriveParams::REFERENCE;
-        let st = SuperTwisting {
-            phi_p: 2e7,
-            phi_m: 5.0,
-            alpha_p: 2e9,
-            beta_p: 1e10,
-            alpha_m: 50.0,
-            beta_m: 500.0,
-        };
+        let st = SuperTwisting::DEFAULT;
         let cfg = |switching| SmcConfig {
             switching,
             ..SmcConfig::PAPER

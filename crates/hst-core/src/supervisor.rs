@@ -300,26 +300,17 @@ mod tests {
     fn nan_and_out_of_range_are_rejected_at_once() {
         let mut s = Supervisor::new(cfg(), 1e-3);
         s.check(&healthy(0), (0.5, 0.8));
-        let m = Measurements {
-            p_a_pa: f64::NAN,
-            ..healthy(1)
-        };
-        assert_eq!(s.check(&m, (0.5, 0.8)), sensor::PRESSURE_A);
-        let m = Measurements {
-            alpha_m: 1.2,
-            ..healthy(2)
-        };
-        assert_eq!(s.check(&m, (0.5, 0.8)), sensor::MOTOR_ANGLE);
-        let m = Measurements {
-            pump_speed_rad_s: -1.0,
-            ..healthy(3)
-        };
-        assert_eq!(s.check(&m, (0.5, 0.8)), sensor::PUMP_SPEED);
-        let m = Measurements {
-            encoder_count: 100_000,
-            ..healthy(4)
-        };
-        assert_eq!(s.check(&m, (0.5, 0.8)), sensor::ENCODER);
+        let faults: [(fn(&mut Measurements), u8); 4] = [
+            (|m| m.p_a_pa = f64::NAN, sensor::PRESSURE_A),
+            (|m| m.alpha_m = 1.2, sensor::MOTOR_ANGLE),
+            (|m| m.pump_speed_rad_s = -1.0, sensor::PUMP_SPEED),
+            (|m| m.encoder_count = 100_000, sensor::ENCODER),
+        ];
+        for (k, (fault, rejected)) in (1..).zip(faults) {
+            let mut m = healthy(k);
+            fault(&mut m);
+            assert_eq!(s.check(&m, (0.5, 0.8)), rejected, "sample {k}");
+        }
     }
 
     #[test]

@@ -468,27 +468,17 @@ mod tests {
 
     #[test]
     fn bad_segments_are_rejected() {
-        let backwards = [Segment {
-            from_s: 2.0,
-            to_s: 1.0,
-            omega_rad_s: 1.0,
-        }];
+        let segment = |from_s, to_s, omega_rad_s| Segment {
+            from_s,
+            to_s,
+            omega_rad_s,
+        };
+        let backwards = [segment(2.0, 1.0, 1.0)];
         assert_eq!(
             SpeedTrajectory::new(0.0, &backwards).unwrap_err(),
             TrajectoryError::EndsBeforeStart { index: 0 }
         );
-        let overlap = [
-            Segment {
-                from_s: 0.0,
-                to_s: 2.0,
-                omega_rad_s: 1.0,
-            },
-            Segment {
-                from_s: 1.0,
-                to_s: 3.0,
-                omega_rad_s: 2.0,
-            },
-        ];
+        let overlap = [segment(0.0, 2.0, 1.0), segment(1.0, 3.0, 2.0)];
         assert_eq!(
             SpeedTrajectory::new(0.0, &overlap).unwrap_err(),
             TrajectoryError::Overlaps { index: 1 }
