@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 import os
+from operator import itemgetter
 from typing import Any, Dict, List, Mapping, Optional, Tuple, Union
 
 from . import _native
@@ -194,7 +195,20 @@ def run(scenario: ScenarioLike, set: Optional[Mapping[str, Any]] = None) -> Run:
     return Run(_native.run(_scenario_arg(scenario), _overrides(set)))
 
 
-class Controller:
+class _OfScenario:
+    """The native object (:attr:`_NATIVE`) of a scenario with overrides:
+    what :class:`Controller` and :class:`Plant` are made from."""
+
+    __slots__ = ("_native",)
+    _NATIVE: Any
+
+    def __init__(
+        self, scenario: ScenarioLike, set: Optional[Mapping[str, Any]] = None
+    ) -> None:
+        self._native = self._NATIVE(_scenario_arg(scenario), _overrides(set))
+
+
+class Controller(_OfScenario):
     """The deployable controller of a scenario (``DriveController``, the
     code an ECU runs), configured from the scenario's ``[controller]``.
 
@@ -204,12 +218,8 @@ class Controller:
     says ``reference.retime``, as ``hst run`` does).
     """
 
-    __slots__ = ("_native",)
-
-    def __init__(
-        self, scenario: ScenarioLike, set: Optional[Mapping[str, Any]] = None
-    ) -> None:
-        self._native = _native.Controller(_scenario_arg(scenario), _overrides(set))
+    __slots__ = ()
+    _NATIVE = _native.Controller
 
     @property
     def sample_time_s(self) -> float:
@@ -276,7 +286,7 @@ class Controller:
         self._native.reset()
 
 
-class Plant:
+class Plant(_OfScenario):
     """The simulated truth of a scenario (``plant.model``, ``[truth]``,
     ``[engine]``, ``[[disturbance]]``, its sensors and sensor faults, its
     integrator), stepped by your controller.
@@ -291,12 +301,8 @@ class Plant:
     noise advances per step).
     """
 
-    __slots__ = ("_native",)
-
-    def __init__(
-        self, scenario: ScenarioLike, set: Optional[Mapping[str, Any]] = None
-    ) -> None:
-        self._native = _native.Plant(_scenario_arg(scenario), _overrides(set))
+    __slots__ = ()
+    _NATIVE = _native.Plant
 
     @property
     def sample_time_s(self) -> float:
@@ -373,25 +379,10 @@ class Linearization(tuple):
         self.t_s = result["t_s"]
         return self
 
-    @property
-    def A(self) -> Any:
-        """∂f/∂x, rows and columns in the order of :attr:`states`."""
-        return self[0]
-
-    @property
-    def B(self) -> Any:
-        """∂f/∂u, rows of :attr:`states`, columns of :attr:`inputs`."""
-        return self[1]
-
-    @property
-    def C(self) -> Any:
-        """The outputs over the state: rows of :attr:`outputs`."""
-        return self[2]
-
-    @property
-    def D(self) -> Any:
-        """Zero: no input reaches an output directly."""
-        return self[3]
+    A = property(itemgetter(0), doc="∂f/∂x, rows and columns in the order of :attr:`states`.")
+    B = property(itemgetter(1), doc="∂f/∂u, rows of :attr:`states`, columns of :attr:`inputs`.")
+    C = property(itemgetter(2), doc="The outputs over the state: rows of :attr:`outputs`.")
+    D = property(itemgetter(3), doc="Zero: no input reaches an output directly.")
 
     def __repr__(self) -> str:
         return (

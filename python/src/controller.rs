@@ -28,34 +28,38 @@ pub struct Controller {
 /// A step's output as a dict (SI, units in the keys).
 fn step_dict<'py>(py: Python<'py>, step: &ControllerStep) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let (out, reference, delay_s) = (&step.output, &step.reference, step.delay_s);
-    let s = &out.status;
+    let (out, reference) = (&step.output, &step.reference);
+    let (s, dp_ref, disturbance) = (&out.status, &out.dp_ref, &out.disturbance);
     let floats = [
         ("u_p", step.u_p),
         ("u_m", step.u_m),
-        ("dp_ref_pa", out.dp_ref.dp_pa),
-        ("dp_ref_dot_pa_s", out.dp_ref.dp_dot),
-        ("dp_ref_ddot_pa_s2", out.dp_ref.dp_ddot),
+        ("dp_ref_pa", dp_ref.dp_pa),
+        ("dp_ref_dot_pa_s", dp_ref.dp_dot),
+        ("dp_ref_ddot_pa_s2", dp_ref.dp_ddot),
         ("dp_pa", out.dp_pa),
         ("omega_hat_rad_s", out.omega_hat_rad_s),
         ("s_p_pa_s", out.s_p),
         ("s_m_rad_s2", out.s_m),
-        ("q_u_hat_m3_s", out.disturbance.q_u_m3_s),
-        ("tau_u_hat_nm", out.disturbance.tau_u_nm),
+        ("q_u_hat_m3_s", disturbance.q_u_m3_s),
+        ("tau_u_hat_nm", disturbance.tau_u_nm),
         ("omega_ref_rad_s", reference.omega_rad_s),
         ("omega_ref_dot_rad_s2", reference.omega_dot),
         ("omega_ref_ddot_rad_s3", reference.omega_ddot),
         ("omega_ref_dddot_rad_s4", reference.omega_dddot),
-        ("reference_delay_s", delay_s),
+        ("reference_delay_s", step.delay_s),
         ("dp_cap_pa", step.dp_cap_pa),
     ];
     for (k, v) in floats {
         d.set_item(k, v)?;
     }
-    d.set_item("pump_saturated", s.pump_saturated)?;
-    d.set_item("motor_saturated", s.motor_saturated)?;
-    d.set_item("dp_ref_limited", s.dp_ref_limited)?;
-    d.set_item("speed_valid", s.speed_valid)?;
+    for (k, v) in [
+        ("pump_saturated", s.pump_saturated),
+        ("motor_saturated", s.motor_saturated),
+        ("dp_ref_limited", s.dp_ref_limited),
+        ("speed_valid", s.speed_valid),
+    ] {
+        d.set_item(k, v)?;
+    }
     d.set_item("rejected", s.rejected)?;
     d.set_item("fault", s.fault)?;
     Ok(d)

@@ -8,9 +8,9 @@ use crate::scenario::build;
 use crate::signals::{cancelled, interruptible};
 use hst_core::model::{self, ExtraDisturbance, OperatingPoint};
 use hst_core::two_line::{self, TwoLinePoint};
-use hst_sim::runner::run_until;
-use hst_scenario::Scenario;
 use hst_scenario::vehicle::PlantModel;
+use hst_scenario::Scenario;
+use hst_sim::runner::run_until;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -227,45 +227,55 @@ fn output_matrix(states: &[&str], outputs: &[&str]) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// The rows of a matrix.
+fn rows<const N: usize>(m: &[[f64; N]]) -> Vec<Vec<f64>> {
+    m.iter().map(|r| r.to_vec()).collect()
+}
+
 /// A, B (rows of the state), ẋ at the point, for the model and point.
 fn jacobians_at(
     linear: Linear,
     sc: &Scenario,
     x: &Point,
 ) -> (Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<f64>) {
-    let rows = |m: &[[f64; 2]]| m.iter().map(|r| r.to_vec()).collect::<Vec<_>>();
+    // the states and inputs both models share
+    let (alpha_p, alpha_m, omega_m_rad_s) =
+        (x.get("alpha_p"), x.get("alpha_m"), x.get("omega_m_rad_s"));
+    let (pump_speed_rad_s, u_p, u_m) = (x.get(PUMP_SPEED), x.get("u_p"), x.get("u_m"));
     match linear {
         Linear::ControlOriented => {
-            let p = sc.plant.to_drive_params();
             let op = OperatingPoint {
-                alpha_p: x.get("alpha_p"),
-                alpha_m: x.get("alpha_m"),
+                alpha_p,
+                alpha_m,
                 dp_pa: x.get("dp_pa"),
-                omega_m_rad_s: x.get("omega_m_rad_s"),
-                pump_speed_rad_s: x.get(PUMP_SPEED),
-                u_p: x.get("u_p"),
-                u_m: x.get("u_m"),
+                omega_m_rad_s,
+                pump_speed_rad_s,
+                u_p,
+                u_m,
             };
+            let p = sc.plant.to_drive_params();
             let j = model::jacobians(&p, &op);
-            let a = j.a.iter().map(|r| r.to_vec()).collect();
-            (a, rows(&j.b), model::rate(&p, &op).to_vec())
+            (rows(&j.a), rows(&j.b), model::rate(&p, &op).to_vec())
         }
         Linear::TwoLine => {
-            let p = sc.plant.to_two_line_params();
             let op = TwoLinePoint {
-                alpha_p: x.get("alpha_p"),
-                alpha_m: x.get("alpha_m"),
+                alpha_p,
+                alpha_m,
                 p_a_pa: x.get("p_a_pa"),
                 p_b_pa: x.get("p_b_pa"),
-                omega_m_rad_s: x.get("omega_m_rad_s"),
-                pump_speed_rad_s: x.get(PUMP_SPEED),
-                u_p: x.get("u_p"),
-                u_m: x.get("u_m"),
+                omega_m_rad_s,
+                pump_speed_rad_s,
+                u_p,
+                u_m,
             };
+            let p = sc.plant.to_two_line_params();
             let none = ExtraDisturbance::default();
             let j = two_line::jacobians(&p, &op, &none);
-            let a = j.a.iter().map(|r| r.to_vec()).collect();
-            (a, rows(&j.b), two_line::rate(&p, &op, &none).to_vec())
+            (
+                rows(&j.a),
+                rows(&j.b),
+                two_line::rate(&p, &op, &none).to_vec(),
+            )
         }
     }
 }
