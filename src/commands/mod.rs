@@ -46,25 +46,26 @@ pub fn input(message: impl Into<String>) -> anyhow::Error {
     anyhow::Error::new(InputError(message.into()))
 }
 
+/// Whether `c` is an `E` that its `is_input` calls the user's input.
+fn is<E: std::error::Error + 'static>(
+    c: &(dyn std::error::Error + 'static),
+    is_input: fn(&E) -> bool,
+) -> bool {
+    c.downcast_ref::<E>().is_some_and(is_input)
+}
+
 /// 2 if anything in the chain is the user's input, else 1.
 pub fn exit_status(e: &anyhow::Error) -> u8 {
     let input = e.chain().any(|c| {
         c.is::<InputError>()
-            || c.downcast_ref::<ScenarioError>()
-                .is_some_and(ScenarioError::is_input)
-            || c.downcast_ref::<SweepError>()
-                .is_some_and(SweepError::is_input)
-            || c.downcast_ref::<TuneError>()
-                .is_some_and(TuneError::is_input)
-            || c.downcast_ref::<CompareError>()
-                .is_some_and(CompareError::is_input)
-            || c.downcast_ref::<OutputError>()
-                .is_some_and(OutputError::is_input)
-            || c.downcast_ref::<MeasuredOutputError>()
-                .is_some_and(MeasuredOutputError::is_input)
-            || c.downcast_ref::<ReplayError>()
-                .is_some_and(ReplayError::is_input)
-            || c.downcast_ref::<FitError>().is_some_and(FitError::is_input)
+            || is(c, ScenarioError::is_input)
+            || is(c, SweepError::is_input)
+            || is(c, TuneError::is_input)
+            || is(c, CompareError::is_input)
+            || is(c, OutputError::is_input)
+            || is(c, MeasuredOutputError::is_input)
+            || is(c, ReplayError::is_input)
+            || is(c, FitError::is_input)
     });
     if input {
         2
