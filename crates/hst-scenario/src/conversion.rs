@@ -188,264 +188,87 @@ impl Scenario {
     /// converted from, and its value: the inverse of the conversion above.
     pub(super) fn origin(&self, field: ConfigField) -> Origin {
         use ConfigField as F;
-        let (p, c) = (&self.plant, &self.controller);
-        let (g, st, pi, sv) = (&c.smc, &c.super_twisting, &c.pi, &c.supervision);
-        let (key, value, derived): (_, &dyn std::fmt::Display, _) = match field {
-            F::NominalPumpDisplacement => {
-                ("plant.pump_displacement_cc", &p.pump_displacement_cc, false)
+        let key = match field {
+            F::NominalPumpDisplacement => "plant.pump_displacement_cc",
+            F::NominalMotorDisplacement => "plant.motor_displacement_cc",
+            F::NominalCapacitance => "plant.line_volume_l",
+            F::NominalInternalLeakage => "plant.internal_leakage_m3_per_s_pa",
+            F::NominalExternalLeakageA => "plant.external_leakage_a_m3_per_s_pa",
+            F::NominalExternalLeakageB => "plant.external_leakage_b_m3_per_s_pa",
+            F::NominalChargePressure | F::SupervisionChargePressure => "plant.charge_pressure_bar",
+            F::NominalInertia => "plant.vehicle_mass_kg",
+            F::NominalDamping => "plant.shaft_damping_nm_s_per_rad",
+            F::NominalPumpTimeConstant => "plant.pump_time_constant_s",
+            F::NominalMotorTimeConstant => "plant.motor_time_constant_s",
+            F::NominalMotorMinDisplacement | F::SupervisionMotorMinDisplacement => {
+                "plant.motor_min_displacement"
             }
-            F::NominalMotorDisplacement => (
-                "plant.motor_displacement_cc",
-                &p.motor_displacement_cc,
-                false,
-            ),
-            F::NominalCapacitance => ("plant.line_volume_l", &p.line_volume_l, true),
-            F::NominalInternalLeakage => (
-                "plant.internal_leakage_m3_per_s_pa",
-                &p.internal_leakage_m3_per_s_pa,
-                false,
-            ),
-            F::NominalExternalLeakageA => (
-                "plant.external_leakage_a_m3_per_s_pa",
-                &p.external_leakage_a_m3_per_s_pa,
-                false,
-            ),
-            F::NominalExternalLeakageB => (
-                "plant.external_leakage_b_m3_per_s_pa",
-                &p.external_leakage_b_m3_per_s_pa,
-                false,
-            ),
-            F::NominalChargePressure | F::SupervisionChargePressure => {
-                ("plant.charge_pressure_bar", &p.charge_pressure_bar, false)
+            F::NominalMotorFriction => "plant.motor_friction_nm",
+            F::NominalGearboxFriction => "plant.gearbox_friction_nm",
+            F::NominalGearboxRatio => "plant.gearbox_ratio",
+            F::NominalFrictionSmoothing => "plant.friction_smoothing_rad_s",
+            F::NominalLoadTorque => "plant.rolling_resistance",
+            F::SampleTime => "controller.sample_time_s",
+            F::LawLambdaP => "controller.smc.lambda_p_per_s",
+            F::LawLambdaM => "controller.smc.lambda_m_per_s",
+            F::LawEtaP => "controller.smc.eta_p_bar_per_s2",
+            F::LawEtaM => "controller.smc.eta_m_rad_per_s3",
+            F::LawTimeConstantRatioMin => "controller.smc.time_constant_ratio_min",
+            F::LawTimeConstantRatioMax => "controller.smc.time_constant_ratio_max",
+            F::LawSwitchingPhiP => "controller.smc.boundary_layer_p_bar_per_s",
+            F::LawSwitchingPhiM => "controller.smc.boundary_layer_m_rad_per_s2",
+            F::LawSwitchingAlphaP => "controller.super_twisting.alpha_p_bar_per_s2",
+            F::LawSwitchingBetaP => "controller.super_twisting.beta_p_bar_per_s3",
+            F::LawSwitchingAlphaM => "controller.super_twisting.alpha_m_rad_per_s3",
+            F::LawSwitchingBetaM => "controller.super_twisting.beta_m_rad_per_s4",
+            F::LawMotorGainDpMin => "controller.smc.motor_gain_dp_min_bar",
+            F::LawKpLow => "controller.pi.kp_low",
+            F::LawKpHigh => "controller.pi.kp_high",
+            F::LawKiLow => "controller.pi.ki_low_per_s",
+            F::LawKiHigh => "controller.pi.ki_high_per_s",
+            F::LawCornerFraction => "controller.pi.corner_fraction",
+            F::LawPressureDamping => "controller.pi.pressure_damping_per_bar",
+            F::LawDampingFilter => "controller.pi.damping_filter_s",
+            F::ObserverSB1 => "controller.observer.s_b1_per_s",
+            F::ObserverSB2 => "controller.observer.s_b2_per_s",
+            F::EncoderCountsPerRev => "sensors.encoder_counts_per_rev",
+            F::SpeedEstimatorBandwidth => "controller.speed_estimator.bandwidth_rad_s",
+            F::PumpSpeedEstimatorBandwidth => "controller.speed_estimator.pump_bandwidth_rad_s",
+            F::UMd => "controller.pressure_reference.u_md",
+            F::DpRefMax => "controller.pressure_reference.dp_max_bar",
+            F::ReferenceTorqueFilter => "controller.pressure_reference.torque_filter_s",
+            F::KalmanPressureNoise => "controller.kalman.pressure_noise_std_bar",
+            F::KalmanLeakageWalk => "controller.kalman.leakage_walk_l_min_per_sqrt_s",
+            F::KalmanLeakageCoefficientWalk => {
+                "controller.kalman.leakage_coefficient_walk_l_min_bar_per_sqrt_s"
             }
-            F::NominalInertia => ("plant.vehicle_mass_kg", &p.vehicle_mass_kg, true),
-            F::NominalDamping => (
-                "plant.shaft_damping_nm_s_per_rad",
-                &p.shaft_damping_nm_s_per_rad,
-                true,
-            ),
-            F::NominalPumpTimeConstant => {
-                ("plant.pump_time_constant_s", &p.pump_time_constant_s, false)
+            F::KalmanTorqueWalk => "controller.kalman.torque_walk_nm_per_sqrt_s",
+            F::KalmanTorqueRateWalk => "controller.kalman.torque_rate_walk_nm_s_per_sqrt_s",
+            F::KalmanLeakageJumpThreshold => "controller.kalman.leakage_jump_threshold",
+            F::SupervisionPressureMin => "controller.supervision.pressure_min_bar",
+            F::SupervisionPressureMax => "controller.supervision.pressure_max_bar",
+            F::SupervisionLowLineTolerance => "controller.supervision.low_line_tolerance_bar",
+            F::SupervisionAngleTolerance => "controller.supervision.angle_tolerance",
+            F::SupervisionPumpSpeedMax => "controller.supervision.pump_speed_max_rpm",
+            F::SupervisionEncoderMaxStep => "controller.supervision.motor_speed_max_rad_s",
+            F::SupervisionFrozenTime => "controller.supervision.frozen_time_s",
+            F::SupervisionRampToNeutral => "controller.supervision.ramp_to_neutral_s",
+            F::SupervisionLeakageMax => "controller.supervision.leakage_max_l_min",
+            F::SupervisionDisturbanceTorqueMax => {
+                "controller.supervision.disturbance_torque_max_nm"
             }
-            F::NominalMotorTimeConstant => (
-                "plant.motor_time_constant_s",
-                &p.motor_time_constant_s,
-                false,
-            ),
-            F::NominalMotorMinDisplacement | F::SupervisionMotorMinDisplacement => (
-                "plant.motor_min_displacement",
-                &p.motor_min_displacement,
-                false,
-            ),
-            F::NominalMotorFriction => ("plant.motor_friction_nm", &p.motor_friction_nm, false),
-            F::NominalGearboxFriction => {
-                ("plant.gearbox_friction_nm", &p.gearbox_friction_nm, false)
-            }
-            F::NominalGearboxRatio => ("plant.gearbox_ratio", &p.gearbox_ratio, false),
-            F::NominalFrictionSmoothing => (
-                "plant.friction_smoothing_rad_s",
-                &p.friction_smoothing_rad_s,
-                false,
-            ),
-            F::NominalLoadTorque => ("plant.rolling_resistance", &p.rolling_resistance, true),
-            F::SampleTime => ("controller.sample_time_s", &c.sample_time_s, false),
-            F::LawLambdaP => ("controller.smc.lambda_p_per_s", &g.lambda_p_per_s, false),
-            F::LawLambdaM => ("controller.smc.lambda_m_per_s", &g.lambda_m_per_s, false),
-            F::LawEtaP => (
-                "controller.smc.eta_p_bar_per_s2",
-                &g.eta_p_bar_per_s2,
-                false,
-            ),
-            F::LawEtaM => (
-                "controller.smc.eta_m_rad_per_s3",
-                &g.eta_m_rad_per_s3,
-                false,
-            ),
-            F::LawTimeConstantRatioMin => (
-                "controller.smc.time_constant_ratio_min",
-                &g.time_constant_ratio_min,
-                false,
-            ),
-            F::LawTimeConstantRatioMax => (
-                "controller.smc.time_constant_ratio_max",
-                &g.time_constant_ratio_max,
-                false,
-            ),
-            F::LawSwitchingPhiP => (
-                "controller.smc.boundary_layer_p_bar_per_s",
-                &g.boundary_layer_p_bar_per_s,
-                false,
-            ),
-            F::LawSwitchingPhiM => (
-                "controller.smc.boundary_layer_m_rad_per_s2",
-                &g.boundary_layer_m_rad_per_s2,
-                false,
-            ),
-            F::LawSwitchingAlphaP => (
-                "controller.super_twisting.alpha_p_bar_per_s2",
-                &st.alpha_p_bar_per_s2,
-                false,
-            ),
-            F::LawSwitchingBetaP => (
-                "controller.super_twisting.beta_p_bar_per_s3",
-                &st.beta_p_bar_per_s3,
-                false,
-            ),
-            F::LawSwitchingAlphaM => (
-                "controller.super_twisting.alpha_m_rad_per_s3",
-                &st.alpha_m_rad_per_s3,
-                false,
-            ),
-            F::LawSwitchingBetaM => (
-                "controller.super_twisting.beta_m_rad_per_s4",
-                &st.beta_m_rad_per_s4,
-                false,
-            ),
-            F::LawMotorGainDpMin => (
-                "controller.smc.motor_gain_dp_min_bar",
-                &g.motor_gain_dp_min_bar,
-                false,
-            ),
-            F::LawKpLow => ("controller.pi.kp_low", &pi.kp_low, false),
-            F::LawKpHigh => ("controller.pi.kp_high", &pi.kp_high, false),
-            F::LawKiLow => ("controller.pi.ki_low_per_s", &pi.ki_low_per_s, false),
-            F::LawKiHigh => ("controller.pi.ki_high_per_s", &pi.ki_high_per_s, false),
-            F::LawCornerFraction => ("controller.pi.corner_fraction", &pi.corner_fraction, false),
-            F::LawPressureDamping => (
-                "controller.pi.pressure_damping_per_bar",
-                &pi.pressure_damping_per_bar,
-                false,
-            ),
-            F::LawDampingFilter => (
-                "controller.pi.damping_filter_s",
-                &pi.damping_filter_s,
-                false,
-            ),
-            F::ObserverSB1 => (
-                "controller.observer.s_b1_per_s",
-                &c.observer.s_b1_per_s,
-                false,
-            ),
-            F::ObserverSB2 => (
-                "controller.observer.s_b2_per_s",
-                &c.observer.s_b2_per_s,
-                false,
-            ),
-            F::EncoderCountsPerRev => (
-                "sensors.encoder_counts_per_rev",
-                &self.sensors.encoder_counts_per_rev,
-                false,
-            ),
-            F::SpeedEstimatorBandwidth => (
-                "controller.speed_estimator.bandwidth_rad_s",
-                &c.speed_estimator.bandwidth_rad_s,
-                false,
-            ),
-            F::PumpSpeedEstimatorBandwidth => (
-                "controller.speed_estimator.pump_bandwidth_rad_s",
-                &c.speed_estimator.pump_bandwidth_rad_s,
-                false,
-            ),
-            F::UMd => (
-                "controller.pressure_reference.u_md",
-                &c.pressure_reference.u_md,
-                false,
-            ),
-            F::DpRefMax => (
-                "controller.pressure_reference.dp_max_bar",
-                &c.pressure_reference.dp_max_bar,
-                false,
-            ),
-            F::ReferenceTorqueFilter => (
-                "controller.pressure_reference.torque_filter_s",
-                &c.pressure_reference.torque_filter_s,
-                false,
-            ),
-            F::KalmanPressureNoise => (
-                "controller.kalman.pressure_noise_std_bar",
-                &c.kalman.pressure_noise_std_bar,
-                false,
-            ),
-            F::KalmanLeakageWalk => (
-                "controller.kalman.leakage_walk_l_min_per_sqrt_s",
-                &c.kalman.leakage_walk_l_min_per_sqrt_s,
-                false,
-            ),
-            F::KalmanLeakageCoefficientWalk => (
-                "controller.kalman.leakage_coefficient_walk_l_min_bar_per_sqrt_s",
-                &c.kalman.leakage_coefficient_walk_l_min_bar_per_sqrt_s,
-                false,
-            ),
-            F::KalmanTorqueWalk => (
-                "controller.kalman.torque_walk_nm_per_sqrt_s",
-                &c.kalman.torque_walk_nm_per_sqrt_s,
-                false,
-            ),
-            F::KalmanTorqueRateWalk => (
-                "controller.kalman.torque_rate_walk_nm_s_per_sqrt_s",
-                &c.kalman.torque_rate_walk_nm_s_per_sqrt_s,
-                false,
-            ),
-            F::KalmanLeakageJumpThreshold => (
-                "controller.kalman.leakage_jump_threshold",
-                &c.kalman.leakage_jump_threshold,
-                false,
-            ),
-            F::SupervisionPressureMin => (
-                "controller.supervision.pressure_min_bar",
-                &sv.pressure_min_bar,
-                false,
-            ),
-            F::SupervisionPressureMax => (
-                "controller.supervision.pressure_max_bar",
-                &sv.pressure_max_bar,
-                false,
-            ),
-            F::SupervisionLowLineTolerance => (
-                "controller.supervision.low_line_tolerance_bar",
-                &sv.low_line_tolerance_bar,
-                false,
-            ),
-            F::SupervisionAngleTolerance => (
-                "controller.supervision.angle_tolerance",
-                &sv.angle_tolerance,
-                false,
-            ),
-            F::SupervisionPumpSpeedMax => (
-                "controller.supervision.pump_speed_max_rpm",
-                &sv.pump_speed_max_rpm,
-                false,
-            ),
-            F::SupervisionEncoderMaxStep => (
-                "controller.supervision.motor_speed_max_rad_s",
-                &sv.motor_speed_max_rad_s,
-                true,
-            ),
-            F::SupervisionFrozenTime => (
-                "controller.supervision.frozen_time_s",
-                &sv.frozen_time_s,
-                false,
-            ),
-            F::SupervisionRampToNeutral => (
-                "controller.supervision.ramp_to_neutral_s",
-                &sv.ramp_to_neutral_s,
-                false,
-            ),
-            F::SupervisionLeakageMax => (
-                "controller.supervision.leakage_max_l_min",
-                &sv.leakage_max_l_min,
-                false,
-            ),
-            F::SupervisionDisturbanceTorqueMax => (
-                "controller.supervision.disturbance_torque_max_nm",
-                &sv.disturbance_torque_max_nm,
-                false,
-            ),
         };
         Origin {
             key,
-            value: value.to_string(),
-            derived,
+            value: crate::value_of(self, key).map_or_else(String::new, |v| v.to_string()),
+            derived: matches!(
+                field,
+                F::NominalCapacitance
+                    | F::NominalInertia
+                    | F::NominalDamping
+                    | F::NominalLoadTorque
+                    | F::SupervisionEncoderMaxStep
+            ),
         }
     }
 }
@@ -469,5 +292,20 @@ mod tests {
         assert_eq!(c.estimator, Estimator::Kalman(KalmanConfig::DEFAULT));
         assert_eq!(c.supervision, SupervisionConfig::REFERENCE);
         assert_eq!(c.nominal, ControllerConfig::PAPER.nominal);
+    }
+
+    /// Every field's key names a value of the scenario, given as the
+    /// scenario gives it.
+    #[test]
+    fn every_field_comes_from_a_key_with_a_value() {
+        let sc = Scenario::default();
+        for &field in hst_core::controller::ConfigField::ALL {
+            let origin = sc.origin(field);
+            assert!(!origin.value.is_empty(), "{field}: {}", origin.key);
+        }
+        let origin = sc.origin(hst_core::controller::ConfigField::EncoderCountsPerRev);
+        assert_eq!(origin.value, sc.sensors.encoder_counts_per_rev.to_string());
+        let origin = sc.origin(hst_core::controller::ConfigField::LawLambdaP);
+        assert_eq!(origin.value, sc.controller.smc.lambda_p_per_s.to_string());
     }
 }
