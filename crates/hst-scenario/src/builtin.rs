@@ -2,32 +2,21 @@
 //! `scenarios/*.toml` and the tuned gains of `gains/*.toml`.
 
 /// The built-in scenarios: name, TOML text.
+#[rustfmt::skip]
 pub const BUILTIN: [(&str, &str); 8] = [
     ("paper", include_str!("../../../scenarios/paper.toml")),
-    (
-        "paper-leak",
-        include_str!("../../../scenarios/paper-leak.toml"),
-    ),
+    ("paper-leak", include_str!("../../../scenarios/paper-leak.toml")),
     ("nominal", include_str!("../../../scenarios/nominal.toml")),
-    (
-        "paper-two-line",
-        include_str!("../../../scenarios/paper-two-line.toml"),
-    ),
+    ("paper-two-line", include_str!("../../../scenarios/paper-two-line.toml")),
     ("relief", include_str!("../../../scenarios/relief.toml")),
-    (
-        "short-loading-cycle",
-        include_str!("../../../scenarios/short-loading-cycle.toml"),
-    ),
+    ("short-loading-cycle", include_str!("../../../scenarios/short-loading-cycle.toml")),
     ("shuttle", include_str!("../../../scenarios/shuttle.toml")),
-    (
-        "hill-hold",
-        include_str!("../../../scenarios/hill-hold.toml"),
-    ),
+    ("hill-hold", include_str!("../../../scenarios/hill-hold.toml")),
 ];
 
 /// The TOML text of a built-in scenario.
 pub fn builtin(name: &str) -> Option<&'static str> {
-    BUILTIN.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+    named(&BUILTIN, name)
 }
 
 /// The tuned gains that ship with hst (`gains/<kind>.toml`, written by
@@ -55,8 +44,10 @@ pub const TUNED_GAINS: [(&str, &str); 5] = [
 
 /// The shipped tuned gains of a controller kind.
 pub fn tuned_gains(kind: &str) -> Option<&'static str> {
-    TUNED_GAINS
-        .iter()
-        .find(|(k, _)| *k == kind)
-        .map(|(_, t)| *t)
+    named(&TUNED_GAINS, kind)
+}
+
+/// The text of `name` in a built-in table of `(name, text)`.
+pub fn named(table: &[(&str, &'static str)], name: &str) -> Option<&'static str> {
+    table.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
 }

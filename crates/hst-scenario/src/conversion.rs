@@ -189,20 +189,21 @@ impl Scenario {
     pub(super) fn origin(&self, field: ConfigField) -> Origin {
         use ConfigField as F;
         let key = match field {
+            // the controller's and the supervision's copy of one value
+            F::NominalChargePressure | F::SupervisionChargePressure => "plant.charge_pressure_bar",
+            F::NominalMotorMinDisplacement | F::SupervisionMotorMinDisplacement => {
+                "plant.motor_min_displacement"
+            }
             F::NominalPumpDisplacement => "plant.pump_displacement_cc",
             F::NominalMotorDisplacement => "plant.motor_displacement_cc",
             F::NominalCapacitance => "plant.line_volume_l",
             F::NominalInternalLeakage => "plant.internal_leakage_m3_per_s_pa",
             F::NominalExternalLeakageA => "plant.external_leakage_a_m3_per_s_pa",
             F::NominalExternalLeakageB => "plant.external_leakage_b_m3_per_s_pa",
-            F::NominalChargePressure | F::SupervisionChargePressure => "plant.charge_pressure_bar",
             F::NominalInertia => "plant.vehicle_mass_kg",
             F::NominalDamping => "plant.shaft_damping_nm_s_per_rad",
             F::NominalPumpTimeConstant => "plant.pump_time_constant_s",
             F::NominalMotorTimeConstant => "plant.motor_time_constant_s",
-            F::NominalMotorMinDisplacement | F::SupervisionMotorMinDisplacement => {
-                "plant.motor_min_displacement"
-            }
             F::NominalMotorFriction => "plant.motor_friction_nm",
             F::NominalGearboxFriction => "plant.gearbox_friction_nm",
             F::NominalGearboxRatio => "plant.gearbox_ratio",

@@ -42,7 +42,7 @@ mod tables;
 mod validate;
 pub mod vehicle;
 
-pub use builtin::{builtin, tuned_gains, BUILTIN, TUNED_GAINS};
+pub use builtin::{builtin, named, tuned_gains, BUILTIN, TUNED_GAINS};
 pub use controller::{
     Controller, ControllerKind, EstimatorKind, KalmanSettings, ObserverGains, PiGains,
     PressureReferenceSettings, SmcGains, SpeedEstimatorSettings, SpeedMethodKind,

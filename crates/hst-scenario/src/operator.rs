@@ -4,7 +4,7 @@
 //! comes from it instead of `[reference]`'s segments.
 
 use crate::error::Check;
-use crate::tables::{table_value, InputTable, Loaded, NotLoaded};
+use crate::tables::{read_tables, table_value, InputTable, Loaded, NotLoaded};
 use crate::vehicle::VehicleParams;
 use crate::ScenarioError;
 use hst_core::driving::{Direction, DrivingConfig, DrivingField, OperatorInput};
@@ -94,31 +94,14 @@ impl OperatorTables {
                 "missing: an operator file's header names `t_s` and `pedal` (and `direction`, `inching` if used)".into(),
             ));
         }
-        let (has_direction, has_inching) = (reader.has("direction"), reader.has("inching"));
-        let mut tables = Self {
-            pedal: Vec::new(),
-            direction: Vec::new(),
-            inching: Vec::new(),
-        };
-        let mut values = [0.0; 3];
-        while let Some(t) = reader.next_row(&mut values)? {
-            limit.check(&reader, tables.pedal.len() as u64 + 1, "rows")?;
-            tables.pedal.push([t, values[0]]);
-            if has_direction {
-                tables.direction.push([t, values[1]]);
-            }
-            if has_inching {
-                tables.inching.push([t, values[2]]);
-            }
-        }
-        if tables.pedal.is_empty() {
-            return Err(reader.error(
-                None,
-                None,
-                "no rows: an operator file needs at least one".into(),
-            ));
-        }
-        Ok(tables)
+        let no_rows = "no rows: an operator file needs at least one";
+        let [pedal, direction, inching] =
+            read_tables(&mut reader, OPERATOR_COLUMNS, limit, no_rows)?;
+        Ok(Self {
+            pedal,
+            direction,
+            inching,
+        })
     }
 }
 

@@ -94,23 +94,36 @@ impl InputTables {
                 ));
             }
         }
-        let mut tables = Self {
-            u_p: Vec::new(),
-            u_m: Vec::new(),
-        };
-        let mut values = [0.0; 2];
-        while let Some(t) = reader.next_row(&mut values)? {
-            limit.check(&reader, tables.u_p.len() as u64 + 1, "rows")?;
-            tables.u_p.push([t, values[0]]);
-            tables.u_m.push([t, values[1]]);
-        }
-        if tables.u_p.is_empty() {
-            return Err(reader.error(
-                None,
-                None,
-                "no rows: open loop needs at least one [t_s, u_p, u_m]".into(),
-            ));
-        }
-        Ok(tables)
+        let no_rows = "no rows: open loop needs at least one [t_s, u_p, u_m]";
+        let [u_p, u_m] = read_tables(&mut reader, INPUT_COLUMNS, limit, no_rows)?;
+        Ok(Self { u_p, u_m })
     }
+}
+
+/// Every row of `reader` as one `[t_s, value]` table per column of
+/// `columns` (its wanted columns; empty for one the file does not have),
+/// at most `limit.max` rows; a file without any is an error, `no_rows`.
+pub(super) fn read_tables<const N: usize>(
+    reader: &mut SeriesReader,
+    columns: [&str; N],
+    limit: RowLimit,
+    no_rows: &str,
+) -> Result<[Vec<[f64; 2]>; N], SeriesError> {
+    let has = columns.map(|c| reader.has(c));
+    let mut tables = [(); N].map(|()| Vec::new());
+    let mut values = [0.0; N];
+    let mut rows = 0;
+    while let Some(t) = reader.next_row(&mut values)? {
+        rows += 1;
+        limit.check(reader, rows, "rows")?;
+        for ((table, value), has) in tables.iter_mut().zip(values).zip(has) {
+            if has {
+                table.push([t, value]);
+            }
+        }
+    }
+    if rows == 0 {
+        return Err(reader.error(None, None, no_rows.into()));
+    }
+    Ok(tables)
 }

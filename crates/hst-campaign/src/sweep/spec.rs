@@ -48,10 +48,7 @@ pub const BUILTIN_SWEEPS: [(&str, &str); 5] = [
 
 /// The spec text of a built-in sweep.
 pub fn builtin_sweep(name: &str) -> Option<&'static str> {
-    BUILTIN_SWEEPS
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, t)| *t)
+    hst_scenario::named(&BUILTIN_SWEEPS, name)
 }
 
 /// A sweep spec as written (the format: `docs/campaigns.md`).
