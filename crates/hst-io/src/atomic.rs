@@ -494,31 +494,34 @@ mod tests {
     use super::*;
 
     fn entries(dir: &Path) -> Vec<String> {
-        let mut names: Vec<String> = fs::read_dir(dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        names.sort();
-        names
+        crate::files::entry_names(dir).unwrap()
+    }
+
+    /// Writes each of `contents` in turn to `name` in a new folder: the
+    /// file holds the last, and the folder nothing else.
+    fn write_in_turn(name: &str, contents: &[&[u8]]) {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(name);
+        for content in contents {
+            write_atomic(&path, content).unwrap();
+        }
+        assert_eq!(fs::read(&path).unwrap(), *contents.last().unwrap());
+        assert_eq!(entries(dir.path()), [name]);
     }
 
     #[test]
     fn writes_a_new_file_and_leaves_no_temp_file() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("trace.csv");
-        write_atomic(&path, b"t_s\n0\n").unwrap();
-        assert_eq!(fs::read(&path).unwrap(), b"t_s\n0\n");
-        assert_eq!(entries(dir.path()), vec!["trace.csv".to_string()]);
+        write_in_turn("trace.csv", &[b"t_s\n0\n"]);
     }
 
     #[test]
     fn overwrites_an_existing_file() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("summary.json");
-        write_atomic(&path, b"a much longer first version").unwrap();
-        write_atomic(&path, b"short").unwrap();
-        assert_eq!(fs::read(&path).unwrap(), b"short");
-        assert_eq!(entries(dir.path()), vec!["summary.json".to_string()]);
+        write_in_turn("summary.json", &[b"a much longer first version", b"short"]);
+    }
+
+    #[test]
+    fn writes_empty_content() {
+        write_in_turn("empty", &[b""]);
     }
 
     #[test]
@@ -532,14 +535,6 @@ mod tests {
         drop(f);
         assert_eq!(fs::read(&path).unwrap(), b"old");
         assert_eq!(entries(dir.path()), vec!["runs.csv".to_string()]);
-    }
-
-    #[test]
-    fn writes_empty_content() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("empty");
-        write_atomic(&path, b"").unwrap();
-        assert_eq!(fs::read(&path).unwrap(), b"");
     }
 
     #[test]

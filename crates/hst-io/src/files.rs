@@ -3,7 +3,8 @@
 //! ([`create_dir_all`]), a folder held against other processes
 //! ([`FolderLock`]), a file that grows by whole records ([`AppendFile`]), a
 //! scratch file removed when it is dropped ([`TempFile`]), and a leftover
-//! removed ([`remove_file`]). Each says what a crash leaves.
+//! removed ([`remove_file`]). Each says what a crash leaves. Besides, what
+//! a folder holds ([`entry_names`]).
 //!
 //! Like [`crate::atomic::write_atomic`], they return the file system's
 //! [`io::Error`]: the caller names the file in its own error.
@@ -20,6 +21,20 @@ use std::sync::Mutex;
 /// empty.
 pub fn create_dir_all(dir: &Path) -> io::Result<()> {
     fs::create_dir_all(dir)
+}
+
+/// The names of the entries of the folder `dir`, sorted; none if it does
+/// not exist.
+pub fn entry_names(dir: &Path) -> io::Result<Vec<String>> {
+    let entries = match fs::read_dir(dir) {
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(Vec::new()),
+        entries => entries?,
+    };
+    let mut names = entries
+        .map(|e| e.map(|e| e.file_name().to_string_lossy().into_owned()))
+        .collect::<io::Result<Vec<_>>>()?;
+    names.sort();
+    Ok(names)
 }
 
 /// Removes the file `path` (not a folder): a leftover that the caller knows
@@ -180,12 +195,7 @@ mod tests {
     use std::io::Read;
 
     fn entries(dir: &Path) -> Vec<String> {
-        let mut names: Vec<String> = fs::read_dir(dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        names.sort();
-        names
+        entry_names(dir).unwrap()
     }
 
     #[test]

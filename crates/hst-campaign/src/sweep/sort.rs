@@ -257,16 +257,7 @@ mod tests {
     use super::*;
     use crate::sweep::runs_csv::tests::{format, row};
     use crate::sweep::RunStatus;
-    use std::fs;
-
-    fn names(dir: &Path) -> Vec<String> {
-        let mut v: Vec<String> = fs::read_dir(dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        v.sort();
-        v
-    }
+    use hst_io::files::entry_names;
 
     #[test]
     fn rows_sort_through_spilled_chunks_as_in_memory_and_leave_no_file() {
@@ -292,7 +283,8 @@ mod tests {
                 sorted, expected,
                 "{chunk_rows} rows a chunk, {fan_in} at a time"
             );
-            assert!(names(dir.path()).is_empty(), "{:?}", names(dir.path()));
+            let left = entry_names(dir.path()).unwrap();
+            assert!(left.is_empty(), "{left:?}");
         }
         // an empty input
         let sorter = Sorter::with_sizes(dir.path(), &format, 2, 2);
@@ -323,7 +315,7 @@ mod tests {
         for fan_in in [64, 2, 3] {
             let got: Vec<u64> = inputs(fan_in).map(|p| p.unwrap().1.index).collect();
             assert_eq!(got, (0..20).collect::<Vec<_>>(), "{fan_in}");
-            assert!(names(dir.path()).is_empty());
+            assert!(entry_names(dir.path()).unwrap().is_empty());
         }
     }
 }

@@ -110,19 +110,7 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
 
 /// The names in `dir`, sorted; none if it is missing.
 fn dir_entries(dir: &Path) -> Result<Vec<String>, SweepError> {
-    match fs::read_dir(dir) {
-        Ok(rd) => {
-            let mut names = Vec::new();
-            for e in rd {
-                let e = e.map_err(io_err("read", dir))?;
-                names.push(e.file_name().to_string_lossy().into_owned());
-            }
-            names.sort();
-            Ok(names)
-        }
-        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(Vec::new()),
-        Err(e) => Err(io_err("read", dir)(e)),
-    }
+    files::entry_names(dir).map_err(io_err("read", dir))
 }
 
 /// A campaign folder held by this process while the value lives:
