@@ -130,6 +130,26 @@ impl LogRow {
     }
 }
 
+/// The reading of the `first` columns where the log has them (its `other`
+/// column is then unused), else the `second` where it has `other`.
+fn first_or<T>(
+    (has_first, first): (bool, T),
+    (other, second): (&str, T),
+    has: impl Fn(&str) -> bool,
+    unused: &mut Vec<String>,
+) -> Option<T> {
+    match (has_first, has(other)) {
+        (true, has_other) => {
+            if has_other {
+                unused.push(other.to_string());
+            }
+            Some(first)
+        }
+        (false, true) => Some(second),
+        (false, false) => None,
+    }
+}
+
 /// A log opened for reading, row by row.
 #[derive(Debug)]
 pub struct LogReader {
@@ -177,30 +197,20 @@ impl LogReader {
                  angles `alpha_p`, `alpha_m`",
             ));
         }
-        let pressure = if pair("p_a_bar", "p_b_bar")? {
-            if has("dp_bar") {
-                unused.push("dp_bar".to_string());
-            }
-            PressureColumns::Lines
-        } else if has("dp_bar") {
-            PressureColumns::Difference
-        } else {
-            return Err(missing(
-                "pressures: the log needs `p_a_bar` and `p_b_bar`, or `dp_bar`",
-            ));
-        };
-        let speed = if has("omega_m_rad_s") {
-            if has("encoder_count") {
-                unused.push("encoder_count".to_string());
-            }
-            SpeedColumns::Speed
-        } else if has("encoder_count") {
-            SpeedColumns::Encoder
-        } else {
-            return Err(missing(
-                "motor speed: the log needs `omega_m_rad_s` or `encoder_count`",
-            ));
-        };
+        let pressure = first_or(
+            (pair("p_a_bar", "p_b_bar")?, PressureColumns::Lines),
+            ("dp_bar", PressureColumns::Difference),
+            has,
+            &mut unused,
+        )
+        .ok_or_else(|| missing("pressures: the log needs `p_a_bar` and `p_b_bar`, or `dp_bar`"))?;
+        let speed = first_or(
+            (has("omega_m_rad_s"), SpeedColumns::Speed),
+            ("encoder_count", SpeedColumns::Encoder),
+            has,
+            &mut unused,
+        )
+        .ok_or_else(|| missing("motor speed: the log needs `omega_m_rad_s` or `encoder_count`"))?;
         let columns = LogColumns {
             commands,
             angles,

@@ -108,12 +108,8 @@ pub(super) struct Setup<'a> {
 
 /// The log in memory and what a simulation of it needs.
 pub(super) struct Problem<'a> {
-    source: &'a ScenarioSource,
-    overrides: &'a [String],
-    pub(super) params: &'a [FitParam],
-    scan: &'a LogScan,
-    pub(super) rows: &'a [LogRow],
-    counts_per_rev: f64,
+    /// What the fit was given (its `segments` give the `bounds`).
+    pub(super) setup: Setup<'a>,
     channels: Vec<Channel>,
     /// The measured value of each residual, channel-major: (channel, row).
     pub(super) measured: Vec<Vec<f64>>,
@@ -130,8 +126,6 @@ pub(super) struct Problem<'a> {
     /// plant and the log has the angles): two more nuisance parameters.
     fit_angles: bool,
     simulations: AtomicUsize,
-    progress: &'a (dyn Fn(usize, f64) + Sync),
-    cancel: Option<&'a AtomicBool>,
 }
 
 impl<'a> Problem<'a> {
@@ -140,15 +134,11 @@ impl<'a> Problem<'a> {
     /// their spreads, the shooting segments.
     pub(super) fn new(setup: Setup<'a>, channels: &[Channel]) -> Result<Self, SegmentsError> {
         let Setup {
-            source,
-            overrides,
-            params,
             scan,
             rows,
             counts_per_rev,
             segments: count,
-            progress,
-            cancel,
+            ..
         } = setup;
         let mut measured = vec![Vec::with_capacity(rows.len()); channels.len()];
         let mut compare = Comparator::new(channels.to_vec(), scan.columns.speed, counts_per_rev);
@@ -171,12 +161,7 @@ impl<'a> Problem<'a> {
         let (bounds, starts) = segments(count, rows, scan, counts_per_rev)?;
         let defect_weight = ((rows.len() / starts.len()) as f64).sqrt();
         Ok(Self {
-            source,
-            overrides,
-            params,
-            scan,
-            rows,
-            counts_per_rev,
+            setup,
             channels: channels.to_vec(),
             measured,
             scale,
@@ -186,14 +171,12 @@ impl<'a> Problem<'a> {
             // the angles are compared (and so fitted) only where the commands drive
             fit_angles: channels.contains(&Channel::AlphaP),
             simulations: AtomicUsize::new(0),
-            progress,
-            cancel,
         })
     }
 
     /// Whether the caller has cancelled the fit.
     pub(super) fn cancelled(&self) -> bool {
-        self.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+        self.setup.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
     }
 
     /// Simulations of the log so far.
@@ -203,7 +186,7 @@ impl<'a> Problem<'a> {
 
     /// Tells the caller the simulations so far and the best ½Σr².
     pub(super) fn progress(&self, best: f64) {
-        (self.progress)(self.simulations(), best);
+        (self.setup.progress)(self.simulations(), best);
     }
 
     /// The shooting segments.
@@ -213,14 +196,14 @@ impl<'a> Problem<'a> {
 
     /// The length of w: the parameters and the nuisance offsets.
     pub(super) fn dimension(&self) -> usize {
-        self.params.len()
+        self.setup.params.len()
             + OFFSETS_PER_SEGMENT * self.starts.len()
             + if self.fit_angles { ANGLE_OFFSETS } else { 0 }
     }
 
     /// The state segment `k` starts from at w.
     fn start_of(&self, k: usize, w: &[f64]) -> LogRow {
-        let at = self.params.len() + OFFSETS_PER_SEGMENT * k;
+        let at = self.setup.params.len() + OFFSETS_PER_SEGMENT * k;
         let mut x = self.starts[k];
         let dp_offset_pa = w.get(at).copied().unwrap_or(0.0) * 1e5;
         x.dp_pa += dp_offset_pa;
@@ -228,7 +211,7 @@ impl<'a> Problem<'a> {
         x.p_b_pa -= 0.5 * dp_offset_pa;
         x.omega_m_rad_s += w.get(at + 1).copied().unwrap_or(0.0);
         if k == 0 && self.fit_angles {
-            let at = self.params.len() + OFFSETS_PER_SEGMENT * self.starts.len();
+            let at = self.setup.params.len() + OFFSETS_PER_SEGMENT * self.starts.len();
             x.alpha_p += w.get(at).copied().unwrap_or(0.0);
             x.alpha_m += w.get(at + 1).copied().unwrap_or(0.0);
         }
@@ -241,21 +224,22 @@ impl<'a> Problem<'a> {
     /// diverged, or the scenario refused θ).
     pub(super) fn simulate(&self, w: &[f64]) -> Simulation {
         self.simulations.fetch_add(1, Ordering::Relaxed);
-        let n = self.rows.len();
+        let n = self.setup.rows.len();
         let segments = self.starts.len();
         let mut out = Simulation {
             values: vec![vec![f64::NAN; n]; self.channels.len()],
             ends: vec![None; segments - 1],
             stopped: None,
         };
-        let mut overrides = self.overrides.to_vec();
+        let mut overrides = self.setup.overrides.to_vec();
         overrides.extend(
-            self.params
+            self.setup
+                .params
                 .iter()
                 .zip(w)
                 .map(|(p, u)| format!("{}={:e}", p.key, u.exp())),
         );
-        let scenario = match self.source.build(&overrides) {
+        let scenario = match self.setup.source.build(&overrides) {
             Ok(s) => s,
             Err(e) => {
                 out.stopped = Some(e.to_string());
@@ -265,10 +249,10 @@ impl<'a> Problem<'a> {
         let plant = LogPlant::of(&scenario);
         let mut compare = Comparator::new(
             self.channels.clone(),
-            self.scan.columns.speed,
-            self.counts_per_rev,
+            self.setup.scan.columns.speed,
+            self.setup.counts_per_rev,
         );
-        let mut sim = LogSimulator::new(&plant, self.scan.drive, &self.start_of(0, w));
+        let mut sim = LogSimulator::new(&plant, self.setup.scan.drive, &self.start_of(0, w));
         for k in 0..segments {
             let (a, b) = (self.bounds[k], self.bounds[k + 1]);
             if k > 0 {
@@ -282,7 +266,7 @@ impl<'a> Problem<'a> {
                     break;
                 }
                 if i > a {
-                    match sim.advance(&self.rows[i - 1], &self.rows[i]) {
+                    match sim.advance(&self.setup.rows[i - 1], &self.setup.rows[i]) {
                         Ok(next) => y = next,
                         Err(e) => {
                             failed = Some(e.to_string());
@@ -290,13 +274,13 @@ impl<'a> Problem<'a> {
                         }
                     }
                 }
-                let values = compare.compare(&self.rows[i], &y);
+                let values = compare.compare(&self.setup.rows[i], &y);
                 for (c, (_, v)) in values.iter().take(self.channels.len()).enumerate() {
                     out.values[c][i] = *v;
                 }
             }
             if failed.is_none() && k + 1 < segments {
-                match sim.advance(&self.rows[b - 1], &self.rows[b]) {
+                match sim.advance(&self.setup.rows[b - 1], &self.setup.rows[b]) {
                     Ok(end) => out.ends[k] = Some((end.dp_pa(), end.omega_m_rad_s)),
                     Err(e) => failed = Some(e.to_string()),
                 }
@@ -305,11 +289,12 @@ impl<'a> Problem<'a> {
                 out.stopped.get_or_insert(why);
                 // the next segment from a fresh plant (this one left physics)
                 if k + 1 < segments {
-                    sim = LogSimulator::new(&plant, self.scan.drive, &self.start_of(k + 1, w));
+                    sim =
+                        LogSimulator::new(&plant, self.setup.scan.drive, &self.start_of(k + 1, w));
                     compare = Comparator::new(
                         self.channels.clone(),
-                        self.scan.columns.speed,
-                        self.counts_per_rev,
+                        self.setup.scan.columns.speed,
+                        self.setup.counts_per_rev,
                     );
                 } else {
                     break;
@@ -372,7 +357,7 @@ impl<'a> Problem<'a> {
     /// [`Self::jacobian_in_w`], and why a simulation of a column stopped
     /// (the first column's that did), if one did.
     pub(super) fn jacobian_and_stop(&self, w: &[f64]) -> (DMatrix<f64>, Option<String>) {
-        let k = self.params.len();
+        let k = self.setup.params.len();
         let state_offsets = OFFSETS_PER_SEGMENT * self.starts.len();
         let cols: Vec<(DVector<f64>, Option<String>)> = (0..w.len())
             .into_par_iter()

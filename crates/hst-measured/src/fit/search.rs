@@ -68,7 +68,7 @@ pub(super) fn search(problem: &Problem, start: &[f64]) -> Found {
 /// w at z: θ within its bounds, the offsets as they are.
 fn w_of_z(problem: &Problem, z: &[f64]) -> Vec<f64> {
     let mut w: Vec<f64> = z.iter().map(|zi| zi - Z_ORIGIN).collect();
-    for (wi, p) in w.iter_mut().zip(problem.params.iter()) {
+    for (wi, p) in w.iter_mut().zip(problem.setup.params.iter()) {
         *wi = p.ln_at(*wi);
     }
     debug_assert_eq!(w.len(), problem.dimension());
@@ -78,7 +78,7 @@ fn w_of_z(problem: &Problem, z: &[f64]) -> Vec<f64> {
 /// z at w.
 fn z_of_w(problem: &Problem, w: &[f64]) -> Vec<f64> {
     let mut z = w.to_vec();
-    for (zi, (p, &wi)) in z.iter_mut().zip(problem.params.iter().zip(w)) {
+    for (zi, (p, &wi)) in z.iter_mut().zip(problem.setup.params.iter().zip(w)) {
         *zi = p.x_at(wi);
     }
     z.iter().map(|zi| zi + Z_ORIGIN).collect()
@@ -148,7 +148,14 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Search<'_> {
         if self.problem.cancelled() {
             return None;
         }
-        for (col, (p, &z)) in self.problem.params.iter().zip(self.z.iter()).enumerate() {
+        for (col, (p, &z)) in self
+            .problem
+            .setup
+            .params
+            .iter()
+            .zip(self.z.iter())
+            .enumerate()
+        {
             j.column_mut(col).scale_mut(p.d_ln_dx(z - Z_ORIGIN));
         }
         Some(j)

@@ -129,7 +129,7 @@ impl std::fmt::Display for ParamWarning {
 /// number of residuals.
 pub(super) fn uncertainty(problem: &Problem, w: &[f64]) -> Uncertainty {
     let p = w.len();
-    let n = problem.params.len();
+    let n = problem.setup.params.len();
     let r = problem.residuals_at(w);
     let (j, edge) = problem.jacobian_and_stop(w);
     let m = r.len();
@@ -148,7 +148,7 @@ pub(super) fn uncertainty(problem: &Problem, w: &[f64]) -> Uncertainty {
     // the scores per log row, summed over the channels (the channels of a
     // row share its noise: Δp is p_A − p_B), then Newey–West over the rows;
     // each continuity defect a score of its own
-    let rows = problem.rows.len();
+    let rows = problem.setup.rows.len();
     let mut scores = vec![DVector::<f64>::zeros(p); rows];
     let mut at = 0;
     for meas in &problem.measured {
@@ -213,6 +213,7 @@ pub(super) fn uncertainty(problem: &Problem, w: &[f64]) -> Uncertainty {
         }
     }
     let fitted = problem
+        .setup
         .params
         .iter()
         .enumerate()
@@ -226,7 +227,7 @@ pub(super) fn uncertainty(problem: &Problem, w: &[f64]) -> Uncertainty {
                     factor: (2.0 * 1.96 * se[i]).exp(),
                 });
             }
-            for (k, other) in problem.params.iter().enumerate() {
+            for (k, other) in problem.setup.params.iter().enumerate() {
                 if k != i && correlation[i][k].abs() > MAX_CORRELATION {
                     issues.push(ParamWarning::Correlated {
                         other: other.key.clone(),
