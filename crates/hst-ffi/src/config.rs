@@ -413,22 +413,43 @@ impl Default for hst_config {
     }
 }
 
+/// The issue of the enum field `field`: a value it does not name.
+fn unknown_enum(field: &'static str) -> ConfigIssue {
+    ConfigIssue {
+        code: HST_ERR_CONFIG_UNKNOWN_ENUM,
+        field,
+    }
+}
+
+/// The value the enum field `field` names by its `code` among `choices`
+/// (`(code, value)`), else its issue ([`unknown_enum`]).
+fn decode<T, const N: usize>(
+    code: i32,
+    choices: [(i32, T); N],
+    field: &'static str,
+) -> Result<T, ConfigIssue> {
+    choices
+        .into_iter()
+        .find(|&(c, _)| c == code)
+        .map(|(_, value)| value)
+        .ok_or(unknown_enum(field))
+}
+
 impl hst_config {
     /// The core's configuration (not yet validated: see
     /// [`ControllerConfig::validate`]). Fails only on an unknown enum value.
     pub fn to_controller_config(&self) -> Result<ControllerConfig, ConfigIssue> {
         let c = self;
-        let unknown = |field| ConfigIssue {
-            code: HST_ERR_CONFIG_UNKNOWN_ENUM,
-            field,
-        };
         let phi_p = c.smc_boundary_layer_p_pa_per_s;
         let phi_m = c.smc_boundary_layer_m_rad_per_s2;
-        let pressure_priority = match c.smc_pressure_priority {
-            HST_PRESSURE_PRIORITY_OFF => false,
-            HST_PRESSURE_PRIORITY_ON => true,
-            _ => return Err(unknown("smc_pressure_priority")),
-        };
+        let pressure_priority = decode(
+            c.smc_pressure_priority,
+            [
+                (HST_PRESSURE_PRIORITY_OFF, false),
+                (HST_PRESSURE_PRIORITY_ON, true),
+            ],
+            "smc_pressure_priority",
+        )?;
         let smc = |switching: Switching, disturbance_compensation: bool| {
             Law::SlidingMode(SmcConfig {
                 lambda_p_per_s: c.smc_lambda_p_per_s,
@@ -443,10 +464,14 @@ impl hst_config {
                 pressure_priority,
             })
         };
-        let configured = || match c.switching {
-            HST_SWITCHING_BOUNDARY_LAYER => Ok(Switching::BoundaryLayer { phi_p, phi_m }),
-            HST_SWITCHING_SIGN => Ok(Switching::Sign),
-            _ => Err(unknown("switching")),
+        // read only by the laws that switch so
+        let configured = || {
+            let boundary_layer = Switching::BoundaryLayer { phi_p, phi_m };
+            let choices = [
+                (HST_SWITCHING_BOUNDARY_LAYER, boundary_layer),
+                (HST_SWITCHING_SIGN, Switching::Sign),
+            ];
+            decode(c.switching, choices, "switching")
         };
         let law = match c.law {
             HST_LAW_SMC_OBSERVER => smc(configured()?, true),
@@ -472,13 +497,16 @@ impl hst_config {
                 pressure_damping_per_pa: c.pi_pressure_damping_per_pa,
                 damping_filter_s: c.pi_damping_filter_s,
             }),
-            _ => return Err(unknown("law")),
+            _ => return Err(unknown_enum("law")),
         };
-        let speed_method = match c.speed_method {
-            HST_SPEED_TRACKING_OBSERVER => SpeedMethod::TrackingObserver,
-            HST_SPEED_DIFFERENCE => SpeedMethod::Difference,
-            _ => return Err(unknown("speed_method")),
-        };
+        let speed_method = decode(
+            c.speed_method,
+            [
+                (HST_SPEED_TRACKING_OBSERVER, SpeedMethod::TrackingObserver),
+                (HST_SPEED_DIFFERENCE, SpeedMethod::Difference),
+            ],
+            "speed_method",
+        )?;
         let estimator = match c.estimator {
             HST_ESTIMATOR_PAPER => Estimator::Paper,
             HST_ESTIMATOR_KALMAN => Estimator::Kalman(KalmanConfig {
@@ -490,13 +518,20 @@ impl hst_config {
                     .kalman_leakage_coefficient_walk_m3_s_pa_per_sqrt_s,
                 leakage_jump_threshold: c.kalman_leakage_jump_threshold,
             }),
-            _ => return Err(unknown("estimator")),
+            _ => return Err(unknown_enum("estimator")),
         };
-        let reference_torque_filter = match c.reference_torque_filter {
-            HST_TORQUE_FILTER_FIRST_ORDER => TorqueFilter::FirstOrder,
-            HST_TORQUE_FILTER_CRITICALLY_DAMPED => TorqueFilter::CriticallyDamped,
-            _ => return Err(unknown("reference_torque_filter")),
-        };
+        let filters = [
+            (HST_TORQUE_FILTER_FIRST_ORDER, TorqueFilter::FirstOrder),
+            (
+                HST_TORQUE_FILTER_CRITICALLY_DAMPED,
+                TorqueFilter::CriticallyDamped,
+            ),
+        ];
+        let reference_torque_filter = decode(
+            c.reference_torque_filter,
+            filters,
+            "reference_torque_filter",
+        )?;
         Ok(ControllerConfig {
             nominal: DriveParams {
                 pump_displacement_m3_per_rad: c.pump_displacement_m3_per_rad,

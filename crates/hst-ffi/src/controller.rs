@@ -10,7 +10,7 @@ use hst_core::trajectory::SpeedReference;
 
 use crate::check::ConfigIssue;
 use crate::config::hst_config;
-use crate::handle::{self, marked_slot, marked_slot_mut, read};
+use crate::handle::{self, inputs, marked_slot, marked_slot_mut, read, status_of};
 use crate::memory::{hst_controller, ControllerState};
 use crate::status::hst_status::{self, *};
 
@@ -306,30 +306,26 @@ pub unsafe extern "C" fn hst_controller_step_capped(
     dp_cap_pa: f64,
     out: *mut hst_output,
 ) -> hst_status {
-    // SAFETY: the caller's contract for `c`.
-    let slot = match unsafe { marked_slot_mut(c) } {
-        Ok(s) => s,
-        Err(e) => return e,
-    };
-    if m.is_null() || r.is_null() || out.is_null() {
-        return HST_ERR_NULL;
-    }
-    // SAFETY: non-null and readable by the contract; read unaligned.
-    let (m, r) = unsafe { (m.read_unaligned(), r.read_unaligned()) };
-    if !r.is_finite() {
-        return HST_ERR_REFERENCE_NOT_FINITE;
-    }
-    let step = slot.controller.step_capped(
-        &Measurements::from(&m),
-        &SpeedReference::from(&r),
-        dp_cap_pa,
-    );
-    let o = hst_output::from(&step);
-    slot.status = o.status;
-    slot.fault = o.fault;
-    // SAFETY: non-null and writable by the contract; written unaligned.
-    unsafe { out.write_unaligned(o) };
-    HST_OK
+    status_of(|| {
+        // SAFETY: the caller's contract for `c`.
+        let slot = unsafe { marked_slot_mut(c) }?;
+        // SAFETY: the caller's contract for `m` and `r`.
+        let (m, r) = unsafe { inputs(m, r, out) }.ok_or(HST_ERR_NULL)?;
+        if !r.is_finite() {
+            return Err(HST_ERR_REFERENCE_NOT_FINITE);
+        }
+        let step = slot.controller.step_capped(
+            &Measurements::from(&m),
+            &SpeedReference::from(&r),
+            dp_cap_pa,
+        );
+        let o = hst_output::from(&step);
+        slot.status = o.status;
+        slot.fault = o.fault;
+        // SAFETY: non-null and writable by the contract; written unaligned.
+        unsafe { out.write_unaligned(o) };
+        Ok(())
+    })
 }
 
 /// Back to the state right after hst_controller_init (same configuration):

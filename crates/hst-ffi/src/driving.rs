@@ -14,7 +14,7 @@ use hst_core::engine::MAX_CURVE_POINTS;
 use crate::check::{check_config, write_default, ConfigIssue};
 use crate::config::hst_config;
 use crate::controller::hst_reference;
-use crate::handle::{self, marked_slot_mut, read, Handle};
+use crate::handle::{self, inputs, marked_slot_mut, read, status_of, Handle};
 use crate::status::hst_status::{self, *};
 
 /// Bytes of memory the driving functions need (an upper bound for every
@@ -468,26 +468,22 @@ pub unsafe extern "C" fn hst_driving_step(
     drive: *const hst_drive_state,
     out: *mut hst_driving_output,
 ) -> hst_status {
-    // SAFETY: the caller's contract for `d`.
-    let driving = match unsafe { marked_slot_mut(d) } {
-        Ok(s) => s,
-        Err(e) => return e,
-    };
-    if op.is_null() || drive.is_null() || out.is_null() {
-        return HST_ERR_NULL;
-    }
-    // SAFETY: non-null and readable by the contract; read unaligned.
-    let (op, drive) = unsafe { (op.read_unaligned(), drive.read_unaligned()) };
-    let mut next = driving.clone();
-    let o = next.step(&OperatorInput::from(&op), &DriveState::from(&drive));
-    let o = hst_driving_output::from(&o);
-    if !(o.reference.is_finite() && o.dp_cap_pa.is_finite() && o.demand_rad_s.is_finite()) {
-        return HST_ERR_REFERENCE_NOT_FINITE;
-    }
-    *driving = next;
-    // SAFETY: non-null and writable by the contract; written unaligned.
-    unsafe { out.write_unaligned(o) };
-    HST_OK
+    status_of(|| {
+        // SAFETY: the caller's contract for `d`.
+        let driving = unsafe { marked_slot_mut(d) }?;
+        // SAFETY: the caller's contract for `op` and `drive`.
+        let (op, drive) = unsafe { inputs(op, drive, out) }.ok_or(HST_ERR_NULL)?;
+        let mut next = driving.clone();
+        let o = next.step(&OperatorInput::from(&op), &DriveState::from(&drive));
+        let o = hst_driving_output::from(&o);
+        if !(o.reference.is_finite() && o.dp_cap_pa.is_finite() && o.demand_rad_s.is_finite()) {
+            return Err(HST_ERR_REFERENCE_NOT_FINITE);
+        }
+        *driving = next;
+        // SAFETY: non-null and writable by the contract; written unaligned.
+        unsafe { out.write_unaligned(o) };
+        Ok(())
+    })
 }
 
 /// Back to rest at the motor speed `omega0_rad_s` (rad/s), the settings
@@ -501,14 +497,13 @@ pub unsafe extern "C" fn hst_driving_step(
 /// `d` is null or an hst_driving not in use elsewhere during the call.
 #[no_mangle]
 pub unsafe extern "C" fn hst_driving_reset(d: *mut hst_driving, omega0_rad_s: f64) -> hst_status {
-    // SAFETY: the caller's contract for `d`.
-    let driving = match unsafe { marked_slot_mut(d) } {
-        Ok(s) => s,
-        Err(e) => return e,
-    };
-    if !omega0_rad_s.is_finite() {
-        return HST_ERR_REFERENCE_NOT_FINITE;
-    }
-    driving.reset(omega0_rad_s);
-    HST_OK
+    status_of(|| {
+        // SAFETY: the caller's contract for `d`.
+        let driving = unsafe { marked_slot_mut(d) }?;
+        if !omega0_rad_s.is_finite() {
+            return Err(HST_ERR_REFERENCE_NOT_FINITE);
+        }
+        driving.reset(omega0_rad_s);
+        Ok(())
+    })
 }

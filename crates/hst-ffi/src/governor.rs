@@ -11,7 +11,7 @@ use hst_core::trajectory::{Segment, SpeedTrajectory};
 use crate::check::{check_config, write_default, ConfigIssue};
 use crate::config::hst_config;
 use crate::controller::hst_reference;
-use crate::handle::{self, marked_slot_mut, read, Handle};
+use crate::handle::{self, marked_slot_mut, read, status_of, Handle};
 use crate::status::hst_status::{self, *};
 
 /// Bytes of memory a reference governor needs (an upper bound for every
@@ -290,53 +290,52 @@ pub unsafe extern "C" fn hst_governor_step(
     out: *mut hst_reference,
     delay_s: *mut f64,
 ) -> hst_status {
-    // SAFETY: the caller's contract for `g`.
-    let governor = match unsafe { marked_slot_mut(g) } {
-        Ok(s) => s,
-        Err(e) => return e,
-    };
-    if segments.is_null() || out.is_null() || delay_s.is_null() {
-        return HST_ERR_NULL;
-    }
-    if !segments.addr().is_multiple_of(align_of::<hst_segment>()) {
-        return HST_ERR_MISALIGNED;
-    }
-    if n_segments > HST_GOVERNOR_MAX_SEGMENTS {
-        return HST_ERR_TOO_MANY_SEGMENTS;
-    }
-    if !(initial_omega_rad_s.is_finite() && t_s.is_finite()) {
-        return HST_ERR_REFERENCE_NOT_FINITE;
-    }
-    // SAFETY: non-null and aligned (checked); `n_segments` readable
-    // hst_segment that are not written during the call (contract), at most
-    // HST_GOVERNOR_MAX_SEGMENTS of them (far below isize::MAX bytes);
-    // hst_segment has Segment's size, alignment and field offsets (checked
-    // at compile time), and every bit pattern is a valid f64.
-    let list = unsafe { core::slice::from_raw_parts(segments.cast::<Segment>(), n_segments) };
-    let Ok(plan) = SpeedTrajectory::new(initial_omega_rad_s, list) else {
-        return HST_ERR_SEGMENT_INVALID;
-    };
-    let mut next = governor.clone();
-    let r = next.step(
-        &plan,
-        t_s,
-        &GovernorInput {
-            tau_u_hat_nm,
-            q_u_hat_m3_s,
-            pump_speed_rad_s,
-        },
-    );
-    let reference = hst_reference::from(&r.reference);
-    if !(reference.is_finite() && r.delay_s.is_finite()) {
-        return HST_ERR_REFERENCE_NOT_FINITE;
-    }
-    *governor = next;
-    // SAFETY: non-null and writable by the contract; written unaligned.
-    unsafe {
-        out.write_unaligned(reference);
-        delay_s.write_unaligned(r.delay_s);
-    }
-    HST_OK
+    status_of(|| {
+        // SAFETY: the caller's contract for `g`.
+        let governor = unsafe { marked_slot_mut(g) }?;
+        if segments.is_null() || out.is_null() || delay_s.is_null() {
+            return Err(HST_ERR_NULL);
+        }
+        if !segments.addr().is_multiple_of(align_of::<hst_segment>()) {
+            return Err(HST_ERR_MISALIGNED);
+        }
+        if n_segments > HST_GOVERNOR_MAX_SEGMENTS {
+            return Err(HST_ERR_TOO_MANY_SEGMENTS);
+        }
+        if !(initial_omega_rad_s.is_finite() && t_s.is_finite()) {
+            return Err(HST_ERR_REFERENCE_NOT_FINITE);
+        }
+        // SAFETY: non-null and aligned (checked); `n_segments` readable
+        // hst_segment that are not written during the call (contract), at most
+        // HST_GOVERNOR_MAX_SEGMENTS of them (far below isize::MAX bytes);
+        // hst_segment has Segment's size, alignment and field offsets (checked
+        // at compile time), and every bit pattern is a valid f64.
+        let list = unsafe { core::slice::from_raw_parts(segments.cast::<Segment>(), n_segments) };
+        let Ok(plan) = SpeedTrajectory::new(initial_omega_rad_s, list) else {
+            return Err(HST_ERR_SEGMENT_INVALID);
+        };
+        let mut next = governor.clone();
+        let r = next.step(
+            &plan,
+            t_s,
+            &GovernorInput {
+                tau_u_hat_nm,
+                q_u_hat_m3_s,
+                pump_speed_rad_s,
+            },
+        );
+        let reference = hst_reference::from(&r.reference);
+        if !(reference.is_finite() && r.delay_s.is_finite()) {
+            return Err(HST_ERR_REFERENCE_NOT_FINITE);
+        }
+        *governor = next;
+        // SAFETY: non-null and writable by the contract; written unaligned.
+        unsafe {
+            out.write_unaligned(reference);
+            delay_s.write_unaligned(r.delay_s);
+        }
+        Ok(())
+    })
 }
 
 /// Back to the state right after hst_governor_init (same settings): pace 1,

@@ -4,7 +4,9 @@
 //! generic: [`size`] and [`align`] (the `*_size` and `*_align` functions),
 //! [`fits`] (the compile-time check against the header's figures),
 //! [`init`] (the `*_init` functions) and [`marked_slot`],
-//! [`marked_slot_mut`] (every other function's check of its handle).
+//! [`marked_slot_mut`] (every other function's check of its handle), with
+//! [`read`] and [`inputs`] for their inputs and [`status_of`] for their
+//! result.
 
 use core::mem::{align_of, size_of};
 
@@ -79,6 +81,29 @@ pub(crate) unsafe fn read<T>(p: *const T) -> Option<T> {
     } else {
         // SAFETY: non-null, readable by the caller's contract; read unaligned.
         Some(unsafe { p.read_unaligned() })
+    }
+}
+
+/// The two inputs `a`, `b` of a step (any alignment), if neither they nor
+/// its output `out` is null.
+///
+/// # Safety
+///
+/// `a` and `b` are null or point to a readable `A` and `B`.
+pub(crate) unsafe fn inputs<A, B, O>(a: *const A, b: *const B, out: *mut O) -> Option<(A, B)> {
+    if out.is_null() {
+        return None;
+    }
+    // SAFETY: the caller's contract, passed on.
+    unsafe { Some((read(a)?, read(b)?)) }
+}
+
+/// The status of a function on a handle: HST_OK when its `body` has done
+/// its work, else the error it stopped at.
+pub(crate) fn status_of(body: impl FnOnce() -> Result<(), hst_status>) -> hst_status {
+    match body() {
+        Ok(()) => HST_OK,
+        Err(e) => e,
     }
 }
 
