@@ -125,13 +125,18 @@ mod tests {
         }
     }
 
-    #[test]
-    fn same_seed_same_noise_other_seed_other_noise() {
-        let y = TrueOutputs {
+    /// Line pressures of 120 and 20 bar.
+    fn loaded() -> TrueOutputs {
+        TrueOutputs {
             p_a_pa: 1.2e7,
             p_b_pa: 2e6,
             ..Default::default()
-        };
+        }
+    }
+
+    #[test]
+    fn same_seed_same_noise_other_seed_other_noise() {
+        let y = loaded();
         let draw = |seed| {
             let mut s = Sensors::new(&settings(1e4, seed));
             (0..100).map(|_| s.measure(&y).p_a_pa).collect::<Vec<_>>()
@@ -142,11 +147,7 @@ mod tests {
 
     #[test]
     fn pressure_noise_has_the_stated_deviation() {
-        let y = TrueOutputs {
-            p_a_pa: 1.2e7,
-            p_b_pa: 2e6,
-            ..Default::default()
-        };
+        let y = loaded();
         let mut s = Sensors::new(&settings(1e4, 3));
         let n = 20_000;
         let dev: Vec<f64> = (0..n).map(|_| s.measure(&y).p_b_pa - 2e6).collect();
