@@ -9,22 +9,17 @@
 //! `cargo run --release --example convergence [-- SCENARIO [key=value]...]`
 //! (default `paper`; e.g. `paper-two-line` for the two-line plant).
 
+mod common;
+
 use hst_scenario::{ControllerKind, IntegratorMethod, Scenario};
 use hst_sim::runner::run;
+use hst_sim::trace::TraceRow;
 use std::io::Write;
 use std::time::Instant;
 
 fn main() -> anyhow::Result<()> {
-    match study(&mut std::io::stdout().lock()) {
-        // a closed stdout (`| head`) ends the study quietly
-        Err(e)
-            if e.downcast_ref::<std::io::Error>()
-                .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe) =>
-        {
-            Ok(())
-        }
-        other => other,
-    }
+    let study = study(&mut std::io::stdout().lock());
+    common::quiet_on_closed_stdout(study, |e| e.downcast_ref())
 }
 
 fn study(out: &mut impl Write) -> anyhow::Result<()> {
@@ -64,16 +59,14 @@ fn study(out: &mut impl Write) -> anyhow::Result<()> {
         let started = Instant::now();
         let (rows, stats) = run(s)?;
         let ms = started.elapsed().as_secs_f64() * 1e3;
-        let dp = rows
-            .iter()
-            .zip(&reference)
-            .map(|(a, b)| (a.dp_bar - b.dp_bar).abs())
-            .fold(0.0, f64::max);
-        let w = rows
-            .iter()
-            .zip(&reference)
-            .map(|(a, b)| (a.omega_rad_s - b.omega_rad_s).abs())
-            .fold(0.0, f64::max);
+        // the largest error of a quantity against the reference run
+        let max_error = |of: fn(&TraceRow) -> f64| {
+            rows.iter()
+                .zip(&reference)
+                .map(|(a, b)| (of(a) - of(b)).abs())
+                .fold(0.0, f64::max)
+        };
+        let (dp, w) = (max_error(|r| r.dp_bar), max_error(|r| r.omega_rad_s));
         let order = prev
             .map(|p: f64| format!("  (order {:.2})", (p / dp).log2()))
             .unwrap_or_default();

@@ -16,22 +16,16 @@
 //! the peak on `paper-leak` and what false steps cost on `paper` (noise
 //! seeds 1-5): the noise's floor.
 
+mod common;
+
 use hst_scenario::{ControllerKind, Disturbance, ScenarioSource};
 use hst_sim::runner::run;
 use hst_sim::trace::TraceRow;
 use std::io::Write;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    match report(&mut std::io::stdout().lock()) {
-        // a closed stdout (`| head`) ends the report quietly
-        Err(e)
-            if e.downcast_ref::<std::io::Error>()
-                .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe) =>
-        {
-            Ok(())
-        }
-        other => other,
-    }
+    let report = report(&mut std::io::stdout().lock());
+    common::quiet_on_closed_stdout(report, |e| e.downcast_ref())
 }
 
 fn report(out: &mut impl Write) -> Result<(), Box<dyn std::error::Error>> {
