@@ -13,7 +13,6 @@
 
 use std::borrow::Cow;
 
-use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -23,7 +22,7 @@ use crate::plot::font::FONT;
 use crate::plot::series::{Quantity, Series};
 use crate::plot::style::LineStyle;
 use crate::plot::target::Target;
-use crate::plot::{Content, Figure, Frame};
+use crate::plot::{Area, Content, Figure, Frame};
 
 /// A figure of panels over time; plain data, independent of the backend.
 pub(crate) type LineFigure = Figure<Panels>;
@@ -155,11 +154,7 @@ const X_TICKS: usize = 11;
 const Y_TICKS: usize = 6;
 
 impl Content for Panels {
-    fn draw<DB: DrawingBackend>(
-        &self,
-        body: &DrawingArea<DB, Shift>,
-        target: Target,
-    ) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, body: &Area<DB>, target: Target) -> Result<(), String> {
         let below_legend;
         let plots = if self.legend.is_empty() {
             body
@@ -190,7 +185,7 @@ impl Content for Panels {
 /// A figure-wide legend: entries in one row, centred over the plots (or
 /// flush left when they are wider than the strip).
 fn draw_legend_row<DB: DrawingBackend>(
-    strip: &DrawingArea<DB, Shift>,
+    strip: &Area<DB>,
     entries: &[LegendEntry],
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     const GAP_SAMPLE_TEXT: i32 = 6;
@@ -233,7 +228,7 @@ fn marker_style() -> ShapeStyle {
 }
 
 fn draw_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
+    area: &Area<DB>,
     panel: &Panel,
     (t0, t1): (f64, f64),
     target: Target,
@@ -321,7 +316,7 @@ fn draw_panel<DB: DrawingBackend>(
 /// Caption at the left edge of the plot, legend entries in a row flush with
 /// its right edge: above the data, so a legend never hides a curve.
 fn draw_header<DB: DrawingBackend>(
-    header: &DrawingArea<DB, Shift>,
+    header: &Area<DB>,
     caption: &str,
     entries: &[LegendEntry],
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {

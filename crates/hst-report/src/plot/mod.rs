@@ -101,13 +101,12 @@ pub(crate) struct Figure<C> {
     pub(crate) content: C,
 }
 
+/// A drawing area of the backend `DB` (plotters', at an offset).
+pub(crate) type Area<DB> = DrawingArea<DB, Shift>;
+
 /// What a figure draws under its title.
 pub(crate) trait Content {
     /// Draws on `body`, the figure's area under its title, with the text as
     /// `target` needs it.
-    fn draw<DB: DrawingBackend>(
-        &self,
-        body: &DrawingArea<DB, Shift>,
-        target: Target,
-    ) -> Result<(), String>;
+    fn draw<DB: DrawingBackend>(&self, body: &Area<DB>, target: Target) -> Result<(), String>;
 }

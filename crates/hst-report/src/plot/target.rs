@@ -4,11 +4,10 @@
 
 use std::borrow::Cow;
 
-use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::font::{ensure_font, FONT};
-use super::{Content, Figure, FigureError};
+use super::{Area, Content, Figure, FigureError};
 
 /// What the output format needs from the drawing code.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -77,7 +76,7 @@ pub(crate) fn figures_svg<C: Content>(
 /// White background, the title, the figure's content, and the backend
 /// flushed.
 fn draw_and_present<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
+    root: &Area<DB>,
     figure: &Figure<impl Content>,
     target: Target,
 ) -> Result<(), FigureError> {

@@ -3,12 +3,12 @@
 //! over its runs.
 
 use hst_campaign::sweep::{AxisScale, Layout, RunRow};
-use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::{metric_column, sig, sweep_figure, Body, SweepFigure, HEATMAP_BINS};
 use crate::plot::axes::{extend_bounds, finite_bounds, style_mesh, widen, Grid};
 use crate::plot::target::Target;
+use crate::plot::Area;
 
 /// A cell with a failed run.
 const FAILED_COLOR: RGBColor = RGBColor(70, 70, 70);
@@ -277,7 +277,7 @@ fn viridis(t: f64) -> RGBColor {
 
 /// The panels on a grid, and one colour bar at the right.
 pub(super) fn draw_heat_map<DB: DrawingBackend>(
-    body: &DrawingArea<DB, Shift>,
+    body: &Area<DB>,
     map: &HeatMap,
     target: Target,
 ) -> Result<(), String> {

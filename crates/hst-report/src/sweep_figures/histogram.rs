@@ -1,7 +1,6 @@
 //! The histograms of a campaign: six panels, one per [`HISTOGRAM_METRICS`].
 
 use hst_campaign::sweep::{Layout, RunRow, Summary};
-use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
@@ -12,6 +11,7 @@ use crate::plot::axes::{extend_bounds, style_mesh, widen, Grid};
 use crate::plot::font::FONT;
 use crate::plot::style::{BLUE, VERMILLION};
 use crate::plot::target::Target;
+use crate::plot::Area;
 
 const HIST_SIZE_PX: (u32, u32) = (1200, 800);
 
@@ -159,7 +159,7 @@ impl Bins {
 
 /// The panels in two rows of three.
 pub(super) fn draw_histograms<DB: DrawingBackend>(
-    body: &DrawingArea<DB, Shift>,
+    body: &Area<DB>,
     panels: &[Histogram],
     target: Target,
 ) -> Result<(), String> {
@@ -171,7 +171,7 @@ pub(super) fn draw_histograms<DB: DrawingBackend>(
 }
 
 fn draw_histogram<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
+    area: &Area<DB>,
     h: &Histogram,
     target: Target,
 ) -> Result<(), String> {

@@ -19,12 +19,11 @@ use std::path::{Path, PathBuf};
 
 use hst_campaign::sweep::{metric_index, RowSource, Summary, SweepError};
 use hst_sim::metrics::METRIC_TABLE;
-use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::plot::files::write_figures;
 use crate::plot::target::{figures_svg, Target};
-use crate::plot::{Content, Figure, FigureError, Frame};
+use crate::plot::{Area, Content, Figure, FigureError, Frame};
 
 mod heat_map;
 mod histogram;
@@ -98,11 +97,7 @@ fn sweep_figure(stem: &'static str, title: String, size_px: (u32, u32), body: Bo
 }
 
 impl Content for Body {
-    fn draw<DB: DrawingBackend>(
-        &self,
-        body: &DrawingArea<DB, Shift>,
-        target: Target,
-    ) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, body: &Area<DB>, target: Target) -> Result<(), String> {
         match self {
             Body::Histograms(panels) => histogram::draw_histograms(body, panels, target),
             Body::HeatMap(map) => heat_map::draw_heat_map(body, map, target),
