@@ -300,17 +300,19 @@ mod tests {
     fn nan_and_out_of_range_are_rejected_at_once() {
         let mut s = Supervisor::new(cfg(), 1e-3);
         s.check(&healthy(0), (0.5, 0.8));
-        let faults: [(fn(&mut Measurements), u8); 4] = [
-            (|m| m.p_a_pa = f64::NAN, sensor::PRESSURE_A),
-            (|m| m.alpha_m = 1.2, sensor::MOTOR_ANGLE),
-            (|m| m.pump_speed_rad_s = -1.0, sensor::PUMP_SPEED),
-            (|m| m.encoder_count = 100_000, sensor::ENCODER),
-        ];
-        for (k, (fault, rejected)) in (1..).zip(faults) {
+        // the sensors rejected at sample k with healthy readings but one
+        let mut rejected = |k, fault: fn(&mut Measurements)| {
             let mut m = healthy(k);
             fault(&mut m);
-            assert_eq!(s.check(&m, (0.5, 0.8)), rejected, "sample {k}");
-        }
+            s.check(&m, (0.5, 0.8))
+        };
+        assert_eq!(rejected(1, |m| m.p_a_pa = f64::NAN), sensor::PRESSURE_A);
+        assert_eq!(rejected(2, |m| m.alpha_m = 1.2), sensor::MOTOR_ANGLE);
+        assert_eq!(
+            rejected(3, |m| m.pump_speed_rad_s = -1.0),
+            sensor::PUMP_SPEED
+        );
+        assert_eq!(rejected(4, |m| m.encoder_count = 100_000), sensor::ENCODER);
     }
 
     #[test]
