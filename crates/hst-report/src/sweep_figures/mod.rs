@@ -19,12 +19,11 @@ use std::path::{Path, PathBuf};
 
 use hst_campaign::sweep::{metric_index, RowSource, Summary, SweepError};
 use hst_sim::metrics::METRIC_TABLE;
-use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::plot::files::write_figures;
 use crate::plot::target::{figures_svg, Target};
-use crate::plot::{Content, Figure, FigureError, Frame};
+use crate::plot::{Area, Content, Figure, FigureError, Frame};
 
 mod heat_map;
 mod histogram;
@@ -98,11 +97,7 @@ fn sweep_figure(stem: &'static str, title: String, size_px: (u32, u32), body: Bo
 }
 
 impl Content for Body {
-    fn draw<DB: DrawingBackend>(
-        &self,
-        body: &DrawingArea<DB, Shift>,
-        target: Target,
-    ) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, body: &Area<DB>, target: Target) -> Result<(), String> {
         match self {
             Body::Histograms(panels) => histogram::draw_histograms(body, panels, target),
             Body::HeatMap(map) => heat_map::draw_heat_map(body, map, target),
@@ -228,6 +223,13 @@ mod tests {
         }
     }
 
+    /// Writes the figures of `r` into a new folder: the folder and the paths.
+    fn write(r: &SweepRuns) -> (tempfile::TempDir, Vec<PathBuf>) {
+        let dir = tempfile::tempdir().unwrap();
+        let paths = write_sweep_figures(dir.path(), r, &Summary::of(r).unwrap()).unwrap();
+        (dir, paths)
+    }
+
     fn keys(n: usize) -> Vec<KeyAxis> {
         [
             KeyAxis {
@@ -250,9 +252,8 @@ mod tests {
 
     #[test]
     fn writes_histograms_and_a_heat_map_per_metric() {
-        let dir = tempfile::tempdir().unwrap();
         let r = runs(keys(3), 300, true);
-        let paths = write_sweep_figures(dir.path(), &r, &Summary::of(&r).unwrap()).unwrap();
+        let (dir, paths) = write(&r);
         assert_eq!(
             names(&paths),
             [
@@ -281,22 +282,15 @@ mod tests {
             assert!(svg.contains(label), "{label} missing");
         }
         // the same rows give the same bytes
-        let again = tempfile::tempdir().unwrap();
-        write_sweep_figures(again.path(), &r, &Summary::of(&r).unwrap()).unwrap();
-        for p in &paths {
-            let name = p.file_name().unwrap();
-            assert_eq!(
-                std::fs::read(p).unwrap(),
-                std::fs::read(again.path().join(name)).unwrap()
-            );
+        let (_again, again) = write(&r);
+        for (p, q) in paths.iter().zip(&again) {
+            assert_eq!(std::fs::read(p).unwrap(), std::fs::read(q).unwrap());
         }
     }
 
     #[test]
     fn one_varied_key_gives_no_heat_map_and_degenerate_data_no_panic() {
-        let dir = tempfile::tempdir().unwrap();
-        let r = runs(keys(1), 50, false);
-        let paths = write_sweep_figures(dir.path(), &r, &Summary::of(&r).unwrap()).unwrap();
+        let (_dir, paths) = write(&runs(keys(1), 50, false));
         assert_eq!(
             names(&paths),
             ["sweep_histograms.png", "sweep_histograms.svg"]
@@ -312,8 +306,7 @@ mod tests {
             all_failed,
             runs(keys(0), 10, false),
         ] {
-            let d = tempfile::tempdir().unwrap();
-            write_sweep_figures(d.path(), &r, &Summary::of(&r).unwrap()).unwrap();
+            write(&r);
         }
         // constant values
         let mut constant = runs(keys(3), 20, false);
@@ -321,8 +314,7 @@ mod tests {
             row.values = vec!["1".into(), "2".into(), "0.001".into()];
             row.metrics = Some([0.0; N_METRICS]);
         }
-        let d = tempfile::tempdir().unwrap();
-        write_sweep_figures(d.path(), &constant, &Summary::of(&constant).unwrap()).unwrap();
+        write(&constant);
     }
 
     #[test]
@@ -339,9 +331,8 @@ mod tests {
 
     #[test]
     fn svg_strings_are_the_files_contents() {
-        let dir = tempfile::tempdir().unwrap();
         let r = runs(keys(2), 40, true);
-        let paths = write_sweep_figures(dir.path(), &r, &Summary::of(&r).unwrap()).unwrap();
+        let (_dir, paths) = write(&r);
         let svgs = sweep_figures_svg(&r, &Summary::of(&r).unwrap()).unwrap();
         let stems: Vec<&str> = svgs.iter().map(|(stem, _)| *stem).collect();
         assert_eq!(stems, [HISTOGRAM_STEM, HEATMAP_STEMS[0], HEATMAP_STEMS[1]]);
